@@ -1,0 +1,60 @@
+#pragma once
+/** @file
+The environment a plan is made in: named convex obstacles, world bounds, the vehicle radius and
+the mission (start, goal, waypoints). Units are metres and radians; world z points up. */
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "clutterfly/geometry/hpolytope.h"
+#include "clutterfly/geometry/vpolytope.h"
+
+namespace clutterfly::environment {
+
+/** One convex obstacle: the hull of `hull`, also held in half-space form. */
+struct Obstacle {
+  /** Unique within an environment (YAML `name`, or URDF link name with an index suffix). */
+  std::string name;
+  /** Extreme points only. */
+  geometry::VPolytope hull;
+  /** The same set as `hull`, faces normalized, no redundant faces. */
+  geometry::HPolytope halfspaces;
+};
+
+/** Builds an Obstacle from points (qhull).
+@throws std::invalid_argument naming `name` if the points are degenerate (coplanar, fewer than 4)
+or not finite. */
+Obstacle MakeObstacle(std::string name, const Eigen::Matrix3Xd& points);
+
+/** A planning environment. */
+struct Environment {
+  /** Course or file name, for reports. */
+  std::string name;
+  /** True (uninflated) obstacles. */
+  std::vector<Obstacle> obstacles;
+  /** Box the vehicle centre must stay in (metres). */
+  Eigen::AlignedBox3d bounds{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)};
+  /** Radius of the sphere that contains the vehicle (metres, > 0). */
+  double vehicle_radius{0.06};
+  /** Start and goal positions of the vehicle centre (metres). */
+  Eigen::Vector3d start{0, 0, 0};
+  Eigen::Vector3d goal{1, 1, 1};
+  /** Intermediate positions to pass through, in order (metres). */
+  std::vector<Eigen::Vector3d> waypoints;
+  /** Extra IRIS seeds given by the user (metres). */
+  std::vector<Eigen::Vector3d> seeds;
+};
+
+/** Every obstacle inflated by `radius` (metres): each face moved out along its normal (the
+paper's method), `halfspaces` = {A x <= b + radius} and `hull` its vertices (qhull). The result
+contains the Minkowski sum of the obstacle with the ball of that radius: a point y within
+distance r of x in the obstacle satisfies a_i.y <= a_i.x + |a_i||y - x| <= b_i + r for every
+unit row a_i. Names are kept.
+@throws std::invalid_argument if radius is negative or not finite. */
+std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius);
+
+}  // namespace clutterfly::environment
