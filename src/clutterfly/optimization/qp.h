@@ -1,0 +1,121 @@
+#pragma once
+/** @file
+A convex quadratic program solver of our own: a homogeneous self-dual primal-dual interior point
+method with Mehrotra's predictor-corrector, a sparse quasi-definite KKT factorization (Eigen's
+SimplicialLDLT with AMD ordering) and Ruiz equilibration.
+
+The problem is
+
+    minimize    1/2 x'P x + q'x
+    subject to  A x = b,
+                l <= G x <= u        (entries of l may be -inf, entries of u +inf).
+
+The homogeneous embedding follows the formulation of Clarabel (Goulart and Chen, "Clarabel: an
+interior-point solver for conic programs with quadratic objectives", 2024) restricted to the
+zero cone and the nonnegative orthant: it returns either an optimal point or a certificate of
+primal or dual infeasibility, with no phase one and no big constants. This module knows nothing
+of quadrotors. */
+
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+namespace clutterfly::optimization {
+
+/** Column-major sparse matrix used throughout the optimization module. */
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+/** The data of a convex QP (see the file comment). Sizes: P n x n, q n, A m_eq x n, b m_eq,
+G m_in x n, l and u m_in. Empty A/b or G/l/u (0 rows) mean no such constraints. */
+struct QpProblem {
+  /** Symmetric positive semidefinite; both triangles must be stored (P == P' is checked). */
+  SparseMatrix P;
+  Eigen::VectorXd q;
+  SparseMatrix A;
+  Eigen::VectorXd b;
+  SparseMatrix G;
+  /** Lower bounds on G x; -infinity for none. A row with l == u is treated as an equality. */
+  Eigen::VectorXd l;
+  /** Upper bounds on G x; +infinity for none. */
+  Eigen::VectorXd u;
+
+  int num_variables() const { return static_cast<int>(q.size()); }
+};
+
+/** Outcome of SolveQp(). */
+enum class QpStatus {
+  kOptimal,           ///< residuals and duality gap within tolerance
+  kPrimalInfeasible,  ///< certificate in QpResult::infeasibility_y / infeasibility_z
+  kDualInfeasible,    ///< unbounded below; direction in QpResult::unbounded_direction
+  kMaxIterations,     ///< iteration limit reached; x, y, z hold the last iterate
+  kNumericalError,    ///< factorization failure or no progress; x, y, z hold the last iterate
+};
+std::string ToString(QpStatus status);
+
+/** Settings of SolveQp(); every field must be positive where it is a tolerance or a count. */
+struct QpOptions {
+  /** Iteration limit (>= 1). */
+  int max_iterations{100};
+  /** Primal and dual residuals must be below tol * (1 + scale of the terms) (infinity norm). */
+  double feasibility_tolerance{1e-8};
+  /** |primal objective - dual objective| <= tol * max(1, min(|primal|, |dual|)). */
+  double gap_tolerance{1e-8};
+  /** Relative residual a certificate of infeasibility may have. */
+  double infeasibility_tolerance{1e-8};
+  /** Ruiz equilibration passes (0 disables scaling). */
+  int equilibration_iterations{10};
+  /** Static regularization of the KKT matrix after scaling (primal +r, dual -r). */
+  double regularization{1e-9};
+  /** Iterative refinement steps per KKT solve (>= 0). */
+  int refinement_steps{3};
+  /** Fraction of the step to the boundary that is taken, in (0, 1). */
+  double step_fraction{0.99};
+};
+
+/** An initial guess (for example the solution of a closely related problem). Empty vectors are
+ignored; a non-empty vector must have the size of the corresponding quantity. The solver moves
+the guess into the interior, so any finite values are accepted. */
+struct QpWarmStart {
+  Eigen::VectorXd x;
+  Eigen::VectorXd y;
+  Eigen::VectorXd z;
+};
+
+/** Solution and diagnostics. Multipliers follow the convention of the Lagrangian
+1/2 x'Px + q'x + y'(A x - b) + z'(G x - w): at optimality P x + q + A'y + G'z = 0 with z_i >= 0
+where the upper bound of row i is active, z_i <= 0 where the lower bound is. */
+struct QpResult {
+  QpStatus status{QpStatus::kNumericalError};
+  Eigen::VectorXd x;
+  Eigen::VectorXd y;
+  Eigen::VectorXd z;
+  /** 1/2 x'Px + q'x at x (meaningful when optimal). */
+  double objective{0.0};
+  /** Infinity norms of A x - b and of the violation of l <= G x <= u, and of P x + q + A'y +
+  G'z, at the returned point. */
+  double primal_residual{0.0};
+  double dual_residual{0.0};
+  /** |primal - dual objective| at the returned point. */
+  double duality_gap{0.0};
+  int iterations{0};
+  /** kPrimalInfeasible: A'y + G'z ~ 0 and b'y + u'max(z, 0) - l'max(-z, 0) < 0 (Farkas). */
+  Eigen::VectorXd infeasibility_y;
+  Eigen::VectorXd infeasibility_z;
+  /** kDualInfeasible: d with P d ~ 0, A d ~ 0, G d inside the recession cone of [l, u] and
+  q'd < 0. */
+  Eigen::VectorXd unbounded_direction;
+  std::string message;
+};
+
+/** Solves the QP.
+@throws std::invalid_argument if sizes disagree (the message names the field, e.g. "QpProblem.A
+has 4 columns; expected 3 (the size of q)"), if any entry is not finite (except infinite l and u
+entries of the right sign), if l_i > u_i, if P is not symmetric, if an option is out of range or
+if a warm-start vector has the wrong size.
+P must be positive semidefinite; that is not checked (an indefinite P gives kNumericalError or a
+wrong status). */
+[[nodiscard]] QpResult SolveQp(const QpProblem& problem, const QpOptions& options = {},
+                               const QpWarmStart& warm_start = {});
+
+}  // namespace clutterfly::optimization

@@ -1,0 +1,410 @@
+#include "clutterfly/optimization/qp.h"
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+namespace clutterfly::optimization {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+SparseMatrix Sparse(const MatrixXd& M) { return M.sparseView(); }
+
+MatrixXd RandomMatrix(std::mt19937& rng, int rows, int cols) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  MatrixXd M(rows, cols);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) M(i, j) = N(rng);
+  return M;
+}
+
+VectorXd RandomVector(std::mt19937& rng, int n) { return RandomMatrix(rng, n, 1); }
+
+/** Random PSD matrix of the given rank. */
+MatrixXd RandomPsd(std::mt19937& rng, int n, int rank) {
+  const MatrixXd L = RandomMatrix(rng, n, rank);
+  return L * L.transpose();
+}
+
+/** KKT conditions checked directly from the data (independent of the solver's internals). */
+void ExpectKkt(const QpProblem& p, const QpResult& r, double tol) {
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  const VectorXd& x = r.x;
+  VectorXd grad = p.P * x + p.q;
+  if (p.A.rows() > 0) {
+    EXPECT_LE((p.A * x - p.b).cwiseAbs().maxCoeff(), tol);
+    grad += p.A.transpose() * r.y;
+  }
+  if (p.G.rows() > 0) {
+    const VectorXd gx = p.G * x;
+    for (int i = 0; i < gx.size(); ++i) {
+      EXPECT_GE(gx[i], p.l[i] - tol) << "row " << i;
+      EXPECT_LE(gx[i], p.u[i] + tol) << "row " << i;
+      // Sign and complementarity.
+      // Complementarity: a multiplier only where its bound is active.
+      if (r.z[i] > 0) {
+        EXPECT_LE(r.z[i] * (p.u[i] - gx[i]), tol) << "row " << i << " z " << r.z[i];
+      }
+      if (r.z[i] < 0) {
+        EXPECT_LE(-r.z[i] * (gx[i] - p.l[i]), tol) << "row " << i << " z " << r.z[i];
+      }
+    }
+    grad += p.G.transpose() * r.z;
+  }
+  EXPECT_LE(grad.cwiseAbs().maxCoeff(), tol * std::max(1.0, p.q.cwiseAbs().maxCoeff()));
+}
+
+TEST(QpTest, EqualityConstrainedMatchesDirectKktSolve) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 10; ++trial) {
+    const int n = 8, m = 3;
+    MatrixXd P = RandomPsd(rng, n, n) + 0.1 * MatrixXd::Identity(n, n);
+    MatrixXd A = RandomMatrix(rng, m, n);
+    VectorXd q = RandomVector(rng, n), b = RandomVector(rng, m);
+    QpProblem p;
+    p.P = Sparse(P);
+    p.q = q;
+    p.A = Sparse(A);
+    p.b = b;
+    p.G.resize(0, n);
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+    MatrixXd K = MatrixXd::Zero(n + m, n + m);
+    K.topLeftCorner(n, n) = P;
+    K.topRightCorner(n, m) = A.transpose();
+    K.bottomLeftCorner(m, n) = A;
+    VectorXd rhs(n + m);
+    rhs << -q, b;
+    const VectorXd sol = K.fullPivLu().solve(rhs);
+    constexpr double kTol = 1e-7;
+    EXPECT_LE((r.x - sol.head(n)).cwiseAbs().maxCoeff(), kTol);
+    EXPECT_LE((r.y - sol.tail(m)).cwiseAbs().maxCoeff(), kTol);
+  }
+}
+
+/** Brute force over active sets: for each subset of the (one-sided) inequality rows taken as
+equalities, solve the equality-constrained KKT system and keep the best point that is primal
+feasible. P is positive definite, so the optimum is unique and is one of those points. */
+double BruteForceMinimum(const MatrixXd& P, const VectorXd& q, const MatrixXd& G,
+                         const VectorXd& h, VectorXd* best_x) {
+  const int n = static_cast<int>(q.size());
+  const int m = static_cast<int>(h.size());
+  double best = kInf;
+  for (int mask = 0; mask < (1 << m); ++mask) {
+    std::vector<int> act;
+    for (int i = 0; i < m; ++i)
+      if (mask & (1 << i)) act.push_back(i);
+    const int k = static_cast<int>(act.size());
+    if (k > n) continue;
+    MatrixXd K = MatrixXd::Zero(n + k, n + k);
+    K.topLeftCorner(n, n) = P;
+    VectorXd rhs(n + k);
+    rhs.head(n) = -q;
+    for (int a = 0; a < k; ++a) {
+      K.block(n + a, 0, 1, n) = G.row(act[a]);
+      K.block(0, n + a, n, 1) = G.row(act[a]).transpose();
+      rhs[n + a] = h[act[a]];
+    }
+    Eigen::FullPivLU<MatrixXd> lu(K);
+    if (lu.rank() < n + k) continue;
+    const VectorXd x = lu.solve(rhs).head(n);
+    if (((G * x - h).array() > 1e-9).any()) continue;
+    const double f = 0.5 * x.dot(P * x) + q.dot(x);
+    if (f < best) {
+      best = f;
+      *best_x = x;
+    }
+  }
+  return best;
+}
+
+TEST(QpTest, TinyInequalityQpsMatchActiveSetEnumeration) {
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 3, m = 6;
+    const MatrixXd P = RandomPsd(rng, n, n) + 0.05 * MatrixXd::Identity(n, n);
+    const VectorXd q = 3.0 * RandomVector(rng, n);
+    const MatrixXd G = RandomMatrix(rng, m, n);
+    const VectorXd h = RandomVector(rng, m).cwiseAbs();  // x = 0 feasible
+    VectorXd xb;
+    const double fb = BruteForceMinimum(P, q, G, h, &xb);
+    QpProblem p;
+    p.P = Sparse(P);
+    p.q = q;
+    p.A.resize(0, n);
+    p.G = Sparse(G);
+    p.l = VectorXd::Constant(m, -kInf);
+    p.u = h;
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial << ": " << r.message;
+    constexpr double kTol = 1e-6;
+    EXPECT_NEAR(r.objective, fb, kTol * std::max(1.0, std::abs(fb))) << "trial " << trial;
+    EXPECT_LE((r.x - xb).cwiseAbs().maxCoeff(), 1e-5) << "trial " << trial;
+  }
+}
+
+TEST(QpTest, RandomTwoSidedQpsSatisfyKkt) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 30, me = 5, mg = 40;
+    const int rank = trial % 2 == 0 ? n : n / 3;  // singular P on odd trials
+    const MatrixXd P = RandomPsd(rng, n, rank);
+    const VectorXd q = RandomVector(rng, n);
+    MatrixXd A = RandomMatrix(rng, me, n);
+    MatrixXd G = RandomMatrix(rng, mg, n);
+    for (int i = 0; i < G.rows(); ++i)
+      for (int j = 0; j < G.cols(); ++j)
+        if (U(rng) < 0.7) G(i, j) = 0.0;
+    const VectorXd x0 = RandomVector(rng, n);
+    QpProblem p;
+    p.P = Sparse(P);
+    p.q = q;
+    p.A = Sparse(A);
+    p.b = A * x0;
+    p.G = Sparse(G);
+    const VectorXd gx0 = G * x0;
+    p.l.resize(mg);
+    p.u.resize(mg);
+    for (int i = 0; i < mg; ++i) {
+      p.l[i] = U(rng) < 0.3 ? -kInf : gx0[i] - U(rng);
+      p.u[i] = U(rng) < 0.3 ? kInf : gx0[i] + U(rng);
+    }
+    // Bound every variable so that a singular P cannot make the problem unbounded.
+    MatrixXd Gb(mg + n, n);
+    Gb << G, MatrixXd::Identity(n, n);
+    p.G = Sparse(Gb);
+    p.l.conservativeResize(mg + n);
+    p.u.conservativeResize(mg + n);
+    p.l.tail(n) = x0.array() - 5.0;
+    p.u.tail(n) = x0.array() + 5.0;
+    const QpResult r = SolveQp(p);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    ExpectKkt(p, r, 1e-6);
+  }
+}
+
+TEST(QpTest, LinearProgramWithEqualityRowsFromBounds) {
+  // min -x0 - 2 x1  s.t.  x0 + x1 <= 4, x0 - x1 == 1 (given as l == u), 0 <= x <= 3.
+  QpProblem p;
+  p.P.resize(2, 2);
+  p.q = VectorXd(2);
+  p.q << -1, -2;
+  MatrixXd G(4, 2);
+  G << 1, 1, 1, -1, 1, 0, 0, 1;
+  p.G = Sparse(G);
+  p.l = VectorXd(4);
+  p.u = VectorXd(4);
+  p.l << -kInf, 1, 0, 0;
+  p.u << 4, 1, 3, 3;
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  EXPECT_NEAR(r.x[0], 2.5, 1e-7);
+  EXPECT_NEAR(r.x[1], 1.5, 1e-7);
+  EXPECT_NEAR(r.objective, -5.5, 1e-7);
+  ExpectKkt(p, r, 1e-7);
+}
+
+TEST(QpTest, PrimalInfeasibleBoundsGiveFarkasCertificate) {
+  // x0 + x1 >= 3 with 0 <= x <= 1.
+  QpProblem p;
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  p.q = VectorXd::Zero(2);
+  MatrixXd G(3, 2);
+  G << 1, 1, 1, 0, 0, 1;
+  p.G = Sparse(G);
+  p.l = VectorXd(3);
+  p.u = VectorXd(3);
+  p.l << 3, 0, 0;
+  p.u << kInf, 1, 1;
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << r.message;
+  const VectorXd& z = r.infeasibility_z;
+  EXPECT_LE((p.G.transpose() * z).cwiseAbs().maxCoeff(), 1e-7);
+  double support = 0.0;  // b'y + u'z+ - l'z-, must be negative
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] > 0) support += p.u[i] * z[i];
+    if (z[i] < 0) support += p.l[i] * z[i];
+  }
+  EXPECT_LT(support, -1e-3);
+}
+
+TEST(QpTest, PrimalInfeasibleEqualities) {
+  QpProblem p;
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  p.q = VectorXd::Zero(2);
+  MatrixXd A(2, 2);
+  A << 1, 1, 2, 2;
+  p.A = Sparse(A);
+  p.b = VectorXd(2);
+  p.b << 1, 3;
+  p.G.resize(0, 2);
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << r.message;
+  EXPECT_LE((p.A.transpose() * r.infeasibility_y).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT(p.b.dot(r.infeasibility_y), -1e-3);
+}
+
+TEST(QpTest, UnboundedLpAndQpGiveDirection) {
+  {  // min -x0 s.t. x0 >= 0, x1 in [0, 1].
+    QpProblem p;
+    p.P.resize(2, 2);
+    p.q = VectorXd(2);
+    p.q << -1, 0;
+    p.G = Sparse(MatrixXd::Identity(2, 2));
+    p.l = VectorXd::Zero(2);
+    p.u = VectorXd(2);
+    p.u << kInf, 1;
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kDualInfeasible) << r.message;
+    const VectorXd& d = r.unbounded_direction;
+    EXPECT_LT(p.q.dot(d), -1e-3);
+    EXPECT_GE(d[0], -1e-9);
+    EXPECT_NEAR(d[1], 0.0, 1e-7);
+  }
+  {  // min (x0 - x1)^2 - x0 - x1: unbounded along (1, 1).
+    QpProblem p;
+    MatrixXd P(2, 2);
+    P << 2, -2, -2, 2;
+    p.P = Sparse(P);
+    p.q = VectorXd(2);
+    p.q << -1, -1;
+    p.G.resize(0, 2);
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kDualInfeasible) << r.message;
+    const VectorXd& d = r.unbounded_direction;
+    EXPECT_LE((p.P * d).cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_LT(p.q.dot(d), -1e-3);
+  }
+}
+
+TEST(QpTest, WarmStartFromSolutionConvergesToSameAnswerInFewerIterations) {
+  std::mt19937 rng(4);
+  const int n = 40, mg = 80;
+  const MatrixXd P = RandomPsd(rng, n, n) + 0.1 * MatrixXd::Identity(n, n);
+  const VectorXd q = 5.0 * RandomVector(rng, n);
+  const MatrixXd G = RandomMatrix(rng, mg, n);
+  QpProblem p;
+  p.P = Sparse(P);
+  p.q = q;
+  p.G = Sparse(G);
+  p.l = VectorXd::Constant(mg, -1.0);
+  p.u = VectorXd::Constant(mg, 1.0);
+  const QpResult cold = SolveQp(p);
+  ASSERT_EQ(cold.status, QpStatus::kOptimal);
+  // Perturb the data slightly, as a parent node's solution relates to its child's.
+  p.u[0] = 0.9;
+  const QpResult ref = SolveQp(p);
+  const QpResult warm = SolveQp(p, {}, {cold.x, cold.y, cold.z});
+  ASSERT_EQ(warm.status, QpStatus::kOptimal) << warm.message;
+  EXPECT_LE((warm.x - ref.x).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(warm.iterations, ref.iterations);
+}
+
+TEST(QpTest, ThrowsOnBadInput) {
+  QpProblem p;
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  p.q = VectorXd::Zero(3);
+  auto expect_throw = [](const QpProblem& prob, const std::string& what,
+                         const QpOptions& o = {}, const QpWarmStart& w = {}) {
+    try {
+      (void)SolveQp(prob, o, w);
+      ADD_FAILURE() << "no throw, expected: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expect_throw(p, "QpProblem.P is 2x2; expected 3x3");
+  p.q = VectorXd::Zero(2);
+  p.A = Sparse(MatrixXd::Ones(1, 3));
+  p.b = VectorXd::Zero(1);
+  expect_throw(p, "QpProblem.A has 3 columns; expected 2");
+  p.A = Sparse(MatrixXd::Ones(1, 2));
+  p.b = VectorXd::Zero(2);
+  expect_throw(p, "QpProblem.b has 2 entries; expected 1");
+  p.b = VectorXd::Zero(1);
+  p.G = Sparse(MatrixXd::Ones(2, 2));
+  p.l = VectorXd::Zero(1);
+  p.u = VectorXd::Ones(2);
+  expect_throw(p, "QpProblem.l has 1 entries; expected 2");
+  p.l = VectorXd::Zero(2);
+  p.u = VectorXd::Ones(3);
+  expect_throw(p, "QpProblem.u has 3 entries; expected 2");
+  p.u = VectorXd::Ones(2);
+  p.G = Sparse(MatrixXd::Ones(2, 3));
+  expect_throw(p, "QpProblem.G has 3 columns; expected 2");
+  p.G = Sparse(MatrixXd::Ones(2, 2));
+  p.u[1] = -1.0;
+  expect_throw(p, "QpProblem row 1 has l = 0.000000 > u = -1.000000");
+  p.u[1] = 1.0;
+  p.l[0] = kInf;
+  expect_throw(p, "QpProblem.l(0) is inf; expected a finite number or -infinity");
+  p.l[0] = 0.0;
+  p.u[0] = -kInf;
+  expect_throw(p, "QpProblem.u(0) is -inf; expected a finite number or +infinity");
+  p.u[0] = 1.0;
+  p.q[1] = std::nan("");
+  expect_throw(p, "QpProblem.q(1) is nan");
+  p.q[1] = 0.0;
+  MatrixXd asym(2, 2);
+  asym << 1, 0.5, 0, 1;
+  p.P = Sparse(asym);
+  expect_throw(p, "QpProblem.P is not symmetric");
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  QpOptions o;
+  o.max_iterations = 0;
+  expect_throw(p, "QpOptions.max_iterations is 0; expected >= 1", o);
+  o = {};
+  o.feasibility_tolerance = -1;
+  expect_throw(p, "QpOptions.feasibility_tolerance is -1.000000", o);
+  o = {};
+  o.gap_tolerance = 0;
+  expect_throw(p, "QpOptions.gap_tolerance", o);
+  o = {};
+  o.infeasibility_tolerance = 0;
+  expect_throw(p, "QpOptions.infeasibility_tolerance", o);
+  o = {};
+  o.regularization = 0;
+  expect_throw(p, "QpOptions.regularization", o);
+  o = {};
+  o.equilibration_iterations = -1;
+  expect_throw(p, "QpOptions.equilibration_iterations is -1", o);
+  o = {};
+  o.refinement_steps = -1;
+  expect_throw(p, "QpOptions.refinement_steps is -1", o);
+  o = {};
+  o.step_fraction = 1.0;
+  expect_throw(p, "QpOptions.step_fraction is 1.000000; expected a number in (0, 1)", o);
+  QpWarmStart w;
+  w.x = VectorXd::Zero(5);
+  expect_throw(p, "QpWarmStart.x has 5 entries; expected 2 or none", {}, w);
+  w.x = VectorXd::Zero(2);
+  w.y = VectorXd::Zero(3);
+  expect_throw(p, "QpWarmStart.y has 3 entries; expected 1 or none", {}, w);
+  w.y = VectorXd::Zero(1);
+  w.z = VectorXd::Zero(7);
+  expect_throw(p, "QpWarmStart.z has 7 entries; expected 2 or none", {}, w);
+  w.z = VectorXd::Zero(2);
+  w.x[0] = kInf;
+  expect_throw(p, "QpWarmStart.x(0) is not finite", {}, w);
+}
+
+TEST(QpTest, UnconstrainedAndEmptyProblems) {
+  QpProblem p;
+  p.P = Sparse(2.0 * MatrixXd::Identity(3, 3));
+  p.q = VectorXd::Ones(3);
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  EXPECT_LE((r.x + 0.5 * VectorXd::Ones(3)).cwiseAbs().maxCoeff(), 1e-8);
+}
+
+}  // namespace
+}  // namespace clutterfly::optimization
