@@ -1,0 +1,277 @@
+#include "clutterfly/optimization/branch_and_bound.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <stdexcept>
+
+namespace clutterfly::optimization {
+
+std::string ToString(BranchAndBoundResult::Status status) {
+  using S = BranchAndBoundResult::Status;
+  switch (status) {
+    case S::kOptimal:
+      return "optimal";
+    case S::kFeasible:
+      return "feasible";
+    case S::kInfeasible:
+      return "infeasible";
+    case S::kTimeLimit:
+      return "time limit";
+    case S::kNodeLimit:
+      return "node limit";
+    case S::kNumericalError:
+      return "numerical error";
+  }
+  return "unknown";
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Node {
+  long id{0};
+  int depth{0};
+  BinaryFixings fixings;
+  std::shared_ptr<const Relaxation> relaxation;
+};
+
+struct NodeOrder {
+  /** Priority queue is a max-heap: "a after b" when a has the larger bound, or the same bound
+  and a later id. */
+  bool operator()(const Node& a, const Node& b) const {
+    if (a.relaxation->bound != b.relaxation->bound) {
+      return a.relaxation->bound > b.relaxation->bound;
+    }
+    return a.id > b.id;
+  }
+};
+
+void ValidateOptions(const BranchAndBoundProblem& p, const BranchAndBoundOptions& o) {
+  if (!p.relax) throw std::invalid_argument("BranchAndBoundProblem.relax is empty");
+  if (p.num_binaries < 0) {
+    throw std::invalid_argument("BranchAndBoundProblem.num_binaries is " +
+                                std::to_string(p.num_binaries) + "; expected >= 0");
+  }
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("BranchAndBoundOptions.") + name + " is " +
+                                  std::to_string(v) + "; expected a finite number >= 0");
+    }
+  };
+  nonneg(o.relative_gap, "relative_gap");
+  nonneg(o.absolute_gap, "absolute_gap");
+  if (!(o.time_limit > 0.0)) {
+    throw std::invalid_argument("BranchAndBoundOptions.time_limit is " +
+                                std::to_string(o.time_limit) + "; expected a positive number");
+  }
+  if (o.max_nodes < 1) {
+    throw std::invalid_argument("BranchAndBoundOptions.max_nodes is " +
+                                std::to_string(o.max_nodes) + "; expected >= 1");
+  }
+  if (!(o.integrality_tolerance >= 0.0 && o.integrality_tolerance < 0.5)) {
+    throw std::invalid_argument("BranchAndBoundOptions.integrality_tolerance is " +
+                                std::to_string(o.integrality_tolerance) +
+                                "; expected a number in [0, 0.5)");
+  }
+  if (o.heuristic_period < 0) {
+    throw std::invalid_argument("BranchAndBoundOptions.heuristic_period is " +
+                                std::to_string(o.heuristic_period) + "; expected >= 0");
+  }
+}
+
+}  // namespace
+
+BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
+                                         const BranchAndBoundOptions& options) {
+  ValidateOptions(problem, options);
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const int nb = problem.num_binaries;
+
+  BranchAndBoundResult result;
+  std::priority_queue<Node, std::vector<Node>, NodeOrder> open;
+  long next_id = 0;
+  // Bounds of subtrees whose relaxation failed: they stay in the global lower bound.
+  double failed_bound = kInf;
+  bool stopped_by_time = false, stopped_by_nodes = false;
+
+  auto incumbent_value = [&] { return result.incumbent ? result.incumbent->objective : kInf; };
+  auto prune_threshold = [&] {
+    const double inc = incumbent_value();
+    if (!std::isfinite(inc)) return kInf;
+    return inc - std::max(options.absolute_gap, options.relative_gap * std::abs(inc));
+  };
+  auto lower_bound = [&] {
+    double lb = failed_bound;
+    if (!open.empty()) lb = std::min(lb, open.top().relaxation->bound);
+    return std::min(lb, incumbent_value());
+  };
+  auto gap_of = [&](double inc, double lb) {
+    if (!std::isfinite(inc)) return kInf;
+    return std::max(0.0, inc - lb) / std::max(std::abs(inc), 1e-12);
+  };
+  auto report = [&] {
+    if (!options.progress) return;
+    BranchAndBoundProgress p;
+    p.nodes_explored = result.nodes_explored;
+    p.open_nodes = static_cast<int>(open.size());
+    p.incumbent = incumbent_value();
+    p.lower_bound = lower_bound();
+    p.gap = gap_of(p.incumbent, p.lower_bound);
+    p.elapsed_seconds = elapsed();
+    options.progress(p);
+  };
+  auto offer = [&](Incumbent candidate) {
+    if (static_cast<int>(candidate.binaries.size()) != nb) {
+      throw std::invalid_argument("SolveBranchAndBound: an incumbent has " +
+                                  std::to_string(candidate.binaries.size()) +
+                                  " binaries; expected " + std::to_string(nb));
+    }
+    if (candidate.objective < incumbent_value()) result.incumbent = std::move(candidate);
+  };
+  auto is_integral = [&](const Eigen::VectorXd& v) {
+    for (int i = 0; i < nb; ++i) {
+      if (std::min(std::abs(v[i]), std::abs(1.0 - v[i])) > options.integrality_tolerance) {
+        return false;
+      }
+    }
+    return true;
+  };
+
+  // Solves a node's relaxation and files it: pruned, incumbent, failed or open.
+  auto evaluate = [&](BinaryFixings fixings, int depth, const Relaxation* parent) {
+    if (elapsed() >= options.time_limit) {
+      stopped_by_time = true;
+      // The unexplored node keeps its parent's bound in the global lower bound.
+      failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
+      return;
+    }
+    if (result.nodes_explored >= options.max_nodes) {
+      stopped_by_nodes = true;
+      failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
+      return;
+    }
+    auto relaxation = std::make_shared<Relaxation>(problem.relax(fixings, parent));
+    ++result.nodes_explored;
+    if (relaxation->status == Relaxation::Status::kInfeasible) return;
+    if (relaxation->status == Relaxation::Status::kFailed) {
+      ++result.failed_nodes;
+      failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
+      return;
+    }
+    if (relaxation->binaries.size() != nb) {
+      throw std::invalid_argument("SolveBranchAndBound: a relaxation returned " +
+                                  std::to_string(relaxation->binaries.size()) +
+                                  " binaries; expected " + std::to_string(nb));
+    }
+    // A child's bound is at least its parent's (the parent's relaxation is looser).
+    if (parent) relaxation->bound = std::max(relaxation->bound, parent->bound);
+    if (relaxation->bound >= prune_threshold()) return;
+    if (is_integral(relaxation->binaries)) {
+      Incumbent inc;
+      inc.objective = relaxation->bound;
+      inc.binaries.resize(nb);
+      for (int i = 0; i < nb; ++i) inc.binaries[i] = relaxation->binaries[i] > 0.5 ? 1 : 0;
+      inc.payload = relaxation->payload;
+      offer(std::move(inc));
+      return;
+    }
+    open.push(Node{next_id++, depth, std::move(fixings), std::move(relaxation)});
+  };
+
+  evaluate(BinaryFixings(nb, -1), 0, nullptr);
+  report();
+  int branched = 0;
+  while (!open.empty()) {
+    if (open.top().relaxation->bound >= prune_threshold()) {
+      // Best-first: every open node is at least this bound, so all can be pruned.
+      while (!open.empty()) open.pop();
+      break;
+    }
+    if (stopped_by_time || stopped_by_nodes) break;
+    Node node = open.top();
+    open.pop();
+    const Relaxation& rel = *node.relaxation;
+    if (problem.heuristic &&
+        (branched == 0 ||
+         (options.heuristic_period > 0 && branched % options.heuristic_period == 0))) {
+      if (std::optional<Incumbent> h = problem.heuristic(node.fixings, rel)) offer(std::move(*h));
+    }
+    ++branched;
+    if (rel.bound >= prune_threshold()) {
+      report();
+      continue;
+    }
+    std::vector<BinaryFixings> children;
+    if (problem.branch) {
+      children = problem.branch(node.fixings, rel);
+    } else {
+      int best = -1;
+      double best_frac = -1.0;
+      for (int i = 0; i < nb; ++i) {
+        if (node.fixings[i] >= 0) continue;
+        const double frac = std::min(rel.binaries[i], 1.0 - rel.binaries[i]);
+        if (frac > best_frac) {
+          best_frac = frac;
+          best = i;
+        }
+      }
+      if (best >= 0) {
+        BinaryFixings one = node.fixings, zero = node.fixings;
+        one[best] = 1;
+        zero[best] = 0;
+        children = {one, zero};
+      }
+    }
+    for (const BinaryFixings& child : children) {
+      if (static_cast<int>(child.size()) != nb) {
+        throw std::invalid_argument("SolveBranchAndBound: a branching rule returned a child with " +
+                                    std::to_string(child.size()) + " fixings; expected " +
+                                    std::to_string(nb));
+      }
+      int extra = 0;
+      for (int i = 0; i < nb; ++i) {
+        if (node.fixings[i] >= 0 && child[i] != node.fixings[i]) {
+          throw std::invalid_argument(
+              "SolveBranchAndBound: a branching rule returned a child that changes fixed "
+              "binary " + std::to_string(i));
+        }
+        if (node.fixings[i] < 0 && child[i] >= 0) ++extra;
+      }
+      if (extra == 0) {
+        throw std::invalid_argument(
+            "SolveBranchAndBound: a branching rule returned a child that fixes no new binary");
+      }
+      evaluate(child, node.depth + 1, &rel);
+    }
+    report();
+  }
+
+  result.seconds = elapsed();
+  result.lower_bound = lower_bound();
+  const double inc = incumbent_value();
+  result.gap = gap_of(inc, result.lower_bound);
+  using S = BranchAndBoundResult::Status;
+  if (result.incumbent) {
+    const bool closed =
+        inc - result.lower_bound <= std::max(options.absolute_gap, options.relative_gap * std::abs(inc));
+    result.status = closed ? S::kOptimal : S::kFeasible;
+  } else if (stopped_by_time) {
+    result.status = S::kTimeLimit;
+  } else if (stopped_by_nodes) {
+    result.status = S::kNodeLimit;
+  } else if (result.failed_nodes > 0) {
+    result.status = S::kNumericalError;
+  } else {
+    result.status = S::kInfeasible;
+  }
+  report();
+  return result;
+}
+
+}  // namespace clutterfly::optimization

@@ -1,0 +1,123 @@
+#pragma once
+/** @file
+A generic best-first branch-and-bound over binary variables. The caller supplies the convex
+relaxation of a node (binaries fixed to 0 or 1, the others relaxed to [0, 1]), and optionally a
+primal heuristic and a branching rule; the search is anytime (incumbent, lower bound and gap are
+reported through a callback), honours a time limit, a node limit and a relative gap, hands each
+child the parent's relaxation (for warm starts) and is deterministic: ties are broken by node
+creation order and no threads are used. Knows nothing of quadrotors. */
+
+#include <any>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace clutterfly::optimization {
+
+/** Per binary: -1 free, 0 or 1 fixed. */
+using BinaryFixings = std::vector<signed char>;
+
+/** What a relaxation solve reports. */
+struct Relaxation {
+  enum class Status {
+    kSolved,      ///< `bound` is a valid lower bound on every completion of the node
+    kInfeasible,  ///< the node has no feasible completion (pruned)
+    kFailed,      ///< the solve failed; the node is dropped and the result says so
+  };
+  Status status{Status::kFailed};
+  /** Lower bound on the objective of the node's subtree (the relaxation's optimum). */
+  double bound{0.0};
+  /** Relaxed values of all binaries (size num_binaries), in [0, 1]. */
+  Eigen::VectorXd binaries;
+  /** Anything the caller wants back: the relaxed solution, warm-start data. */
+  std::any payload;
+};
+
+/** A feasible solution of the mixed-integer problem. */
+struct Incumbent {
+  double objective{0.0};
+  /** 0/1 values of all binaries. */
+  std::vector<signed char> binaries;
+  std::any payload;
+};
+
+/** Progress of the search, reported after each node. */
+struct BranchAndBoundProgress {
+  int nodes_explored{0};
+  int open_nodes{0};
+  /** +infinity while no incumbent exists. */
+  double incumbent{0.0};
+  double lower_bound{0.0};
+  /** (incumbent - lower_bound) / max(|incumbent|, 1e-12); +infinity without an incumbent. */
+  double gap{0.0};
+  double elapsed_seconds{0.0};
+};
+
+/** The problem, as callbacks. */
+struct BranchAndBoundProblem {
+  int num_binaries{0};
+  /** Solves the relaxation of a node. `parent` is the parent's relaxation (nullptr at the
+  root), for warm starts. Required. */
+  std::function<Relaxation(const BinaryFixings& fixings, const Relaxation* parent)> relax;
+  /** Optional primal heuristic (e.g. rounding), called on nodes before they are branched. */
+  std::function<std::optional<Incumbent>(const BinaryFixings& fixings,
+                                         const Relaxation& relaxation)>
+      heuristic;
+  /** Optional branching rule: the children's fixings (each must fix at least one more binary
+  than `fixings`, and together they must cover every integral completion). Default: the most
+  fractional binary (ties: lowest index), child 1 first then child 0. */
+  std::function<std::vector<BinaryFixings>(const BinaryFixings& fixings,
+                                           const Relaxation& relaxation)>
+      branch;
+};
+
+struct BranchAndBoundOptions {
+  /** Stop when (incumbent - bound) <= relative_gap * |incumbent| (or absolute_gap). */
+  double relative_gap{1e-4};
+  double absolute_gap{1e-9};
+  /** Seconds of wall time; must be positive. Checked between relaxation solves. */
+  double time_limit{60.0};
+  /** Relaxations solved at most (>= 1). */
+  int max_nodes{1000000};
+  /** A binary within this of 0 or 1 counts as integral. */
+  double integrality_tolerance{1e-6};
+  /** Call the heuristic on every k-th branched node (1 = all, 0 = root only). */
+  int heuristic_period{1};
+  std::function<void(const BranchAndBoundProgress&)> progress;
+};
+
+struct BranchAndBoundResult {
+  enum class Status {
+    kOptimal,     ///< incumbent within the requested gap of the lower bound
+    kFeasible,    ///< limit reached with an incumbent; `gap` says how far from proven
+    kInfeasible,  ///< the whole tree was pruned without a feasible solution
+    kTimeLimit,   ///< time limit reached without a feasible solution
+    kNodeLimit,   ///< node limit reached without a feasible solution
+    kNumericalError,  ///< no feasible solution, and some relaxations failed (not proven
+                      ///< infeasible)
+  };
+  Status status{Status::kInfeasible};
+  std::optional<Incumbent> incumbent;
+  /** Proven lower bound on the optimum (= incumbent objective when the tree is exhausted). */
+  double lower_bound{0.0};
+  double gap{0.0};
+  int nodes_explored{0};
+  /** Relaxations that failed (their subtrees were dropped; the bound is then not proven over
+  them, and the status is at best kFeasible). */
+  int failed_nodes{0};
+  double seconds{0.0};
+};
+std::string ToString(BranchAndBoundResult::Status status);
+
+/** Runs the search.
+@throws std::invalid_argument if `relax` is empty, num_binaries < 0, an option is out of range,
+a relaxation returns binaries of the wrong size, or a branching rule returns a child that does
+not extend its parent's fixings. */
+[[nodiscard]] BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
+                                                       const BranchAndBoundOptions& options = {});
+
+}  // namespace clutterfly::optimization

@@ -1,0 +1,320 @@
+#include "clutterfly/optimization/branch_and_bound.h"
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include "clutterfly/optimization/qp.h"
+
+namespace clutterfly::optimization {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+/** A mixed-binary QP with indicator constraints: variables (x, b), x in R^k, b in {0,1}^k,
+  minimize 1/2 (x - c)'Q(x - c) + f'b  s.t. -M b <= x <= M b, sum(b) >= min_on,
+and optional pairwise conflicts b_i + b_j <= 1. Its relaxation (b in [0, 1]) is a QP. */
+struct IndicatorProblem {
+  int k{0};
+  MatrixXd Q;
+  VectorXd c;
+  VectorXd f;
+  double M{10.0};
+  int min_on{0};
+  std::vector<std::pair<int, int>> conflicts;
+
+  QpProblem RelaxationQp(const BinaryFixings& fix) const {
+    const int n = 2 * k;
+    QpProblem p;
+    MatrixXd P = MatrixXd::Zero(n, n);
+    P.topLeftCorner(k, k) = Q;
+    p.P = P.sparseView();
+    p.q = VectorXd::Zero(n);
+    p.q.head(k) = -Q * c;
+    p.q.tail(k) = f;
+    const int rows = 2 * k + k + 1 + static_cast<int>(conflicts.size());
+    MatrixXd G = MatrixXd::Zero(rows, n);
+    VectorXd l(rows), u(rows);
+    int r = 0;
+    for (int i = 0; i < k; ++i) {  // x_i - M b_i <= 0, x_i + M b_i >= 0
+      G(r, i) = 1;
+      G(r, k + i) = -M;
+      l[r] = -kInf;
+      u[r++] = 0;
+      G(r, i) = 1;
+      G(r, k + i) = M;
+      l[r] = 0;
+      u[r++] = kInf;
+    }
+    for (int i = 0; i < k; ++i) {  // bounds or fixings of b
+      G(r, k + i) = 1;
+      l[r] = fix[i] < 0 ? 0.0 : fix[i];
+      u[r++] = fix[i] < 0 ? 1.0 : fix[i];
+    }
+    for (int i = 0; i < k; ++i) G(r, k + i) = 1;
+    l[r] = min_on;
+    u[r++] = kInf;
+    for (auto [a, b] : conflicts) {
+      G(r, k + a) = 1;
+      G(r, k + b) = 1;
+      l[r] = -kInf;
+      u[r++] = 1;
+    }
+    p.G = G.sparseView();
+    p.l = l;
+    p.u = u;
+    p.A.resize(0, n);
+    return p;
+  }
+
+  double Constant() const { return 0.5 * c.dot(Q * c); }
+
+  BranchAndBoundProblem AsBnb() const {
+    BranchAndBoundProblem bnb;
+    bnb.num_binaries = k;
+    bnb.relax = [this](const BinaryFixings& fix, const Relaxation* parent) {
+      const QpProblem qp = RelaxationQp(fix);
+      QpWarmStart warm;
+      if (parent) warm.x = std::any_cast<VectorXd>(parent->payload);
+      const QpResult r = SolveQp(qp, {}, warm);
+      Relaxation out;
+      if (r.status == QpStatus::kPrimalInfeasible) {
+        out.status = Relaxation::Status::kInfeasible;
+        return out;
+      }
+      if (r.status != QpStatus::kOptimal) return out;
+      out.status = Relaxation::Status::kSolved;
+      out.bound = r.objective + Constant();
+      out.binaries = r.x.tail(k);
+      out.payload = r.x;
+      return out;
+    };
+    return bnb;
+  }
+};
+
+IndicatorProblem RandomIndicatorProblem(std::mt19937& rng, int k) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  IndicatorProblem p;
+  p.k = k;
+  MatrixXd L(k, k);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) L(i, j) = N(rng);
+  p.Q = L * L.transpose() / k + 0.2 * MatrixXd::Identity(k, k);
+  p.c = VectorXd(k);
+  p.f = VectorXd(k);
+  for (int i = 0; i < k; ++i) {
+    p.c[i] = 3.0 * N(rng);
+    p.f[i] = 2.0 * U(rng);
+  }
+  p.min_on = 2;
+  for (int i = 0; i + 1 < k; i += 3) p.conflicts.emplace_back(i, i + 1);
+  return p;
+}
+
+/** Every assignment, each solved as a QP. */
+double BruteForce(const IndicatorProblem& p, std::vector<signed char>* best_b) {
+  double best = kInf;
+  for (int mask = 0; mask < (1 << p.k); ++mask) {
+    BinaryFixings fix(p.k);
+    for (int i = 0; i < p.k; ++i) fix[i] = (mask >> i) & 1;
+    const QpResult r = SolveQp(p.RelaxationQp(fix));
+    if (r.status != QpStatus::kOptimal) continue;
+    const double v = r.objective + p.Constant();
+    if (v < best) {
+      best = v;
+      *best_b = fix;
+    }
+  }
+  return best;
+}
+
+TEST(BranchAndBoundTest, MatchesBruteForceEnumeration) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 6; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 7);
+    std::vector<signed char> bb;
+    const double brute = BruteForce(ip, &bb);
+    BranchAndBoundOptions o;
+    o.relative_gap = 1e-9;
+    o.absolute_gap = 1e-9;
+    const BranchAndBoundResult r = SolveBranchAndBound(ip.AsBnb(), o);
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << "trial " << trial;
+    ASSERT_TRUE(r.incumbent.has_value());
+    constexpr double kTol = 1e-6;  // QP tolerances, relative
+    EXPECT_NEAR(r.incumbent->objective, brute, kTol * std::max(1.0, std::abs(brute)));
+    EXPECT_LE(r.lower_bound, r.incumbent->objective + 1e-12);
+    EXPECT_LT(r.nodes_explored, 1 << ip.k) << "no pruning happened";
+  }
+}
+
+TEST(BranchAndBoundTest, ProgressIsMonotoneAndDeterministic) {
+  std::mt19937 rng(12);
+  const IndicatorProblem ip = RandomIndicatorProblem(rng, 9);
+  std::vector<BranchAndBoundProgress> log;
+  BranchAndBoundOptions o;
+  o.relative_gap = 1e-9;
+  o.progress = [&](const BranchAndBoundProgress& p) { log.push_back(p); };
+  const BranchAndBoundResult r1 = SolveBranchAndBound(ip.AsBnb(), o);
+  ASSERT_GE(log.size(), 2u);
+  for (size_t i = 1; i < log.size(); ++i) {
+    EXPECT_LE(log[i].incumbent, log[i - 1].incumbent);
+    EXPECT_GE(log[i].lower_bound, log[i - 1].lower_bound - 1e-9);
+    EXPECT_GE(log[i].nodes_explored, log[i - 1].nodes_explored);
+    if (std::isfinite(log[i].incumbent)) {
+      EXPECT_LE(log[i].lower_bound, log[i].incumbent + 1e-12);
+    }
+  }
+  o.progress = nullptr;
+  const BranchAndBoundResult r2 = SolveBranchAndBound(ip.AsBnb(), o);
+  EXPECT_EQ(r1.nodes_explored, r2.nodes_explored);
+  EXPECT_EQ(r1.incumbent->binaries, r2.incumbent->binaries);
+  EXPECT_EQ(r1.incumbent->objective, r2.incumbent->objective);
+}
+
+TEST(BranchAndBoundTest, InfeasibleProblemIsReportedInfeasible) {
+  std::mt19937 rng(13);
+  IndicatorProblem ip = RandomIndicatorProblem(rng, 4);
+  ip.min_on = 3;
+  ip.conflicts = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};  // at most one on
+  const BranchAndBoundResult r = SolveBranchAndBound(ip.AsBnb());
+  EXPECT_EQ(r.status, BranchAndBoundResult::Status::kInfeasible);
+  EXPECT_FALSE(r.incumbent.has_value());
+}
+
+TEST(BranchAndBoundTest, NodeLimitGivesFeasibleWithGapOrNodeLimit) {
+  std::mt19937 rng(14);
+  const IndicatorProblem ip = RandomIndicatorProblem(rng, 10);
+  BranchAndBoundOptions o;
+  o.max_nodes = 1;
+  o.relative_gap = 0.0;
+  BranchAndBoundProblem bnb = ip.AsBnb();
+  const BranchAndBoundResult r0 = SolveBranchAndBound(bnb, o);
+  EXPECT_EQ(r0.status, BranchAndBoundResult::Status::kNodeLimit);
+  EXPECT_EQ(r0.nodes_explored, 1);
+  // With a heuristic that rounds up every fractional binary (always feasible here when no
+  // conflicts are violated; here we simply switch everything on that is not in conflict).
+  bnb.heuristic = [&](const BinaryFixings& fix, const Relaxation&) -> std::optional<Incumbent> {
+    BinaryFixings all(ip.k, 1);
+    for (auto [a, b] : ip.conflicts) all[b] = 0;
+    for (int i = 0; i < ip.k; ++i)
+      if (fix[i] >= 0) all[i] = fix[i];
+    const QpResult q = SolveQp(ip.RelaxationQp(all));
+    if (q.status != QpStatus::kOptimal) return std::nullopt;
+    Incumbent inc;
+    inc.objective = q.objective + ip.Constant();
+    inc.binaries.assign(all.begin(), all.end());
+    return inc;
+  };
+  o.max_nodes = 3;
+  const BranchAndBoundResult r1 = SolveBranchAndBound(bnb, o);
+  ASSERT_TRUE(r1.incumbent.has_value());
+  EXPECT_EQ(r1.status, BranchAndBoundResult::Status::kFeasible);
+  EXPECT_GT(r1.gap, 0.0);
+  EXPECT_LE(r1.lower_bound, r1.incumbent->objective);
+  // The full search agrees the incumbent is no better than the optimum.
+  o.max_nodes = 1000000;
+  const BranchAndBoundResult full = SolveBranchAndBound(bnb, o);
+  EXPECT_LE(full.incumbent->objective, r1.incumbent->objective + 1e-9);
+  EXPECT_GE(full.incumbent->objective, r1.lower_bound - 1e-9);
+}
+
+TEST(BranchAndBoundTest, FailedRelaxationsKeepTheBoundHonest) {
+  std::mt19937 rng(15);
+  const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+  BranchAndBoundProblem bnb = ip.AsBnb();
+  auto inner = bnb.relax;
+  int calls = 0;
+  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
+    Relaxation r = inner(fix, parent);
+    if (++calls == 2) r.status = Relaxation::Status::kFailed;  // the first child fails
+    return r;
+  };
+  BranchAndBoundOptions o;
+  o.relative_gap = 0.0;
+  const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+  EXPECT_EQ(r.failed_nodes, 1);
+  if (r.incumbent) {
+    EXPECT_NE(r.status, BranchAndBoundResult::Status::kOptimal);
+  }
+}
+
+TEST(BranchAndBoundTest, ThrowsOnBadInput) {
+  auto expect_throw = [](const BranchAndBoundProblem& p, const BranchAndBoundOptions& o,
+                         const std::string& what) {
+    try {
+      (void)SolveBranchAndBound(p, o);
+      ADD_FAILURE() << "no throw, expected: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  BranchAndBoundProblem p;
+  expect_throw(p, {}, "BranchAndBoundProblem.relax is empty");
+  p.num_binaries = -1;
+  p.relax = [](const BinaryFixings&, const Relaxation*) { return Relaxation{}; };
+  expect_throw(p, {}, "BranchAndBoundProblem.num_binaries is -1; expected >= 0");
+  p.num_binaries = 2;
+  BranchAndBoundOptions o;
+  o.relative_gap = -1;
+  expect_throw(p, o, "BranchAndBoundOptions.relative_gap is -1.000000");
+  o = {};
+  o.absolute_gap = std::nan("");
+  expect_throw(p, o, "BranchAndBoundOptions.absolute_gap");
+  o = {};
+  o.time_limit = 0;
+  expect_throw(p, o, "BranchAndBoundOptions.time_limit is 0.000000; expected a positive number");
+  o = {};
+  o.max_nodes = 0;
+  expect_throw(p, o, "BranchAndBoundOptions.max_nodes is 0; expected >= 1");
+  o = {};
+  o.integrality_tolerance = 0.5;
+  expect_throw(p, o, "BranchAndBoundOptions.integrality_tolerance is 0.500000");
+  o = {};
+  o.heuristic_period = -2;
+  expect_throw(p, o, "BranchAndBoundOptions.heuristic_period is -2; expected >= 0");
+  o = {};
+  p.relax = [](const BinaryFixings&, const Relaxation*) {
+    Relaxation r;
+    r.status = Relaxation::Status::kSolved;
+    r.binaries = VectorXd::Constant(3, 0.5);
+    return r;
+  };
+  expect_throw(p, o, "a relaxation returned 3 binaries; expected 2");
+  p.relax = [](const BinaryFixings&, const Relaxation*) {
+    Relaxation r;
+    r.status = Relaxation::Status::kSolved;
+    r.binaries = VectorXd::Constant(2, 0.5);
+    return r;
+  };
+  p.branch = [](const BinaryFixings& f, const Relaxation&) {
+    return std::vector<BinaryFixings>{f};
+  };
+  expect_throw(p, o, "a branching rule returned a child that fixes no new binary");
+  p.branch = [](const BinaryFixings&, const Relaxation&) {
+    return std::vector<BinaryFixings>{BinaryFixings{1, -1, -1}};
+  };
+  expect_throw(p, o, "a branching rule returned a child with 3 fixings; expected 2");
+  p.branch = [](const BinaryFixings& f, const Relaxation&) {
+    BinaryFixings c = f;
+    if (c[0] < 0) {
+      c[0] = 1;
+    } else {
+      c[0] = 1 - c[0];
+      c[1] = 1;
+    }
+    return std::vector<BinaryFixings>{c};
+  };
+  expect_throw(p, o, "a branching rule returned a child that changes fixed binary 0");
+}
+
+}  // namespace
+}  // namespace clutterfly::optimization
