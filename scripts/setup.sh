@@ -16,6 +16,8 @@ packages=(
 )
 # Node.js and npm: only when the machine has none (some images ship a newer one).
 if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
+# Headless browser for the report test (ctest label "browser").
+packages+=(chromium chromium-driver)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,42 @@
+# io: trajectory JSON, Crazyswarm CSV, poly4d binary, sampled CSV, LCM message types and logs.
+
+# LCM message types, generated at build time into ${PROJECT_BINARY_DIR}/generated/clutterfly_lcm.
+set(CLUTTERFLY_LCM_TYPES trajectory_t vehicle_state_t attitude_command_t mocap_pose_t)
+set(lcm_sources)
+set(lcm_headers)
+foreach(type IN LISTS CLUTTERFLY_LCM_TYPES)
+  list(APPEND lcm_sources ${CMAKE_CURRENT_SOURCE_DIR}/lcm/${type}.lcm)
+  list(APPEND lcm_headers ${PROJECT_BINARY_DIR}/generated/clutterfly_lcm/${type}.hpp)
+endforeach()
+add_custom_command(
+  OUTPUT ${lcm_headers}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/generated
+  COMMAND ${LCM_GEN_EXECUTABLE} --cpp --cpp-hpath ${PROJECT_BINARY_DIR}/generated ${lcm_sources}
+  DEPENDS ${lcm_sources}
+  COMMENT "lcm-gen: clutterfly_lcm message types"
+  VERBATIM)
+add_custom_target(clutterfly_lcm_types DEPENDS ${lcm_headers})
+
+clutterfly_add_module(io
+  SOURCES
+    atomic_file.cc
+    crazyswarm_csv.cc
+    lcm_messages.cc
+    monomial_pieces.cc
+    poly4d.cc
+    sampled_csv.cc
+    text_fields.cc
+    trajectory_json.cc
+  DEPS clutterfly::trajectory nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
+add_dependencies(clutterfly_io clutterfly_lcm_types)
+
+clutterfly_add_test(io_test
+  SOURCES
+    test/atomic_file_test.cc
+    test/crazyswarm_csv_test.cc
+    test/lcm_test.cc
+    test/poly4d_test.cc
+    test/sampled_csv_test.cc
+    test/trajectory_json_test.cc
+    test/random_trajectory.cc
+  DEPS clutterfly::io)

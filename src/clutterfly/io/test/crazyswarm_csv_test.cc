@@ -1,0 +1,254 @@
+#include "clutterfly/io/crazyswarm_csv.h"
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <sstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "clutterfly/io/atomic_file.h"
+#include "clutterfly/io/trajectory_json.h"
+#include "random_trajectory.h"
+
+namespace clutterfly::io {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::RandomTrajectory;
+using testing::ScratchDir;
+using trajectory::PiecewisePolynomial;
+
+// A CSV loaded the way Crazyswarm's uav_trajectory.py does it (loadtxt(skiprows=1,
+// usecols=range(33))), written here independently of the module's reader.
+struct LoadedCsv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+};
+
+LoadedCsv LoadLikeCrazyswarm(const std::string& text) {
+  LoadedCsv out;
+  std::istringstream in(text);
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (first) {
+      out.header = cells;
+      first = false;
+      continue;
+    }
+    std::vector<double> row;
+    for (int c = 0; c < 33; ++c) row.push_back(std::stod(cells.at(c)));
+    out.rows.push_back(row);
+  }
+  return out;
+}
+
+// Position at global time t from the loaded rows: find the row, then Horner on tau.
+Eigen::Vector4d EvaluateRows(const LoadedCsv& csv, double t) {
+  size_t j = 0;
+  double start = 0.0;
+  while (j + 1 < csv.rows.size() && t >= start + csv.rows[j][0]) {
+    start += csv.rows[j][0];
+    ++j;
+  }
+  const double tau = t - start;
+  Eigen::Vector4d out;
+  for (int output = 0; output < 4; ++output) {
+    double v = 0.0;
+    for (int k = 7; k >= 0; --k) v = v * tau + csv.rows[j][1 + output * 8 + k];
+    out[output] = v;
+  }
+  return out;
+}
+
+TEST(CrazyswarmCsvTest, HeaderHasTheThirtyThreeColumns) {
+  const std::string header = CrazyswarmHeader();
+  std::vector<std::string> names;
+  std::stringstream ss(header);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) names.push_back(cell);
+  ASSERT_EQ(names.size(), 33u);
+  EXPECT_EQ(names[0], "duration");
+  EXPECT_EQ(names[1], "x^0");
+  EXPECT_EQ(names[8], "x^7");
+  EXPECT_EQ(names[9], "y^0");
+  EXPECT_EQ(names[17], "z^0");
+  EXPECT_EQ(names[25], "yaw^0");
+  EXPECT_EQ(names[32], "yaw^7");
+}
+
+// The must-show check: the CSV, loaded with the documented column layout, evaluates to the same
+// positions as the JSON trajectory at 1000 sample times.
+TEST(CrazyswarmCsvTest, CsvMatchesJsonAtThousandSampleTimes) {
+  ScratchDir dir;
+  for (int degree : {3, 5, 7}) {
+    const PiecewisePolynomial traj = RandomTrajectory(6, degree, 4, 100 + degree);
+    TrajectoryRecord record;
+    record.trajectory = traj;
+    WriteTrajectoryJson(dir.File("t.json"), record);
+    WriteCrazyswarmCsv(dir.File("t.csv"), traj);
+    const PiecewisePolynomial from_json = ReadTrajectoryJson(dir.File("t.json")).trajectory;
+    const LoadedCsv csv = LoadLikeCrazyswarm(ReadFile(dir.File("t.csv")));
+    ASSERT_EQ(csv.rows.size(), 6u);
+    double total = 0.0;
+    for (const auto& row : csv.rows) total += row[0];
+    EXPECT_NEAR(total, from_json.total_duration(), 1e-12);
+    // Monomial coefficients in seconds lose a few digits to the basis change and the powers of
+    // the duration; 1e-9 m is far below anything a Crazyflie resolves.
+    constexpr double kTol = 1e-9;
+    for (int i = 0; i < 1000; ++i) {
+      const double t = from_json.total_duration() * i / 999.0;
+      const Eigen::Vector4d csv_value = EvaluateRows(csv, t);
+      const Eigen::VectorXd json_value = from_json.Evaluate(t);
+      EXPECT_LT((csv_value - json_value).cwiseAbs().maxCoeff(), kTol)
+          << "degree " << degree << " t " << t;
+    }
+    // And the module's own reader agrees.
+    const PiecewisePolynomial back = ReadCrazyswarmCsv(dir.File("t.csv"));
+    for (int i = 0; i < 100; ++i) {
+      const double t = traj.total_duration() * i / 99.0;
+      EXPECT_LT((back.Evaluate(t) - traj.Evaluate(t)).cwiseAbs().maxCoeff(), kTol);
+    }
+  }
+}
+
+TEST(CrazyswarmCsvTest, ThreeOutputsGetZeroYaw) {
+  const PiecewisePolynomial traj = RandomTrajectory(3, 5, 3, 7);
+  const LoadedCsv csv = LoadLikeCrazyswarm(FormatCrazyswarmCsv(traj));
+  for (const auto& row : csv.rows) {
+    for (int k = 0; k < 8; ++k) EXPECT_EQ(row[25 + k], 0.0);
+  }
+  EXPECT_NEAR((EvaluateRows(csv, 0.3).head<3>() - traj.Position(0.3)).norm(), 0.0, 1e-10);
+}
+
+TEST(CrazyswarmCsvTest, OnePieceIsSplitIntoTwoEqualHalves) {
+  const PiecewisePolynomial traj = RandomTrajectory(1, 7, 4, 11);
+  const LoadedCsv csv = LoadLikeCrazyswarm(FormatCrazyswarmCsv(traj));
+  ASSERT_EQ(csv.rows.size(), 2u);
+  EXPECT_EQ(csv.rows[0][0], 0.5 * traj.duration(0));
+  EXPECT_EQ(csv.rows[1][0], 0.5 * traj.duration(0));
+  for (int i = 0; i <= 200; ++i) {
+    const double t = traj.total_duration() * i / 200.0;
+    EXPECT_LT((EvaluateRows(csv, t) - traj.Evaluate(t)).cwiseAbs().maxCoeff(), 1e-10);
+  }
+}
+
+TEST(CrazyswarmCsvTest, LowDegreeIsPaddedExactly) {
+  // A cubic: x^4..x^7 must be exactly zero (elevation in the monomial basis is exact).
+  const PiecewisePolynomial traj = RandomTrajectory(4, 3, 4, 5);
+  const LoadedCsv csv = LoadLikeCrazyswarm(FormatCrazyswarmCsv(traj));
+  for (size_t j = 0; j < csv.rows.size(); ++j) {
+    const Eigen::MatrixXd m = traj.MonomialCoefficients(static_cast<int>(j));
+    for (int output = 0; output < 4; ++output) {
+      for (int k = 0; k < 8; ++k) {
+        if (k > 3) {
+          EXPECT_EQ(csv.rows[j][1 + 8 * output + k], 0.0);
+        } else {
+          EXPECT_EQ(csv.rows[j][1 + 8 * output + k], m(k, output));  // shortest round trip
+        }
+      }
+    }
+  }
+}
+
+TEST(CrazyswarmCsvTest, RejectsDegreeAboveSevenAndWrongOutputs) {
+  try {
+    (void)FormatCrazyswarmCsv(RandomTrajectory(2, 8, 4, 1));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("degree 8"));
+    EXPECT_THAT(e.what(), HasSubstr("at most 8 coefficients"));
+  }
+  try {
+    (void)FormatCrazyswarmCsv(RandomTrajectory(2, 5, 2, 1));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("2 outputs, expected 3"));
+  }
+  EXPECT_THROW((void)FormatCrazyswarmCsv(PiecewisePolynomial()), std::invalid_argument);
+}
+
+// The layout Crazyswarm itself ships (trailing comma after every field, 6-decimal numbers).
+TEST(CrazyswarmCsvTest, ReadsTrailingCommaLayout) {
+  std::string text = CrazyswarmHeader() + ",\n";
+  for (int row = 0; row < 2; ++row) {
+    text += row == 0 ? "1.050000," : "0.710000,";
+    for (int c = 1; c < 33; ++c) text += (c == 1 + row ? "0.500000" : "-0.000000") + std::string(",");
+    text += "\r\n";
+  }
+  const PiecewisePolynomial traj = ParseCrazyswarmCsv(text, "inline.csv");
+  ASSERT_EQ(traj.num_pieces(), 2);
+  EXPECT_EQ(traj.degree(), 7);
+  EXPECT_EQ(traj.dim(), 4);
+  EXPECT_DOUBLE_EQ(traj.duration(0), 1.05);
+  EXPECT_NEAR(traj.MonomialCoefficients(0)(0, 0), 0.5, 1e-12);
+  EXPECT_NEAR(traj.MonomialCoefficients(1)(1, 0), 0.5, 1e-12);
+}
+
+// The real Crazyswarm file from shared/ (the fresh-clone CI keeps shared/ beside the checkout).
+TEST(CrazyswarmCsvTest, ReadsCrazyswarmFigure8) {
+  const std::filesystem::path path =
+      std::filesystem::path(CLUTTERFLY_SOURCE_DIR) / ".." / "shared" / "data" / "crazyswarm" /
+      "figure8.csv";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  const PiecewisePolynomial traj = ReadCrazyswarmCsv(path.string());
+  EXPECT_EQ(traj.num_pieces(), 10);
+  EXPECT_EQ(traj.degree(), 7);
+  // The figure eight is flown as one smooth curve: consecutive pieces join in position and
+  // velocity to the 6 decimals the file is printed with.
+  EXPECT_LT(traj.ContinuityError(1), 1e-4);
+  // Row 1 begins at x^0 = 0 and row 2 at x^0 = 0.396058 (the file's numbers).
+  EXPECT_NEAR(traj.Position(0.0).x(), 0.0, 1e-12);
+  EXPECT_NEAR(traj.Position(1.05).x(), 0.396058, 1e-12);
+  // Written back and read again: the same coefficients.
+  const PiecewisePolynomial again = ParseCrazyswarmCsv(FormatCrazyswarmCsv(traj), "again.csv");
+  for (int j = 0; j < traj.num_pieces(); ++j) {
+    EXPECT_LT((again.MonomialCoefficients(j) - traj.MonomialCoefficients(j)).cwiseAbs().maxCoeff(),
+              1e-12);
+  }
+}
+
+TEST(CrazyswarmCsvTest, ParseErrorsNameFileLineAndField) {
+  const std::string header = CrazyswarmHeader() + "\n";
+  std::string row;
+  for (int c = 0; c < 33; ++c) row += (c ? "," : "") + std::string(c == 0 ? "1" : "0");
+  auto message = [](const std::string& text) {
+    try {
+      (void)ParseCrazyswarmCsv(text, "bad.csv");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(message(""), HasSubstr("bad.csv: the file is empty"));
+  EXPECT_THAT(message(row + "\n" + row + "\n"), HasSubstr("bad.csv line 1: expected a header line"));
+  EXPECT_THAT(message(header), HasSubstr("bad.csv: no rows after the header line"));
+  EXPECT_THAT(message(header + row + "\n1,2,3\n"),
+              HasSubstr("bad.csv line 3: expected 33 numbers"));
+  std::string bad_field = row;
+  bad_field.replace(bad_field.find(",0", 10), 2, ",abc");
+  EXPECT_THAT(message(header + bad_field + "\n"), HasSubstr("bad.csv line 2, field "));
+  EXPECT_THAT(message(header + bad_field + "\n"), HasSubstr("'abc' is not a finite number"));
+  std::string nan_field = row;
+  nan_field.replace(nan_field.find(",0"), 2, ",nan");
+  EXPECT_THAT(message(header + nan_field + "\n"), HasSubstr("field 2 (x^0): 'nan'"));
+  std::string negative = row;
+  negative[0] = '0';
+  EXPECT_THAT(message(header + negative + "\n"),
+              HasSubstr("line 2, field 1 (duration): 0 s, expected a positive duration"));
+  // Blank lines and comments are skipped, extra columns ignored.
+  EXPECT_EQ(ParseCrazyswarmCsv(header + "\n# note\n" + row + ",9,9\n", "ok.csv").num_pieces(), 1);
+}
+
+TEST(CrazyswarmCsvTest, MissingFileIsAFileError) {
+  EXPECT_THROW((void)ReadCrazyswarmCsv("/nonexistent/t.csv"), FileError);
+}
+
+}  // namespace
+}  // namespace clutterfly::io
