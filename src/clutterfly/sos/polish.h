@@ -18,6 +18,12 @@ struct PolishOptions {
   /** Containment margin (metres): each face polynomial must satisfy b - a.p(s) >= margin. A
   small positive margin keeps the exact certificate valid despite solver round-off. */
   double margin{1e-6};
+  /** Lazy face generation: solve with the faces violated so far only, check every face
+  exactly (real roots of the derivative), add the violated ones and solve again until none is
+  violated. The answer is the optimum of the full program (each round is a relaxation of it and
+  the last one is feasible for it); faces never added are certified by the exact check rather
+  than by a Gram matrix. false: every face in one SDP. */
+  bool lazy_faces{true};
 };
 
 struct PolishResult {
@@ -31,10 +37,24 @@ struct PolishResult {
   /** Wall time of the solve (seconds). */
   double solve_seconds{0.0};
   std::string message;
+  /** Smallest exact slack min_s (b - a.p_j(s)) over every piece and every face of its region
+  (metres; >= 0 whenever the status is kOptimal or kFeasible). */
+  double min_face_slack{0.0};
+  /** Number of CSDP solves (rounds of lazy face generation). */
+  int sdp_solves{0};
+  /** Faces with an SOS certificate in the final SDP, and faces in all (sum over pieces). */
+  int faces_in_sdp{0};
+  int faces_total{0};
 };
 
 /** Solves the polish. `regions[j]` is the region of piece j (size must equal spec.num_pieces).
-@throws std::invalid_argument on inconsistent sizes or indices (message names the field). */
+Statuses: kOptimal (CSDP converged, containment verified exactly), kFeasible (CSDP reached
+reduced accuracy only; containment verified), kInfeasible (no chain of this spec fits the
+regions), kNumericalError (CSDP failed, or the exact check found a face violated).
+min_gram_eigenvalue is +infinity when the final SDP has no face.
+@throws std::invalid_argument on inconsistent sizes or indices (message names the field), on an
+invalid spec (see ValidateChainSpec in chain_program.h), if options.relative_gap is not
+positive or options.margin is negative or not finite. */
 [[nodiscard]] PolishResult SolveSosPolish(const ChainSpec& spec,
                                           const std::vector<geometry::HPolytope>& regions,
                                           const PolishOptions& options = {});

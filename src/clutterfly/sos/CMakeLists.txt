@@ -1,0 +1,44 @@
+# Sum-of-squares programs through CSDP: SDP builder, interval nonnegativity certificates, the
+# fixed-assignment polish and the paper's MISOCP.
+if(NOT TARGET clutterfly::geometry OR NOT TARGET clutterfly::trajectory)
+  message(STATUS "sos: geometry or trajectory module missing, skipping")
+  return()
+endif()
+
+clutterfly_add_module(sos
+  SOURCES
+    sdp.cc
+    interval_sos.cc
+    chain_basis.cc
+    chain_program.cc
+    polynomial_program.cc
+    polish.cc
+    paper_misocp.cc
+  DEPS clutterfly::geometry clutterfly::trajectory Csdp::csdp Threads::Threads)
+
+clutterfly_add_test(sos_test
+  SOURCES
+    test/sdp_test.cc
+    test/interval_sos_test.cc
+    test/chain_basis_test.cc
+  DEPS clutterfly::sos)
+
+# DSDP (Debian libdsdp-dev, Argonne licence) as an independent SDP solver, tests only.
+find_path(DSDP_INCLUDE_DIR dsdp/dsdp5.h)
+find_library(DSDP_LIBRARY NAMES dsdp)
+set(SOS_POLISH_TEST_SOURCES test/polish_test.cc test/oracles.cc)
+if(DSDP_INCLUDE_DIR AND DSDP_LIBRARY)
+  list(APPEND SOS_POLISH_TEST_SOURCES test/dsdp_oracle.cc)
+endif()
+clutterfly_add_test(sos_polish_test
+  SOURCES ${SOS_POLISH_TEST_SOURCES}
+  DEPS clutterfly::sos)
+if(TARGET sos_polish_test AND DSDP_INCLUDE_DIR AND DSDP_LIBRARY)
+  target_include_directories(sos_polish_test PRIVATE ${DSDP_INCLUDE_DIR})
+  target_link_libraries(sos_polish_test PRIVATE ${DSDP_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES} m)
+  target_compile_definitions(sos_polish_test PRIVATE CLUTTERFLY_HAVE_DSDP=1)
+endif()
+
+clutterfly_add_test(sos_paper_misocp_test
+  SOURCES test/paper_misocp_test.cc test/oracles.cc
+  DEPS clutterfly::sos)

@@ -1,0 +1,136 @@
+#include "clutterfly/sos/polish.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "clutterfly/sos/chain_program.h"
+#include "clutterfly/sos/interval_sos.h"
+
+namespace clutterfly::sos {
+
+namespace {
+
+double MinEigenvalue(const Eigen::MatrixXd& m) {
+  if (m.size() == 0) return std::numeric_limits<double>::infinity();
+  if (m.rows() == 1) return m(0, 0);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m, Eigen::EigenvaluesOnly);
+  return es.eigenvalues().minCoeff();
+}
+
+}  // namespace
+
+PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::HPolytope>& regions,
+                            const PolishOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  ChainProgram chain(spec, "SolveSosPolish");
+  if (static_cast<int>(regions.size()) != spec.num_pieces) {
+    throw std::invalid_argument("SolveSosPolish: regions.size() must equal spec.num_pieces = " +
+                                std::to_string(spec.num_pieces) + ", got " +
+                                std::to_string(regions.size()));
+  }
+  if (!(options.relative_gap > 0.0) || !std::isfinite(options.relative_gap)) {
+    throw std::invalid_argument("SolveSosPolish: options.relative_gap must be positive, got " +
+                                std::to_string(options.relative_gap));
+  }
+  if (!(options.margin >= 0.0) || !std::isfinite(options.margin)) {
+    throw std::invalid_argument("SolveSosPolish: options.margin must be >= 0 and finite, got " +
+                                std::to_string(options.margin));
+  }
+  const int N = spec.num_pieces;
+  const IntervalSosBasis basis(spec.degree);
+  PolishResult result;
+  auto finish = [&]() {
+    result.solve_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  };
+
+  std::vector<std::vector<char>> in_sdp(static_cast<size_t>(N));
+  const bool all_faces = !options.lazy_faces || !chain.CostStrictlyConvexOnEqualities();
+  for (int j = 0; j < N; ++j) {
+    in_sdp[j].assign(static_cast<size_t>(regions[j].num_faces()), all_faces ? 1 : 0);
+    result.faces_total += regions[j].num_faces();
+  }
+  SdpOptions sdp_options;
+  sdp_options.relative_gap = options.relative_gap;
+  const double violation_threshold = 0.999 * options.margin - 1e-12;
+  double cost_scale = 1.0;
+
+  while (true) {
+    SdpProblem problem;
+    chain.AddTo(&problem, cost_scale);
+    std::vector<IntervalSosHandle> handles;
+    for (int j = 0; j < N; ++j) {
+      for (int l = 0; l < regions[j].num_faces(); ++l) {
+        if (!in_sdp[j][l]) continue;
+        handles.push_back(AddIntervalNonnegativity(
+            &problem, basis,
+            chain.FaceCoefficients(j, regions[j].A().row(l).transpose(),
+                                   regions[j].b()(l) - options.margin)));
+      }
+    }
+    const SdpSolution sol = problem.Solve(sdp_options);
+    ++result.sdp_solves;
+    result.faces_in_sdp = static_cast<int>(handles.size());
+    if (sol.status == SdpStatus::kInfeasible) {
+      // Every round is a relaxation of the full program, so the full program is infeasible too.
+      result.status = SolveStatus::kInfeasible;
+      result.message = "infeasible: " + sol.message;
+      return finish();
+    }
+    if (sol.status != SdpStatus::kOptimal && sol.status != SdpStatus::kReducedAccuracy) {
+      result.status = SolveStatus::kNumericalError;
+      result.message = "SDP solve failed (" + ToString(sol.status) + "): " + sol.message;
+      return finish();
+    }
+    std::vector<Eigen::MatrixXd> points = chain.ControlPoints(sol.y);
+    bool added = false;
+    double min_slack = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < N; ++j) {
+      for (int l = 0; l < regions[j].num_faces(); ++l) {
+        const double slack =
+            FaceSlack(points[j], regions[j].A().row(l).transpose(), regions[j].b()(l));
+        min_slack = std::min(min_slack, slack);
+        if (!in_sdp[j][l] && slack < violation_threshold) {
+          in_sdp[j][l] = 1;
+          added = true;
+        }
+      }
+    }
+    const double cost = chain.Cost(points);
+    if (added) {
+      if (cost > 1e-12) cost_scale = cost;
+      continue;
+    }
+    result.control_points = std::move(points);
+    result.cost = cost;
+    result.min_face_slack = min_slack;
+    result.min_gram_eigenvalue = std::numeric_limits<double>::infinity();
+    for (const IntervalSosHandle& h : handles) {
+      Eigen::MatrixXd g1, g2;
+      GramMatrices(problem, h, sol, &g1, &g2);
+      result.min_gram_eigenvalue =
+          std::min({result.min_gram_eigenvalue, MinEigenvalue(g1), MinEigenvalue(g2)});
+    }
+    if (!(min_slack >= 0.0)) {
+      result.status = SolveStatus::kNumericalError;
+      result.message = "exact containment check failed: min slack " + std::to_string(min_slack) +
+                       " m after " + sol.message;
+    } else if (sol.status == SdpStatus::kOptimal) {
+      result.status = SolveStatus::kOptimal;
+      result.message = "solved";
+    } else {
+      result.status = SolveStatus::kFeasible;
+      result.message = "feasible; " + sol.message;
+    }
+    return finish();
+  }
+}
+
+}  // namespace clutterfly::sos
