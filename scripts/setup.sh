@@ -19,6 +19,9 @@ packages=(
 if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 # Headless browser for the report test (ctest label "browser").
 packages+=(chromium chromium-driver)
+# OMPL's pkg-config file links boost's dev symlinks (libompl-dev does not pull them in);
+# clang and libFuzzer for the fuzz targets (scripts/fuzz.sh).
+packages+=(libboost-serialization-dev libboost-filesystem-dev libboost-system-dev clang libclang-rt-14-dev)
 
 missing=()
 for p in "${packages[@]}"; do
