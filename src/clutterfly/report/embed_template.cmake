@@ -1,0 +1,20 @@
+# Writes ${OUTPUT}: a C++ source holding the report's HTML, CSS and JS templates as string
+# literals, so the report needs no template files at run time. Run with cmake -P.
+#   -DOUTPUT=<file.cc> -DHTML=<report.html> -DCSS=<report.css> -DJS=<report.js>
+set(delim "CLUTTERFLY_EMBED")
+set(text "// Generated from src/clutterfly/report/template by embed_template.cmake: do not edit.\n")
+string(APPEND text "#include \"clutterfly/report/report_template.h\"\n\n")
+string(APPEND text "namespace clutterfly::report::internal {\n")
+foreach(pair "kHtmlTemplate;${HTML}" "kCssTemplate;${CSS}" "kJsTemplate;${JS}")
+  list(GET pair 0 name)
+  list(GET pair 1 file)
+  file(READ "${file}" content)
+  string(FIND "${content}" ")${delim}\"" clash)
+  if(NOT clash EQUAL -1)
+    message(FATAL_ERROR "${file} contains the raw-string delimiter ${delim}")
+  endif()
+  string(APPEND text "const char ${name}[] = R\"${delim}(${content})${delim}\";\n")
+endforeach()
+string(APPEND text "}  // namespace clutterfly::report::internal\n")
+file(WRITE "${OUTPUT}.tmp" "${text}")
+file(RENAME "${OUTPUT}.tmp" "${OUTPUT}")
