@@ -1,0 +1,13 @@
+# Baseline: OMPL RRT* + unconstrained minimum-snap smoothing (Richter, Bry and Roy 2013), the
+# sampling-based pipeline the paper compares itself with.
+# environment::Environment is used through its header (a plain struct) only.
+set(_baseline_deps clutterfly::trajectory clutterfly::geometry clutterfly::verification)
+
+clutterfly_add_module(baseline
+  SOURCES min_snap.cc rrt_star_min_snap.cc
+  DEPS ${_baseline_deps})
+target_link_libraries(clutterfly_baseline PRIVATE PkgConfig::OMPL)
+
+clutterfly_add_test(baseline_test
+  SOURCES test/min_snap_test.cc test/rrt_star_min_snap_test.cc
+  DEPS clutterfly::baseline)
