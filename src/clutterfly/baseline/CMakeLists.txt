@@ -4,10 +4,10 @@
 set(_baseline_deps clutterfly::trajectory clutterfly::geometry clutterfly::verification)
 
 clutterfly_add_module(baseline
-  SOURCES min_snap.cc rrt_star_min_snap.cc
+  SOURCES min_snap.cc rrt_star_min_snap.cc comparison.cc
   DEPS ${_baseline_deps})
 target_link_libraries(clutterfly_baseline PRIVATE PkgConfig::OMPL)
 
 clutterfly_add_test(baseline_test
-  SOURCES test/min_snap_test.cc test/rrt_star_min_snap_test.cc
+  SOURCES test/min_snap_test.cc test/rrt_star_min_snap_test.cc test/comparison_test.cc
   DEPS clutterfly::baseline)
