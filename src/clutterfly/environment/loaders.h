@@ -1,0 +1,82 @@
+#pragma once
+/** @file
+Reading environments: the YAML format (docs/environment_format.md), URDF through urdfdom, and
+the built-in courses (the paper's four obstacle fields, compiled into the library from
+data/courses/<name>.yaml).
+
+Loaders check what the file says (syntax, types, finite numbers, positive sizes, solid hulls) and
+name the file, the element and the line in every error. They do not check the mission against
+the obstacles (start inside an obstacle, obstacles outside the bounds): apply command-line
+overrides first, then call ValidateEnvironment() (mission.h). LoadEnvironment() with overrides
+does all three. */
+
+#include <string>
+#include <vector>
+
+#include "clutterfly/environment/environment.h"
+
+namespace clutterfly::environment {
+
+/** Vehicle radius used when a file gives none (metres): the Crazyflie is 92 mm rotor to rotor,
+so its rotors lie within 46 mm of the centre; 60 mm adds 14 mm for propeller tips and markers. */
+inline constexpr double kDefaultVehicleRadius = 0.06;
+
+/** Margin (metres) between the obstacles' bounding box and the default world bounds. */
+inline constexpr double kDefaultBoundsMargin = 0.25;
+
+/** Defaults for what a file does not say (all of a URDF's mission; any of a YAML file's):
+- bounds: the bounding box of all obstacle vertices grown by kDefaultBoundsMargin on every side
+  (the unit cube if there is no obstacle);
+- start / goal: on the bounds' x-mid-line at mid height, kDefaultBoundsMargin / 2 inside the -x
+  and +x faces of the bounds (so outside the obstacles' bounding box);
+- vehicle_radius: kDefaultVehicleRadius; no waypoints, no seeds. */
+void FillMissionDefaults(Environment* environment, bool has_bounds, bool has_start,
+                         bool has_goal, bool has_radius);
+
+/** Parses the YAML environment format from a file. `name` becomes the file path as given.
+Relative mesh paths are resolved against the file's folder.
+@throws std::invalid_argument "FILE:LINE:COLUMN: ELEMENT: what was found; what was expected" for
+syntax errors, unknown keys, unknown geometry types, wrong types, non-finite numbers, sizes or
+radius <= 0, duplicate obstacle names, degenerate hulls, unreadable meshes or files. */
+[[nodiscard]] Environment LoadYamlEnvironment(const std::string& path);
+
+/** As LoadYamlEnvironment() on text; `source_name` names it in messages and becomes `name`;
+relative mesh paths are resolved against `base_directory`. */
+[[nodiscard]] Environment ParseYamlEnvironment(const std::string& text,
+                                               const std::string& source_name,
+                                               const std::string& base_directory = ".");
+
+/** Reads every link's <collision> geometry (box, cylinder along local z, sphere, mesh) placed by
+its <origin> and the chain of fixed joints from the root link (usually "world"). Mission fields
+get the defaults of FillMissionDefaults(). Obstacle names: the link name, with "_<i>" appended
+when a link has several collision elements.
+@throws std::invalid_argument "FILE[:LINE]: ELEMENT: ..." for malformed XML (with line), an
+invalid URDF (urdfdom's message), a non-fixed joint, a mesh that cannot be read (package://
+URIs are not supported), non-positive sizes, degenerate hulls. */
+[[nodiscard]] Environment LoadUrdfEnvironment(const std::string& path);
+
+/** As LoadUrdfEnvironment() on text. */
+[[nodiscard]] Environment ParseUrdfEnvironment(const std::string& text,
+                                               const std::string& source_name,
+                                               const std::string& base_directory = ".");
+
+/** A built-in course. */
+struct CourseInfo {
+  std::string name;
+  /** One line from the course file's `description`. */
+  std::string description;
+};
+
+/** The built-in courses in order of difficulty: forest, walls, poles11, strings. */
+[[nodiscard]] std::vector<CourseInfo> ListCourses();
+
+/** The YAML text of a built-in course.
+@throws std::invalid_argument if there is no such course (the message lists them). */
+[[nodiscard]] const std::string& BuiltinCourseYaml(const std::string& name);
+
+/** Loads a built-in course by name, or a file by path: ".yaml"/".yml" as YAML, ".urdf" as URDF.
+@throws std::invalid_argument as the loaders, or if the argument is neither a course name nor a
+file with one of those extensions. */
+[[nodiscard]] Environment LoadEnvironment(const std::string& course_name_or_path);
+
+}  // namespace clutterfly::environment

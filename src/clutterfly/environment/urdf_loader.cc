@@ -1,0 +1,259 @@
+// URDF input through urdfdom: every link's collision geometry placed by the fixed-joint chain.
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <console_bridge/console.h>
+#include <tinyxml.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/primitives.h"
+#include "clutterfly/environment/text.h"
+
+namespace clutterfly::environment {
+namespace {
+
+// urdfdom reports problems through console_bridge, which prints by default. While parsing, a
+// handler collects them for the exception message instead (console_bridge's handler is global,
+// hence the lock).
+class CollectingHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char* /*filename*/,
+           int /*line*/) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
+      errors_ += (errors_.empty() ? "" : "; ") + text;
+    }
+  }
+  /** Error-level messages ("; "-separated). */
+  const std::string& errors() const { return errors_; }
+
+ private:
+  std::string errors_;
+};
+
+std::mutex& ConsoleMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
+  double x = 0, y = 0, z = 0, w = 1;
+  pose.rotation.getQuaternion(x, y, z, w);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(w, x, y, z).normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(pose.position.x, pose.position.y, pose.position.z);
+  return T;
+}
+
+class UrdfReader {
+ public:
+  UrdfReader(std::string source, std::string base) : source_(std::move(source)), base_(std::move(base)) {}
+
+  [[noreturn]] void Fail(int line, const std::string& element, const std::string& message) const {
+    std::string where = source_;
+    if (line > 0) where += ":" + std::to_string(line);
+    throw std::invalid_argument(where + ": " + element + ": " + message);
+  }
+
+  Environment Parse(const std::string& text) {
+    TiXmlDocument xml;
+    xml.Parse(text.c_str());
+    if (xml.Error()) {
+      throw std::invalid_argument(source_ + ":" + std::to_string(xml.ErrorRow()) + ":" +
+                                  std::to_string(xml.ErrorCol()) + ": malformed XML: " +
+                                  xml.ErrorDesc());
+    }
+    const TiXmlElement* robot = xml.FirstChildElement("robot");
+    if (robot == nullptr) Fail(1, "document", "no <robot> element; expected a URDF robot");
+    std::vector<std::string> link_order;
+    for (const TiXmlElement* e = robot->FirstChildElement(); e != nullptr; e = e->NextSiblingElement()) {
+      const char* name = e->Attribute("name");
+      if (name == nullptr) continue;
+      if (e->ValueStr() == "link") {
+        link_lines_[name] = e->Row();
+        link_order.emplace_back(name);
+      } else if (e->ValueStr() == "joint") {
+        joint_lines_[name] = e->Row();
+      }
+    }
+
+    urdf::ModelInterfaceSharedPtr model;
+    std::string messages;
+    {
+      const std::lock_guard<std::mutex> lock(ConsoleMutex());
+      CollectingHandler handler;
+      console_bridge::useOutputHandler(&handler);
+      try {
+        model = urdf::parseURDF(text);
+      } catch (...) {
+        console_bridge::restorePreviousOutputHandler();
+        throw;
+      }
+      console_bridge::restorePreviousOutputHandler();
+      messages = handler.errors();
+    }
+    // urdfdom drops some bad elements (an unknown geometry, an unreadable number) with an
+    // error message but still returns a model: any error rejects the file.
+    if (!model || !messages.empty()) {
+      // Point at the link urdfdom names ("... for Link [NAME]"), if any.
+      int line = robot->Row();
+      std::string element = "robot";
+      const std::size_t at = messages.find("Link [");
+      if (at != std::string::npos) {
+        const std::size_t close = messages.find(']', at);
+        const std::string link = messages.substr(at + 6, close == std::string::npos ? 0 : close - at - 6);
+        if (link_lines_.count(link) != 0) {
+          line = link_lines_.at(link);
+          element = "link '" + link + "'";
+        }
+      }
+      Fail(line, element, "invalid URDF: " + (messages.empty() ? "urdfdom rejected it" : messages));
+    }
+
+    Environment env;
+    env.name = source_;
+    for (const std::string& link_name : link_order) {
+      const urdf::LinkConstSharedPtr link = model->getLink(link_name);
+      if (!link) continue;
+      std::vector<urdf::CollisionSharedPtr> collisions = link->collision_array;
+      if (collisions.empty() && link->collision) collisions.push_back(link->collision);
+      if (collisions.empty()) continue;
+      const Eigen::Isometry3d T_world_link = LinkPose(link);
+      for (std::size_t i = 0; i < collisions.size(); ++i) {
+        const std::string name =
+            collisions.size() == 1 ? link_name : link_name + "_" + std::to_string(i);
+        env.obstacles.push_back(
+            MakeCollision(link_name, i, name, T_world_link * ToIsometry(collisions[i]->origin),
+                          collisions[i]->geometry));
+      }
+    }
+    FillMissionDefaults(&env, false, false, false, false);
+    return env;
+  }
+
+ private:
+  int LinkLine(const std::string& name) const {
+    const auto it = link_lines_.find(name);
+    return it == link_lines_.end() ? 0 : it->second;
+  }
+
+  Eigen::Isometry3d LinkPose(const urdf::LinkConstSharedPtr& link) const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    urdf::LinkConstSharedPtr current = link;
+    int depth = 0;
+    while (current && current->parent_joint) {
+      const urdf::JointConstSharedPtr& joint = current->parent_joint;
+      if (joint->type != urdf::Joint::FIXED) {
+        const auto it = joint_lines_.find(joint->name);
+        Fail(it == joint_lines_.end() ? 0 : it->second, "joint '" + joint->name + "'",
+             "is not fixed; expected only fixed joints (obstacle courses are static)");
+      }
+      T = ToIsometry(joint->parent_to_joint_origin_transform) * T;
+      current = current->getParent();
+      if (++depth > 100000) Fail(LinkLine(link->name), "link '" + link->name + "'", "joint cycle");
+    }
+    return T;
+  }
+
+  Obstacle MakeCollision(const std::string& link_name, std::size_t index, const std::string& name,
+                         const Eigen::Isometry3d& T, const urdf::GeometrySharedPtr& geometry) const {
+    const std::string element = "link '" + link_name + "' collision " + std::to_string(index);
+    const int line = LinkLine(link_name);
+    if (!geometry) Fail(line, element, "no geometry; expected box, cylinder, sphere or mesh");
+    try {
+      switch (geometry->type) {
+        case urdf::Geometry::BOX: {
+          const auto& box = static_cast<const urdf::Box&>(*geometry);
+          const Eigen::Vector3d size(box.dim.x, box.dim.y, box.dim.z);
+          if (!size.allFinite() || !(size.array() > 0.0).all()) {
+            Fail(line, element, "box size is " + FormatVector(size) + "; expected sizes > 0 (metres)");
+          }
+          Eigen::Matrix3Xd corners(3, 8);
+          for (int c = 0; c < 8; ++c) {
+            const Eigen::Vector3d local(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? 0.5 : -0.5);
+            corners.col(c) = T * local.cwiseProduct(size);
+          }
+          return MakeObstacle(name, corners);
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto& cylinder = static_cast<const urdf::Cylinder&>(*geometry);
+          if (!(cylinder.radius > 0.0) || !std::isfinite(cylinder.radius)) {
+            Fail(line, element, "cylinder radius is " + FormatNumber(cylinder.radius) + "; expected > 0 (metres)");
+          }
+          if (!(cylinder.length > 0.0) || !std::isfinite(cylinder.length)) {
+            Fail(line, element, "cylinder length is " + FormatNumber(cylinder.length) + "; expected > 0 (metres)");
+          }
+          const Eigen::Vector3d from = T * Eigen::Vector3d(0, 0, -0.5 * cylinder.length);
+          const Eigen::Vector3d to = T * Eigen::Vector3d(0, 0, 0.5 * cylinder.length);
+          return MakeCylinder(name, from, to, cylinder.radius);
+        }
+        case urdf::Geometry::SPHERE: {
+          const auto& sphere = static_cast<const urdf::Sphere&>(*geometry);
+          if (!(sphere.radius > 0.0) || !std::isfinite(sphere.radius)) {
+            Fail(line, element, "sphere radius is " + FormatNumber(sphere.radius) + "; expected > 0 (metres)");
+          }
+          return MakeSphere(name, T.translation(), sphere.radius);
+        }
+        case urdf::Geometry::MESH: {
+          const auto& mesh = static_cast<const urdf::Mesh&>(*geometry);
+          std::string file = mesh.filename;
+          if (file.rfind("package://", 0) == 0) {
+            Fail(line, element, "mesh '" + file + "': package:// URIs are not supported; expected "
+                                "a path relative to the URDF file or file://");
+          }
+          if (file.rfind("file://", 0) == 0) file = file.substr(7);
+          std::filesystem::path path(file);
+          if (path.is_relative()) path = std::filesystem::path(base_) / path;
+          const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+          if (!scale.allFinite() || !(scale.array() > 0.0).all()) {
+            Fail(line, element, "mesh scale is " + FormatVector(scale) + "; expected entries > 0");
+          }
+          Eigen::Matrix3Xd points = ReadStlVertices(path.string());
+          for (Eigen::Index j = 0; j < points.cols(); ++j) {
+            points.col(j) = T * points.col(j).cwiseProduct(scale);
+          }
+          return MakeObstacle(name, points);
+        }
+      }
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      if (what.rfind(source_, 0) == 0) throw;
+      const std::string prefix = "obstacle '" + name + "': ";
+      Fail(line, element, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+    }
+    Fail(line, element, "unknown geometry; expected box, cylinder, sphere or mesh");
+  }
+
+  std::string source_;
+  std::string base_;
+  std::map<std::string, int> link_lines_;
+  std::map<std::string, int> joint_lines_;
+};
+
+}  // namespace
+
+Environment ParseUrdfEnvironment(const std::string& text, const std::string& source_name,
+                                 const std::string& base_directory) {
+  return UrdfReader(source_name, base_directory).Parse(text);
+}
+
+Environment LoadUrdfEnvironment(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot open file");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  return ParseUrdfEnvironment(text.str(), path, parent.empty() ? "." : parent.string());
+}
+
+}  // namespace clutterfly::environment
