@@ -11,3 +11,10 @@ target_link_libraries(clutterfly_baseline PRIVATE PkgConfig::OMPL)
 clutterfly_add_test(baseline_test
   SOURCES test/min_snap_test.cc test/rrt_star_min_snap_test.cc test/comparison_test.cc
   DEPS clutterfly::baseline)
+
+if(TARGET clutterfly::environment)
+  clutterfly_add_benchmark(baseline_bench
+    SOURCES ${PROJECT_SOURCE_DIR}/bench/baseline_bench.cc
+    DEPS clutterfly::baseline clutterfly::environment
+    SMOKE_FILTER "BM_Smoke|BM_HullDistance/8$")
+endif()
