@@ -1,0 +1,415 @@
+#include "clutterfly/simulation/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "clutterfly/control/attitude_controller.h"
+#include "clutterfly/model/motor.h"
+#include "clutterfly/model/rigid_body.h"
+#include "clutterfly/model/rotation.h"
+
+namespace clutterfly::simulation {
+namespace {
+
+struct MocapFrame {
+  double t_capture;
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+};
+
+struct GyroTelemetry {
+  double t_sample;
+  Eigen::Vector3d gyro;
+};
+
+struct CommandPacket {
+  control::AttitudeCommand command;
+  bool has_reference{false};
+  Eigen::Quaterniond reference{Eigen::Quaterniond::Identity()};
+  double reference_time{0.0};
+};
+
+template <typename T>
+struct Delayed {
+  double arrival;
+  T payload;
+};
+
+// Fires at the first tick at or after each multiple of the period.
+class Periodic {
+ public:
+  explicit Periodic(double rate_hz) : period_(rate_hz > 0.0 ? 1.0 / rate_hz : 0.0) {}
+  bool Due(double t) {
+    if (period_ <= 0.0 || t < next_ - 1e-9) return false;
+    while (next_ <= t + 1e-9) next_ += period_;
+    return true;
+  }
+
+ private:
+  double period_;
+  double next_{0.0};
+};
+
+void Require(bool ok, const std::string& field, double value, const std::string& expected) {
+  if (ok) return;
+  std::ostringstream msg;
+  msg << "SimulationOptions::" << field << " = " << value << ": expected " << expected;
+  throw std::invalid_argument(msg.str());
+}
+
+void CheckOptions(const SimulationOptions& o, double onboard_rate) {
+  Require(std::isfinite(o.physics_rate_hz) && o.physics_rate_hz >= 1000.0 &&
+              o.physics_rate_hz >= onboard_rate,
+          "physics_rate_hz", o.physics_rate_hz, ">= 1000 and >= the on-board rate");
+  Require(std::isfinite(o.control_rate_hz) && o.control_rate_hz > 0.0, "control_rate_hz",
+          o.control_rate_hz, "> 0");
+  Require(std::isfinite(o.hold_time) && o.hold_time >= 0.0, "hold_time", o.hold_time, ">= 0");
+  Require(std::isfinite(o.log_rate_hz) && o.log_rate_hz >= 0.0, "log_rate_hz", o.log_rate_hz,
+          ">= 0");
+  Require(o.mocap.rate_hz > 0.0, "mocap.rate_hz", o.mocap.rate_hz, "> 0");
+  Require(o.mocap.latency >= 0.0, "mocap.latency", o.mocap.latency, ">= 0");
+  Require(o.mocap.position_noise >= 0.0, "mocap.position_noise", o.mocap.position_noise, ">= 0");
+  Require(o.mocap.orientation_noise >= 0.0, "mocap.orientation_noise", o.mocap.orientation_noise,
+          ">= 0");
+  Require(o.mocap.dropout_probability >= 0.0 && o.mocap.dropout_probability < 1.0,
+          "mocap.dropout_probability", o.mocap.dropout_probability, "a value in [0, 1)");
+  Require(o.imu.gyro_noise >= 0.0, "imu.gyro_noise", o.imu.gyro_noise, ">= 0");
+  Require(o.imu.gyro_bias >= 0.0, "imu.gyro_bias", o.imu.gyro_bias, ">= 0");
+  Require(o.imu.gyro_bias_walk >= 0.0, "imu.gyro_bias_walk", o.imu.gyro_bias_walk, ">= 0");
+  Require(o.radio.latency >= 0.0, "radio.latency", o.radio.latency, ">= 0");
+  Require(o.radio.packet_loss >= 0.0 && o.radio.packet_loss < 1.0, "radio.packet_loss",
+          o.radio.packet_loss, "a value in [0, 1)");
+  Require(o.radio.telemetry_rate_hz > 0.0, "radio.telemetry_rate_hz", o.radio.telemetry_rate_hz,
+          "> 0");
+  Require(std::isfinite(o.estimator.command_lead), "estimator.command_lead",
+          o.estimator.command_lead, "a finite value");
+  Require(o.wind.gust_std >= 0.0, "wind.gust_std", o.wind.gust_std, ">= 0");
+  Require(o.wind.gust_time_constant > 0.0, "wind.gust_time_constant", o.wind.gust_time_constant,
+          "> 0");
+  Require(o.aerodynamics.rotor_drag >= 0.0, "aerodynamics.rotor_drag", o.aerodynamics.rotor_drag,
+          ">= 0");
+  Require(o.aerodynamics.thrust_noise >= 0.0, "aerodynamics.thrust_noise",
+          o.aerodynamics.thrust_noise, ">= 0");
+  Require(o.aerodynamics.thrust_noise_time_constant > 0.0,
+          "aerodynamics.thrust_noise_time_constant", o.aerodynamics.thrust_noise_time_constant,
+          "> 0");
+  Require(o.wind.mean.allFinite(), "wind.mean (norm)", o.wind.mean.norm(), "finite entries");
+  Require(o.divergence_distance > 0.0, "divergence_distance", o.divergence_distance, "> 0");
+  Require(o.initial_position_error.allFinite() && o.initial_rpy_error.allFinite() &&
+              o.initial_velocity_error.allFinite(),
+          "initial_*_error (norm)",
+          o.initial_position_error.norm() + o.initial_rpy_error.norm() +
+              o.initial_velocity_error.norm(),
+          "finite entries");
+}
+
+StateSample SampleOf(const model::QuadrotorState& s) {
+  StateSample out;
+  out.position = s.p_W;
+  out.velocity = s.v_W;
+  out.rpy = model::StateRpy(s);
+  out.w_B = s.w_B;
+  return out;
+}
+
+}  // namespace
+
+Eigen::Matrix<double, 12, 1> StateSample::ToVector() const {
+  Eigen::Matrix<double, 12, 1> x;
+  x << position, rpy, velocity, w_B;
+  return x;
+}
+
+StateSample StateSample::FromVector(const Eigen::Matrix<double, 12, 1>& x) {
+  StateSample s;
+  s.position = x.segment<3>(0);
+  s.rpy = x.segment<3>(3);
+  s.velocity = x.segment<3>(6);
+  s.w_B = x.segment<3>(9);
+  return s;
+}
+
+SimulationOptions SimulationOptions::Ideal() {
+  SimulationOptions o;
+  o.mocap.latency = 0.0;
+  o.mocap.position_noise = 0.0;
+  o.mocap.orientation_noise = 0.0;
+  o.mocap.dropout_probability = 0.0;
+  o.imu.gyro_noise = 0.0;
+  o.imu.gyro_bias = 0.0;
+  o.imu.gyro_bias_walk = 0.0;
+  o.radio.latency = 0.0;
+  o.radio.packet_loss = 0.0;
+  o.battery_sag = false;
+  o.aerodynamics.rotor_drag = 0.0;
+  o.aerodynamics.thrust_noise = 0.0;
+  return o;
+}
+
+model::VehicleParameters ApplyMismatch(const model::VehicleParameters& nominal,
+                                       const MismatchOptions& m) {
+  Require(m.mass_scale > 0.0, "mismatch.mass_scale", m.mass_scale, "> 0");
+  Require(m.inertia_scale > 0.0, "mismatch.inertia_scale", m.inertia_scale, "> 0");
+  Require(m.kf_scale > 0.0, "mismatch.kf_scale", m.kf_scale, "> 0");
+  Require(m.km_scale > 0.0, "mismatch.km_scale", m.km_scale, "> 0");
+  Require(m.motor_time_constant_scale >= 0.0, "mismatch.motor_time_constant_scale",
+          m.motor_time_constant_scale, ">= 0");
+  Require(m.extra_linear_drag >= 0.0, "mismatch.extra_linear_drag", m.extra_linear_drag, ">= 0");
+  model::VehicleParameters p = nominal;
+  p.mass *= m.mass_scale;
+  p.inertia *= m.inertia_scale;
+  p.rotor.kf *= m.kf_scale;
+  p.rotor.km *= m.km_scale;
+  p.rotor.time_constant *= m.motor_time_constant_scale;
+  p.linear_drag += m.extra_linear_drag;
+  return p;
+}
+
+SimulationResult Simulate(const control::TvlqrController& controller,
+                          const SimulationOptions& options, const ObstacleClearance* clearance,
+                          const SimulationProgress& progress) {
+  const model::VehicleParameters& nominal = controller.vehicle();
+  CheckOptions(options, nominal.attitude.rate_hz);
+  model::VehicleParameters plant = ApplyMismatch(nominal, options.mismatch);
+  plant.linear_drag += options.aerodynamics.rotor_drag;
+  const flatness::FlatOutputSampler& plan = controller.sampler();
+
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  auto gauss3 = [&](double sigma) {
+    if (sigma <= 0.0) return Eigen::Vector3d::Zero().eval();
+    const double a = gauss(rng), b = gauss(rng), c = gauss(rng);
+    return Eigen::Vector3d(sigma * a, sigma * b, sigma * c);
+  };
+  auto lost = [&](double probability) { return probability > 0.0 && uniform(rng) < probability; };
+
+  const double h = 1.0 / options.physics_rate_hz;
+  const double t_total = controller.duration() + options.hold_time;
+  const long steps = static_cast<long>(std::ceil(t_total / h - 1e-9));
+  const double lead =
+      options.estimator.command_lead < 0.0 ? options.radio.latency : options.estimator.command_lead;
+  const double onboard_dt = 1.0 / nominal.attitude.rate_hz;
+
+  // Initial state: the nominal start, perturbed.
+  const control::TvlqrNominal n0 = controller.NominalAt(0.0);
+  model::QuadrotorState x;
+  x.p_W = n0.flat.position + options.initial_position_error;
+  x.v_W = n0.flat.velocity + options.initial_velocity_error;
+  const Eigen::Vector3d rpy0 = n0.flat.rpy + options.initial_rpy_error;
+  x.q_WB = Eigen::Quaterniond(model::RotationFromRpy(rpy0(0), rpy0(1), rpy0(2)));
+  x.w_B = n0.flat.w_B;
+  for (int i = 0; i < 4; ++i) x.rotor_speed[i] = std::sqrt(std::max(n0.flat.squared_speeds[i], 0.0));
+  model::Battery battery(plant);
+  {
+    // Already flying: the voltage measurement has settled on the loaded voltage.
+    model::RotorArray w2{};
+    for (int i = 0; i < 4; ++i) w2[i] = x.rotor_speed[i] * x.rotor_speed[i];
+    battery.SetMeasuredVoltage(battery.TerminalVoltage(model::MotorCurrent(plant, w2)));
+  }
+
+  // Sensors and estimators.
+  Eigen::Vector3d gyro_bias = gauss3(options.imu.gyro_bias);
+  OrientationFilter onboard(options.estimator.onboard_orientation, x.q_WB, 0.0);
+  OrientationFilter offboard(options.estimator.offboard_orientation, x.q_WB, 0.0);
+  PositionFilterOptions kf_options = options.estimator.position;
+  kf_options.measurement_noise = std::max(options.mocap.position_noise, 1e-5);
+  PositionVelocityFilter kf(kf_options, x.p_W, x.v_W, 0.0);
+  Eigen::Vector3d last_gyro = x.w_B;
+  std::deque<Delayed<MocapFrame>> mocap_queue;
+  std::deque<Delayed<GyroTelemetry>> telemetry_queue;
+  std::deque<Delayed<CommandPacket>> command_queue;
+  bool have_frame = false, frame_relayed = true;
+  MocapFrame latest_frame{0.0, x.p_W, x.q_WB};
+  double last_offboard_correction = 0.0, last_onboard_correction = 0.0;
+
+  // On-board state.
+  control::AttitudeCommand command = n0.u;
+  control::AttitudeControlOutput motor_output;
+  for (int i = 0; i < 4; ++i) {
+    motor_output.duty[i] = model::DutyFromSquaredSpeed(nominal, n0.flat.squared_speeds[i],
+                                                       nominal.duty_map.nominal_voltage);
+  }
+  StateSample last_estimate = SampleOf(x);
+
+  Periodic mocap_clock(options.mocap.rate_hz), control_clock(options.control_rate_hz),
+      onboard_clock(nominal.attitude.rate_hz), telemetry_clock(options.radio.telemetry_rate_hz),
+      log_clock(options.log_rate_hz);
+  Eigen::Vector3d wind_velocity = options.wind.mean;
+  Eigen::Vector4d thrust_factor = Eigen::Vector4d::Zero();  // relative k_f fluctuation per rotor
+  const Eigen::Matrix4d mixer = model::MixerMatrix(plant);
+  Eigen::Vector3d wind_force = Eigen::Vector3d::Zero();
+  auto plan_accel = [&](double t) {
+    return options.estimator.plan_acceleration_input ? plan.At(t).acceleration
+                                                     : Eigen::Vector3d::Zero().eval();
+  };
+
+  SimulationResult result;
+  result.log.vehicle = nominal.name;
+  result.log.trajectory_duration = controller.duration();
+  if (options.log_rate_hz > 0.0) {
+    result.log.samples.reserve(static_cast<size_t>(t_total * options.log_rate_hz) + 2);
+  }
+  MetricsAccumulator metrics(clearance);
+  double next_progress = 0.0;
+  constexpr double kEps = 1e-12;
+
+  for (long k = 0; k <= steps; ++k) {
+    const double t = k * h;
+
+    // Motion capture frame.
+    if (mocap_clock.Due(t) && !lost(options.mocap.dropout_probability)) {
+      MocapFrame f{t, x.p_W + gauss3(options.mocap.position_noise),
+                   (x.q_WB * QuaternionExp(gauss3(options.mocap.orientation_noise))).normalized()};
+      mocap_queue.push_back({t + options.mocap.latency, f});
+    }
+    // Base station: deliveries in arrival order.
+    while (true) {
+      const bool m = !mocap_queue.empty() && mocap_queue.front().arrival <= t + kEps;
+      const bool g = !telemetry_queue.empty() && telemetry_queue.front().arrival <= t + kEps;
+      if (!m && !g) break;
+      if (m && (!g || mocap_queue.front().arrival <= telemetry_queue.front().arrival)) {
+        const MocapFrame f = mocap_queue.front().payload;
+        mocap_queue.pop_front();
+        kf.Update(f.p, f.t_capture, plan_accel(f.t_capture));
+        offboard.Correct(f.q, f.t_capture, f.t_capture - last_offboard_correction);
+        last_offboard_correction = f.t_capture;
+        latest_frame = f;
+        have_frame = true;
+        frame_relayed = false;
+      } else {
+        const GyroTelemetry s = telemetry_queue.front().payload;
+        telemetry_queue.pop_front();
+        offboard.Propagate(s.gyro, s.t_sample);
+        last_gyro = s.gyro;
+      }
+    }
+    // Off-board TVLQR.
+    if (control_clock.Due(t)) {
+      const double t_cmd = t + lead;
+      Eigen::Vector3d p_hat, v_hat;
+      kf.PredictAt(t_cmd, plan_accel(0.5 * (kf.time() + t_cmd)), &p_hat, &v_hat);
+      const Eigen::Quaterniond q_hat = offboard.PredictAt(t_cmd, last_gyro);
+      StateSample est;
+      est.position = p_hat;
+      est.velocity = v_hat;
+      est.rpy = model::RpyFromRotation(q_hat.toRotationMatrix());
+      est.w_B = last_gyro - offboard.bias();
+      last_estimate = est;
+      CommandPacket packet;
+      packet.command = controller.Command(t_cmd, est.ToVector());
+      if (have_frame && !frame_relayed) {
+        packet.has_reference = true;
+        packet.reference = latest_frame.q;
+        packet.reference_time = latest_frame.t_capture;
+        frame_relayed = true;
+      }
+      if (!lost(options.radio.packet_loss)) command_queue.push_back({t + options.radio.latency, packet});
+    }
+    // Vehicle: packets.
+    while (!command_queue.empty() && command_queue.front().arrival <= t + kEps) {
+      const CommandPacket& packet = command_queue.front().payload;
+      command = packet.command;
+      if (packet.has_reference) {
+        onboard.Correct(packet.reference, packet.reference_time,
+                        packet.reference_time - last_onboard_correction);
+        last_onboard_correction = packet.reference_time;
+      }
+      command_queue.pop_front();
+    }
+    // On-board attitude loop.
+    if (onboard_clock.Due(t)) {
+      if (options.imu.gyro_bias_walk > 0.0) {
+        gyro_bias += gauss3(options.imu.gyro_bias_walk * std::sqrt(onboard_dt));
+      }
+      const Eigen::Vector3d gyro = x.w_B + gyro_bias + gauss3(options.imu.gyro_noise);
+      onboard.Propagate(gyro, t);
+      const Eigen::Vector3d rpy_est = model::RpyFromRotation(onboard.attitude().toRotationMatrix());
+      const double v_meas =
+          options.battery_sag ? battery.measured_voltage() : nominal.duty_map.nominal_voltage;
+      motor_output = control::ComputeAttitudeDuty(nominal, rpy_est, gyro - onboard.bias(), command,
+                                                  v_meas);
+      if (telemetry_clock.Due(t) && !lost(options.radio.packet_loss)) {
+        telemetry_queue.push_back({t + options.radio.latency, {t, gyro}});
+      }
+    }
+
+    // Metrics and log at t.
+    const flatness::FlatOutputs ref = plan.At(t);
+    const bool saturated = motor_output.saturated[0] || motor_output.saturated[1] ||
+                           motor_output.saturated[2] || motor_output.saturated[3];
+    metrics.Add(t, x.p_W, ref.position, x.v_W, saturated);
+    const model::RotorArray w2_now{x.rotor_speed[0] * x.rotor_speed[0],
+                                   x.rotor_speed[1] * x.rotor_speed[1],
+                                   x.rotor_speed[2] * x.rotor_speed[2],
+                                   x.rotor_speed[3] * x.rotor_speed[3]};
+    const double current = model::MotorCurrent(plant, w2_now);
+    const double voltage =
+        options.battery_sag ? battery.TerminalVoltage(current) : nominal.duty_map.nominal_voltage;
+    model::RotorArray steady;
+    for (int i = 0; i < 4; ++i) {
+      steady[i] = model::SteadyStateSquaredSpeed(plant, motor_output.duty[i], voltage);
+    }
+    if (log_clock.Due(t)) {
+      FlightSample s;
+      s.time = t;
+      s.truth = SampleOf(x);
+      s.estimate = last_estimate;
+      const control::TvlqrNominal n = controller.NominalAt(t);
+      s.reference = StateSample::FromVector(n.x);
+      s.command = command;
+      s.duty = motor_output.duty;
+      s.commanded_squared_speed = steady;
+      s.squared_speed = w2_now;
+      s.saturated = motor_output.saturated;
+      s.battery_voltage = voltage;
+      s.wind_force = wind_force;
+      result.log.samples.push_back(s);
+    }
+    result.end_time = t;
+    if (progress && t >= next_progress) {
+      progress(t, t_total);
+      next_progress += 0.1;
+    }
+    // Divergence.
+    const double error = (x.p_W - ref.position).norm();
+    if (!(error <= options.divergence_distance) || x.q_WB.toRotationMatrix()(2, 2) < -0.5 ||
+        !x.p_W.allFinite()) {
+      result.status = SimulationStatus::kDiverged;
+      break;
+    }
+    if (k == steps) break;
+
+    // Physics over [t, t + h].
+    model::ExternalWrench wrench;
+    if (options.wind.enabled) {
+      const double a = h / options.wind.gust_time_constant;
+      wind_velocity += (options.wind.mean - wind_velocity) * a +
+                       gauss3(options.wind.gust_std * std::sqrt(2.0 * a));
+      wind_force = plant.linear_drag * wind_velocity;
+      wrench.force_W = wind_force;
+    }
+    if (options.aerodynamics.thrust_noise > 0.0) {
+      const double a = h / options.aerodynamics.thrust_noise_time_constant;
+      const double kick = options.aerodynamics.thrust_noise * std::sqrt(2.0 * a);
+      for (int i = 0; i < 4; ++i) thrust_factor(i) += -thrust_factor(i) * a + kick * gauss(rng);
+      const Eigen::Vector4d extra =
+          mixer * thrust_factor.cwiseProduct(Eigen::Vector4d(w2_now[0], w2_now[1], w2_now[2], w2_now[3]));
+      wrench.force_W += x.q_WB * Eigen::Vector3d(0, 0, extra(0));
+      wrench.moment_B += extra.tail<3>();
+    }
+    x = model::StepQuadrotor(plant, x, steady, wrench, h);
+    if (options.battery_sag) battery.Step(current, h);
+  }
+  if (progress) progress(result.end_time, t_total);
+  result.metrics = metrics.Result();
+  return result;
+}
+
+}  // namespace clutterfly::simulation
