@@ -3,7 +3,10 @@
 //   baseline_bench                      Google Benchmark timings (exact check, GJK, min snap,
 //                                       one RRT* + min-snap run per course)
 //   baseline_bench --comparison [--runs N] [--iterations K] [--time-limit S] [--fields N]
+//                  [--resolutions 0.01,0.025,0.05] [--strings 8,15]
 //                                       the comparison table of bench/results/baseline.md
+//                                       (resolution: the baseline's collision-check spacing as a
+//                                       fraction of the bounds' diagonal)
 //
 // Seeded fixtures throughout; the timed loops hold only the call under test.
 
@@ -134,9 +137,27 @@ void BM_Smoke(benchmark::State& state) {
 }
 BENCHMARK(BM_Smoke)->Iterations(1);
 
+// Comma-separated numbers.
+std::vector<double> ParseList(const char* text) {
+  std::vector<double> out;
+  std::string item;
+  for (const char* c = text;; ++c) {
+    if (*c == ',' || *c == '\0') {
+      if (!item.empty()) out.push_back(std::atof(item.c_str()));
+      item.clear();
+      if (*c == '\0') break;
+    } else {
+      item += *c;
+    }
+  }
+  return out;
+}
+
 int RunComparisonMode(int argc, char** argv) {
   int runs = 10, iterations = 3000, fields = 10;
   double time_limit = 10.0;
+  std::vector<double> resolutions = {0.01, 0.025, 0.05};
+  std::vector<double> string_counts = {8, 15};
   for (int i = 1; i < argc; ++i) {
     auto next = [&](const char* flag) -> const char* {
       if (i + 1 >= argc) {
@@ -149,40 +170,53 @@ int RunComparisonMode(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--iterations")) iterations = std::atoi(next("--iterations"));
     else if (!std::strcmp(argv[i], "--time-limit")) time_limit = std::atof(next("--time-limit"));
     else if (!std::strcmp(argv[i], "--fields")) fields = std::atoi(next("--fields"));
+    else if (!std::strcmp(argv[i], "--resolutions")) resolutions = ParseList(next("--resolutions"));
+    else if (!std::strcmp(argv[i], "--strings")) string_counts = ParseList(next("--strings"));
   }
   std::vector<environment::Environment> envs;
   for (const std::string& c : kCourses) envs.push_back(environment::LoadEnvironment(c));
-  for (int f = 0; f < fields; ++f) {
-    environment::RandomStringFieldOptions o;
-    o.num_strings = 8;
-    o.seed = 100 + f;
-    environment::Environment env = environment::GenerateRandomStringField(o);
-    env.name = "strings8_seed" + std::to_string(o.seed);
-    envs.push_back(env);
+  for (double count : string_counts) {
+    for (int f = 0; f < fields; ++f) {
+      environment::RandomStringFieldOptions o;
+      o.num_strings = static_cast<int>(count);
+      o.seed = 100 + f;
+      environment::Environment env = environment::GenerateRandomStringField(o);
+      env.name = "strings" + std::to_string(o.num_strings) + "_seed" + std::to_string(o.seed);
+      envs.push_back(env);
+    }
   }
-  std::vector<baseline::NamedPlanner> others;
-#ifdef CLUTTERFLY_HAVE_PIPELINE
-  others.push_back({"clutterfly", [](const environment::Environment& env) {
-                      return planning::PlanForComparison(env);
-                    }});
-#endif
-  baseline::ComparisonOptions options;
-  options.baseline_runs = runs;
-  options.baseline.max_iterations = iterations;
-  options.baseline.time_limit = time_limit;
-  options.on_run = [](const baseline::ComparisonRun& r) {
+  auto progress = [](const baseline::ComparisonRun& r) {
     std::fprintf(stderr, "%s %s seed %u: %s, %s, %.3f s\n", r.planner.c_str(), r.environment.c_str(),
                  r.seed, r.status.c_str(),
                  r.has_trajectory ? std::string(verification::ToString(r.exact.verdict)).c_str() : "-",
                  r.planning_seconds);
   };
   std::vector<baseline::ComparisonRun> all;
-  for (const environment::Environment& env : envs) {
-    try {
-      auto part = baseline::RunComparison({env}, others, options);
-      all.insert(all.end(), part.begin(), part.end());
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "skipping %s: %s\n", env.name.c_str(), e.what());
+  for (size_t k = 0; k < resolutions.size(); ++k) {
+    std::vector<baseline::NamedPlanner> others;
+#ifdef CLUTTERFLY_HAVE_PIPELINE
+    if (k == 0) {
+      others.push_back({"clutterfly", [](const environment::Environment& env) {
+                          return planning::PlanForComparison(env);
+                        }});
+    }
+#endif
+    baseline::ComparisonOptions options;
+    options.baseline_runs = runs;
+    options.baseline.max_iterations = iterations;
+    options.baseline.time_limit = time_limit;
+    options.baseline.collision_resolution = resolutions[k];
+    char name[64];
+    std::snprintf(name, sizeof name, "rrt*+min-snap (check every %.1f%%)", 100.0 * resolutions[k]);
+    options.baseline_name = name;
+    options.on_run = progress;
+    for (const environment::Environment& env : envs) {
+      try {
+        auto part = baseline::RunComparison({env}, others, options);
+        all.insert(all.end(), part.begin(), part.end());
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "skipping %s: %s\n", env.name.c_str(), e.what());
+      }
     }
   }
   std::cout << baseline::FormatComparisonMarkdown(baseline::SummarizeComparison(all));

@@ -86,11 +86,13 @@ std::vector<ComparisonRun> RunComparison(const std::vector<environment::Environm
       o.exact_check = options.exact_check;
       const RrtStarMinSnapResult r = PlanRrtStarMinSnap(env, o);
       ComparisonRun run;
-      run.planner = "rrt*+min-snap";
+      run.planner = options.baseline_name;
       run.environment = env.name;
       run.seed = o.seed;
       run.status = std::string(ToString(r.status));
       run.planning_seconds = r.planning_seconds;
+      run.first_solution_seconds = r.first_solution_seconds;
+      run.refinements = r.refinements;
       if (r.status != RrtStarMinSnapStatus::kNoPath) {
         FillTrajectoryMetrics(r.trajectory, env, options, run);
         run.exact = r.exact;
@@ -126,11 +128,12 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
     ComparisonSummary s;
     s.planner = planner;
     s.environment = environment;
-    std::vector<double> times, snaps, lengths;
+    std::vector<double> times, firsts, snaps, lengths;
     for (const ComparisonRun& r : runs) {
       if (r.planner != planner || (!all_environments && r.environment != environment)) continue;
       ++s.runs;
       times.push_back(r.planning_seconds);
+      firsts.push_back(r.first_solution_seconds);
       if (!r.has_trajectory) continue;
       ++s.trajectories;
       snaps.push_back(r.snap_cost);
@@ -142,6 +145,7 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
       if (std::isnan(s.min_clearance) || c < s.min_clearance) s.min_clearance = c;
     }
     s.median_planning_seconds = Median(times);
+    s.median_first_solution_seconds = Median(firsts);
     s.median_snap_cost = Median(snaps);
     s.median_path_length = Median(lengths);
     out.push_back(s);
@@ -163,15 +167,16 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
 std::string FormatComparisonMarkdown(const std::vector<ComparisonSummary>& summaries) {
   std::ostringstream s;
   s << "| planner | environment | runs | trajectories | penetrating (exact) | rate | "
-       "deepest [mm] | least clearance [mm] | median planning [s] | median snap cost | "
-       "median length [m] |\n";
-  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+       "deepest [mm] | least clearance [mm] | median planning [s] | median first solution [s] | "
+       "median snap cost | median length [m] |\n";
+  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ComparisonSummary& c : summaries) {
     s << "| " << c.planner << " | " << c.environment << " | " << c.runs << " | " << c.trajectories
       << " | " << c.penetrating << (c.undecided ? " (+" + std::to_string(c.undecided) + " undecided)" : "")
       << " | " << Fixed(100.0 * c.penetration_rate(), 0) << " % | "
       << Fixed(1000.0 * c.max_penetration_depth, 2) << " | " << Fixed(1000.0 * c.min_clearance, 2)
-      << " | " << Fixed(c.median_planning_seconds, 3) << " | " << General(c.median_snap_cost)
+      << " | " << Fixed(c.median_planning_seconds, 3) << " | "
+      << Fixed(c.median_first_solution_seconds, 3) << " | " << General(c.median_snap_cost)
       << " | " << Fixed(c.median_path_length, 3) << " |\n";
   }
   return s.str();

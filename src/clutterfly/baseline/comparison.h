@@ -42,6 +42,10 @@ struct ComparisonRun {
   std::string status;
   bool has_trajectory{false};
   double planning_seconds{0.0};
+  /** Baseline only: sum over legs of the time to RRT*'s first solution (NaN otherwise). */
+  double first_solution_seconds{std::numeric_limits<double>::quiet_NaN()};
+  /** Baseline only: midpoints its sampled refinement inserted. */
+  int refinements{0};
   /** Integral of |snap|^2 (m^2 / s^7) after scaling the trajectory to `reference_speed`
   (peak speed), so that planners with different time allocations compare; NaN if none. */
   double snap_cost{std::numeric_limits<double>::quiet_NaN()};
@@ -61,6 +65,8 @@ struct ComparisonOptions {
   int baseline_runs{10};
   unsigned first_seed{1};
   RrtStarMinSnapOptions baseline{};
+  /** Planner name of the baseline's runs. */
+  std::string baseline_name{"rrt*+min-snap"};
   /** Peak speed (m/s, > 0) every trajectory is scaled to before its snap cost is taken. */
   double reference_speed{1.0};
   /** Options of the exact check of every returned trajectory. */
@@ -93,6 +99,7 @@ struct ComparisonSummary {
   double min_clearance{std::numeric_limits<double>::quiet_NaN()};
   /** Medians over runs (planning time) and over returned trajectories (snap cost, length). */
   double median_planning_seconds{std::numeric_limits<double>::quiet_NaN()};
+  double median_first_solution_seconds{std::numeric_limits<double>::quiet_NaN()};
   double median_snap_cost{std::numeric_limits<double>::quiet_NaN()};
   double median_path_length{std::numeric_limits<double>::quiet_NaN()};
 
