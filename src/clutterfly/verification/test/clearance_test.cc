@@ -7,6 +7,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/geometry/hpolytope.h"
+#include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/verification/sampled_check.h"
 
 namespace clutterfly::verification {
@@ -281,6 +284,20 @@ TEST(ClearanceTest, MultipleObstaclesAndPiecesReportTheWorstOne) {
   EXPECT_EQ(none.verdict, ClearanceVerdict::kClear);
   EXPECT_EQ(none.worst_obstacle, -1);
   EXPECT_TRUE(std::isinf(none.min_distance_lower));
+}
+
+TEST(ClearanceTest, ObstacleAndVPolytopeOverloadsAgreeWithPointSets) {
+  const Eigen::Matrix3Xd box = BoxPoints(Eigen::Vector3d(0.4, 0.4, 0), Eigen::Vector3d(0.6, 0.6, 1));
+  const geometry::VPolytope v(box);
+  const environment::Obstacle obstacle{"box", v, v.ToHPolytope()};
+  const PiecewisePolynomial line = Segment({0, 0.3, 0.5}, {1, 0.3, 0.5}, 1.0, 3);
+  const ClearanceResult a = CheckClearance(line, {box}, 0.06);
+  const ClearanceResult b = CheckClearance(line, std::vector<geometry::VPolytope>{v}, 0.06);
+  const ClearanceResult c = CheckClearance(line, std::vector<environment::Obstacle>{obstacle}, 0.06);
+  EXPECT_NEAR(a.min_distance_lower, 0.1, 1e-9);
+  EXPECT_EQ(a.min_distance_lower, b.min_distance_lower);
+  EXPECT_EQ(a.min_distance_lower, c.min_distance_lower);
+  EXPECT_EQ(c.verdict, ClearanceVerdict::kClear);
 }
 
 TEST(ClearanceTest, StopWhenDecidedGivesTheSameVerdictWithLessWork) {

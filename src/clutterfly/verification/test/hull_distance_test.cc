@@ -9,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/geometry/closest_point.h"
 #include "clutterfly/verification/sampled_check.h"
 
 namespace clutterfly::verification {
@@ -148,6 +149,23 @@ TEST(HullDistanceTest, RandomPolytopesAgreeWithFcl) {
     }
   }
   EXPECT_GT(compared, 50);
+}
+
+TEST(HullDistanceTest, RandomPolytopesAgreeWithWolfesMinimumNormPoint) {
+  // geometry::HullDistance is an independent implementation (Wolfe's algorithm, geometry/);
+  // both are exact up to rounding, so the bracket is tight.
+  constexpr double kTol = 1e-9;
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> c(-1.0, 1.0);
+  std::uniform_int_distribution<int> count(1, 20);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Matrix3Xd a = RandomCloud(rng, Eigen::Vector3d(c(rng), c(rng), c(rng)), 0.5, count(rng));
+    const Eigen::Matrix3Xd b = RandomCloud(rng, Eigen::Vector3d(c(rng), c(rng), c(rng)), 0.5, count(rng));
+    const HullDistance d = DistanceBetweenHulls(a, b);
+    const double wolfe = geometry::HullDistance(a, b).distance;
+    EXPECT_LE(d.lower, wolfe + kTol) << trial;
+    EXPECT_GE(d.upper, wolfe - kTol) << trial;
+  }
 }
 
 TEST(HullDistanceTest, StopAboveEndsEarlyWithAValidBound) {
