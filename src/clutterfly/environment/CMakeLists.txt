@@ -29,3 +29,11 @@ clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc
           test/mission_test.cc test/random_fields_test.cc
   DEPS clutterfly::environment)
+
+# Geometry benchmarks live here: they run over environments (courses, random fields).
+clutterfly_add_benchmark(geometry_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/geometry_bench.cc
+  DEPS clutterfly::environment clutterfly::geometry)
+clutterfly_add_benchmark(environment_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/environment_bench.cc
+  DEPS clutterfly::environment)

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "clutterfly/environment/inflation.h"
+#include "clutterfly/geometry/convex_hull.h"
 #include "clutterfly/environment/text.h"
 
 namespace clutterfly::environment {
@@ -17,9 +18,21 @@ Obstacle MakeObstacle(std::string name, const Eigen::Matrix3Xd& points) {
     throw std::invalid_argument("obstacle '" + name + "': point coordinates must be finite");
   }
   try {
+    // One qhull run gives both forms (extreme points and facets).
+    const geometry::ConvexHullResult hull = geometry::ComputeConvexHull(points);
+    Eigen::Matrix3Xd extreme(3, static_cast<Eigen::Index>(hull.vertices.size()));
+    for (std::size_t i = 0; i < hull.vertices.size(); ++i) {
+      extreme.col(static_cast<Eigen::Index>(i)) = points.col(hull.vertices[i]);
+    }
+    Eigen::MatrixX3d A(static_cast<Eigen::Index>(hull.facets.size()), 3);
+    Eigen::VectorXd b(static_cast<Eigen::Index>(hull.facets.size()));
+    for (std::size_t f = 0; f < hull.facets.size(); ++f) {
+      A.row(static_cast<Eigen::Index>(f)) = hull.facets[f].normal.transpose();
+      b[static_cast<Eigen::Index>(f)] = hull.facets[f].offset;
+    }
     Obstacle obstacle;
-    obstacle.hull = geometry::VPolytope(points).ReduceToHullVertices();
-    obstacle.halfspaces = obstacle.hull.ToHPolytope();
+    obstacle.hull = geometry::VPolytope(std::move(extreme));
+    obstacle.halfspaces = geometry::HPolytope(std::move(A), std::move(b));
     obstacle.name = std::move(name);
     return obstacle;
   } catch (const std::invalid_argument& e) {

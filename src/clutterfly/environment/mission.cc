@@ -41,7 +41,12 @@ std::vector<double> ParseNumbers(const std::string& text, const std::string& wha
 }
 
 std::string BoxText(const Eigen::AlignedBox3d& box) {
-  return "[" + FormatVector(box.min()) + " .. " + FormatVector(box.max()) + "]";
+  std::string text = "[";
+  text += FormatVector(box.min());
+  text += " .. ";
+  text += FormatVector(box.max());
+  text += "]";
+  return text;
 }
 
 void CheckPoint(const Environment& env, const std::string& what, const Eigen::Vector3d& p) {

@@ -8,7 +8,7 @@ Number and vector formatting shared by the environment's messages and summaries.
 
 namespace clutterfly::environment {
 
-/** Shortest round-trip decimal form of a number ("0.06", "nan", "-inf"). */
+/** A number with 9 significant digits ("0.06", "1e-05", "nan", "-inf"). */
 [[nodiscard]] std::string FormatNumber(double value);
 
 /** "(x, y, z)" with FormatNumber() entries. */
