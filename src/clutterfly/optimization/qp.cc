@@ -6,8 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
+#include "clutterfly/optimization/sparse_ldl.h"
 
 namespace clutterfly::optimization {
 
@@ -15,6 +14,8 @@ std::string ToString(QpStatus status) {
   switch (status) {
     case QpStatus::kOptimal:
       return "optimal";
+    case QpStatus::kOptimalInaccurate:
+      return "optimal (inaccurate)";
     case QpStatus::kPrimalInfeasible:
       return "primal infeasible";
     case QpStatus::kDualInfeasible:
@@ -127,6 +128,21 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
       }
     }
   }
+  for (size_t k = 0; k < p.cones.size(); ++k) {
+    const SecondOrderCone& c = p.cones[k];
+    const std::string name = "QpProblem.cones[" + Str(static_cast<long>(k)) + "]";
+    if (c.C.rows() < 1) throw std::invalid_argument(name + ".C has no rows; expected at least 1");
+    if (c.C.cols() != n) {
+      throw std::invalid_argument(name + ".C has " + Str(c.C.cols()) + " columns; expected " +
+                                  Str(n) + " (the size of q)");
+    }
+    if (c.d.size() != c.C.rows()) {
+      throw std::invalid_argument(name + ".d has " + Str(c.d.size()) + " entries; expected " +
+                                  Str(c.C.rows()) + " (the rows of C)");
+    }
+    RequireFinite(c.C, "cones[" + Str(static_cast<long>(k)) + "].C");
+    RequireFinite(c.d, "cones[" + Str(static_cast<long>(k)) + "].d");
+  }
   if (o.max_iterations < 1) {
     throw std::invalid_argument("QpOptions.max_iterations is " + Str(o.max_iterations) +
                                 "; expected >= 1");
@@ -140,6 +156,7 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   positive(o.feasibility_tolerance, "feasibility_tolerance");
   positive(o.gap_tolerance, "gap_tolerance");
   positive(o.infeasibility_tolerance, "infeasibility_tolerance");
+  positive(o.inaccurate_tolerance, "inaccurate_tolerance");
   positive(o.regularization, "regularization");
   if (o.equilibration_iterations < 0) {
     throw std::invalid_argument("QpOptions.equilibration_iterations is " +
@@ -171,13 +188,19 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
 }
 
 /** The problem in the solver's internal form, scaled:
-  min 1/2 x'Px + q'x  s.t.  Ae x = be,  Gi x + s = h,  s >= 0.
+  min 1/2 x'Px + q'x  s.t.  Ae x = be,  Gi x + s = h,  s in K,
+where K is the nonnegative orthant on the first `mo` rows of Gi followed by second-order cones
+(rows soc_start[k] .. soc_start[k] + soc_dim[k] - 1, the first of them the cone's t).
 Unscaled quantities: x_o = dx .* x, rows of Ae are ee .* rows of the original, rows of Gi are
-ei .* rows of the original, and the objective is c times the original. */
+ei .* rows of the original (ei constant on each cone), and the objective is c times the
+original. */
 struct StandardForm {
   int n{0};
   int me{0};
   int mi{0};
+  int mo{0};
+  std::vector<int> soc_start;
+  std::vector<int> soc_dim;
   SparseMatrix P;
   Vec q;
   SparseMatrix Ae;
@@ -190,7 +213,7 @@ struct StandardForm {
   double c{1.0};
   /** Internal equality rows past the rows of A come from rows of G with l == u. */
   std::vector<int> eq_from_g;
-  /** Source row of G and sign (+1: upper bound row, -1: lower bound row). */
+  /** Source row of G and sign (+1: upper bound row, -1: lower bound row) of orthant rows. */
   std::vector<int> in_row;
   std::vector<double> in_sign;
 };
@@ -217,15 +240,18 @@ StandardForm Convert(const QpProblem& p) {
   }
   f.eq_from_g = g_eq;
   f.me = ma + static_cast<int>(g_eq.size());
-  f.mi = static_cast<int>(f.in_row.size());
+  f.mo = static_cast<int>(f.in_row.size());
+  f.mi = f.mo;
+  for (const SecondOrderCone& c : p.cones) {
+    f.soc_start.push_back(f.mi);
+    f.soc_dim.push_back(static_cast<int>(c.C.rows()));
+    f.mi += static_cast<int>(c.C.rows());
+  }
 
-  // Row positions of each G row in the internal matrices.
   std::vector<int> eq_pos(mg, -1);
   for (size_t k = 0; k < g_eq.size(); ++k) eq_pos[g_eq[k]] = ma + static_cast<int>(k);
   std::vector<int> up_pos(mg, -1), lo_pos(mg, -1);
-  for (int k = 0; k < f.mi; ++k) {
-    (f.in_sign[k] > 0 ? up_pos : lo_pos)[f.in_row[k]] = k;
-  }
+  for (int k = 0; k < f.mo; ++k) (f.in_sign[k] > 0 ? up_pos : lo_pos)[f.in_row[k]] = k;
 
   std::vector<Eigen::Triplet<double>> te, ti;
   te.reserve(p.A.nonZeros() + p.G.nonZeros());
@@ -243,6 +269,20 @@ StandardForm Convert(const QpProblem& p) {
       if (lo_pos[r] >= 0) ti.emplace_back(lo_pos[r], it.col(), -it.value());
     }
   }
+  f.h.resize(f.mi);
+  for (int k = 0; k < f.mo; ++k) {
+    f.h[k] = f.in_sign[k] > 0 ? p.u[f.in_row[k]] : -p.l[f.in_row[k]];
+  }
+  for (size_t c = 0; c < p.cones.size(); ++c) {
+    const SecondOrderCone& cone = p.cones[c];
+    const int first = f.soc_start[c];
+    for (int k = 0; k < cone.C.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(cone.C, k); it; ++it) {
+        ti.emplace_back(first + it.row(), it.col(), -it.value());
+      }
+    }
+    f.h.segment(first, cone.d.size()) = cone.d;
+  }
   f.Ae.resize(f.me, f.n);
   f.Ae.setFromTriplets(te.begin(), te.end());
   f.Gi.resize(f.mi, f.n);
@@ -250,10 +290,6 @@ StandardForm Convert(const QpProblem& p) {
   f.be.resize(f.me);
   for (int i = 0; i < ma; ++i) f.be[i] = p.b[i];
   for (size_t k = 0; k < g_eq.size(); ++k) f.be[ma + k] = p.u[g_eq[k]];
-  f.h.resize(f.mi);
-  for (int k = 0; k < f.mi; ++k) {
-    f.h[k] = f.in_sign[k] > 0 ? p.u[f.in_row[k]] : -p.l[f.in_row[k]];
-  }
   f.P = p.P;
   f.P.makeCompressed();
   f.Ae.makeCompressed();
@@ -265,7 +301,8 @@ StandardForm Convert(const QpProblem& p) {
   return f;
 }
 
-/** Ruiz equilibration of [P Ae' Gi'; Ae 0 0; Gi 0 0], then a cost scaling. */
+/** Ruiz equilibration of [P Ae' Gi'; Ae 0 0; Gi 0 0] (one scale per cone, which keeps the cones
+invariant), then a cost scaling. */
 void Equilibrate(StandardForm& f, int iterations) {
   static constexpr double kMinScale = 1e-4;
   static constexpr double kMaxScale = 1e4;
@@ -291,6 +328,10 @@ void Equilibrate(StandardForm& f, int iterations) {
         ri[e.row()] = std::max(ri[e.row()], std::abs(e.value()));
       }
     }
+    for (size_t c = 0; c < f.soc_start.size(); ++c) {
+      const double m = ri.segment(f.soc_start[c], f.soc_dim[c]).maxCoeff();
+      ri.segment(f.soc_start[c], f.soc_dim[c]).setConstant(m);
+    }
     for (int k = 0; k < f.n; ++k) col[k] = clamp_inv_sqrt(col[k]);
     for (int k = 0; k < f.me; ++k) re[k] = clamp_inv_sqrt(re[k]);
     for (int k = 0; k < f.mi; ++k) ri[k] = clamp_inv_sqrt(ri[k]);
@@ -306,7 +347,6 @@ void Equilibrate(StandardForm& f, int iterations) {
   f.q.array() *= f.dx.array();
   f.be.array() *= f.ee.array();
   f.h.array() *= f.ei.array();
-  // Cost scaling: bring the typical column of P and the entries of q to about one.
   double pnorm = 0.0;
   if (f.n > 0) {
     for (int k = 0; k < f.n; ++k) {
@@ -322,86 +362,342 @@ void Equilibrate(StandardForm& f, int iterations) {
   f.q *= f.c;
 }
 
-/** The reduced KKT system [P + Gi' D Gi + r I, Ae'; Ae, -r I] with a fixed sparsity pattern:
-assembled from precomputed contributions, factorized by LDL' (quasi-definite, so any symmetric
-ordering is stable enough; AMD limits fill), solved with iterative refinement against the
-unregularized matrix. */
+/** The product cone (orthant, then second-order cones) and its Nesterov-Todd scaling W, with
+W z = W^{-1} s = lambda. For the orthant W = diag(sqrt(s/z)); for a second-order cone W = eta
+H(w), J = diag(1, -1, ..., -1), w'Jw = 1, W^2 = eta^2 (2 w w' - J) (Vandenberghe 2010, section
+4; the factored form as in ECOS, Domahidi et al. 2013). */
+class ProductCone {
+ public:
+  ProductCone(int mo, std::vector<int> start, std::vector<int> dim)
+      : mo_(mo), start_(std::move(start)), dim_(std::move(dim)) {
+    m_ = mo_;
+    for (int d : dim_) m_ += d;
+    w_.resize(dim_.size());
+    eta_.assign(dim_.size(), 1.0);
+    hinv_.resize(dim_.size());
+    for (size_t k = 0; k < dim_.size(); ++k) {
+      w_[k] = Vec::Zero(dim_[k]);
+      w_[k][0] = 1.0;
+      hinv_[k] = Eigen::MatrixXd::Identity(dim_[k], dim_[k]);
+    }
+    d_ = Vec::Ones(mo_);
+  }
+
+  /** Barrier degree: one per orthant row and per second-order cone. */
+  int degree() const { return mo_ + static_cast<int>(dim_.size()); }
+  int num_socs() const { return static_cast<int>(dim_.size()); }
+  int soc_start(int k) const { return start_[k]; }
+  int soc_dim(int k) const { return dim_[k]; }
+
+  /** v0 - ||v1|| of a cone block (positive inside). */
+  static double Margin(const Eigen::Ref<const Vec>& v) {
+    return v[0] - v.tail(v.size() - 1).norm();
+  }
+  /** (v0 - ||v1||)(v0 + ||v1||) = v'Jv, computed without cancellation. */
+  static double JNorm2(const Eigen::Ref<const Vec>& v) {
+    const double n1 = v.tail(v.size() - 1).norm();
+    return (v[0] - n1) * (v[0] + n1);
+  }
+
+  /** Moves v into the interior: any block whose margin is below machine epsilon is shifted
+  along the identity so that its margin becomes one (Clarabel's rule). */
+  void ShiftToInterior(Vec& v) const {
+    constexpr double kEps = std::numeric_limits<double>::epsilon();
+    if (mo_ > 0) {
+      const double m = v.head(mo_).minCoeff();
+      if (m < kEps) v.head(mo_).array() += 1.0 - m;
+    }
+    for (int k = 0; k < num_socs(); ++k) {
+      auto b = v.segment(start_[k], dim_[k]);
+      const double m = Margin(b);
+      if (m < kEps) b[0] += 1.0 - m;
+    }
+  }
+
+  /** Keeps every block at least `floor` inside (used for warm starts). */
+  void Floor(Vec& v, double floor) const {
+    for (int i = 0; i < mo_; ++i) v[i] = std::max(v[i], floor);
+    for (int k = 0; k < num_socs(); ++k) {
+      auto b = v.segment(start_[k], dim_[k]);
+      b[0] = std::max(b[0], b.tail(b.size() - 1).norm() + floor);
+    }
+  }
+
+  /** Computes the scaling at (s, z), both interior. Returns false if they are not. */
+  bool Update(const Vec& s, const Vec& z) {
+    for (int i = 0; i < mo_; ++i) {
+      if (!(s[i] > 0 && z[i] > 0)) return false;
+    }
+    d_ = z.head(mo_).cwiseQuotient(s.head(mo_));
+    lambda_.resize(m_);
+    lambda_.head(mo_) = (s.head(mo_).cwiseProduct(z.head(mo_))).cwiseSqrt();
+    for (int k = 0; k < num_socs(); ++k) {
+      const auto sk = s.segment(start_[k], dim_[k]);
+      const auto zk = z.segment(start_[k], dim_[k]);
+      const double ss = JNorm2(sk), zz = JNorm2(zk);
+      if (!(ss > 0 && zz > 0 && sk[0] > 0 && zk[0] > 0)) return false;
+      const Vec sb = sk / std::sqrt(ss), zb = zk / std::sqrt(zz);
+      const double gamma = std::sqrt(std::max(0.5 * (1.0 + sb.dot(zb)), 1e-300));
+      Vec& w = w_[k];
+      w.resize(dim_[k]);
+      w[0] = (sb[0] + zb[0]) / (2.0 * gamma);
+      w.tail(dim_[k] - 1) = (sb.tail(dim_[k] - 1) - zb.tail(dim_[k] - 1)) / (2.0 * gamma);
+      eta_[k] = std::pow(ss / zz, 0.25);
+      Vec lk;
+      ApplyWBlock(k, zk, lk);
+      lambda_.segment(start_[k], dim_[k]) = lk;
+      // W^{-2} as a dense block, column by column.
+      Eigen::MatrixXd& H = hinv_[k];
+      H.resize(dim_[k], dim_[k]);
+      Vec e = Vec::Zero(dim_[k]), t1, t2;
+      for (int c = 0; c < dim_[k]; ++c) {
+        e.setZero();
+        e[c] = 1.0;
+        ApplyWinvBlock(k, e, t1);
+        ApplyWinvBlock(k, t1, t2);
+        H.col(c) = t2;
+      }
+      H = 0.5 * (H + H.transpose()).eval();
+    }
+    return true;
+  }
+
+  const Vec& lambda() const { return lambda_; }
+  const Vec& orthant_scaling() const { return d_; }  // z/s
+  const Eigen::MatrixXd& soc_hinv(int k) const { return hinv_[k]; }
+
+  /** out = W v. */
+  void ApplyW(const Vec& v, Vec& out) const {
+    out.resize(m_);
+    out.head(mo_) = v.head(mo_).cwiseQuotient(d_.cwiseSqrt());
+    Vec t;
+    for (int k = 0; k < num_socs(); ++k) {
+      ApplyWBlock(k, v.segment(start_[k], dim_[k]), t);
+      out.segment(start_[k], dim_[k]) = t;
+    }
+  }
+  /** out = W^{-1} v. */
+  void ApplyWinv(const Vec& v, Vec& out) const {
+    out.resize(m_);
+    out.head(mo_) = v.head(mo_).cwiseProduct(d_.cwiseSqrt());
+    Vec t;
+    for (int k = 0; k < num_socs(); ++k) {
+      ApplyWinvBlock(k, v.segment(start_[k], dim_[k]), t);
+      out.segment(start_[k], dim_[k]) = t;
+    }
+  }
+  /** out = W^{-2} v (= (z/s) .* v on the orthant). */
+  void ApplyHinv(const Vec& v, Vec& out) const {
+    out.resize(m_);
+    out.head(mo_) = v.head(mo_).cwiseProduct(d_);
+    for (int k = 0; k < num_socs(); ++k) {
+      out.segment(start_[k], dim_[k]) = hinv_[k] * v.segment(start_[k], dim_[k]);
+    }
+  }
+  /** Jordan product u o v. */
+  void Product(const Vec& u, const Vec& v, Vec& out) const {
+    out.resize(m_);
+    out.head(mo_) = u.head(mo_).cwiseProduct(v.head(mo_));
+    for (int k = 0; k < num_socs(); ++k) {
+      const auto a = u.segment(start_[k], dim_[k]);
+      const auto b = v.segment(start_[k], dim_[k]);
+      auto o = out.segment(start_[k], dim_[k]);
+      o[0] = a.dot(b);
+      o.tail(dim_[k] - 1) = a[0] * b.tail(dim_[k] - 1) + b[0] * a.tail(dim_[k] - 1);
+    }
+  }
+  /** out = l \ r: the solution of l o out = r. */
+  void Divide(const Vec& l, const Vec& r, Vec& out) const {
+    out.resize(m_);
+    out.head(mo_) = r.head(mo_).cwiseQuotient(l.head(mo_));
+    for (int k = 0; k < num_socs(); ++k) {
+      const auto a = l.segment(start_[k], dim_[k]);
+      const auto b = r.segment(start_[k], dim_[k]);
+      auto o = out.segment(start_[k], dim_[k]);
+      const int t = dim_[k] - 1;
+      const double det = JNorm2(a);
+      o[0] = (a[0] * b[0] - a.tail(t).dot(b.tail(t))) / det;
+      o.tail(t) = (b.tail(t) - o[0] * a.tail(t)) / a[0];
+    }
+  }
+  /** v += alpha e (e the identity: ones on the orthant, (1, 0, ..., 0) per cone). */
+  void AddIdentity(Vec& v, double alpha) const {
+    v.head(mo_).array() += alpha;
+    for (int k = 0; k < num_socs(); ++k) v[start_[k]] += alpha;
+  }
+
+  /** Largest alpha (possibly infinity) with v + alpha dv in the cone. */
+  double MaxStep(const Vec& v, const Vec& dv) const {
+    double alpha = kInf;
+    for (int i = 0; i < mo_; ++i) {
+      if (dv[i] < 0) alpha = std::min(alpha, -v[i] / dv[i]);
+    }
+    for (int k = 0; k < num_socs(); ++k) {
+      alpha = std::min(alpha, SocStep(v.segment(start_[k], dim_[k]), dv.segment(start_[k], dim_[k])));
+    }
+    return alpha;
+  }
+
+ private:
+  // W = eta H(w), W^{-1} = H(Jw) / eta with the hyperbolic rotation (w'Jw = 1)
+  // H(w) = [w0, w1'; w1, I + w1 w1' / (1 + w0)], whose square is 2ww' - J.
+  void ApplyWBlock(int k, const Eigen::Ref<const Vec>& v, Vec& out) const {
+    const Vec& w = w_[k];
+    const int t = dim_[k] - 1;
+    const double w1v1 = w.tail(t).dot(v.tail(t));
+    out.resize(dim_[k]);
+    out[0] = eta_[k] * (w[0] * v[0] + w1v1);
+    out.tail(t) = eta_[k] * (v.tail(t) + (v[0] + w1v1 / (1.0 + w[0])) * w.tail(t));
+  }
+  void ApplyWinvBlock(int k, const Eigen::Ref<const Vec>& v, Vec& out) const {
+    const Vec& w = w_[k];
+    const int t = dim_[k] - 1;
+    const double w1v1 = w.tail(t).dot(v.tail(t));
+    out.resize(dim_[k]);
+    out[0] = (w[0] * v[0] - w1v1) / eta_[k];
+    out.tail(t) = (v.tail(t) + (-v[0] + w1v1 / (1.0 + w[0])) * w.tail(t)) / eta_[k];
+  }
+  static double SocStep(const Eigen::Ref<const Vec>& v, const Eigen::Ref<const Vec>& dv) {
+    const int t = static_cast<int>(v.size()) - 1;
+    const double c = JNorm2(v);
+    const double b = v[0] * dv[0] - v.tail(t).dot(dv.tail(t));
+    const double a = dv[0] * dv[0] - dv.tail(t).squaredNorm();
+    double alpha = kInf;
+    if (dv[0] < 0) alpha = -v[0] / dv[0];
+    // phi(alpha) = c + 2 b alpha + a alpha^2, phi(0) = c > 0: first positive root.
+    const double scale = std::max({std::abs(a), std::abs(b), std::abs(c), 1e-300});
+    if (std::abs(a) <= 1e-14 * scale) {
+      if (b < 0) alpha = std::min(alpha, -c / (2.0 * b));
+      return alpha;
+    }
+    const double disc = b * b - a * c;
+    if (disc < 0) return alpha;
+    const double r = std::sqrt(disc);
+    const double qq = -(b + (b >= 0 ? r : -r));
+    const double r1 = qq / a;
+    const double r2 = qq != 0.0 ? c / qq : kInf;
+    for (double root : {r1, r2}) {
+      if (root > 0) alpha = std::min(alpha, root);
+    }
+    return alpha;
+  }
+
+  int mo_;
+  int m_;
+  std::vector<int> start_, dim_;
+  Vec d_;
+  Vec lambda_;
+  std::vector<Vec> w_;
+  std::vector<double> eta_;
+  std::vector<Eigen::MatrixXd> hinv_;
+};
+
+/** The reduced KKT system [P + Gi' H Gi + r I, Ae'; Ae, -r I] (H = W^{-2}) with a fixed
+sparsity pattern (both triangles stored): assembled from precomputed contributions (per
+orthant row, and a dense block per cone), factorized by our sparse LDL' with AMD ordering and
+dynamic regularization (the matrix is quasi-definite: positive pivots for the primal block,
+negative for the dual), solved with iterative refinement against the unregularized matrix. */
 class ReducedKkt {
  public:
-  explicit ReducedKkt(const StandardForm& f) : f_(f) {
+  ReducedKkt(const StandardForm& f, const ProductCone& cone) : f_(f), cone_(cone) {
     const int dim = f.n + f.me;
     std::vector<Eigen::Triplet<double>> pattern;
-    pattern.reserve(dim + f.P.nonZeros() + f.Ae.nonZeros() + 4 * f.Gi.nonZeros());
+    pattern.reserve(dim + 2 * f.P.nonZeros() + 2 * f.Ae.nonZeros() + 8 * f.Gi.nonZeros());
     for (int i = 0; i < dim; ++i) pattern.emplace_back(i, i, 0.0);
     for (int k = 0; k < f.n; ++k) {
       for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
-        if (e.row() < k) pattern.emplace_back(e.row(), k, 0.0);
+        pattern.emplace_back(e.row(), k, 0.0);
+        pattern.emplace_back(k, e.row(), 0.0);
       }
       for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
         pattern.emplace_back(k, f.n + e.row(), 0.0);
+        pattern.emplace_back(f.n + e.row(), k, 0.0);
       }
     }
     gi_rows_ = Eigen::SparseMatrix<double, Eigen::RowMajor, int>(f.Gi);
-    for (int r = 0; r < f.mi; ++r) {
-      const int begin = gi_rows_.outerIndexPtr()[r];
-      const int end = gi_rows_.outerIndexPtr()[r + 1];
-      for (int a = begin; a < end; ++a) {
-        for (int b = a + 1; b < end; ++b) {
-          const int ca = gi_rows_.innerIndexPtr()[a];
-          const int cb = gi_rows_.innerIndexPtr()[b];
-          pattern.emplace_back(std::min(ca, cb), std::max(ca, cb), 0.0);
+    const int* op = gi_rows_.outerIndexPtr();
+    const int* ip = gi_rows_.innerIndexPtr();
+    for (int r = 0; r < f.mo; ++r) {
+      for (int a = op[r]; a < op[r + 1]; ++a) {
+        for (int b = a + 1; b < op[r + 1]; ++b) {
+          pattern.emplace_back(ip[a], ip[b], 0.0);
+          pattern.emplace_back(ip[b], ip[a], 0.0);
         }
       }
+    }
+    blocks_.resize(cone.num_socs());
+    for (int k = 0; k < cone.num_socs(); ++k) {
+      SocBlock& B = blocks_[k];
+      const int r0 = cone.soc_start(k), m = cone.soc_dim(k);
+      for (int r = r0; r < r0 + m; ++r)
+        for (int a = op[r]; a < op[r + 1]; ++a) B.cols.push_back(ip[a]);
+      std::sort(B.cols.begin(), B.cols.end());
+      B.cols.erase(std::unique(B.cols.begin(), B.cols.end()), B.cols.end());
+      const int nc = static_cast<int>(B.cols.size());
+      B.G = Eigen::MatrixXd::Zero(m, nc);
+      for (int r = r0; r < r0 + m; ++r) {
+        for (int a = op[r]; a < op[r + 1]; ++a) {
+          const int c = static_cast<int>(std::lower_bound(B.cols.begin(), B.cols.end(), ip[a]) -
+                                         B.cols.begin());
+          B.G(r - r0, c) = gi_rows_.valuePtr()[a];
+        }
+      }
+      for (int i : B.cols)
+        for (int j : B.cols) pattern.emplace_back(i, j, 0.0);
     }
     K_.resize(dim, dim);
     K_.setFromTriplets(pattern.begin(), pattern.end());
     K_.makeCompressed();
     base_.assign(K_.nonZeros(), 0.0);
     for (int k = 0; k < f.n; ++k) {
-      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
-        if (e.row() <= k) base_[Index(e.row(), k)] += e.value();
-      }
+      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) base_[Index(e.row(), k)] += e.value();
       for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
         base_[Index(k, f.n + e.row())] += e.value();
+        base_[Index(f.n + e.row(), k)] += e.value();
       }
     }
     diag_.resize(dim);
     for (int i = 0; i < dim; ++i) diag_[i] = Index(i, i);
-    contributions_.reserve(4 * f.Gi.nonZeros());
-    for (int r = 0; r < f.mi; ++r) {
-      const int begin = gi_rows_.outerIndexPtr()[r];
-      const int end = gi_rows_.outerIndexPtr()[r + 1];
-      for (int a = begin; a < end; ++a) {
-        for (int b = a; b < end; ++b) {
-          const int ca = gi_rows_.innerIndexPtr()[a];
-          const int cb = gi_rows_.innerIndexPtr()[b];
+    signs_ = Eigen::VectorXi::Ones(dim);
+    signs_.tail(f.me).setConstant(-1);
+    for (int r = 0; r < f.mo; ++r) {
+      for (int a = op[r]; a < op[r + 1]; ++a) {
+        for (int b = a; b < op[r + 1]; ++b) {
           const double prod = gi_rows_.valuePtr()[a] * gi_rows_.valuePtr()[b];
-          contributions_.push_back({Index(std::min(ca, cb), std::max(ca, cb)), r, prod});
+          contributions_.push_back({Index(ip[a], ip[b]), a == b ? -1 : Index(ip[b], ip[a]), r, prod});
         }
       }
     }
-    ldlt_.analyzePattern(K_);
+    for (SocBlock& B : blocks_) {
+      const int nc = static_cast<int>(B.cols.size());
+      B.index.resize(nc * nc);
+      for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) B.index[a * nc + b] = Index(B.cols[a], B.cols[b]);
+    }
+    ldl_.Analyze(K_);
   }
 
-  /** Factorizes with scaling D (size mi) and regularization r. Returns false on failure (a zero
-  pivot, or pivots whose signs show the matrix is not numerically quasi-definite). */
-  bool Factor(const Vec& D, double r) {
-    reg_ = r;
+  /** Factorizes with the cone's current scaling and static regularization r. Returns false if a
+  pivot is not finite. */
+  bool Factor(double r) {
     double* values = K_.valuePtr();
     std::copy(base_.begin(), base_.end(), values);
-    for (const Contribution& c : contributions_) values[c.index] += D[c.row] * c.product;
+    const Vec& D = cone_.orthant_scaling();
+    for (const Contribution& c : contributions_) {
+      const double v = D[c.row] * c.product;
+      values[c.index] += v;
+      if (c.mirror >= 0) values[c.mirror] += v;
+    }
+    for (int k = 0; k < static_cast<int>(blocks_.size()); ++k) {
+      const SocBlock& B = blocks_[k];
+      const Eigen::MatrixXd S = B.G.transpose() * cone_.soc_hinv(k) * B.G;
+      const int nc = static_cast<int>(B.cols.size());
+      for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b) values[B.index[a * nc + b]] += S(a, b);
+    }
     for (int i = 0; i < f_.n; ++i) values[diag_[i]] += r;
     for (int i = 0; i < f_.me; ++i) values[diag_[f_.n + i]] -= r;
-    D_ = D;
-    ldlt_.factorize(K_);
-    if (ldlt_.info() != Eigen::Success) return false;
-    const Vec& piv = ldlt_.vectorD();
-    int positive = 0;
-    for (int i = 0; i < piv.size(); ++i) {
-      if (!std::isfinite(piv[i])) return false;
-      if (piv[i] > 0) ++positive;
-    }
-    return positive == f_.n;
+    return ldl_.Factorize(K_, signs_, kDynamicEpsilon, kDynamicDelta) >= 0;
   }
 
   /** Solves K [x; y] = [rx; ry] for the matrix of the last Factor() without regularization. */
@@ -409,22 +705,33 @@ class ReducedKkt {
     const int dim = f_.n + f_.me;
     Vec rhs(dim);
     rhs << rx, ry;
-    Vec v = ldlt_.solve(rhs);
+    Vec v = rhs;
+    ldl_.Solve(v);
     const double rhs_norm = InfNorm(rhs);
     for (int step = 0; step < refinement_steps; ++step) {
-      const Vec res = rhs - Multiply(v);
+      Vec res = rhs - Multiply(v);
       if (InfNorm(res) <= 1e-14 * std::max(1.0, rhs_norm)) break;
-      v += ldlt_.solve(res);
+      ldl_.Solve(res);
+      v += res;
     }
     x = v.head(f_.n);
     y = v.tail(f_.me);
   }
 
  private:
+  static constexpr double kDynamicEpsilon = 1e-13;
+  static constexpr double kDynamicDelta = 2e-7;
+
   struct Contribution {
     int index;
+    int mirror;
     int row;
     double product;
+  };
+  struct SocBlock {
+    std::vector<int> cols;
+    Eigen::MatrixXd G;
+    std::vector<int> index;
   };
 
   int Index(int row, int col) const {
@@ -439,42 +746,24 @@ class ReducedKkt {
     const Vec vx = v.head(f_.n);
     const Vec vy = v.tail(f_.me);
     Vec out(f_.n + f_.me);
-    Vec gx = f_.Gi * vx;
-    gx.array() *= D_.array();
+    Vec gx;
+    cone_.ApplyHinv(f_.Gi * vx, gx);
     out.head(f_.n) = f_.P * vx + f_.Gi.transpose() * gx + f_.Ae.transpose() * vy;
     out.tail(f_.me) = f_.Ae * vx;
     return out;
   }
 
   const StandardForm& f_;
+  const ProductCone& cone_;
   Eigen::SparseMatrix<double, Eigen::RowMajor, int> gi_rows_;
   SparseMatrix K_;
   std::vector<double> base_;
   std::vector<int> diag_;
+  Eigen::VectorXi signs_;
   std::vector<Contribution> contributions_;
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Upper, Eigen::AMDOrdering<int>> ldlt_;
-  Vec D_;
-  double reg_{0.0};
+  std::vector<SocBlock> blocks_;
+  QuasiDefiniteLdl ldl_;
 };
-
-double MaxStep(const Vec& v, const Vec& dv) {
-  double alpha = kInf;
-  for (int i = 0; i < v.size(); ++i) {
-    if (dv[i] < 0) alpha = std::min(alpha, -v[i] / dv[i]);
-  }
-  return alpha;
-}
-
-/** Moves v into the interior: if its minimum is below machine epsilon, shift it so that the
-minimum becomes one (Clarabel's rule for the nonnegative orthant). */
-void ShiftToCone(Vec& v) {
-  if (v.size() == 0) return;
-  const double m = v.minCoeff();
-  if (m < std::numeric_limits<double>::epsilon()) {
-    v.array() -= m;
-    v.array() += 1.0;
-  }
-}
 
 }  // namespace
 
@@ -483,18 +772,14 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   Validate(problem, options, warm_start);
   StandardForm f = Convert(problem);
   Equilibrate(f, options.equilibration_iterations);
-  const int n = f.n, me = f.me, mi = f.mi;
+  const int n = f.n, me = f.me, mi = f.mi, mo = f.mo;
   const int ma = static_cast<int>(problem.A.rows());
+  const int mg = static_cast<int>(problem.G.rows());
+  const int num_cones = static_cast<int>(problem.cones.size());
 
-  ReducedKkt kkt(f);
-  double reg = options.regularization;
-  auto factor = [&](const Vec& D) {
-    for (int attempt = 0; attempt < 4; ++attempt) {
-      if (kkt.Factor(D, reg)) return true;
-      reg *= 100.0;
-    }
-    return false;
-  };
+  ProductCone cone(mo, f.soc_start, f.soc_dim);
+  ReducedKkt kkt(f, cone);
+  const double reg = options.regularization;
 
   QpResult result;
   Vec x(n), y(me), z(mi), s(mi);
@@ -503,63 +788,78 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   auto finish_user = [&](QpStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
-    const double t = status == QpStatus::kPrimalInfeasible || status == QpStatus::kDualInfeasible
-                         ? 1.0
-                         : tau;
+    const bool certificate =
+        status == QpStatus::kPrimalInfeasible || status == QpStatus::kDualInfeasible;
+    const double t = certificate ? 1.0 : tau;
     const Vec xo = f.dx.cwiseProduct(x) / t;
     const Vec yo = f.ee.cwiseProduct(y) / (f.c * t);
     const Vec zo = f.ei.cwiseProduct(z) / (f.c * t);
     Vec yu = yo.head(ma);
-    Vec zu = Vec::Zero(problem.G.rows());
+    Vec zu = Vec::Zero(mg);
     for (size_t k = 0; k < f.eq_from_g.size(); ++k) zu[f.eq_from_g[k]] += yo[ma + k];
-    for (int k = 0; k < mi; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
+    for (int k = 0; k < mo; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
+    std::vector<Vec> wu(num_cones);
+    for (int k = 0; k < num_cones; ++k) wu[k] = zo.segment(f.soc_start[k], f.soc_dim[k]);
     if (status == QpStatus::kPrimalInfeasible) {
-      const double scale = std::max(InfNorm(yu), InfNorm(zu));
+      double scale = std::max(InfNorm(yu), InfNorm(zu));
+      for (const Vec& w : wu) scale = std::max(scale, InfNorm(w));
       result.infeasibility_y = yu / scale;
       result.infeasibility_z = zu / scale;
-      result.x = Vec::Zero(n);
-      result.y = Vec::Zero(ma);
-      result.z = Vec::Zero(problem.G.rows());
+      for (Vec& w : wu) w /= scale;
+      result.infeasibility_cone = wu;
     } else if (status == QpStatus::kDualInfeasible) {
       result.unbounded_direction = xo / std::max(InfNorm(xo), 1e-300);
+    }
+    if (certificate) {
       result.x = Vec::Zero(n);
       result.y = Vec::Zero(ma);
-      result.z = Vec::Zero(problem.G.rows());
+      result.z = Vec::Zero(mg);
+      result.cone_duals.assign(num_cones, Vec());
+      for (int k = 0; k < num_cones; ++k) result.cone_duals[k] = Vec::Zero(f.soc_dim[k]);
     } else {
       result.x = xo;
       result.y = yu;
       result.z = zu;
+      result.cone_duals = wu;
     }
     // Residuals in the user's terms, from the original data.
     const Vec& xr = result.x;
     result.objective = 0.5 * xr.dot(problem.P * xr) + problem.q.dot(xr);
     double pres = 0.0;
     if (ma > 0) pres = InfNorm(problem.A * xr - problem.b);
-    if (problem.G.rows() > 0) {
+    if (mg > 0) {
       const Vec gx = problem.G * xr;
       for (int i = 0; i < gx.size(); ++i) {
         pres = std::max(pres, std::max(problem.l[i] - gx[i], gx[i] - problem.u[i]));
       }
     }
-    result.primal_residual = pres;
     Vec dres = problem.P * xr + problem.q;
     if (ma > 0) dres += problem.A.transpose() * result.y;
-    if (problem.G.rows() > 0) dres += problem.G.transpose() * result.z;
+    if (mg > 0) dres += problem.G.transpose() * result.z;
+    for (int k = 0; k < num_cones; ++k) {
+      const Vec v = problem.cones[k].C * xr + problem.cones[k].d;
+      pres = std::max(pres, -ProductCone::Margin(v));
+      dres -= problem.cones[k].C.transpose() * result.cone_duals[k];
+    }
+    result.primal_residual = pres;
     result.dual_residual = InfNorm(dres);
     return result;
   };
 
   // Initial point.
   if (warm_start.x.size() == 0) {
-    if (!factor(Vec::Ones(mi))) {
+    Vec e = Vec::Zero(mi);
+    cone.AddIdentity(e, 1.0);
+    cone.Update(e, e);  // W = I
+    if (!kkt.Factor(reg)) {
       return finish_user(QpStatus::kNumericalError, "KKT factorization failed at the initial point");
     }
-    Vec rx = -f.q + f.Gi.transpose() * f.h;
+    const Vec rx = -f.q + f.Gi.transpose() * f.h;
     kkt.Solve(rx, f.be, x, y, options.refinement_steps);
     s = f.h - f.Gi * x;
     z = -s;
-    ShiftToCone(s);
-    ShiftToCone(z);
+    cone.ShiftToInterior(s);
+    cone.ShiftToInterior(z);
   } else {
     x = warm_start.x.cwiseQuotient(f.dx);
     y.setZero();
@@ -569,35 +869,40 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     s = f.h - f.Gi * x;
     z.setZero();
     if (warm_start.z.size() > 0) {
-      for (int k = 0; k < mi; ++k) {
+      for (int k = 0; k < mo; ++k) {
         z[k] = std::max(0.0, f.in_sign[k] * warm_start.z[f.in_row[k]]) * f.c / f.ei[k];
       }
       for (size_t k = 0; k < f.eq_from_g.size(); ++k) {
         y[ma + k] = f.c * warm_start.z[f.eq_from_g[k]] / f.ee[ma + k];
       }
     }
-    // Keep the guess but leave the boundary: no complementarity product below a floor.
-    const double floor = 1e-2;
-    for (int k = 0; k < mi; ++k) {
-      s[k] = std::max(s[k], floor);
-      z[k] = std::max(z[k], floor);
-    }
-    kappa = mi > 0 ? s.dot(z) / mi : 1.0;
+    // Keep the guess but leave the boundary.
+    constexpr double kFloor = 1e-2;
+    cone.Floor(s, kFloor);
+    cone.Floor(z, kFloor);
+    kappa = mi > 0 ? s.dot(z) / cone.degree() : 1.0;
   }
 
   Vec Px, Aex, Gix, Aty, Gtz;
   Vec dx1, dy1, dx2, dy2;
   Vec dx, dy, dz, ds;
+  Vec tmp, qc, winvq;
   double dtau = 0.0, dkappa = 0.0;
   int stalls = 0;
-  const double qn = InfNorm(problem.q), bn = std::max(InfNorm(problem.b), [&] {
-    double m = 0.0;
-    for (int i = 0; i < problem.l.size(); ++i) {
-      if (std::isfinite(problem.l[i])) m = std::max(m, std::abs(problem.l[i]));
-      if (std::isfinite(problem.u[i])) m = std::max(m, std::abs(problem.u[i]));
-    }
-    return m;
-  }());
+  bool reduced_ok = false;
+  // Stops early: the current iterate is returned as inaccurately optimal if it meets the
+  // reduced tolerances, else with the given status.
+  auto stop = [&](QpStatus status, const std::string& why) {
+    if (reduced_ok) return finish_user(QpStatus::kOptimalInaccurate, why);
+    return finish_user(status, why);
+  };
+  const double qn = InfNorm(problem.q);
+  double bn = InfNorm(problem.b);
+  for (int i = 0; i < problem.l.size(); ++i) {
+    if (std::isfinite(problem.l[i])) bn = std::max(bn, std::abs(problem.l[i]));
+    if (std::isfinite(problem.u[i])) bn = std::max(bn, std::abs(problem.u[i]));
+  }
+  for (const SecondOrderCone& c : problem.cones) bn = std::max(bn, InfNorm(c.d));
 
   for (int iter = 0; iter <= options.max_iterations; ++iter) {
     result.iterations = iter;
@@ -613,10 +918,11 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     const double qx = f.q.dot(x);
     const double bz = f.be.dot(y) + f.h.dot(z);
     const double r_tau = qx + bz + xPx / tau + kappa;
-    const double mu = (s.dot(z) + tau * kappa) / (mi + 1);
+    const double mu = (s.dot(z) + tau * kappa) / (cone.degree() + 1);
     if (!std::isfinite(mu) || !std::isfinite(r_tau)) {
       return finish_user(QpStatus::kNumericalError, "non-finite iterate");
     }
+    reduced_ok = false;
 
     // Convergence, in the user's (unscaled) terms.
     {
@@ -633,9 +939,13 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       const double dobj = (-0.5 * xPx / (tau * tau) - bz / tau) / f.c;
       const double gap = std::abs(pobj - dobj);
       result.duality_gap = gap;
+      result.dual_objective = dobj;
+      const double gnorm = std::max(1.0, std::min(std::abs(pobj), std::abs(dobj)));
+      reduced_ok = pres <= options.inaccurate_tolerance * pnorm &&
+                   dres <= options.inaccurate_tolerance * dnorm &&
+                   gap <= options.inaccurate_tolerance * gnorm;
       if (pres <= options.feasibility_tolerance * pnorm &&
-          dres <= options.feasibility_tolerance * dnorm &&
-          gap <= options.gap_tolerance * std::max(1.0, std::min(std::abs(pobj), std::abs(dobj)))) {
+          dres <= options.feasibility_tolerance * dnorm && gap <= options.gap_tolerance * gnorm) {
         finish_user(QpStatus::kOptimal, "");
         result.duality_gap = gap;
         return result;
@@ -651,7 +961,11 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
         if (qx < 0) {
           const double lim = options.infeasibility_tolerance * (-qx / f.c);
           double viol = 0.0;
-          for (int k = 0; k < mi; ++k) viol = std::max(viol, Gix[k] / f.ei[k]);
+          for (int k = 0; k < mo; ++k) viol = std::max(viol, Gix[k] / f.ei[k]);
+          for (int k = 0; k < cone.num_socs(); ++k) {
+            const Vec v = -Gix.segment(f.soc_start[k], f.soc_dim[k]) / f.ei[f.soc_start[k]];
+            viol = std::max(viol, -ProductCone::Margin(v));
+          }
           if (InfNorm(Px.cwiseQuotient(f.dx)) / f.c <= lim &&
               InfNorm(Aex.cwiseQuotient(f.ee)) <= lim && viol <= lim) {
             return finish_user(QpStatus::kDualInfeasible, "unbounded direction found");
@@ -661,56 +975,67 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     }
     if (iter == options.max_iterations) break;
 
-    const Vec D = z.cwiseQuotient(s);
-    if (!factor(D)) {
-      return finish_user(QpStatus::kNumericalError, "KKT factorization failed");
-    }
+    if (!cone.Update(s, z)) return stop(QpStatus::kNumericalError, "iterate left the cone");
+    if (!kkt.Factor(reg)) return stop(QpStatus::kNumericalError, "KKT factorization failed");
+    const Vec& lambda = cone.lambda();
     // Constant part (the direction per unit change of tau).
-    {
-      Vec Dh = D.cwiseProduct(f.h);
-      const Vec rx2 = -f.q + f.Gi.transpose() * Dh;
-      kkt.Solve(rx2, f.be, dx2, dy2, options.refinement_steps);
-    }
-    const Vec dz2 = D.cwiseProduct(f.Gi * dx2 - f.h);
+    cone.ApplyHinv(f.h, tmp);
+    kkt.Solve(-f.q + f.Gi.transpose() * tmp, f.be, dx2, dy2, options.refinement_steps);
+    Vec dz2;
+    cone.ApplyHinv(f.Gi * dx2 - f.h, dz2);
     const Vec w = f.q + 2.0 * Px / tau;
     const double denom =
         w.dot(dx2) + f.be.dot(dy2) + f.h.dot(dz2) - xPx / (tau * tau) - kappa / tau;
 
     auto direction = [&](double eta, const Vec& xi, double xi_tau) {
-      Vec t = D.cwiseProduct(eta * r_i) - xi.cwiseQuotient(s);
-      const Vec rx1 = -eta * r_x - f.Gi.transpose() * t;
-      const Vec re1 = -eta * r_e;
-      kkt.Solve(rx1, re1, dx1, dy1, options.refinement_steps);
-      const Vec dz1 = D.cwiseProduct(f.Gi * dx1 + eta * r_i) - xi.cwiseQuotient(s);
+      cone.Divide(lambda, xi, qc);
+      cone.ApplyWinv(qc, winvq);
+      Vec t;
+      cone.ApplyHinv(eta * r_i, t);
+      t -= winvq;
+      kkt.Solve(-eta * r_x - f.Gi.transpose() * t, -eta * r_e, dx1, dy1,
+                options.refinement_steps);
+      Vec dz1;
+      cone.ApplyHinv(f.Gi * dx1 + eta * r_i, dz1);
+      dz1 -= winvq;
       dtau = (-eta * r_tau + xi_tau / tau - w.dot(dx1) - f.be.dot(dy1) - f.h.dot(dz1)) / denom;
       dx = dx1 + dtau * dx2;
       dy = dy1 + dtau * dy2;
       dz = dz1 + dtau * dz2;
-      ds = -(xi + s.cwiseProduct(dz)).cwiseQuotient(z);
+      // ds from the linearized cone-row equation Gi dx + ds - h dtau = -eta r_i (equal to
+      // -W q - W^2 dz in exact arithmetic, but without its cancellation when W is extreme).
+      ds = -eta * r_i - f.Gi * dx + f.h * dtau;
       dkappa = -(xi_tau + kappa * dtau) / tau;
     };
     auto max_step = [&]() {
-      double a = std::min(MaxStep(s, ds), MaxStep(z, dz));
+      double a = std::min(cone.MaxStep(s, ds), cone.MaxStep(z, dz));
       if (dtau < 0) a = std::min(a, -tau / dtau);
       if (dkappa < 0) a = std::min(a, -kappa / dkappa);
       return a;
     };
 
     // Predictor (affine scaling).
-    direction(1.0, s.cwiseProduct(z), tau * kappa);
+    Vec xi;
+    cone.Product(lambda, lambda, xi);
+    direction(1.0, xi, tau * kappa);
     const double alpha_aff = std::min(1.0, max_step());
     const double sigma = std::pow(1.0 - alpha_aff, 3);
-    // Corrector with Mehrotra's second-order term.
-    Vec xi = s.cwiseProduct(z) + ds.cwiseProduct(dz);
-    xi.array() -= sigma * mu;
+    // Corrector with Mehrotra's second-order term (W^{-1} ds) o (W dz).
+    Vec a1, a2, corr;
+    cone.ApplyWinv(ds, a1);
+    cone.ApplyW(dz, a2);
+    cone.Product(a1, a2, corr);
+    xi += corr;
+    cone.AddIdentity(xi, -sigma * mu);
     const double xi_tau = tau * kappa + dtau * dkappa - sigma * mu;
     direction(1.0 - sigma, xi, xi_tau);
     const double alpha = std::min(1.0, options.step_fraction * max_step());
-    if (!std::isfinite(alpha)) {
-      return finish_user(QpStatus::kNumericalError, "non-finite step");
+    if (!std::isfinite(alpha) || !std::isfinite(dtau) || !std::isfinite(dkappa) ||
+        !dx.allFinite() || !dy.allFinite() || !dz.allFinite() || !ds.allFinite()) {
+      return stop(QpStatus::kNumericalError, "non-finite search direction");
     }
     if (alpha < 1e-10) {
-      if (++stalls >= 3) return finish_user(QpStatus::kNumericalError, "no progress");
+      if (++stalls >= 3) return stop(QpStatus::kNumericalError, "no progress");
     } else {
       stalls = 0;
     }
@@ -731,7 +1056,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       kappa /= scale;
     }
   }
-  return finish_user(QpStatus::kMaxIterations, "iteration limit reached");
+  return stop(QpStatus::kMaxIterations, "iteration limit reached");
 }
 
 }  // namespace clutterfly::optimization

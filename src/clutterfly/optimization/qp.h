@@ -8,15 +8,20 @@ The problem is
 
     minimize    1/2 x'P x + q'x
     subject to  A x = b,
-                l <= G x <= u        (entries of l may be -inf, entries of u +inf).
+                l <= G x <= u        (entries of l may be -inf, entries of u +inf),
+                C_k x + d_k in Q     for each second-order cone k,
+
+where Q = {(t, v) : t >= ||v||_2}. (The cones make it a conic QP; with none it is a plain QP.)
 
 The homogeneous embedding follows the formulation of Clarabel (Goulart and Chen, "Clarabel: an
 interior-point solver for conic programs with quadratic objectives", 2024) restricted to the
-zero cone and the nonnegative orthant: it returns either an optimal point or a certificate of
-primal or dual infeasibility, with no phase one and no big constants. This module knows nothing
-of quadrotors. */
+zero cone, the nonnegative orthant and second-order cones (Nesterov-Todd scaling, as in
+Vandenberghe, "The CVXOPT linear and quadratic cone program solvers", 2010): it returns either an
+optimal point or a certificate of primal or dual infeasibility, with no phase one and no big
+constants. This module knows nothing of quadrotors. */
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
@@ -25,6 +30,13 @@ namespace clutterfly::optimization {
 
 /** Column-major sparse matrix used throughout the optimization module. */
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+/** One second-order cone constraint C x + d in {(t, v) : t >= ||v||}: the first row of C x + d
+is t, the others v. C has at least one row. */
+struct SecondOrderCone {
+  SparseMatrix C;
+  Eigen::VectorXd d;
+};
 
 /** The data of a convex QP (see the file comment). Sizes: P n x n, q n, A m_eq x n, b m_eq,
 G m_in x n, l and u m_in. Empty A/b or G/l/u (0 rows) mean no such constraints. */
@@ -39,6 +51,8 @@ struct QpProblem {
   Eigen::VectorXd l;
   /** Upper bounds on G x; +infinity for none. */
   Eigen::VectorXd u;
+  /** Second-order cone constraints (none for a plain QP). */
+  std::vector<SecondOrderCone> cones;
 
   int num_variables() const { return static_cast<int>(q.size()); }
 };
@@ -46,6 +60,8 @@ struct QpProblem {
 /** Outcome of SolveQp(). */
 enum class QpStatus {
   kOptimal,           ///< residuals and duality gap within tolerance
+  kOptimalInaccurate, ///< stopped early (numerics or iteration limit) at a point that meets
+                      ///< the reduced tolerance QpOptions::inaccurate_tolerance
   kPrimalInfeasible,  ///< certificate in QpResult::infeasibility_y / infeasibility_z
   kDualInfeasible,    ///< unbounded below; direction in QpResult::unbounded_direction
   kMaxIterations,     ///< iteration limit reached; x, y, z hold the last iterate
@@ -63,6 +79,8 @@ struct QpOptions {
   double gap_tolerance{1e-8};
   /** Relative residual a certificate of infeasibility may have. */
   double infeasibility_tolerance{1e-8};
+  /** Reduced tolerance (residuals and gap, relative) for kOptimalInaccurate. */
+  double inaccurate_tolerance{1e-5};
   /** Ruiz equilibration passes (0 disables scaling). */
   int equilibration_iterations{10};
   /** Static regularization of the KKT matrix after scaling (primal +r, dual -r). */
@@ -83,27 +101,36 @@ struct QpWarmStart {
 };
 
 /** Solution and diagnostics. Multipliers follow the convention of the Lagrangian
-1/2 x'Px + q'x + y'(A x - b) + z'(G x - w): at optimality P x + q + A'y + G'z = 0 with z_i >= 0
-where the upper bound of row i is active, z_i <= 0 where the lower bound is. */
+1/2 x'Px + q'x + y'(A x - b) + z'(G x - w) - sum_k w_k'(C_k x + d_k): at optimality
+P x + q + A'y + G'z - sum_k C_k'w_k = 0 with z_i >= 0 where the upper bound of row i is active,
+z_i <= 0 where the lower bound is, and w_k in Q with w_k'(C_k x + d_k) = 0. */
 struct QpResult {
   QpStatus status{QpStatus::kNumericalError};
   Eigen::VectorXd x;
   Eigen::VectorXd y;
   Eigen::VectorXd z;
+  /** Multipliers w_k of the cones (one vector per cone). */
+  std::vector<Eigen::VectorXd> cone_duals;
   /** 1/2 x'Px + q'x at x (meaningful when optimal). */
   double objective{0.0};
-  /** Infinity norms of A x - b and of the violation of l <= G x <= u, and of P x + q + A'y +
-  G'z, at the returned point. */
+  /** Dual objective -1/2 x'Px - b'y - (support of [l, u] at z) at the returned point: a lower
+  bound on the optimum up to the dual residual; min(objective, dual_objective) is the safer
+  bound when tolerances are loose. */
+  double dual_objective{0.0};
+  /** Infinity norms of A x - b and of the violation of l <= G x <= u and of the cones, and of
+  the stationarity residual, at the returned point. */
   double primal_residual{0.0};
   double dual_residual{0.0};
   /** |primal - dual objective| at the returned point. */
   double duality_gap{0.0};
   int iterations{0};
-  /** kPrimalInfeasible: A'y + G'z ~ 0 and b'y + u'max(z, 0) - l'max(-z, 0) < 0 (Farkas). */
+  /** kPrimalInfeasible: A'y + G'z - sum C_k'w_k ~ 0 and b'y + u'max(z, 0) - l'max(-z, 0) +
+  sum d_k'w_k < 0 with w_k in Q (Farkas). */
   Eigen::VectorXd infeasibility_y;
   Eigen::VectorXd infeasibility_z;
-  /** kDualInfeasible: d with P d ~ 0, A d ~ 0, G d inside the recession cone of [l, u] and
-  q'd < 0. */
+  std::vector<Eigen::VectorXd> infeasibility_cone;
+  /** kDualInfeasible: d with P d ~ 0, A d ~ 0, G d inside the recession cone of [l, u],
+  C_k d in Q and q'd < 0. */
   Eigen::VectorXd unbounded_direction;
   std::string message;
 };
@@ -112,7 +139,8 @@ struct QpResult {
 @throws std::invalid_argument if sizes disagree (the message names the field, e.g. "QpProblem.A
 has 4 columns; expected 3 (the size of q)"), if any entry is not finite (except infinite l and u
 entries of the right sign), if l_i > u_i, if P is not symmetric, if an option is out of range or
-if a warm-start vector has the wrong size.
+if a warm-start vector has the wrong size, or if a cone has no rows, a d of the wrong size or C
+with the wrong number of columns.
 P must be positive semidefinite; that is not checked (an indefinite P gives kNumericalError or a
 wrong status). */
 [[nodiscard]] QpResult SolveQp(const QpProblem& problem, const QpOptions& options = {},

@@ -372,6 +372,9 @@ TEST(QpTest, ThrowsOnBadInput) {
   o.infeasibility_tolerance = 0;
   expect_throw(p, "QpOptions.infeasibility_tolerance", o);
   o = {};
+  o.inaccurate_tolerance = 0;
+  expect_throw(p, "QpOptions.inaccurate_tolerance", o);
+  o = {};
   o.regularization = 0;
   expect_throw(p, "QpOptions.regularization", o);
   o = {};
@@ -404,6 +407,196 @@ TEST(QpTest, UnconstrainedAndEmptyProblems) {
   const QpResult r = SolveQp(p);
   ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
   EXPECT_LE((r.x + 0.5 * VectorXd::Ones(3)).cwiseAbs().maxCoeff(), 1e-8);
+}
+
+SecondOrderCone Cone(const MatrixXd& C, const VectorXd& d) {
+  SecondOrderCone k;
+  k.C = Sparse(C);
+  k.d = d;
+  return k;
+}
+
+TEST(QpConeTest, EuclideanNormOfFixedVector) {
+  // min t  s.t. ||(x1, x2)|| <= t, x1 = 1, x2 = 1: t = sqrt(2).
+  QpProblem p;
+  p.P.resize(3, 3);
+  p.q = VectorXd::Zero(3);
+  p.q[0] = 1;
+  MatrixXd A(2, 3);
+  A << 0, 1, 0, 0, 0, 1;
+  p.A = Sparse(A);
+  p.b = VectorXd::Ones(2);
+  p.G.resize(0, 3);
+  p.cones.push_back(Cone(MatrixXd::Identity(3, 3), VectorXd::Zero(3)));
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  EXPECT_NEAR(r.x[0], std::sqrt(2.0), 1e-7);
+  EXPECT_LE(r.dual_residual, 1e-7);
+}
+
+TEST(QpConeTest, PerspectiveOfSquare) {
+  // min t  s.t. t y >= x^2 as (t + y, t - y, 2x) in Q, y = 0.5, x = 1: t = 2.
+  QpProblem p;
+  p.P.resize(3, 3);
+  p.q = VectorXd::Zero(3);
+  p.q[0] = 1;  // variables (t, y, x)
+  MatrixXd A(2, 3);
+  A << 0, 1, 0, 0, 0, 1;
+  p.A = Sparse(A);
+  p.b = VectorXd(2);
+  p.b << 0.5, 1.0;
+  p.G.resize(0, 3);
+  MatrixXd C(3, 3);
+  C << 1, 1, 0, 1, -1, 0, 0, 0, 2;
+  p.cones.push_back(Cone(C, VectorXd::Zero(3)));
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  EXPECT_NEAR(r.x[0], 2.0, 1e-7);
+}
+
+/** Trust-region subproblem min ||M x - c||^2 s.t. ||x|| <= rho, solved independently by
+bisection on the multiplier of x(l) = (M'M + l I)^{-1} M'c. */
+VectorXd TrustRegion(const MatrixXd& M, const VectorXd& c, double rho) {
+  const int n = static_cast<int>(M.cols());
+  auto x_of = [&](double l) {
+    return VectorXd((M.transpose() * M + l * MatrixXd::Identity(n, n)).ldlt().solve(M.transpose() * c));
+  };
+  VectorXd x = x_of(0.0);
+  if (x.norm() <= rho) return x;
+  double lo = 0.0, hi = 1.0;
+  while (x_of(hi).norm() > rho) hi *= 2;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (x_of(mid).norm() > rho ? lo : hi) = mid;
+  }
+  return x_of(hi);
+}
+
+TEST(QpConeTest, TrustRegionSubproblemsMatchMultiplierBisection) {
+  std::mt19937 rng(21);
+  for (int trial = 0; trial < 15; ++trial) {
+    const int n = 6, m = 9;
+    const MatrixXd M = RandomMatrix(rng, m, n);
+    const VectorXd c = 3.0 * RandomVector(rng, m);
+    const double rho = 0.3 + 0.2 * trial;
+    const VectorXd ref = TrustRegion(M, c, rho);
+    // Variables x (n) then t; the cone (t = rho constant, x): C = [0 I], d = (rho, 0).
+    QpProblem p;
+    const MatrixXd H = 2.0 * M.transpose() * M;
+    p.P = Sparse(H);
+    p.q = -2.0 * M.transpose() * c;
+    p.A.resize(0, n);
+    p.G.resize(0, n);
+    MatrixXd C = MatrixXd::Zero(n + 1, n);
+    C.bottomRows(n) = MatrixXd::Identity(n, n);
+    VectorXd d = VectorXd::Zero(n + 1);
+    d[0] = rho;
+    p.cones.push_back(Cone(C, d));
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial << ": " << r.message;
+    // Objective to the solver's gap tolerance; the point only to about its square root.
+    const double fref = (M * ref - c).squaredNorm() - c.squaredNorm();
+    EXPECT_NEAR(r.objective, fref, 1e-7 * std::max(1.0, std::abs(fref))) << "trial " << trial;
+    EXPECT_LE((r.x - ref).cwiseAbs().maxCoeff(), 1e-4) << "trial " << trial;
+    // Complementarity and dual feasibility of the cone multiplier.
+    const VectorXd& w = r.cone_duals[0];
+    EXPECT_GE(w[0] - w.tail(n).norm(), -1e-8);
+    EXPECT_NEAR(w.dot(C * r.x + d), 0.0, 1e-6);
+    EXPECT_LE(r.dual_residual, 1e-6);
+  }
+}
+
+TEST(QpConeTest, RandomConicQpsSatisfyKkt) {
+  std::mt19937 rng(22);
+  for (int trial = 0; trial < 10; ++trial) {
+    const int n = 12;
+    QpProblem p;
+    p.P = Sparse(RandomPsd(rng, n, n / 2));
+    p.q = RandomVector(rng, n);
+    const VectorXd x0 = RandomVector(rng, n);
+    MatrixXd A = RandomMatrix(rng, 2, n);
+    p.A = Sparse(A);
+    p.b = A * x0;
+    p.G = Sparse(MatrixXd::Identity(n, n));
+    p.l = x0.array() - 3.0;
+    p.u = x0.array() + 3.0;
+    for (int k = 0; k < 3; ++k) {
+      const MatrixXd C = RandomMatrix(rng, 4, n);
+      VectorXd d = RandomVector(rng, 4);
+      const VectorXd v = C * x0 + d;  // make x0 strictly feasible
+      d[0] += v.tail(3).norm() - v[0] + 1.0;
+      p.cones.push_back(Cone(C, d));
+    }
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial << ": " << r.message;
+    EXPECT_LE(r.primal_residual, 1e-7);
+    EXPECT_LE(r.dual_residual, 1e-6);
+    for (size_t k = 0; k < p.cones.size(); ++k) {
+      const VectorXd& w = r.cone_duals[k];
+      const VectorXd v = p.cones[k].C * r.x + p.cones[k].d;
+      EXPECT_GE(w[0] - w.tail(3).norm(), -1e-8);
+      EXPECT_GE(v[0] - v.tail(3).norm(), -1e-7);
+      EXPECT_NEAR(w.dot(v), 0.0, 1e-6);
+    }
+  }
+}
+
+TEST(QpConeTest, InfeasibleAndUnboundedCones) {
+  {  // (x0, x1) in Q and x0 <= -1.
+    QpProblem p;
+    p.P.resize(2, 2);
+    p.q = VectorXd::Zero(2);
+    p.A.resize(0, 2);
+    MatrixXd G(1, 2);
+    G << 1, 0;
+    p.G = Sparse(G);
+    p.l = VectorXd::Constant(1, -kInf);
+    p.u = VectorXd::Constant(1, -1.0);
+    p.cones.push_back(Cone(MatrixXd::Identity(2, 2), VectorXd::Zero(2)));
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << r.message;
+    const VectorXd& w = r.infeasibility_cone[0];
+    EXPECT_GE(w[0] - std::abs(w[1]), -1e-9);
+    const VectorXd res = p.G.transpose() * r.infeasibility_z - w;
+    EXPECT_LE(res.cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_LT(p.u[0] * std::max(0.0, r.infeasibility_z[0]), -1e-3);
+  }
+  {  // min -x0 with (x0, x1) in Q.
+    QpProblem p;
+    p.P.resize(2, 2);
+    p.q = VectorXd(2);
+    p.q << -1, 0;
+    p.A.resize(0, 2);
+    p.G.resize(0, 2);
+    p.cones.push_back(Cone(MatrixXd::Identity(2, 2), VectorXd::Zero(2)));
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kDualInfeasible) << r.message;
+    const VectorXd& d = r.unbounded_direction;
+    EXPECT_LT(p.q.dot(d), -1e-3);
+    EXPECT_GE(d[0] - std::abs(d[1]), -1e-7);
+  }
+}
+
+TEST(QpConeTest, ThrowsOnBadCones) {
+  QpProblem p;
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  p.q = VectorXd::Zero(2);
+  auto expect_throw = [](const QpProblem& prob, const std::string& what) {
+    try {
+      (void)SolveQp(prob);
+      ADD_FAILURE() << "no throw, expected: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  p.cones.push_back(Cone(MatrixXd::Zero(0, 2), VectorXd::Zero(0)));
+  expect_throw(p, "QpProblem.cones[0].C has no rows; expected at least 1");
+  p.cones[0] = Cone(MatrixXd::Identity(3, 3), VectorXd::Zero(3));
+  expect_throw(p, "QpProblem.cones[0].C has 3 columns; expected 2 (the size of q)");
+  p.cones[0] = Cone(MatrixXd::Identity(2, 2), VectorXd::Zero(3));
+  expect_throw(p, "QpProblem.cones[0].d has 3 entries; expected 2 (the rows of C)");
+  p.cones[0] = Cone(MatrixXd::Identity(2, 2), VectorXd::Constant(2, std::nan("")));
+  expect_throw(p, "QpProblem.cones[0].d(0) is nan");
 }
 
 }  // namespace

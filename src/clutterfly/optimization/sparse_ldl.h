@@ -1,0 +1,55 @@
+#pragma once
+/** @file
+Sparse LDL' factorization of symmetric quasi-definite matrices (the KKT matrices of interior
+point methods) with dynamic regularization: a pivot whose sign disagrees with the expected one,
+or that is too small, is replaced by a small number of the expected sign, so the factorization
+never breaks down; iterative refinement then removes the perturbation. The algorithm is the
+up-looking factorization of T. Davis ("Algorithm 849: a concise sparse Cholesky factorization
+package", ACM TOMS 2005), with an AMD fill-reducing ordering (Eigen's implementation). */
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+namespace clutterfly::optimization {
+
+class QuasiDefiniteLdl {
+ public:
+  /** Symbolic analysis of the pattern of K (square, both triangles stored, column-major and
+  compressed). Must precede Factorize(); later matrices must have this exact pattern.
+  @throws std::invalid_argument if K is not square. */
+  void Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K);
+
+  /** Numeric factorization P K P' = L D L'. `signs[i]` (+1 or -1) is the expected sign of the
+  pivot of row i of K; a pivot d with signs[i] * d < epsilon * m is replaced by
+  signs[i] * delta * m, where m = max(1, |K_ii|) (thresholds relative to the row's own scale, so
+  that rows with huge barrier terms are not perturbed by relatively tiny pivots).
+  Returns the number of replaced pivots, or -1 if a pivot is not finite.
+  @throws std::invalid_argument if Analyze() was not called or sizes differ. */
+  int Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K,
+                const Eigen::VectorXi& signs, double epsilon, double delta);
+
+  /** Solves (the regularized) K x = b in place. */
+  void Solve(Eigen::VectorXd& b) const;
+
+  int size() const { return n_; }
+  /** Nonzeros of L (strictly below the diagonal). */
+  int factor_nonzeros() const { return lp_.empty() ? 0 : lp_.back(); }
+
+ private:
+  int n_{-1};
+  std::vector<int> perm_;      // perm_[new] = old
+  std::vector<int> inverse_;   // inverse_[old] = new
+  std::vector<int> parent_;
+  std::vector<int> lp_;
+  std::vector<int> li_;
+  std::vector<double> lx_;
+  std::vector<double> d_;
+  // Work arrays.
+  std::vector<int> lnz_, flag_, pattern_;
+  std::vector<double> y_;
+  mutable std::vector<double> work_;
+};
+
+}  // namespace clutterfly::optimization
