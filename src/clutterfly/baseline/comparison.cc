@@ -93,7 +93,9 @@ std::vector<ComparisonRun> RunComparison(const std::vector<environment::Environm
       run.planning_seconds = r.planning_seconds;
       run.first_solution_seconds = r.first_solution_seconds;
       run.refinements = r.refinements;
-      if (r.status != RrtStarMinSnapStatus::kNoPath) {
+      // A smoothed trajectory whose own samples collide is a failure the pipeline reports, not a
+      // trajectory it returns: only successes count.
+      if (r.status == RrtStarMinSnapStatus::kSuccess) {
         FillTrajectoryMetrics(r.trajectory, env, options, run);
         run.exact = r.exact;
         FillDepth(run);

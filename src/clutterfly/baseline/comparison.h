@@ -40,6 +40,8 @@ struct ComparisonRun {
   /** Baseline seed; 0 for deterministic planners. */
   unsigned seed{0};
   std::string status;
+  /** A trajectory was returned (for the baseline: status "success"; a smoothed trajectory that
+  still collides at its own samples counts as a failure). */
   bool has_trajectory{false};
   double planning_seconds{0.0};
   /** Baseline only: sum over legs of the time to RRT*'s first solution (NaN otherwise). */
