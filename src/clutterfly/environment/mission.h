@@ -81,10 +81,6 @@ struct EnvironmentSummary {
 /** Summarizes without validating (clearances may be negative). */
 [[nodiscard]] EnvironmentSummary SummarizeEnvironment(const Environment& environment);
 
-}  // namespace clutterfly::environment
-
-namespace clutterfly::environment {
-
 /** LoadEnvironment() (loaders.h), then ApplyOverrides(), then ValidateEnvironment(): what every
 command that takes an environment does. @throws std::invalid_argument as those. */
 [[nodiscard]] Environment LoadValidEnvironment(const std::string& course_name_or_path,

@@ -194,7 +194,47 @@ MinimumNormPointResult ClosestImpl(const Eigen::Ref<const Eigen::Matrix3Xd>& poi
   return Finish(w, query);
 }
 
+MinimumNormPointResult InFrameImpl(const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+                                   const Eigen::Matrix3d& M, const Eigen::Vector3d& c) {
+  const Eigen::Index n = points.cols();
+  int best = 0;
+  double best_norm = (M * (points.col(0) - c)).squaredNorm();
+  for (Eigen::Index j = 1; j < n; ++j) {
+    const double d = (M * (points.col(j) - c)).squaredNorm();
+    if (d < best_norm) {
+      best_norm = d;
+      best = static_cast<int>(j);
+    }
+  }
+  const CorralPoint start{M * (points.col(best) - c), best, 0};
+  const WolfeOutcome w = RunWolfe(start, [&](const Eigen::Vector3d& x) {
+    // argmin_j (M (p_j - c)).x = argmin_j p_j.(M^T x).
+    const Eigen::Vector3d y = M.transpose() * x;
+    int arg = 0;
+    double lowest = points.col(0).dot(y);
+    for (Eigen::Index j = 1; j < n; ++j) {
+      const double value = points.col(j).dot(y);
+      if (value < lowest) {
+        lowest = value;
+        arg = static_cast<int>(j);
+      }
+    }
+    return CorralPoint{M * (points.col(arg) - c), arg, 0};
+  });
+  return Finish(w, Eigen::Vector3d::Zero());
+}
+
 }  // namespace
+
+MinimumNormPointResult MinimumNormPointInFrame(const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+                                               const Eigen::Matrix3d& M,
+                                               const Eigen::Vector3d& c) {
+  CheckPoints(points, "MinimumNormPointInFrame");
+  if (!M.allFinite() || !c.allFinite()) {
+    throw std::invalid_argument("MinimumNormPointInFrame: M and c must be finite");
+  }
+  return InFrameImpl(points, M, c);
+}
 
 MinimumNormPointResult MinimumNormPoint(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
   CheckPoints(points, "MinimumNormPoint");

@@ -45,6 +45,15 @@ without forming the difference). `point` is returned in the frame of `points`.
 [[nodiscard]] MinimumNormPointResult ClosestPointInHull(
     const Eigen::Ref<const Eigen::Matrix3Xd>& points, const Eigen::Vector3d& query);
 
+/** The point nearest the origin of conv{M (p_j - c)} for a linear map M (e.g. M = C^{-1}, c = d
+in the normalized frame of an ellipsoid {C u + d : |u| <= 1}, as IRIS needs). The support step
+uses p_j . (M^T x), so the transformed points are never formed; `point` and `distance` are in the
+transformed frame, `support` indexes the columns of `points`.
+@throws std::invalid_argument as MinimumNormPoint(), or if M or c is not finite. */
+[[nodiscard]] MinimumNormPointResult MinimumNormPointInFrame(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& points, const Eigen::Matrix3d& M,
+    const Eigen::Vector3d& c);
+
 /** Nearest points of two hulls conv(P) and conv(Q). */
 struct HullDistanceResult {
   /** Euclidean distance (metres) between the hulls; 0 up to round-off if they intersect. */

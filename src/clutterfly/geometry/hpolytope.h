@@ -73,7 +73,9 @@ class HPolytope {
 
   /** Intersection test with another H-polytope (one LP). `tol`: the two may overlap by less
   than this (metres) and still count as disjoint; pass a negative tol to count touching as
-  intersecting with margin. */
+  intersecting with margin. The overlap is measured as the radius of the largest ball inside the
+  intersection (min over x of the largest face violation of either set, negated): true iff that
+  radius exceeds tol. Two boxes overlapping by a 2 cm slab overlap by 1 cm in this sense. */
   bool Intersects(const HPolytope& other, double tol = 0.0) const;
 
   /** Euclidean distance (metres) from x to the set; 0 inside. Exact (small QP).

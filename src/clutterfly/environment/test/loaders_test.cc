@@ -141,17 +141,11 @@ TEST(UrdfLoader, EveryGeometryAndFixedJointChain) {
   // posts: crate frame + base-y 1 -> world (0, 1, 0); the vertical post is that cylinder.
   const Obstacle expected_post = MakeCylinder("posts_0", Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 1, 1), 0.02);
   ExpectSameObstacles({env.obstacles[1]}, {expected_post}, 1e-12);
-  // The second post is rolled 90 deg about the link's x (world y): it runs along world x.
-  const Obstacle expected_bar = MakeCylinder("posts_1", Eigen::Vector3d(0.2, 0.5, 0.5),
-                                             Eigen::Vector3d(-0.2, 0.5, 0.5), 0.01);
-  // Rolling turns local z to -(link y) = world +x... compare as vertex sets either way round.
-  const Obstacle expected_bar_reversed = MakeCylinder("posts_1", Eigen::Vector3d(-0.2, 0.5, 0.5),
-                                                      Eigen::Vector3d(0.2, 0.5, 0.5), 0.01);
-  const Eigen::AlignedBox3d bar = env.obstacles[2].hull.BoundingBox();
-  EXPECT_NEAR(bar.min().x(), -0.2, 1e-12);
-  EXPECT_NEAR(bar.max().x(), 0.2, 1e-12);
-  EXPECT_NEAR(env.obstacles[2].hull.Volume(), expected_bar.hull.Volume(), 1e-12);
-  (void)expected_bar_reversed;
+  // The bar: link origin (0.5, 0, 0.5) -> world (0, 1.5, 0.5); rolling 90 deg about link x turns
+  // local z to link -y, which the base's quarter turn makes world +x.
+  const Obstacle expected_bar = MakeCylinder("posts_1", Eigen::Vector3d(0.2, 1.5, 0.5),
+                                             Eigen::Vector3d(-0.2, 1.5, 0.5), 0.01);
+  ExpectSameObstacles({env.obstacles[2]}, {expected_bar}, 1e-12);
   EXPECT_EQ(env.obstacles[3].halfspaces.num_faces(), kSphereFaces);
   EXPECT_TRUE(env.obstacles[3].halfspaces.Contains(Eigen::Vector3d(0, 1, 2)));
   EXPECT_NEAR(env.obstacles[4].hull.Volume(), 0.125 / 6.0, 1e-12);

@@ -146,6 +146,27 @@ TEST(ClosestPointInHull, MatchesShiftedMinimumNormPoint) {
   }
 }
 
+TEST(MinimumNormPointInFrame, MatchesExplicitlyTransformedPoints) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Matrix3Xd P = testing::RandomPoints(rng, 3 + trial % 20, 0.5, testing::RandomUnitVector(rng));
+    Eigen::Matrix3d M;
+    for (int i = 0; i < 9; ++i) M(i) = u(rng);
+    M += 2.0 * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d c = 0.3 * testing::RandomUnitVector(rng);
+    const MinimumNormPointResult a = MinimumNormPointInFrame(P, M, c);
+    const Eigen::Matrix3Xd T = M * (P.colwise() - c);
+    const MinimumNormPointResult b = MinimumNormPoint(T);
+    EXPECT_NEAR(a.distance, b.distance, 1e-12) << "trial " << trial;
+    EXPECT_NEAR((a.point - b.point).norm(), 0.0, 1e-12);
+    ExpectCertificate(T, a);
+  }
+  EXPECT_THAT([] { (void)MinimumNormPointInFrame(Eigen::Matrix3Xd::Zero(3, 1), Eigen::Matrix3d::Constant(NAN),
+                                                 Eigen::Vector3d::Zero()); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("M and c must be finite")));
+}
+
 TEST(HullDistance, MatchesExplicitMinkowskiDifference) {
   std::mt19937 rng(13);
   for (int trial = 0; trial < 100; ++trial) {
