@@ -5,3 +5,8 @@ clutterfly_add_module(control
 clutterfly_add_test(control_test
   SOURCES test/control_test.cc
   DEPS clutterfly::control)
+
+clutterfly_add_benchmark(control_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/control_bench.cc
+  DEPS clutterfly::control
+  SMOKE_FILTER Smoke)

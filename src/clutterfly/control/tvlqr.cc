@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -139,21 +140,52 @@ TvlqrController TvlqrController::Synthesize(const trajectory::PiecewisePolynomia
     return Mat7x12(r_inv.asDiagonal() * (lin.B.transpose() * Sk));
   };
 
+  // One RK4 step of the reversed-time Riccati flow from t_hi down to t_lo. Where the grid step is
+  // too coarse for the local dynamics (RK4 instability shows as S changing by more than half its
+  // size in one step),
+  // the interval is split into four, recursively (at most 3 levels: 64 substeps).
+  const double q_norm = Q.norm();
+  std::function<bool(Mat12&, double, double, const CascadeLinearization&,
+                     const CascadeLinearization&, int)>
+      step = [&](Mat12& Sk, double t_hi, double t_lo, const CascadeLinearization& lin_hi,
+                 const CascadeLinearization& lin_lo, int depth) -> bool {
+    const double dt = t_hi - t_lo;
+    const CascadeLinearization lin_mid = linearize(0.5 * (t_hi + t_lo));
+    const Mat12 k1 = rhs(Sk, lin_hi);
+    const Mat12 k2 = rhs(Sk + 0.5 * dt * k1, lin_mid);
+    const Mat12 k3 = rhs(Sk + 0.5 * dt * k2, lin_mid);
+    const Mat12 k4 = rhs(Sk + dt * k3, lin_lo);
+    Mat12 next = Sk + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    const bool ok =
+        next.allFinite() && (next - Sk).norm() <= 0.5 * Sk.norm() + 2.0 * dt * q_norm;
+    if (!ok && depth < 3) {
+      ++c.riccati_splits_;
+      Mat12 sub = Sk;
+      CascadeLinearization hi = lin_hi;
+      for (int i = 0; i < 4; ++i) {
+        const double a = t_hi - (i + 1) * dt / 4.0;
+        const CascadeLinearization lo = i == 3 ? lin_lo : linearize(a);
+        if (!step(sub, t_hi - i * dt / 4.0, a, hi, lo, depth + 1)) return false;
+        hi = lo;
+      }
+      Sk = sub;
+      return true;
+    }
+    if (!next.allFinite()) return false;
+    Sk = 0.5 * (next + next.transpose());
+    return true;
+  };
+
   CascadeLinearization lin_hi = linearize(c.times_[n]);
   c.costs_[n] = S;
   c.gains_[n] = gain(S, lin_hi);
   for (int k = n - 1; k >= 0; --k) {
-    const CascadeLinearization lin_mid = linearize(0.5 * (c.times_[k] + c.times_[k + 1]));
     const CascadeLinearization lin_lo = linearize(c.times_[k]);
-    const Mat12 k1 = rhs(S, lin_hi);
-    const Mat12 k2 = rhs(S + 0.5 * h * k1, lin_mid);
-    const Mat12 k3 = rhs(S + 0.5 * h * k2, lin_mid);
-    const Mat12 k4 = rhs(S + h * k3, lin_lo);
-    S += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    S = 0.5 * (S + S.transpose()).eval();
-    if (!S.allFinite()) {
+    if (!step(S, c.times_[k + 1], c.times_[k], lin_hi, lin_lo, 0)) {
       throw std::runtime_error("TvlqrController::Synthesize: Riccati integration diverged at t = " +
-                               std::to_string(c.times_[k]) + " s; try a smaller step");
+                               std::to_string(c.times_[k]) +
+                               " s even with 64 substeps; the trajectory is too aggressive for "
+                               "the model (or try a smaller step)");
     }
     c.costs_[k] = S;
     c.gains_[k] = gain(S, lin_lo);

@@ -9,7 +9,8 @@ NominalAttitudeCommand(); A(t), B(t) from LinearizeCascade(). The Riccati equati
 
 is integrated backward with classical RK4 on a uniform grid from S(t_f) = the infinite-horizon
 LQR solution at the final hover (or a given terminal cost), and K(t) = R^{-1} B(t)^T S(t) is stored
-on the grid and interpolated linearly. The command sent to the vehicle is
+on the grid and interpolated linearly. A grid step on which RK4 goes unstable (S changing by more than
+half its norm) is split into four substeps, recursively up to 64. The command sent to the vehicle is
 u = u0(t) - K(t) (x - x0(t)), angles of x - x0 wrapped to (-pi, pi]. Before t = 0 the controller
 holds the start; after t_f it is the infinite-horizon LQR at the final hover. */
 
@@ -71,7 +72,8 @@ class TvlqrController {
   outputs, or terminal_cost has the wrong size.
   @throws std::domain_error (flatness) if the trajectory meets a thrust or Euler singularity.
   @throws std::runtime_error if the CARE at the final hover does not converge (an unstabilizable
-  weight choice, e.g. a zero attitude-controller gain). */
+  weight choice), or if the Riccati integration diverges even after splitting a grid step into
+  64 (a trajectory far too aggressive for the model). */
   static TvlqrController Synthesize(const trajectory::PiecewisePolynomial& trajectory,
                                     const model::VehicleParameters& params,
                                     const TvlqrOptions& options = {});
@@ -98,6 +100,8 @@ class TvlqrController {
   const flatness::FlatOutputSampler& sampler() const { return sampler_; }
   /** Voltage the linearization assumed, volts. */
   double model_voltage() const { return voltage_; }
+  /** How many Riccati steps had to be split into substeps (0 when the grid is fine enough). */
+  int riccati_splits() const { return riccati_splits_; }
 
  private:
   TvlqrController(const trajectory::PiecewisePolynomial& trajectory,
@@ -112,6 +116,7 @@ class TvlqrController {
   std::vector<Eigen::Matrix<double, 7, 12>> gains_;
   std::vector<Eigen::Matrix<double, 12, 12>> costs_;
   LqrResult final_lqr_;
+  int riccati_splits_{0};
 };
 
 }  // namespace clutterfly::control

@@ -6,3 +6,8 @@ clutterfly_add_module(simulation
 clutterfly_add_test(simulation_test
   SOURCES test/simulation_test.cc
   DEPS clutterfly::simulation)
+
+clutterfly_add_benchmark(simulation_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/simulation_bench.cc
+  DEPS clutterfly::simulation
+  SMOKE_FILTER Smoke)

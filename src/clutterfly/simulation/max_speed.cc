@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -73,8 +74,19 @@ MaxSpeedCandidate EvaluateDuration(const trajectory::PiecewisePolynomial& trajec
     c.failed_runs = options.runs;
     return c;
   }
-  const control::TvlqrController controller =
-      control::TvlqrController::Synthesize(plan, vehicle, options.tvlqr);
+  std::optional<control::TvlqrController> synthesized;
+  try {
+    synthesized.emplace(control::TvlqrController::Synthesize(plan, vehicle, options.tvlqr));
+  } catch (const std::domain_error&) {  // a singularity between the feasibility samples
+    c.reason = "singular";
+    c.failed_runs = options.runs;
+    return c;
+  } catch (const std::runtime_error&) {  // Riccati divergence: far too aggressive
+    c.reason = "tvlqr";
+    c.failed_runs = options.runs;
+    return c;
+  }
+  const control::TvlqrController& controller = *synthesized;
 
   std::vector<SimulationResult> results(options.runs);
   std::atomic<int> next{0};

@@ -61,8 +61,9 @@ struct MaxSpeedCandidate {
   double mean_rms_error{0.0};
   double worst_saturation_time{0.0};
   double min_clearance{0.0};
-  /** Why it failed ("error", "saturation", "clearance", "diverged", "rotor limits",
-  "singular"), empty if it passed. */
+  /** Why it failed: the first failing run's "error", "saturation", "clearance" or "diverged";
+  or, before any run, "rotor limits" (the nominal needs more than the rotors give), "singular"
+  (flatness singularity) or "tvlqr" (Riccati integration diverged). Empty if it passed. */
   std::string reason;
 };
 

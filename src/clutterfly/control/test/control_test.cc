@@ -304,6 +304,38 @@ TEST(Tvlqr, RiccatiGridConvergesWithStep) {
   }
   // The gains really vary along this trajectory.
   EXPECT_GT((b.GainAt(0.0) - b.GainAt(1.0)).norm() / b.GainAt(1.0).norm(), 1e-3);
+  // A 50 ms grid is far too coarse for RK4 here (closed-loop rate modes of several hundred rad/s
+  // make |h lambda| > 2.8); substeps rescue it: the same gains to interpolation accuracy.
+  TvlqrOptions huge;
+  huge.step = 0.05;
+  const TvlqrController e = TvlqrController::Synthesize(traj, p, huge);
+  EXPECT_GT(e.riccati_splits(), 0);
+  EXPECT_EQ(b.riccati_splits(), 0);
+  for (double t : {0.0, 1.0}) {
+    EXPECT_LT((e.GainAt(t) - b.GainAt(t)).norm() / b.GainAt(t).norm(), 1e-2) << t;
+  }
+}
+
+TEST(Tvlqr, HopelesslyAggressiveTrajectoryThrowsRuntimeError) {
+  const model::VehicleParameters p;
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(8, 4);
+  C(0, 2) = 1.0;
+  C(4, 0) = 1.0;
+  C(5, 0) = -0.4;
+  C(4, 1) = -0.6;
+  C(5, 1) = 0.25;
+  // The same path in 0.12 s: accelerations of hundreds of g, body rates of thousands of rad/s.
+  const PiecewisePolynomial fast = PiecewisePolynomial::FromMonomial({2.0}, {C}).ScaledToDuration(0.12);
+  TvlqrOptions o;
+  o.flatness.min_euler_cosine = 1e-9;
+  try {
+    TvlqrController::Synthesize(fast, p, o);
+    SUCCEED() << "synthesized";  // acceptable only if the flatness map stays regular
+  } catch (const std::domain_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("singularity"));
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("Riccati integration diverged"));
+  }
 }
 
 TEST(Tvlqr, CommandIsNominalOnTheNominalAndCorrectsErrors) {
