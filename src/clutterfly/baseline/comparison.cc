@@ -5,10 +5,18 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <time.h>
+
 #include "clutterfly/baseline/min_snap.h"
 
 namespace clutterfly::baseline {
 namespace {
+
+double ThreadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double Median(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
@@ -84,13 +92,16 @@ std::vector<ComparisonRun> RunComparison(const std::vector<environment::Environm
       RrtStarMinSnapOptions o = options.baseline;
       o.seed = options.first_seed + static_cast<unsigned>(i);
       o.exact_check = options.exact_check;
+      const double cpu0 = ThreadCpuSeconds();
       const RrtStarMinSnapResult r = PlanRrtStarMinSnap(env, o);
+      const double cpu = ThreadCpuSeconds() - cpu0;
       ComparisonRun run;
       run.planner = options.baseline_name;
       run.environment = env.name;
       run.seed = o.seed;
       run.status = std::string(ToString(r.status));
       run.planning_seconds = r.planning_seconds;
+      run.planning_cpu_seconds = cpu;
       run.first_solution_seconds = r.first_solution_seconds;
       run.refinements = r.refinements;
       // A smoothed trajectory whose own samples collide is a failure the pipeline reports, not a
@@ -104,12 +115,15 @@ std::vector<ComparisonRun> RunComparison(const std::vector<environment::Environm
       runs.push_back(std::move(run));
     }
     for (const NamedPlanner& planner : others) {
+      const double cpu0 = ThreadCpuSeconds();
       const PlannerOutcome outcome = planner.plan(env);
+      const double cpu = ThreadCpuSeconds() - cpu0;
       ComparisonRun run;
       run.planner = planner.name;
       run.environment = env.name;
       run.status = outcome.status;
       run.planning_seconds = outcome.planning_seconds;
+      run.planning_cpu_seconds = cpu;
       if (outcome.trajectory && !outcome.trajectory->empty()) {
         FillTrajectoryMetrics(*outcome.trajectory, env, options, run);
         run.exact = verification::CheckClearance(*outcome.trajectory, env.obstacles,
@@ -130,11 +144,12 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
     ComparisonSummary s;
     s.planner = planner;
     s.environment = environment;
-    std::vector<double> times, firsts, snaps, lengths;
+    std::vector<double> times, cpus, firsts, snaps, lengths;
     for (const ComparisonRun& r : runs) {
       if (r.planner != planner || (!all_environments && r.environment != environment)) continue;
       ++s.runs;
       times.push_back(r.planning_seconds);
+      cpus.push_back(r.planning_cpu_seconds);
       firsts.push_back(r.first_solution_seconds);
       if (!r.has_trajectory) continue;
       ++s.trajectories;
@@ -147,6 +162,7 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
       if (std::isnan(s.min_clearance) || c < s.min_clearance) s.min_clearance = c;
     }
     s.median_planning_seconds = Median(times);
+    s.median_planning_cpu_seconds = Median(cpus);
     s.median_first_solution_seconds = Median(firsts);
     s.median_snap_cost = Median(snaps);
     s.median_path_length = Median(lengths);
@@ -169,16 +185,17 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
 std::string FormatComparisonMarkdown(const std::vector<ComparisonSummary>& summaries) {
   std::ostringstream s;
   s << "| planner | environment | runs | trajectories | penetrating (exact) | rate | "
-       "deepest [mm] | least clearance [mm] | median planning [s] | median first solution [s] | "
-       "median snap cost | median length [m] |\n";
-  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+       "deepest [mm] | least clearance [mm] | median planning wall [s] | median planning CPU [s] | "
+       "median first solution [ms] | median snap cost | median length [m] |\n";
+  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ComparisonSummary& c : summaries) {
     s << "| " << c.planner << " | " << c.environment << " | " << c.runs << " | " << c.trajectories
       << " | " << c.penetrating << (c.undecided ? " (+" + std::to_string(c.undecided) + " undecided)" : "")
       << " | " << Fixed(100.0 * c.penetration_rate(), 0) << " % | "
       << Fixed(1000.0 * c.max_penetration_depth, 2) << " | " << Fixed(1000.0 * c.min_clearance, 2)
       << " | " << Fixed(c.median_planning_seconds, 3) << " | "
-      << Fixed(c.median_first_solution_seconds, 3) << " | " << General(c.median_snap_cost)
+      << Fixed(c.median_planning_cpu_seconds, 3) << " | "
+      << Fixed(1000.0 * c.median_first_solution_seconds, 1) << " | " << General(c.median_snap_cost)
       << " | " << Fixed(c.median_path_length, 3) << " |\n";
   }
   return s.str();

@@ -44,6 +44,9 @@ struct ComparisonRun {
   still collides at its own samples counts as a failure). */
   bool has_trajectory{false};
   double planning_seconds{0.0};
+  /** CPU seconds of the calling thread during planning (the planners are single-threaded; on a
+  loaded machine this is steadier than wall-clock time). */
+  double planning_cpu_seconds{0.0};
   /** Baseline only: sum over legs of the time to RRT*'s first solution (NaN otherwise). */
   double first_solution_seconds{std::numeric_limits<double>::quiet_NaN()};
   /** Baseline only: midpoints its sampled refinement inserted. */
@@ -101,6 +104,7 @@ struct ComparisonSummary {
   double min_clearance{std::numeric_limits<double>::quiet_NaN()};
   /** Medians over runs (planning time) and over returned trajectories (snap cost, length). */
   double median_planning_seconds{std::numeric_limits<double>::quiet_NaN()};
+  double median_planning_cpu_seconds{std::numeric_limits<double>::quiet_NaN()};
   double median_first_solution_seconds{std::numeric_limits<double>::quiet_NaN()};
   double median_snap_cost{std::numeric_limits<double>::quiet_NaN()};
   double median_path_length{std::numeric_limits<double>::quiet_NaN()};
