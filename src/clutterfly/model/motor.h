@@ -38,6 +38,9 @@ class Battery {
   /** Draws `current` amperes for `dt` seconds and low-pass filters the terminal voltage into the
   on-board measurement. */
   void Step(double current, double dt);
+  /** Sets the on-board measurement (volts), e.g. to the loaded voltage of a vehicle already
+  flying when a simulation starts. */
+  void SetMeasuredVoltage(double volts) { measured_voltage_ = volts; }
   /** What the on-board ADC reports (filtered terminal voltage), volts. */
   double measured_voltage() const { return measured_voltage_; }
   /** State of charge in [0, 1]. */
