@@ -53,9 +53,12 @@ class RegionSet {
   bool Overlap(int i, int j) const;
   /** Indices of the regions that contain x (tolerance in metres), ascending. */
   std::vector<int> RegionsContaining(const Eigen::Vector3d& x, double tol = 0.0) const;
+  /** The overlap depth (metres) the graph was built with. */
+  double min_overlap_depth() const { return min_overlap_depth_; }
 
  private:
   std::vector<Region> regions_;
+  double min_overlap_depth_{1e-6};
   std::vector<RegionOverlap> overlaps_;
   std::vector<std::vector<int>> neighbors_;
 };
