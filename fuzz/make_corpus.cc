@@ -9,6 +9,7 @@
 #include "clutterfly/io/poly4d.h"
 #include "clutterfly/io/sampled_csv.h"
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/regions/region_set_io.h"
 
 namespace {
 
@@ -85,6 +86,21 @@ int main(int argc, char** argv) {
             io::EncodeLcm(io::ToLcmTrajectory(t, {}, pieces == 3, 1234567)));
       Write(dir + "/sampled_csv/" + tag + ".csv", io::FormatTimeSeriesCsv(io::SampleFlatOutputs(t, 20.0)));
     }
+  }
+  // Region sets: two overlapping boxes, and three in a row.
+  for (int n : {2, 3}) {
+    std::vector<regions::Region> rs;
+    for (int i = 0; i < n; ++i) {
+      regions::Region r;
+      const Eigen::Vector3d lo(0.4 * i, 0, 0), hi(0.4 * i + 0.6, 1, 1);
+      r.polytope = geometry::HPolytope::FromBox(Eigen::AlignedBox3d(lo, hi));
+      r.ellipsoid = geometry::Ellipsoid::Ball(0.5 * (lo + hi), 0.25);
+      r.seed = 0.5 * (lo + hi);
+      r.seed_kind = i == 0 ? "start" : "auto";
+      rs.push_back(r);
+    }
+    Write(dir + "/regions_json/" + std::to_string(n) + "boxes.json",
+          regions::RegionSetToJson(regions::RegionSet(rs)));
   }
   return 0;
 }
