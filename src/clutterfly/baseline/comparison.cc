@@ -109,6 +109,7 @@ std::vector<ComparisonRun> RunComparison(const std::vector<environment::Environm
       if (r.status == RrtStarMinSnapStatus::kSuccess) {
         FillTrajectoryMetrics(r.trajectory, env, options, run);
         run.exact = r.exact;
+        run.exact_polyline = r.exact_polyline;
         FillDepth(run);
       }
       if (options.on_run) options.on_run(run);
@@ -157,6 +158,10 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
       lengths.push_back(r.path_length);
       if (r.exact.verdict == verification::ClearanceVerdict::kPenetrates) ++s.penetrating;
       if (r.exact.verdict == verification::ClearanceVerdict::kUndecided) ++s.undecided;
+      if (r.exact_polyline &&
+          r.exact_polyline->verdict == verification::ClearanceVerdict::kPenetrates) {
+        ++s.polyline_penetrating;
+      }
       s.max_penetration_depth = std::max(s.max_penetration_depth, r.penetration_depth);
       const double c = r.exact.clearance_lower();
       if (std::isnan(s.min_clearance) || c < s.min_clearance) s.min_clearance = c;
@@ -185,13 +190,16 @@ std::vector<ComparisonSummary> SummarizeComparison(const std::vector<ComparisonR
 std::string FormatComparisonMarkdown(const std::vector<ComparisonSummary>& summaries) {
   std::ostringstream s;
   s << "| planner | environment | runs | trajectories | penetrating (exact) | rate | "
+       "RRT* polyline penetrating | "
        "deepest [mm] | least clearance [mm] | median planning wall [s] | median planning CPU [s] | "
        "median first solution [ms] | median snap cost | median length [m] |\n";
-  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ComparisonSummary& c : summaries) {
     s << "| " << c.planner << " | " << c.environment << " | " << c.runs << " | " << c.trajectories
       << " | " << c.penetrating << (c.undecided ? " (+" + std::to_string(c.undecided) + " undecided)" : "")
       << " | " << Fixed(100.0 * c.penetration_rate(), 0) << " % | "
+      << (c.planner.rfind("rrt*", 0) == 0 ? std::to_string(c.polyline_penetrating) : std::string("-"))
+      << " | "
       << Fixed(1000.0 * c.max_penetration_depth, 2) << " | " << Fixed(1000.0 * c.min_clearance, 2)
       << " | " << Fixed(c.median_planning_seconds, 3) << " | "
       << Fixed(c.median_planning_cpu_seconds, 3) << " | "

@@ -62,6 +62,8 @@ struct ComparisonRun {
   double penetration_depth{0.0};
   /** Exact bounds check. */
   bool inside_bounds{true};
+  /** Baseline only: the exact check of the RRT* polyline itself (before smoothing). */
+  std::optional<verification::ClearanceResult> exact_polyline;
 };
 
 /** Options for RunComparison(). */
@@ -98,6 +100,8 @@ struct ComparisonSummary {
   /** Returned trajectories that the exact check proves penetrating (and undecided ones). */
   int penetrating{0};
   int undecided{0};
+  /** Baseline only: RRT* polylines (of the returned trajectories) that penetrate. */
+  int polyline_penetrating{0};
   /** Deepest penetration (metres) and the least proven clearance (min_distance_lower - radius,
   metres) over the returned trajectories. */
   double max_penetration_depth{0.0};

@@ -52,6 +52,8 @@ TEST(ComparisonTest, CountsPenetrationsOfEveryPlanner) {
   EXPECT_GT(runs[0].first_solution_seconds, 0.0);
   EXPECT_TRUE(std::isnan(runs[2].first_solution_seconds));
   EXPECT_GT(runs[0].planning_cpu_seconds, 0.0);
+  ASSERT_TRUE(runs[0].exact_polyline.has_value());
+  EXPECT_FALSE(runs[2].exact_polyline.has_value());
   EXPECT_GE(runs[2].planning_cpu_seconds, 0.0);
   EXPECT_EQ(runs[1].seed, 2u);
   EXPECT_TRUE(runs[2].has_trajectory);
@@ -73,8 +75,8 @@ TEST(ComparisonTest, CountsPenetrationsOfEveryPlanner) {
   EXPECT_EQ(summary[3].environment, "all");
   EXPECT_EQ(summary[3].runs, 2);
   const std::string table = FormatComparisonMarkdown(summary);
-  EXPECT_THAT(table, HasSubstr("| straight | one_pole | 1 | 1 | 1 | 100 % | 50.00 | -50.00 | 0.010 |"));
-  EXPECT_THAT(table, HasSubstr("| nothing | one_pole | 1 | 0 | 0 | 0 % | 0.00 | - |"));
+  EXPECT_THAT(table, HasSubstr("| straight | one_pole | 1 | 1 | 1 | 100 % | - | 50.00 | -50.00 | 0.010 |"));
+  EXPECT_THAT(table, HasSubstr("| nothing | one_pole | 1 | 0 | 0 | 0 % | - | 0.00 | - |"));
 }
 
 TEST(ComparisonTest, ThrowsOnBadOptions) {
