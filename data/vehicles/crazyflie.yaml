@@ -22,11 +22,11 @@ battery:                           # 1S 250 mAh LiPo
   full_voltage_v: 4.2
   empty_voltage_v: 3.3
   capacity_mah: 250
-  internal_resistance_ohm: 0.1     # cell + connector; about 0.25 V of sag at hover
-  max_current_per_motor_a: 1.4     # about 2.6 A total at hover
+  internal_resistance_ohm: 0.1     # cell + connector; about 0.23 V of sag at hover
+  max_current_per_motor_a: 1.4     # about 2.3 A total at hover
   initial_charge: 0.9
   measurement_time_constant_s: 0.1 # on-board ADC low-pass
-attitude_controller:               # eq. (17), duty fractions
+attitude_controller:               # eq. (17), duty fractions; roll/pitch 21 rad/s, yaw 6 rad/s at hover
   rate_hz: 500                     # firmware attitude loop
   kp_roll_pitch_duty_per_rad: 0.45
   kd_roll_pitch_duty_per_rad_s: 0.030
