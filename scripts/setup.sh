@@ -11,7 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   liblcm-dev liblcm-bin libglib2.0-dev
   libompl-dev libfcl-dev libccd-dev
-  libsdp-dev coinor-libbonmin-dev coinor-libipopt-dev
+  libsdp-dev libdsdp-dev coinor-libbonmin-dev coinor-libipopt-dev
   libceres-dev
   libdsdp-dev
 )

@@ -649,7 +649,33 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
   result.C = U * svd.singularValues().asDiagonal() * U.transpose();
   result.C = 0.5 * (result.C + result.C.transpose()).eval();
   result.d = frame.T * x.tail<3>() + frame.t;
-  result.log_det = std::log(svd.singularValues().prod());
+  // The iterate is strictly inside in the working frame; the change of frame rounds. Check the
+  // world ellipsoid with a margin of a few ulps of each term (so that any evaluation of
+  // ||C a|| + a.d - b finds it negative) and scale C about d where the rounding ate the slack.
+  double scale = 1.0;
+  for (int i = 0; i < m; ++i) {
+    const Eigen::Vector3d& a = world.a[i];
+    const double ad = a.dot(result.d);
+    const double ca = (result.C * a).norm();
+    const double margin = 4 * std::numeric_limits<double>::epsilon() *
+                          (std::abs(world.b[i]) + std::abs(ad) + ca);
+    const double room = world.b[i] - ad - margin;
+    if (!(room > 0)) {
+      scale = 0;
+      break;
+    }
+    if (ca > room) scale = std::min(scale, room / ca);
+  }
+  if (scale < 1.0) {
+    if (!(scale > 0.5)) {  // never expected: the frame change cannot cost half the ellipsoid
+      result.status = MvieStatus::kNumericalFailure;
+    }
+    scale = std::max(scale, 0.0);
+    result.C *= scale;
+    result.log_det = std::log(svd.singularValues().prod()) + 3 * std::log(scale);
+  } else {
+    result.log_det = std::log(svd.singularValues().prod());
+  }
   result.volume = 4.0 / 3.0 * std::numbers::pi * std::exp(result.log_det);
   return result;
 }
