@@ -21,19 +21,21 @@ clutterfly_add_module(io
   SOURCES
     atomic_file.cc
     crazyswarm_csv.cc
+    flight_export.cc
     lcm_messages.cc
     monomial_pieces.cc
     poly4d.cc
     sampled_csv.cc
     text_fields.cc
     trajectory_json.cc
-  DEPS clutterfly::trajectory nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
+  DEPS clutterfly::trajectory clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
 add_dependencies(clutterfly_io clutterfly_lcm_types)
 
 clutterfly_add_test(io_test
   SOURCES
     test/atomic_file_test.cc
     test/crazyswarm_csv_test.cc
+    test/flight_export_test.cc
     test/lcm_test.cc
     test/poly4d_test.cc
     test/sampled_csv_test.cc

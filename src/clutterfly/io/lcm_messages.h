@@ -21,6 +21,7 @@ namespace clutterfly::io {
 inline constexpr const char* kLcmTrajectoryChannel = "CLUTTERFLY_TRAJECTORY";
 inline constexpr const char* kLcmStateChannel = "CLUTTERFLY_STATE";
 inline constexpr const char* kLcmNominalStateChannel = "CLUTTERFLY_STATE_NOMINAL";
+inline constexpr const char* kLcmEstimateChannel = "CLUTTERFLY_STATE_ESTIMATE";
 inline constexpr const char* kLcmCommandChannel = "CLUTTERFLY_ATTITUDE_COMMAND";
 inline constexpr const char* kLcmMocapChannel = "CLUTTERFLY_MOCAP";
 

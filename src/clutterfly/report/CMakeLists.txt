@@ -21,8 +21,10 @@ clutterfly_add_module(report
   SOURCES
     polytope_mesh.cc
     report.cc
+    report_builder.cc
     ${report_template_cc}
-  DEPS clutterfly::io nlohmann_json::nlohmann_json fmt::fmt)
+  DEPS clutterfly::io clutterfly::environment clutterfly::geometry clutterfly::simulation
+       clutterfly::flatness nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(clutterfly_report PRIVATE
   CLUTTERFLY_REPORT_ASSETS_DIR="${PROJECT_SOURCE_DIR}/report_assets/node_modules")
 
