@@ -79,6 +79,16 @@ struct VehicleHandlers {
   }
 };
 
+// Records every message, as lcm-logger would.
+struct Recorder {
+  std::vector<io::LcmLogEvent>* events;
+  Clock* clock;
+  void OnMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    events->push_back({clock->NowMicros(), channel,
+                       std::string(static_cast<const char*>(rbuf->data), rbuf->data_size)});
+  }
+};
+
 void PublishStationOutput(lcm::LCM& lcm, const LcmChannels& ch, const StationOutput& out) {
   if (out.external_pose) lcm.publish(ch.external_pose, &*out.external_pose);
   if (out.command) lcm.publish(ch.command, &*out.command);
@@ -278,6 +288,8 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
   lcm.subscribe(ch.command, &VehicleHandlers::OnCommand, &vehicle_handlers);
   lcm.subscribe(ch.external_pose, &VehicleHandlers::OnExternalPose, &vehicle_handlers);
   LockstepResult result;
+  Recorder recorder{&result.recorded, &clock};
+  if (options.record) lcm.subscribe(".*", &Recorder::OnMessage, &recorder);
   auto dispatch = [&] {
     while (lcm.handleTimeout(0) > 0) ++result.messages;
   };
@@ -302,7 +314,11 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
     if (control_clock.Due(t)) {
       StationOutput out = station.Tick(t, t);
       PublishStationOutput(lcm, ch, out);
-      if (!std::isnan(out.newest_pose_arrival)) latency.push_back(t - out.newest_pose_arrival);
+      if (!std::isnan(out.newest_pose_arrival)) {
+        out.status.pose_to_command = t - out.newest_pose_arrival;
+        latency.push_back(out.status.pose_to_command);
+      }
+      if (options.record) lcm.publish(ch.status, &out.status);
       dispatch();
     }
     vehicle.Control(t);

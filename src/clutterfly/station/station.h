@@ -131,6 +131,9 @@ struct LockstepOptions {
   double duration{0.0};
   /** Stop early once the motors are stopped on the floor. */
   bool stop_when_landed{true};
+  /** Keep every message that went over LCM (as lcm-logger would record it, stamped with the
+  simulated time) in LockstepResult::recorded; write them with io::WriteLcmLog(). */
+  bool record{false};
   LcmChannels channels;
   /** Called about every 0.1 s of simulated time with (simulated, total) seconds. */
   std::function<void(double, double)> progress;
@@ -149,8 +152,9 @@ struct LockstepResult {
   /** Simulated time; jitter is zero by construction, the pose-to-command latency is the wait
   for the next tick. */
   StationTiming timing;
-  /** Messages that went through LCM. */
+  /** Messages that went through LCM, and (if LockstepOptions::record) the messages themselves. */
   int64_t messages{0};
+  std::vector<io::LcmLogEvent> recorded;
   bool landed{false};
   double touchdown_speed{0.0};
   double end_time{0.0};

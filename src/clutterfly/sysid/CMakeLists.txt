@@ -24,10 +24,12 @@ clutterfly_add_module(sysid
     flight_data.cc
     lcm_log_import.cc
     parameters.cc
+    simulation_import.cc
     step_one.cc
     sysid.cc
     sysid_report.cc
-  DEPS clutterfly::model clutterfly::io Ceres::ceres yaml-cpp::yaml-cpp PkgConfig::LCM)
+  DEPS clutterfly::model clutterfly::simulation clutterfly::io Ceres::ceres yaml-cpp::yaml-cpp
+       PkgConfig::LCM)
 add_dependencies(clutterfly_sysid clutterfly_sysid_lcm_types clutterfly_lcm_types)
 
 clutterfly_add_test(sysid_test
@@ -36,4 +38,5 @@ clutterfly_add_test(sysid_test
     test/flight_data_test.cc
     test/step_one_test.cc
     test/sysid_test.cc
-  DEPS clutterfly::sysid clutterfly::control)
+    test/simulator_sysid_test.cc
+  DEPS clutterfly::sysid clutterfly::control clutterfly::simulation)

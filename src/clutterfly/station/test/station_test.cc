@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -16,6 +17,8 @@
 #include "clutterfly/simulation/simulator.h"
 #include "clutterfly/station/station.h"
 #include "clutterfly/station/test/forest_plan.h"
+#include "clutterfly/sysid/lcm_log_import.h"
+#include "clutterfly/sysid/sysid.h"
 
 namespace clutterfly::station {
 namespace {
@@ -206,6 +209,49 @@ TEST(Watchdog, LostVehicleAndTheFirmwareFailsafe) {
   }
   EXPECT_TRUE(levelled);
   EXPECT_TRUE(stopped);
+}
+
+TEST(Lockstep, ItsLcmLogIdentifiesThePlant) {
+  // The messages of a station flight, recorded as an LCM log, are a system-identification log:
+  // a plant with 15 % more thrust and a quicker motor than the controllers assume is found
+  // from them. The forest weave neither yaws nor spins, so k_m and I_zz are held.
+  simulation::SimulationOptions sim;
+  sim.seed = 17;
+  sim.radio.telemetry_rate_hz = 500.0;  // every on-board update's command reaches the log
+  sim.aerodynamics.rotor_drag = 0.0;    // effects the model does not have
+  sim.aerodynamics.thrust_noise = 0.0;
+  sim.imu.gyro_bias_walk = 0.0;
+  sim.mismatch.kf_scale = 1.15;
+  sim.mismatch.motor_time_constant_scale = 0.8;
+  StationOptions so = StationOptionsFor(sim);
+  so.land_after_trajectory = false;
+  SimVehicleOptions vo;
+  vo.simulation = sim;
+  LockstepOptions lo;
+  lo.duration = ForestController().duration();
+  lo.record = true;
+  const LockstepResult flight = FlyLockstep(ForestController(), so, vo, lo);
+  ASSERT_FALSE(flight.recorded.empty());
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "station_sysid_test.lcm").string();
+  io::WriteLcmLog(path, flight.recorded);
+  const sysid::FlightData data = sysid::ReadFlightDataFromLcmLog(path);
+  std::filesystem::remove(path);
+  sysid::SysidOptions o;
+  o.fit[static_cast<int>(sysid::Parameter::kMomentCoefficient)] = false;
+  o.fit[static_cast<int>(sysid::Parameter::kInertiaZz)] = false;
+  const sysid::SysidResult r = sysid::RunSysid({data}, Crazyflie(), o);
+  const model::VehicleParameters plant = simulation::ApplyMismatch(Crazyflie(), sim.mismatch);
+  std::printf("  %s\n", r.message.c_str());
+  ASSERT_TRUE(r.status == sysid::SysidStatus::kConverged || r.status == sysid::SysidStatus::kFlagged);
+  for (sysid::Parameter p : sysid::kAllParameters) {
+    const sysid::ParameterEstimate& e = r.estimates[static_cast<size_t>(p)];
+    const double want = sysid::GetParameter(plant, p);
+    std::printf("  %-20s fit %-12.6g +- %-10.3g plant %-12.6g error %+.3f %%\n",
+                sysid::ParameterName(p), e.value, e.standard_error, want,
+                100.0 * (e.value - want) / want);
+    EXPECT_LT(std::abs(e.value - want) / want, 0.02) << sysid::ParameterName(p);
+  }
 }
 
 TEST(RealTime, StationAndVehicleOverMemq) {
