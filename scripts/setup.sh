@@ -17,8 +17,8 @@ packages=(
 )
 # Node.js and npm: only when the machine has none (some images ship a newer one).
 if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
-# Headless browser for the report test (ctest label "browser").
-packages+=(chromium chromium-driver)
+# Headless browser for the report test (ctest label "browser") and libpng to read its screenshot.
+packages+=(chromium chromium-driver libpng-dev)
 # OMPL's pkg-config file links boost's dev symlinks (libompl-dev does not pull them in);
 # clang and libFuzzer for the fuzz targets (scripts/fuzz.sh).
 packages+=(libboost-serialization-dev libboost-filesystem-dev libboost-system-dev clang libclang-rt-14-dev)

@@ -1,0 +1,376 @@
+// `clutterfly simulate`, `clutterfly maxspeed`, `clutterfly export` and `clutterfly report`: the
+// commands that take a trajectory file.
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "cli.h"
+#include "clutterfly/io/atomic_file.h"
+#include "clutterfly/io/crazyswarm_csv.h"
+#include "clutterfly/io/flight_export.h"
+#include "clutterfly/io/lcm_messages.h"
+#include "clutterfly/io/monomial_pieces.h"
+#include "clutterfly/io/poly4d.h"
+#include "clutterfly/io/sampled_csv.h"
+#include "clutterfly/report/report_builder.h"
+#include "clutterfly/simulation/max_speed.h"
+#include "commands.h"
+#include "workflow.h"
+
+namespace clutterfly::cli {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+std::vector<int> PieceRegions(const io::TrajectoryRecord& r) { return r.piece_regions; }
+
+bool Certified(const io::TrajectoryRecord& r) { return r.certificate && r.certificate->certified(); }
+
+// Writes the report of a trajectory and its flights.
+void WriteFlightReport(const std::string& path, const io::TrajectoryRecord& record,
+                       const environment::Environment& env, const Flights* flights,
+                       const model::VehicleParameters& vehicle, const FlightFlags& flags,
+                       const std::string& title, const std::string& subtitle) {
+  const std::string assets = ReportAssetsOrThrow();
+  report::ReportInputs in;
+  in.title = title;
+  in.subtitle = subtitle;
+  in.environment = &env;
+  in.plan = &record;
+  in.vehicle = vehicle;
+  if (flights != nullptr) {
+    for (const auto& r : flights->runs) in.flights.push_back(&r);
+    in.flown_trajectory = flights->trajectory;
+    in.extra_statistics.push_back({"Simulation", "noise", flags.ideal ? "ideal (none)" : "Vicon room defaults"});
+    in.extra_statistics.push_back({"Simulation", "runs", std::to_string(flights->runs.size())});
+    in.extra_statistics.push_back({"Simulation", "TVLQR synthesis", Seconds(flights->synthesis_time)});
+    in.extra_statistics.push_back({"Simulation", "simulation wall time", Seconds(flights->simulation_time)});
+  }
+  if (flags.max_error) in.error_bound = *flags.max_error;
+  report::WriteReport(path, report::BuildReport(in), assets);
+}
+
+}  // namespace
+
+void AddSimulateCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "simulate",
+      "Fly a trajectory in the closed-loop Crazyflie simulation (TVLQR, attitude PD at 500 Hz, "
+      "motion capture, radio); exits 6 on divergence, collision or --max-error");
+  struct Args {
+    CommonFlags common;
+    EnvironmentSource env;
+    FlightFlags flight;
+    std::string traj;
+    std::string lcm_log;
+    std::string csv;
+    std::string report;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("TRAJ", a->traj, "Trajectory: clutterfly JSON (from plan) or Crazyswarm CSV")->required();
+  AddTrajectoryEnvironmentFlags(cmd, &a->env);
+  AddFlightFlags(cmd, &a->flight);
+  cmd->add_option("--lcm-log", a->lcm_log, "Write the first run as an LCM log file (lcm-logplayer, lcm-spy)");
+  cmd->add_option("--csv", a->csv, "Write the first run's samples as CSV (docs/sampled_csv.md)");
+  cmd->add_option("--report", a->report, "Write an HTML report of the plan and the flights");
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"simulate", cmd, [a]() {
+    Progress progress(a->common.quiet);
+    const io::TrajectoryRecord record = ReadTrajectoryFile(a->traj);
+    const auto env = EnvironmentFor(record, a->env, !a->report.empty());
+    const auto vehicle = LoadVehicleFlag(a->flight.vehicle_file);
+    const auto traj = Retime(record.trajectory, a->flight.speed, a->flight.duration);
+    const Flights flights = Fly(traj, env ? &*env : nullptr, vehicle, a->flight, progress);
+    std::vector<std::string> written;
+    if (!a->csv.empty()) {
+      io::WriteTimeSeriesCsv(a->csv, io::FlightLogSeries(flights.runs[0].log));
+      written.push_back(a->csv);
+    }
+    if (!a->lcm_log.empty()) {
+      io::FlightLcmLogOptions o;
+      o.piece_regions = PieceRegions(record);
+      o.certified = Certified(record);
+      io::WriteFlightLcmLog(a->lcm_log, flights.runs[0].log, traj, o);
+      written.push_back(a->lcm_log);
+    }
+    if (!a->report.empty()) {
+      progress.Stage("writing the report");
+      WriteFlightReport(a->report, record, *env, &flights, vehicle, a->flight,
+                        env->name + ": simulated flight",
+                        fmt::format("{} run(s) of {}", flights.runs.size(), a->traj));
+      written.push_back(a->report);
+    }
+    const std::string problem = FlightProblem(flights, a->flight);
+    if (a->common.json) {
+      Json j = FlightsJson(flights);
+      j["passed"] = problem.empty();
+      j["problem"] = problem.empty() ? Json(nullptr) : Json(problem);
+      j["written"] = written;
+      PrintJson(j);
+    } else {
+      std::printf("flew %s: %.2f s, planned peak speed %.2f m/s, %zu run(s)\n", a->traj.c_str(),
+                  traj.total_duration(), traj.PeakSpeed(), flights.runs.size());
+      std::printf("  max tracking error  %s (RMS %s)\n", Metres(flights.worst_max_error).c_str(),
+                  Metres(flights.worst_rms_error).c_str());
+      std::printf("  min clearance       %s%s\n", Metres(flights.min_clearance).c_str(),
+                  env ? " (vehicle sphere to the true obstacles)" : " (no environment)");
+      std::printf("  rotor saturation    %s\n", Seconds(flights.worst_saturation_time).c_str());
+      std::printf("  diverged / collided %d / %d\n", flights.diverged, flights.collisions);
+      for (const auto& w : written) std::printf("  wrote %s\n", w.c_str());
+    }
+    if (!problem.empty()) throw CommandError(kFlightFailed, problem);
+    return kSuccess;
+  }});
+}
+
+void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "maxspeed",
+      "Find the fastest uniform retiming that seeded Monte-Carlo flights fly within the error "
+      "bound, unsaturated and without contact; exits 6 if even the slowest candidate fails");
+  struct Args {
+    CommonFlags common;
+    EnvironmentSource env;
+    std::string traj;
+    int runs{8};
+    unsigned seed{1};
+    double max_error{0.05};
+    double tolerance{0.02};
+    int threads{0};
+    bool ideal{false};
+    std::string vehicle_file;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("TRAJ", a->traj, "Trajectory: clutterfly JSON (from plan) or Crazyswarm CSV")->required();
+  AddTrajectoryEnvironmentFlags(cmd, &a->env);
+  cmd->add_option("--runs", a->runs, "Monte-Carlo runs per candidate duration")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-seed", a->seed, "Base seed of the runs")->capture_default_str();
+  cmd->add_option("--max-error", a->max_error, "Largest tracking error allowed (m)")->capture_default_str();
+  cmd->add_option("--tolerance", a->tolerance, "Relative width of the final duration bracket")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Worker threads (0: all cores); results do not depend on it")->capture_default_str();
+  cmd->add_flag("--ideal", a->ideal, "No sensor noise, latency, dropouts or battery sag");
+  cmd->add_option("--vehicle", a->vehicle_file, "Vehicle parameters YAML (default: the paper's Crazyflie)");
+  cmd->add_option("--out", a->out, "Write the trajectory retimed to the maximum speed (JSON)");
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"maxspeed", cmd, [a]() {
+    Progress progress(a->common.quiet);
+    io::TrajectoryRecord record = ReadTrajectoryFile(a->traj);
+    const auto env = EnvironmentFor(record, a->env, false);
+    const auto vehicle = LoadVehicleFlag(a->vehicle_file);
+    std::optional<simulation::ObstacleClearance> clearance;
+    if (env) clearance.emplace(env->obstacles, env->vehicle_radius);
+    simulation::MaxSpeedOptions o;
+    o.runs = a->runs;
+    o.seed = a->seed;
+    o.max_error = a->max_error;
+    o.relative_tolerance = a->tolerance;
+    o.threads = a->threads;
+    if (a->ideal) o.simulation = simulation::SimulationOptions::Ideal();
+    progress.Stage(fmt::format("searching the maximum speed ({} runs per candidate, error bound {})",
+                               a->runs, Metres(a->max_error)));
+    int last_evaluation = -1;
+    const auto result = simulation::FindMaxSpeed(
+        record.trajectory, vehicle, o, clearance ? &*clearance : nullptr,
+        [&](int evaluation, double duration, int done, int total) {
+          if (evaluation != last_evaluation) {
+            last_evaluation = evaluation;
+            progress.Finish();
+            progress.Note(fmt::format("candidate {}: {:.3f} s", evaluation + 1, duration));
+          }
+          progress.Fraction(done, total, fmt::format("{}/{} runs", done, total));
+        });
+    progress.Finish();
+    const char* status = "found";
+    switch (result.status) {
+      case simulation::MaxSpeedStatus::kFound: status = "found"; break;
+      case simulation::MaxSpeedStatus::kNeverPasses: status = "never_passes"; break;
+      case simulation::MaxSpeedStatus::kLowerBoundReached: status = "lower_bound_reached"; break;
+      case simulation::MaxSpeedStatus::kEvaluationLimit: status = "evaluation_limit"; break;
+    }
+    if (!a->out.empty() && result.duration > 0.0) {
+      io::TrajectoryRecord retimed = record;
+      retimed.trajectory = record.trajectory.ScaledToDuration(result.duration);
+      retimed.planner["retimed_for_max_speed"] = true;
+      retimed.planner["max_speed_duration_s"] = result.duration;
+      io::WriteTrajectoryJson(a->out, retimed);
+    }
+    if (a->common.json) {
+      Json candidates = Json::array();
+      for (const auto& c : result.candidates) {
+        candidates.push_back({{"duration_s", c.duration}, {"peak_speed_m_s", c.peak_speed},
+                              {"passed", c.passed}, {"failed_runs", c.failed_runs},
+                              {"worst_max_error_m", c.worst_max_error},
+                              {"mean_rms_error_m", c.mean_rms_error},
+                              {"worst_saturation_time_s", c.worst_saturation_time},
+                              {"reason", c.reason}});
+      }
+      PrintJson({{"status", status},
+                 {"duration_s", result.duration},
+                 {"peak_speed_m_s", result.peak_speed},
+                 {"failing_duration_s", result.failing_duration},
+                 {"planned_duration_s", record.trajectory.total_duration()},
+                 {"planned_peak_speed_m_s", record.trajectory.PeakSpeed()},
+                 {"max_error_m", a->max_error},
+                 {"runs", a->runs},
+                 {"candidates", candidates}});
+    } else if (result.duration > 0.0) {
+      std::printf("maximum speed %.2f m/s: %.3f s for the trajectory (planned %.3f s at %.2f m/s)\n",
+                  result.peak_speed, result.duration, record.trajectory.total_duration(),
+                  record.trajectory.PeakSpeed());
+      std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s\n",
+                  a->runs, Metres(a->max_error).c_str(), Metres(result.best.worst_max_error).c_str());
+      if (result.failing_duration > 0.0) {
+        std::string reason;
+        for (const auto& c : result.candidates) {
+          if (c.duration == result.failing_duration) reason = c.reason;
+        }
+        std::printf("  %.3f s fails (%s)\n", result.failing_duration, reason.c_str());
+      }
+      if (result.status != simulation::MaxSpeedStatus::kFound) std::printf("  search status: %s\n", status);
+      if (!a->out.empty()) std::printf("  wrote %s\n", a->out.c_str());
+    }
+    if (result.status == simulation::MaxSpeedStatus::kNeverPasses) {
+      throw CommandError(kFlightFailed,
+                         fmt::format("no duration up to {:.1f} s flies within the bounds ({} runs, "
+                                     "error bound {})",
+                                     o.max_duration_factor * record.trajectory.total_duration(),
+                                     a->runs, Metres(a->max_error)));
+    }
+    return kSuccess;
+  }});
+}
+
+void AddExportCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "export", "Write a trajectory for the Crazyflie and for analysis: Crazyswarm CSV, firmware "
+                "poly4d binary, sampled flat outputs and full state (CSV), LCM message");
+  struct Args {
+    CommonFlags common;
+    std::string traj;
+    std::optional<double> speed;
+    std::optional<double> duration;
+    std::string csv;
+    std::string poly4d;
+    bool poly4d_split{false};
+    std::string samples;
+    std::string states;
+    std::string lcm;
+    double rate{100.0};
+    std::string vehicle_file;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("TRAJ", a->traj, "Trajectory: clutterfly JSON (from plan) or Crazyswarm CSV")->required();
+  auto* speed = cmd->add_option("--speed", a->speed, "Retime uniformly to this peak speed (m/s)");
+  cmd->add_option("--duration", a->duration, "Retime uniformly to this total duration (s)")->excludes(speed);
+  cmd->add_option("--csv", a->csv, "Crazyswarm CSV (33 columns, docs/crazyswarm_csv.md)");
+  cmd->add_option("--poly4d", a->poly4d, "Firmware poly4d binary (132 bytes a piece, docs/poly4d.md)");
+  cmd->add_flag("--poly4d-split", a->poly4d_split,
+                "Above 31 pieces, write parts NAME.part1.EXT, NAME.part2.EXT, ... of 31 pieces");
+  cmd->add_option("--samples", a->samples, "Sampled flat outputs and derivatives (CSV)");
+  cmd->add_option("--states", a->states, "Sampled full state and rotor inputs from the flatness map (CSV)");
+  cmd->add_option("--rate", a->rate, "Sample rate of --samples and --states (Hz)")->capture_default_str();
+  cmd->add_option("--lcm", a->lcm, "The trajectory_t message as a one-event LCM log");
+  cmd->add_option("--vehicle", a->vehicle_file, "Vehicle parameters YAML for --states");
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"export", cmd, [a]() {
+    if (a->csv.empty() && a->poly4d.empty() && a->samples.empty() && a->states.empty() && a->lcm.empty()) {
+      throw CommandError(kBadInput, "nothing to export: give --csv, --poly4d, --samples, --states or --lcm");
+    }
+    const io::TrajectoryRecord record = ReadTrajectoryFile(a->traj);
+    const auto traj = Retime(record.trajectory, a->speed, a->duration);
+    // Everything is encoded first, so a bad value writes no file at all.
+    std::vector<std::pair<std::string, std::string>> files;
+    if (!a->csv.empty()) files.emplace_back(a->csv, io::FormatCrazyswarmCsv(traj));
+    if (!a->poly4d.empty()) {
+      if (a->poly4d_split && traj.num_pieces() > io::kPoly4dMaxPieces) {
+        const std::filesystem::path p(a->poly4d);
+        int part = 1;
+        for (int first = 0; first < traj.num_pieces(); first += io::kPoly4dMaxPieces, ++part) {
+          const int count = std::min(io::kPoly4dMaxPieces, traj.num_pieces() - first);
+          const std::filesystem::path name =
+              p.parent_path() / (p.stem().string() + ".part" + std::to_string(part) + p.extension().string());
+          files.emplace_back(name.string(), io::EncodePoly4d(io::SlicePieces(traj, first, count)));
+        }
+      } else {
+        files.emplace_back(a->poly4d, io::EncodePoly4d(traj));
+      }
+    }
+    if (!a->samples.empty()) {
+      files.emplace_back(a->samples, io::FormatTimeSeriesCsv(io::SampleFlatOutputs(traj, a->rate)));
+    }
+    if (!a->states.empty()) {
+      files.emplace_back(a->states, io::FormatTimeSeriesCsv(io::SampleFlatStates(
+                                        traj, LoadVehicleFlag(a->vehicle_file), a->rate)));
+    }
+    for (const auto& [path, bytes] : files) io::WriteFileAtomically(path, bytes);
+    std::vector<std::string> written;
+    for (const auto& f : files) written.push_back(f.first);
+    if (!a->lcm.empty()) {
+      io::WriteLcmLog(a->lcm, {{0, io::kLcmTrajectoryChannel,
+                                io::EncodeLcm(io::ToLcmTrajectory(traj, PieceRegions(record),
+                                                                  Certified(record), 0))}});
+      written.push_back(a->lcm);
+    }
+    if (a->common.json) {
+      PrintJson({{"pieces", traj.num_pieces()}, {"duration_s", traj.total_duration()},
+                 {"peak_speed_m_s", traj.PeakSpeed()}, {"written", written}});
+    } else {
+      std::printf("%d pieces, %.3f s, peak speed %.2f m/s\n", traj.num_pieces(), traj.total_duration(),
+                  traj.PeakSpeed());
+      for (const auto& w : written) std::printf("  wrote %s\n", w.c_str());
+    }
+    return kSuccess;
+  }});
+}
+
+void AddReportCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "report", "Write the offline HTML report of a planned trajectory (3-D scene, plots, "
+                "statistics), flying it in the simulator first unless --no-sim");
+  struct Args {
+    CommonFlags common;
+    EnvironmentSource env;
+    FlightFlags flight;
+    std::string traj;
+    std::string out{"report.html"};
+    bool no_sim{false};
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("TRAJ", a->traj, "Trajectory JSON written by 'clutterfly plan'")->required();
+  cmd->add_option("-o,--out", a->out, "Report file")->capture_default_str();
+  cmd->add_flag("--no-sim", a->no_sim, "Do not simulate: show the plan only");
+  AddTrajectoryEnvironmentFlags(cmd, &a->env);
+  AddFlightFlags(cmd, &a->flight);
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"report", cmd, [a]() {
+    Progress progress(a->common.quiet);
+    const std::string assets = ReportAssetsOrThrow();  // fail before the long work
+    (void)assets;
+    const io::TrajectoryRecord record = ReadTrajectoryFile(a->traj);
+    const auto env = EnvironmentFor(record, a->env, true);
+    const auto vehicle = LoadVehicleFlag(a->flight.vehicle_file);
+    std::optional<Flights> flights;
+    if (!a->no_sim) {
+      flights = Fly(Retime(record.trajectory, a->flight.speed, a->flight.duration), &*env, vehicle,
+                    a->flight, progress);
+    }
+    progress.Stage("writing the report");
+    WriteFlightReport(a->out, record, *env, flights ? &*flights : nullptr, vehicle, a->flight,
+                      env->name + (flights ? ": planned and flown" : ": planned"),
+                      "from " + a->traj);
+    if (a->common.json) {
+      Json j = {{"report", a->out}};
+      if (flights) j["flight"] = FlightsJson(*flights);
+      PrintJson(j);
+    } else {
+      std::printf("wrote %s\n", a->out.c_str());
+    }
+    return kSuccess;
+  }});
+}
+
+}  // namespace clutterfly::cli

@@ -1,0 +1,53 @@
+// clutterfly: the command line. Parses flags (CLI11), runs one subcommand and maps its outcome to
+// the exit codes of docs/cli.md.
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli.h"
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  using namespace clutterfly::cli;
+  CLI::App app{
+      "clutterfly: plans aggressive quadrotor trajectories through cluttered environments with a\n"
+      "certificate that they never touch an (inflated) obstacle, flies them in a closed-loop\n"
+      "Crazyflie simulation, and exports them for the Crazyflie (Crazyswarm CSV, poly4d, LCM).\n"
+      "Exit codes: 0 ok, 1 internal error, 2 bad input, 3 infeasible, 4 time limit,\n"
+      "5 certificate failed, 6 flight failed (docs/cli.md).",
+      "clutterfly"};
+  app.set_version_flag("--version", "clutterfly 0.1.0");
+  app.require_subcommand(1);
+  app.fallthrough(false);
+  std::vector<Command> commands;
+  // AddDemoCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+  AddCoursesCommand(app, &commands);
+  AddEnvCommand(app, &commands);
+  AddRegionsCommand(app, &commands);
+  // AddPlanCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+  AddSimulateCommand(app, &commands);
+  AddMaxSpeedCommand(app, &commands);
+  AddExportCommand(app, &commands);
+  AddReportCommand(app, &commands);
+  // AddBenchCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version: printed on stdout
+    std::string where = "clutterfly";
+    for (const Command& c : commands) {
+      if (c.app->parsed()) where = "clutterfly " + c.name;
+    }
+    std::fprintf(stderr, "%s: error: %s (see '%s --help')\n", where.c_str(),
+                 OneLine(e.what()).c_str(), where.c_str());
+    return kBadInput;
+  }
+  for (const Command& c : commands) {
+    if (c.app->parsed()) return RunCommand(c.name, c.run);
+  }
+  std::fprintf(stderr, "clutterfly: error: no command given (see 'clutterfly --help')\n");
+  return kBadInput;
+}

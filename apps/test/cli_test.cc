@@ -1,0 +1,153 @@
+// Runs the built clutterfly binary and checks its documented behaviour: exit codes, one-line
+// errors on stderr, --json on stdout, --quiet, no partial output files.
+
+#include <filesystem>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "clutterfly/io/crazyswarm_csv.h"
+#include "clutterfly/io/monomial_pieces.h"
+#include "run_cli.h"
+
+namespace clutterfly::cli {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::CliRun;
+using testing::RunCli;
+using testing::Slurp;
+using testing::TempDir;
+
+// A gentle rest-to-rest move (x 0.2 -> 1.2 m at z 0.5 m, 3 s), written once per test binary as
+// a Crazyswarm CSV by the io module.
+std::string Move() {
+  static const std::string path = [] {
+    const std::string p = std::filesystem::temp_directory_path() / "clutterfly-cli-test-move.csv";
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(8, 4);
+    for (int i = 0; i < 8; ++i) {
+      P(i, 0) = i < 4 ? 0.2 : 1.2;
+      P(i, 1) = 0.5;
+      P(i, 2) = 0.5;
+    }
+    io::WriteCrazyswarmCsv(p, io::SplitPiecesInHalf(trajectory::PiecewisePolynomial({3.0}, {P})));
+    return p;
+  }();
+  return path;
+}
+
+// An error is one line on stderr, prefixed with the command.
+void ExpectOneLineError(const CliRun& run, const std::string& prefix) {
+  ASSERT_FALSE(run.err.empty());
+  EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << "more than one line: " << run.err;
+  EXPECT_EQ(run.err.rfind(prefix, 0), 0u) << run.err;
+}
+
+TEST(CliTest, HelpAndVersionSucceed) {
+  const CliRun help = RunCli("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* command : {"courses", "env", "regions", "simulate", "maxspeed", "export",
+                              "report"}) {
+    EXPECT_THAT(help.out, HasSubstr(std::string("  ") + command)) << command;
+  }
+  for (const char* command : {"courses", "env show", "regions", "simulate", "maxspeed", "export",
+                              "report"}) {
+    const CliRun sub = RunCli(std::string(command) + " --help");
+    EXPECT_EQ(sub.exit_code, 0) << command;
+    EXPECT_THAT(sub.out, HasSubstr("Usage")) << command;
+  }
+  EXPECT_THAT(RunCli("--version").out, HasSubstr("clutterfly 0.1.0"));
+}
+
+TEST(CliTest, CoursesListsTheFourCoursesAsJson) {
+  const CliRun run = RunCli("courses --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto j = nlohmann::json::parse(run.out);
+  std::vector<std::string> names;
+  for (const auto& c : j["courses"]) names.push_back(c["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"forest", "walls", "poles11", "strings"}));
+}
+
+TEST(CliTest, EnvShowSummarizesAndAcceptsOverrides) {
+  const CliRun run = RunCli("env show strings --radius 0.05 --start 0.1,0.5,0.5 --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["obstacles"], 26);
+  EXPECT_EQ(j["vehicle_radius_m"], 0.05);
+  EXPECT_EQ(j["valid"], true);
+  EXPECT_EQ(j["start"][0], 0.1);
+}
+
+TEST(CliTest, BadInputExitsTwoWithOneLine) {
+  // Unknown flag, missing argument, bad value, unknown course, missing file, start inside an
+  // inflated obstacle, malformed numbers.
+  for (const std::string& args :
+       {std::string("env show strings --no-such-flag"), std::string("env show"),
+        std::string("env show strings --radius -1"), std::string("env show nosuchcourse"),
+        std::string("env show /nonexistent/file.yaml"), std::string("env show strings --start 0.5,0.5"),
+        std::string("env show strings --start nan,0.5,0.5"),
+        std::string("simulate /nonexistent/t.json"), std::string("export /nonexistent/t.csv --csv x.csv"),
+        std::string("nosuchcommand")}) {
+    const CliRun run = RunCli(args);
+    EXPECT_EQ(run.exit_code, 2) << args << ": " << run.err;
+    ExpectOneLineError(run, "clutterfly");
+  }
+  const CliRun inside = RunCli("env show forest --start 0.5,0.5,0.5 --radius 0.3");
+  EXPECT_EQ(inside.exit_code, 2);
+  EXPECT_THAT(inside.err, HasSubstr("inside obstacle"));
+}
+
+TEST(CliTest, ExportWritesEveryFormatAndNothingOnFailure) {
+  TempDir dir;
+  const CliRun run = RunCli("export " + Move() + " --csv " + dir.File("t.csv") + " --poly4d " +
+                            dir.File("t.bin") + " --samples " + dir.File("s.csv") + " --states " +
+                            dir.File("st.csv") + " --lcm " + dir.File("t.lcmlog") + " --json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(nlohmann::json::parse(run.out)["written"].size(), 5u);
+  EXPECT_EQ(Slurp(dir.File("t.bin")).size() % 132, 0u);
+  EXPECT_THAT(Slurp(dir.File("t.csv")), HasSubstr("duration,x^0,"));
+  // A failing export (negative retiming) writes no file at all.
+  const CliRun bad = RunCli("export " + Move() + " --csv " + dir.File("u.csv") + " --duration -1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir.File("u.csv")));
+  // Unwritable output: bad input, and nothing half-written anywhere.
+  const CliRun unwritable = RunCli("export " + Move() + " --csv /nonexistent/dir/t.csv");
+  EXPECT_EQ(unwritable.exit_code, 2);
+  ExpectOneLineError(unwritable, "clutterfly export: error: cannot write '/nonexistent/dir/t.csv'");
+}
+
+TEST(CliTest, SimulateFlightFailureExitsSix) {
+  TempDir dir;
+  const CliRun ok = RunCli("simulate " + Move() + " --ideal --json --csv " + dir.File("f.csv"));
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const auto j = nlohmann::json::parse(ok.out);
+  EXPECT_EQ(j["passed"], true);
+  EXPECT_LT(j["worst_max_error_m"].get<double>(), 0.05);
+  EXPECT_THAT(Slurp(dir.File("f.csv")), HasSubstr("t [s],x [m]"));
+  // An impossible tracking bound: the flight "fails", exit 6, one line.
+  const CliRun fail = RunCli("simulate " + Move() + " --ideal --max-error 1e-6 --quiet");
+  EXPECT_EQ(fail.exit_code, 6);
+  ExpectOneLineError(fail, "clutterfly simulate: error: tracking error");
+  // Too fast to fly: retimed to 40 m/s the rotors cannot follow.
+  const CliRun fast = RunCli("simulate " + Move() + " --ideal --speed 40 --quiet");
+  EXPECT_EQ(fast.exit_code, 6) << fast.err;
+}
+
+TEST(CliTest, QuietSilencesProgress) {
+  const CliRun loud = RunCli("simulate " + Move() + " --ideal");
+  EXPECT_THAT(loud.err, HasSubstr("simulating the flight"));
+  const CliRun quiet = RunCli("simulate " + Move() + " --ideal --quiet");
+  EXPECT_EQ(quiet.err, "");
+  EXPECT_EQ(quiet.exit_code, 0);
+}
+
+TEST(CliTest, InternalErrorsExitOne) {
+  // The documented self-test hook makes a command throw an exception nobody expects.
+  const CliRun run = RunCli("courses", "", "CLUTTERFLY_TEST_INTERNAL_ERROR=1");
+  EXPECT_EQ(run.exit_code, 1);
+  ExpectOneLineError(run, "clutterfly courses: internal error: ");
+}
+
+}  // namespace
+}  // namespace clutterfly::cli

@@ -1,0 +1,92 @@
+#pragma once
+/** @file
+Steps several subcommands share: reading a trajectory file (JSON or Crazyswarm CSV), rebuilding
+its environment, retiming, flying it in the simulator, writing the report. */
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/model/vehicle.h"
+#include "clutterfly/simulation/simulator.h"
+
+namespace clutterfly::cli {
+
+/** A trajectory file: clutterfly JSON (everything) or a Crazyswarm CSV (trajectory only).
+@throws std::invalid_argument / io::FileError from the readers. */
+io::TrajectoryRecord ReadTrajectoryFile(const std::string& path);
+
+/** Where a trajectory's environment comes from: --env ENV (with the environment flags), else the
+environment recorded in the file with the flags on top. */
+struct EnvironmentSource {
+  std::string spec;
+  EnvironmentFlags flags;
+};
+
+/** Adds --env ENV and the environment flags. */
+void AddTrajectoryEnvironmentFlags(CLI::App* command, EnvironmentSource* source);
+
+/** The environment for `record`, validated; nullopt if neither --env nor the file names one and
+`required` is false. @throws CommandError(kBadInput) if required and there is none. */
+std::optional<environment::Environment> EnvironmentFor(const io::TrajectoryRecord& record,
+                                                       const EnvironmentSource& source,
+                                                       bool required);
+
+/** Flags of the flying commands. */
+struct FlightFlags {
+  std::optional<double> speed;
+  std::optional<double> duration;
+  int runs{1};
+  unsigned seed{1};
+  bool ideal{false};
+  std::string vehicle_file;
+  std::optional<double> max_error;
+  double log_rate_hz{200.0};
+};
+
+/** Adds --speed/--duration (retiming), --runs, --sim-seed, --ideal, --vehicle, --max-error. */
+void AddFlightFlags(CLI::App* command, FlightFlags* flags, bool with_runs = true);
+
+/** The vehicle of --vehicle FILE, or the paper's Crazyflie. */
+model::VehicleParameters LoadVehicleFlag(const std::string& path);
+
+/** The trajectory uniformly retimed to --speed (peak speed, m/s) or --duration (s), or as is. */
+trajectory::PiecewisePolynomial Retime(const trajectory::PiecewisePolynomial& trajectory,
+                                       std::optional<double> speed, std::optional<double> duration);
+
+/** The closed-loop flights of one trajectory. */
+struct Flights {
+  trajectory::PiecewisePolynomial trajectory;
+  std::vector<simulation::SimulationResult> runs;
+  int diverged{0};
+  int collisions{0};
+  double worst_max_error{0.0};
+  double worst_rms_error{0.0};
+  double min_clearance{0.0};
+  double worst_saturation_time{0.0};
+  double synthesis_time{0.0};
+  double simulation_time{0.0};
+};
+
+/** Synthesizes TVLQR and flies `flags.runs` seeded runs (seeds RunSeed(flags.seed, i)), with
+progress. `env` may be null (no clearance).
+@throws as TvlqrController::Synthesize() and Simulate(). */
+Flights Fly(const trajectory::PiecewisePolynomial& trajectory, const environment::Environment* env,
+            const model::VehicleParameters& vehicle, const FlightFlags& flags, Progress& progress);
+
+/** What failed, or empty: divergence, collision, or max error above flags.max_error. */
+std::string FlightProblem(const Flights& flights, const FlightFlags& flags);
+
+/** JSON summary of the flights. */
+nlohmann::ordered_json FlightsJson(const Flights& flights);
+
+/** Report assets folder. @throws CommandError(kBadInput) with the set-up hint. */
+std::string ReportAssetsOrThrow();
+
+}  // namespace clutterfly::cli
