@@ -328,14 +328,23 @@ TEST(Tvlqr, HopelesslyAggressiveTrajectoryThrowsRuntimeError) {
   const PiecewisePolynomial fast = PiecewisePolynomial::FromMonomial({2.0}, {C}).ScaledToDuration(0.12);
   TvlqrOptions o;
   o.flatness.min_euler_cosine = 1e-9;
+  std::string what = "(no exception)";
   try {
     TvlqrController::Synthesize(fast, p, o);
-    SUCCEED() << "synthesized";  // acceptable only if the flatness map stays regular
   } catch (const std::domain_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("singularity"));
+    what = std::string("domain_error: ") + e.what();
   } catch (const std::runtime_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("Riccati integration diverged"));
+    what = std::string("runtime_error: ") + e.what();
   }
+  EXPECT_THAT(what, HasSubstr("runtime_error: TvlqrController::Synthesize: Riccati integration diverged"));
+}
+
+TEST(Tvlqr, UndetectableWeightsFailTheFinalLqr) {
+  // Q = 0: nothing penalizes position, the hover's integrators are undetectable.
+  TvlqrOptions o;
+  o.q_diagonal.setZero();
+  EXPECT_THAT(ThrowMessage([&] { TvlqrController::Synthesize(Hover({0, 0, 1}, 0.0, 1.0), model::VehicleParameters{}, o); }),
+              HasSubstr("infinite-horizon LQR at the final hover did not converge"));
 }
 
 TEST(Tvlqr, CommandIsNominalOnTheNominalAndCorrectsErrors) {

@@ -144,6 +144,10 @@ TEST(Metrics, ClearanceMatchesBoxDistanceAndSkipsFarObstacles) {
   }
   EXPECT_GT(skipped, 30);  // the lower bounds do prune
   EXPECT_THAT(ThrowMessage([] { ObstacleClearance c({}, -0.1); }), HasSubstr("radius = -0.1"));
+  environment::Obstacle hollow;
+  hollow.name = "hollow";
+  EXPECT_THAT(ThrowMessage([&] { ObstacleClearance c({hollow}, 0.1); }),
+              HasSubstr("obstacle 'hollow' has no vertex"));
 }
 
 TEST(Metrics, ComputedFromALogMatchHandValues) {
