@@ -42,3 +42,8 @@ clutterfly_add_test(io_test
     test/trajectory_json_test.cc
     test/random_trajectory.cc
   DEPS clutterfly::io)
+
+clutterfly_add_benchmark(io_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/io_bench.cc
+  DEPS clutterfly::io
+  SMOKE_FILTER "/8$|/31$")
