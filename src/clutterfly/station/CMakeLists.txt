@@ -33,3 +33,9 @@ clutterfly_add_test(station_test
   SOURCES
     test/station_test.cc
   DEPS clutterfly::station clutterfly::environment)
+
+clutterfly_add_benchmark(station_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/station_bench.cc
+          ${PROJECT_SOURCE_DIR}/src/clutterfly/sysid/test/synthetic_flight.cc
+  DEPS clutterfly::station clutterfly::sysid clutterfly::control
+  SMOKE_FILTER Smoke)

@@ -22,13 +22,15 @@ struct LcmChannels {
   /** clutterfly_lcm::mocap_pose_t relayed by the station to the vehicle's on-board attitude
   filter (utime: capture time); travels with the next command. */
   std::string external_pose{"CLUTTERFLY_EXTERNAL_POSE"};
-  /** clutterfly_lcm::vehicle_state_t: the station's estimate and the plan's state. */
-  std::string estimate{io::kLcmStateChannel};
+  /** clutterfly_lcm::vehicle_state_t: the station's estimate and the plan's state (the
+  channels of io's flight logs, docs/lcm.md). */
+  std::string estimate{io::kLcmEstimateChannel};
   std::string nominal{io::kLcmNominalStateChannel};
   /** clutterfly_station_lcm::station_status_t, every tick. */
   std::string status{"CLUTTERFLY_STATION_STATUS"};
-  /** clutterfly_lcm::vehicle_state_t: the simulated vehicle's true state (simulation only). */
-  std::string truth{"CLUTTERFLY_SIM_TRUTH"};
+  /** clutterfly_lcm::vehicle_state_t: the simulated vehicle's true state (simulation only; the
+  truth channel of io's flight logs). */
+  std::string truth{io::kLcmStateChannel};
 };
 
 }  // namespace clutterfly::station

@@ -224,6 +224,7 @@ TEST(Sysid, StuckGyroIsLeftOutAndFlagged) {
   const SysidResult r = RunSysid({log}, start);
   ASSERT_EQ(r.status, SysidStatus::kFlagged) << r.message;
   EXPECT_TRUE(HasIssue(r, IssueKind::kStuckSensor, "gyro.x"));
+  PrintEstimates(r, PerturbedTruth(start));
   ExpectRecovered(r, PerturbedTruth(start), 0.02);
 }
 
