@@ -22,3 +22,7 @@ if(CLUTTERFLY_DSDP_INCLUDE_DIR AND CLUTTERFLY_DSDP_LIBRARY)
 else()
   message(WARNING "DSDP (libdsdp-dev) not found: regions_mvie_test is not built; run scripts/setup.sh")
 endif()
+
+clutterfly_add_benchmark(regions_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/regions_bench.cc
+  DEPS clutterfly::regions clutterfly::environment)

@@ -2,8 +2,13 @@
 /** @file
 IRIS: grows one convex obstacle-free region around a seed by alternating separating hyperplanes
 and maximum-volume inscribed ellipsoids (Deits and Tedrake, "Computing large convex regions of
-obstacle-free space through semidefinite programming", WAFR 2014). */
+obstacle-free space through semidefinite programming", WAFR 2014, Algorithm 1).
 
+Units are metres; every point and plane is in the world frame. Obstacles passed here are the
+INFLATED obstacles (environment::InflateObstacles()): a region free of them keeps a vehicle
+sphere of that radius, centred anywhere in the region, off the true obstacles. */
+
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,61 +24,148 @@ namespace clutterfly::regions {
 
 /** Options for InflateRegion(). */
 struct IrisOptions {
-  /** Stop once the ellipsoid volume grows by less than this fraction (iris-distro: 2 %). */
+  /** Stop once the ellipsoid volume grows by less than this fraction (iris-distro: 2 %); >= 0. */
   double relative_volume_tolerance{2e-2};
-  /** Upper bound on hyperplane/ellipsoid alternations; must be positive. */
+  /** Upper bound on hyperplane/ellipsoid alternations; must be positive. 1 gives the
+  single-pass tangent-plane region around the seed (plus its ellipsoid). */
   int max_iterations{100};
   /** If true, the region always contains the seed: an iteration whose hyperplanes would cut the
-  seed off is discarded and the previous region returned (status kSeedConstraint). */
+  seed off is discarded and the previous region returned (status kSeedConstraint). The first
+  region always contains the seed (its planes are tangent to balls around it). */
   bool require_seed_inside{true};
-  /** Radius (metres) of the ball at the seed that defines the first normalized frame; it only
-  sets the metric of the first hyperplane step and need not be obstacle-free. */
+  /** Radius (metres, > 0) of the ball at the seed that starts the iteration. A ball's normalized
+  frame is the world frame scaled, so the first planes do not depend on it; it is only the
+  reference volume before the first ellipsoid and the warm start of the first ellipsoid step. */
   double initial_radius{1e-2};
-  /** Remove redundant faces from the final polytope (one small LP per face). */
+  /** Remove redundant faces from the final polytope: a face is kept at once if the point of it
+  nearest the ellipsoid (in the ellipsoid's metric) satisfies every other face strictly,
+  otherwise after one small LP. Tolerance 1e-9 m. */
   bool reduce_faces{true};
-  /** Options of the ellipsoid step. */
-  MvieOptions mvie{};
+  /** Options of the ellipsoid step. The default tolerance, 1e-6 in relative volume, is far
+  below the 2 % that ends the iteration. */
+  MvieOptions mvie{.tolerance = 1e-6};
 };
 
 /** Why InflateRegion() stopped. */
 enum class IrisStatus {
-  kConverged,       ///< relative volume gain below the tolerance
-  kIterationLimit,  ///< max_iterations reached
-  kSeedConstraint,  ///< the next iteration would have excluded the seed; previous region kept
+  /** The relative volume gain fell below the tolerance. */
+  kConverged,
+  /** max_iterations reached. */
+  kIterationLimit,
+  /** The next iteration would have excluded the seed; the previous region is kept. */
+  kSeedConstraint,
+  /** The ellipsoid step reported an empty or unbounded polytope (never expected: each polytope
+  contains the previous ellipsoid and lies in the bounds); the previous region is kept. */
+  kEllipsoidFailure,
 };
+/** "converged", "iteration limit", "seed constraint", "ellipsoid failure". */
 const char* ToString(IrisStatus status);
+
+/** Work counters of one InflateRegion() call (over all iterations), for benchmarks. */
+struct IrisStatistics {
+  /** Obstacles whose bounding box meets the world bounds (the others never matter). */
+  int relevant_obstacles{0};
+  /** Separating planes generated. */
+  int planes{0};
+  /** Exact closest-point computations, and how many of them the vertex shortcut settled. */
+  int closest_points{0};
+  int vertex_shortcuts{0};
+  /** Obstacles set aside because their bounding box misses the bounding box of the planes
+  found so far (a box face separates them). */
+  int box_culled{0};
+  /** Interior-point iterations of all ellipsoid steps. */
+  int mvie_iterations{0};
+};
 
 /** Result of InflateRegion(). */
 struct IrisResult {
-  /** The region {x : A x <= b}: bounds faces plus one separating plane per nearby obstacle. */
+  /** The region {x : A x <= b}: bounds faces plus one separating plane per nearby obstacle
+  (bounds faces first; redundant faces removed if IrisOptions::reduce_faces). */
   geometry::HPolytope polytope;
-  /** The maximum-volume ellipsoid inscribed in `polytope`. */
+  /** The maximum-volume ellipsoid inscribed in `polytope` (from the last ellipsoid step). */
   geometry::Ellipsoid ellipsoid;
+  /** Hyperplane/ellipsoid alternations whose region was kept. */
   int iterations{0};
   IrisStatus status{IrisStatus::kConverged};
-  /** Ellipsoid volume (m^3) after each iteration. */
+  /** Ellipsoid volume (m^3) after each kept iteration (non-decreasing: each ellipsoid lies in
+  the next polytope). */
   std::vector<double> volumes;
+  IrisStatistics statistics;
+};
+
+/** Inflated obstacles prepared once for many InflateRegion() calls: vertices packed together,
+bounding spheres and boxes precomputed, half-space forms kept for the seed check. Immutable, so
+one set may be shared by threads. */
+class ObstacleSet {
+ public:
+  ObstacleSet() = default;
+  /** Copies what IRIS needs. An obstacle whose `halfspaces` has no face gets it from its hull
+  (qhull).
+  @throws std::invalid_argument naming the obstacle if its hull has no vertex or a vertex is not
+  finite. */
+  explicit ObstacleSet(const std::vector<environment::Obstacle>& obstacles);
+
+  int size() const { return static_cast<int>(names_.size()); }
+  const std::string& name(int i) const { return names_.at(i); }
+  /** Vertices of obstacle i (columns). */
+  Eigen::Ref<const Eigen::Matrix3Xd> vertices(int i) const {
+    return vertices_.middleCols(offsets_[i], offsets_[i + 1] - offsets_[i]);
+  }
+  const Eigen::AlignedBox3d& box(int i) const { return boxes_[i]; }
+  const Eigen::Vector3d& center(int i) const { return centers_[i]; }
+  /** Radius of the sphere about center(i) holding every vertex (metres). */
+  double radius(int i) const { return radii_[i]; }
+  const geometry::HPolytope& halfspaces(int i) const { return halfspaces_[i]; }
+  /** Index of an obstacle whose (closed) half-space form contains x, or -1. */
+  int ObstacleContaining(const Eigen::Vector3d& x) const;
+
+ private:
+  std::vector<std::string> names_;
+  Eigen::Matrix3Xd vertices_;
+  std::vector<int> offsets_{0};
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<Eigen::Vector3d> centers_;
+  std::vector<double> radii_;
+  std::vector<geometry::HPolytope> halfspaces_;
 };
 
 /** Grows an obstacle-free polytope around `seed`.
 
-Hyperplane step, in the normalized frame of the current ellipsoid {C u + d} (where it is the unit
-ball): obstacles are visited nearest first (by their nearest vertex in that frame); for each one
-not yet excluded, the exact closest point of its hull (Wolfe's algorithm) gives the tangent plane
-of the scaled ellipsoid touching it, and every obstacle whose vertices ALL lie beyond that plane is
-set aside. The world bounds are fixed faces. Ellipsoid step: SolveMvie() warm-started from the
-previous ellipsoid.
-@param obstacles the INFLATED obstacles (their `hull` vertices are used).
-@param bounds world box (metres).
-@throws std::invalid_argument if the seed is not finite, lies outside `bounds`, or lies inside
-(or on the boundary of) an obstacle, naming the obstacle; or if an option is out of range. */
+Hyperplane step, in the normalized frame of the current ellipsoid {C u + d} (x~ = C^-1 (x - d),
+where it is the unit ball): obstacles are visited nearest first, ordered lazily by a lower bound
+on their distance (bounding sphere) refined to the exact distance before an obstacle is used.
+For each obstacle not yet set aside, the exact closest point of its hull to the centre (the
+nearest vertex when it is optimal, else Wolfe's minimum-norm-point algorithm) gives the normal
+of the plane tangent to the scaled ellipsoid there; the plane is placed at the obstacle's
+support value along that normal, so every vertex of the obstacle lies on or beyond it exactly
+as computed. An obstacle is set aside only when ALL its vertices lie on or beyond one such plane
+(never on a touch point), or when its bounding box misses the bounding box of the planes found
+so far and the bounds (a box face then separates it from the region). The world bounds are
+fixed faces. Ellipsoid step: SolveMvie() warm-started from the previous ellipsoid (the seed ball
+first), which lies inside the new polytope, so volumes never decrease.
+Time per iteration is linear in the number of obstacles (one bounding-sphere test each) plus the
+work on the obstacles near the region.
+@param obstacles the INFLATED obstacles.
+@param bounds world box (metres); must be finite with positive size.
+@throws std::invalid_argument if the seed is not finite, lies outside `bounds` ("seed (x, y, z)
+lies outside the world bounds ..."), or lies inside or on the boundary of an obstacle ("... lies
+inside inflated obstacle 'NAME'"); if the bounds are not finite or empty; or if an option is out
+of range (naming it). */
+[[nodiscard]] IrisResult InflateRegion(const ObstacleSet& obstacles,
+                                       const Eigen::AlignedBox3d& bounds,
+                                       const Eigen::Vector3d& seed,
+                                       const IrisOptions& options = {});
+
+/** As above, preparing the ObstacleSet on the fly (use the ObstacleSet overload to grow many
+regions among the same obstacles). */
 [[nodiscard]] IrisResult InflateRegion(const std::vector<environment::Obstacle>& obstacles,
                                        const Eigen::AlignedBox3d& bounds,
                                        const Eigen::Vector3d& seed,
                                        const IrisOptions& options = {});
 
-/** One pass of tangent planes around a small ball at the seed (no ellipsoid iterations): the
-baseline that shows what the IRIS iterations buy. Same errors as InflateRegion(). */
+/** One pass of tangent planes around the seed (no ellipsoid iterations), redundant faces
+removed: the baseline that shows what the IRIS iterations buy. `initial_radius` (> 0) is kept
+for compatibility: a ball's planes do not depend on it. Same errors as InflateRegion(). */
 [[nodiscard]] geometry::HPolytope SinglePassRegion(
     const std::vector<environment::Obstacle>& obstacles, const Eigen::AlignedBox3d& bounds,
     const Eigen::Vector3d& seed, double initial_radius = 1e-2);

@@ -1,25 +1,73 @@
 #include "clutterfly/regions/seeding.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
+#include <map>
 #include <numeric>
+#include <queue>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 
 namespace clutterfly::regions {
 namespace {
 
 using Eigen::Vector3d;
 
-// Grows one region per seed on up to `threads` workers; results in seed order.
-std::vector<Region> GrowAll(const std::vector<environment::Obstacle>& obstacles,
-                            const Eigen::AlignedBox3d& bounds, const std::vector<Seed>& seeds,
-                            const IrisOptions& iris, int threads) {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Roadmap: each free sample links to at most this many nearest samples, within a radius of
+// kRoadmapRadiusFactor mean sample spacings.
+constexpr int kRoadmapNeighbors = 10;
+constexpr double kRoadmapRadiusFactor = 3.0;
+// Roadmap queries give up after this many edges found in collision.
+constexpr int kMaxInvalidEdges = 5000;
+
+std::string Vec(const Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "(%.9g, %.9g, %.9g)", v.x(), v.y(), v.z());
+  return buf;
+}
+
+void ValidateOptions(const SegmentationOptions& o, size_t num_seeds) {
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("SegmentFreeSpace: option " + what);
+  };
+  if (!(o.coverage_target > 0.0 && o.coverage_target <= 1.0)) {
+    fail("coverage_target = " + std::to_string(o.coverage_target) + ", expected (0, 1]");
+  }
+  if (o.max_regions < 1 || o.max_regions < static_cast<int>(num_seeds)) {
+    fail("max_regions = " + std::to_string(o.max_regions) +
+         ", expected >= 1 and >= the number of explicit seeds (" + std::to_string(num_seeds) +
+         ")");
+  }
+  if (o.seeds_per_round < 1) {
+    fail("seeds_per_round = " + std::to_string(o.seeds_per_round) + ", expected >= 1");
+  }
+  if (o.num_threads < 0) {
+    fail("num_threads = " + std::to_string(o.num_threads) + ", expected >= 0");
+  }
+  if (o.samples < 1) fail("samples = " + std::to_string(o.samples) + ", expected >= 1");
+  if (!(o.min_overlap_depth >= 0.0) || !std::isfinite(o.min_overlap_depth)) {
+    fail("min_overlap_depth = " + std::to_string(o.min_overlap_depth) +
+         ", expected a finite value >= 0 (metres)");
+  }
+  if (o.max_repair_regions < 0) {
+    fail("max_repair_regions = " + std::to_string(o.max_repair_regions) + ", expected >= 0");
+  }
+}
+
+// Grows one region per seed on up to `threads` workers; results in seed order. The first error
+// (by seed index) is rethrown, so errors do not depend on the thread count either.
+std::vector<Region> GrowAll(const ObstacleSet& obstacles, const Eigen::AlignedBox3d& bounds,
+                            const std::vector<Seed>& seeds, const IrisOptions& iris,
+                            int threads) {
   std::vector<Region> out(seeds.size());
   std::vector<std::exception_ptr> errors(seeds.size());
   std::atomic<size_t> next{0};
@@ -44,17 +92,335 @@ std::vector<Region> GrowAll(const std::vector<environment::Obstacle>& obstacles,
   return out;
 }
 
-bool Overlaps(const Region& x, const Region& y, double depth) {
-  return x.polytope.Intersection(y.polytope).ChebyshevBall().radius > depth;
+// True if the segment [p, q] meets the closed polytope {A x <= b} (Cyrus-Beck clipping).
+bool SegmentMeets(const geometry::HPolytope& h, const Vector3d& p, const Vector3d& q) {
+  double t0 = 0.0, t1 = 1.0;
+  const Vector3d dir = q - p;
+  for (int i = 0; i < h.num_faces(); ++i) {
+    const double num = h.b()(i) - h.A().row(i).dot(p);
+    const double den = h.A().row(i).dot(dir);
+    if (den == 0.0) {
+      if (num < 0.0) return false;
+      continue;
+    }
+    const double t = num / den;
+    if (den > 0.0) {
+      t1 = std::min(t1, t);
+    } else {
+      t0 = std::max(t0, t);
+    }
+    if (t0 > t1) return false;
+  }
+  return true;
 }
 
-// Union-find over region indices.
-int Find(std::vector<int>& parent, int i) {
-  while (parent[i] != i) i = parent[i] = parent[parent[i]];
-  return i;
-}
+// The state of the segmentation: regions, their boxes, the overlap graph (union-find), and the
+// Monte-Carlo samples with what covers them.
+class Segmenter {
+ public:
+  Segmenter(const ObstacleSet& obstacles, const Eigen::AlignedBox3d& bounds,
+            const SegmentationOptions& options)
+      : obstacles_(obstacles), bounds_(bounds), options_(options) {
+    threads_ = options.num_threads > 0 ? options.num_threads
+                                       : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    DrawSamples();
+  }
+
+  int size() const { return static_cast<int>(regions_.size()); }
+  double coverage() const {
+    return samples_.empty() ? 1.0 : static_cast<double>(num_covered_) / samples_.size();
+  }
+  int free_samples() const { return static_cast<int>(samples_.size()); }
+
+  std::vector<Region> Grow(const std::vector<Seed>& seeds) const {
+    return GrowAll(obstacles_, bounds_, seeds, options_.iris, threads_);
+  }
+
+  void Add(std::vector<Region> grown) {
+    for (Region& r : grown) {
+      const int id = size();
+      parent_.push_back(id);
+      boxes_.push_back(r.polytope.BoundingBox());
+      for (int k = 0; k < id; ++k) {
+        if (Find(k) == Find(id) || !boxes_[k].intersects(boxes_[id])) continue;
+        if (regions_[k].polytope.Intersection(r.polytope).ChebyshevBall().radius >
+            options_.min_overlap_depth) {
+          parent_[Find(k)] = Find(id);
+        }
+      }
+      for (size_t s = 0; s < samples_.size(); ++s) {
+        if (covered_[s]) continue;
+        const double v = r.polytope.MaxViolation(samples_[s]);
+        if (v <= 0.0) {
+          covered_[s] = 1;
+          ++num_covered_;
+        }
+        region_clearance_[s] = std::min(region_clearance_[s], v);
+      }
+      regions_.push_back(std::move(r));
+    }
+  }
+
+  int Find(int i) {
+    while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
+    return i;
+  }
+
+  // Up to `count` heuristic seeds (stage 3).
+  std::vector<Seed> HeuristicSeeds(int count) const {
+    std::vector<Seed> batch;
+    std::vector<double> radius;
+    std::vector<char> taken(samples_.size(), 0);
+    for (int k = 0; k < count; ++k) {
+      int best = -1;
+      double best_value = 0.0;
+      for (size_t s = 0; s < samples_.size(); ++s) {
+        if (covered_[s] || taken[s]) continue;
+        double v = std::min(obstacle_clearance_[s], region_clearance_[s]);
+        for (size_t c = 0; c < batch.size() && v > best_value; ++c) {
+          v = std::min(v, (samples_[s] - batch[c].point).norm() - radius[c]);
+        }
+        if (v > best_value) {
+          best = static_cast<int>(s);
+          best_value = v;
+        }
+      }
+      if (best < 0) break;
+      taken[best] = 1;
+      batch.push_back(Seed{samples_[best], "auto"});
+      radius.push_back(std::min(obstacle_clearance_[best], region_clearance_[best]));
+    }
+    return batch;
+  }
+
+  // True if some region of component `root` contains x with a margin of min_overlap_depth.
+  bool InComponent(int root, const Vector3d& x) {
+    for (int k = 0; k < size(); ++k) {
+      if (Find(k) == root && regions_[k].polytope.MaxViolation(x) <= -options_.min_overlap_depth) {
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // A free path from p to q over the roadmap of free samples (lazy collision checking), as a
+  // polyline from p to q; empty if none is found.
+  std::vector<Vector3d> FreePath(const Vector3d& p, const Vector3d& q) {
+    BuildRoadmap();
+    const int n = static_cast<int>(samples_.size());
+    const int src = n, dst = n + 1;
+    auto position = [&](int v) -> const Vector3d& { return v == src ? p : v == dst ? q : samples_[v]; };
+    // Neighbours of the two end points: the nearest samples within the roadmap radius.
+    auto nearest = [&](const Vector3d& x) {
+      std::vector<std::pair<double, int>> c;
+      for (int v = 0; v < n; ++v) {
+        const double dist = (samples_[v] - x).norm();
+        if (dist <= radius_) c.push_back({dist, v});
+      }
+      std::sort(c.begin(), c.end());
+      std::vector<int> out;
+      for (size_t i = 0; i < c.size() && static_cast<int>(i) < 2 * kRoadmapNeighbors; ++i) {
+        out.push_back(c[i].second);
+      }
+      return out;
+    };
+    const std::vector<int> near_p = nearest(p), near_q = nearest(q);
+    std::map<std::pair<int, int>, bool> checked;  // edge -> free (keys: endpoint ids, sorted)
+    auto edge_free = [&](int u, int v) {
+      const std::pair<int, int> key(std::min(u, v), std::max(u, v));
+      auto it = checked.find(key);
+      if (it != checked.end()) return it->second;
+      const bool free = SegmentFree(position(u), position(v));
+      checked.emplace(key, free);
+      return free;
+    };
+    auto neighbours = [&](int u) {
+      std::vector<int> out;
+      if (u == src) return near_p;
+      if (u == dst) return std::vector<int>{};
+      out = adjacency_[u];
+      if (std::find(near_q.begin(), near_q.end(), u) != near_q.end()) out.push_back(dst);
+      return out;
+    };
+    // Direct segment first.
+    if (edge_free(src, dst)) return {p, q};
+    for (int invalid = 0; invalid < kMaxInvalidEdges;) {
+      // A* with edges known to collide skipped.
+      std::vector<double> g(n + 2, kInf);
+      std::vector<int> from(n + 2, -1);
+      using Item = std::pair<double, int>;
+      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+      g[src] = 0;
+      open.push({(p - q).norm(), src});
+      while (!open.empty()) {
+        const auto [f, u] = open.top();
+        open.pop();
+        if (u == dst) break;
+        if (f > g[u] + (position(u) - q).norm() + 1e-12) continue;
+        for (int v : neighbours(u)) {
+          const std::pair<int, int> key(std::min(u, v), std::max(u, v));
+          auto it = checked.find(key);
+          if (it != checked.end() && !it->second) continue;
+          const double cost = g[u] + (position(u) - position(v)).norm();
+          if (cost < g[v]) {
+            g[v] = cost;
+            from[v] = u;
+            open.push({cost + (position(v) - q).norm(), v});
+          }
+        }
+      }
+      if (from[dst] < 0) return {};
+      std::vector<int> path{dst};
+      while (path.back() != src) path.push_back(from[path.back()]);
+      std::reverse(path.begin(), path.end());
+      bool ok = true;
+      for (size_t i = 0; i + 1 < path.size(); ++i) {
+        if (!edge_free(path[i], path[i + 1])) {
+          ok = false;
+          ++invalid;
+          break;
+        }
+      }
+      if (ok) {
+        std::vector<Vector3d> out;
+        for (int v : path) out.push_back(position(v));
+        return out;
+      }
+    }
+    return {};
+  }
+
+  double roadmap_radius() {
+    BuildRoadmap();
+    return radius_;
+  }
+
+  RegionSet TakeRegionSet() { return RegionSet(std::move(regions_), options_.min_overlap_depth); }
+
+ private:
+  void DrawSamples() {
+    std::mt19937 rng(options_.random_seed);
+    std::uniform_real_distribution<double> ux(bounds_.min().x(), bounds_.max().x());
+    std::uniform_real_distribution<double> uy(bounds_.min().y(), bounds_.max().y());
+    std::uniform_real_distribution<double> uz(bounds_.min().z(), bounds_.max().z());
+    samples_.reserve(options_.samples);
+    for (int i = 0; i < options_.samples; ++i) {
+      const Vector3d p(ux(rng), uy(rng), uz(rng));
+      // A lower bound on the distance to the nearest obstacle: for each obstacle the larger of
+      // its largest face violation and the distance to its bounding sphere.
+      double clearance = kInf;
+      for (int j = 0; j < obstacles_.size() && clearance > 0.0; ++j) {
+        const double sphere = (p - obstacles_.center(j)).norm() - obstacles_.radius(j);
+        if (sphere >= clearance) continue;
+        clearance = std::min(clearance, std::max(sphere, obstacles_.halfspaces(j).MaxViolation(p)));
+      }
+      if (clearance > 0.0) {
+        samples_.push_back(p);
+        obstacle_clearance_.push_back(clearance);
+      }
+    }
+    covered_.assign(samples_.size(), 0);
+    region_clearance_.assign(samples_.size(), kInf);
+  }
+
+  bool SegmentFree(const Vector3d& p, const Vector3d& q) const {
+    const Eigen::AlignedBox3d box(p.cwiseMin(q), p.cwiseMax(q));
+    for (int j = 0; j < obstacles_.size(); ++j) {
+      if (!obstacles_.box(j).intersects(box)) continue;
+      if (SegmentMeets(obstacles_.halfspaces(j), p, q)) return false;
+    }
+    return true;
+  }
+
+  // k-nearest-neighbour graph of the samples within radius_ (a uniform grid of cells radius_).
+  void BuildRoadmap() {
+    if (roadmap_built_) return;
+    roadmap_built_ = true;
+    const int n = static_cast<int>(samples_.size());
+    const double volume = bounds_.volume() * n / std::max(1, options_.samples);
+    radius_ = kRoadmapRadiusFactor * std::cbrt(volume / std::max(1, n));
+    adjacency_.assign(n, {});
+    if (n == 0) return;
+    int cells[3];
+    for (int k = 0; k < 3; ++k) {
+      cells[k] = std::max(1, static_cast<int>(std::ceil(bounds_.sizes()(k) / radius_)));
+    }
+    auto cell_of = [&](const Vector3d& x) {
+      std::array<int, 3> c;
+      for (int k = 0; k < 3; ++k) {
+        c[k] = std::clamp(static_cast<int>(std::floor((x(k) - bounds_.min()(k)) / radius_)), 0,
+                          cells[k] - 1);
+      }
+      return c;
+    };
+    auto index = [&](const std::array<int, 3>& c) {
+      return (static_cast<size_t>(c[2]) * cells[1] + c[1]) * cells[0] + c[0];
+    };
+    std::vector<std::vector<int>> grid(static_cast<size_t>(cells[0]) * cells[1] * cells[2]);
+    for (int v = 0; v < n; ++v) grid[index(cell_of(samples_[v]))].push_back(v);
+    for (int v = 0; v < n; ++v) {
+      const std::array<int, 3> c = cell_of(samples_[v]);
+      std::vector<std::pair<double, int>> near;
+      for (int dz = -1; dz <= 1; ++dz) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::array<int, 3> k{c[0] + dx, c[1] + dy, c[2] + dz};
+            bool outside = false;
+            for (int a = 0; a < 3; ++a) outside = outside || k[a] < 0 || k[a] >= cells[a];
+            if (outside) continue;
+            for (int u : grid[index(k)]) {
+              if (u == v) continue;
+              const double dist = (samples_[u] - samples_[v]).norm();
+              if (dist <= radius_) near.push_back({dist, u});
+            }
+          }
+        }
+      }
+      const size_t keep = std::min<size_t>(near.size(), kRoadmapNeighbors);
+      std::partial_sort(near.begin(), near.begin() + keep, near.end());
+      for (size_t i = 0; i < keep; ++i) {
+        adjacency_[v].push_back(near[i].second);
+        adjacency_[near[i].second].push_back(v);
+      }
+    }
+    for (auto& list : adjacency_) {
+      std::sort(list.begin(), list.end());
+      list.erase(std::unique(list.begin(), list.end()), list.end());
+    }
+  }
+
+  const ObstacleSet& obstacles_;
+  const Eigen::AlignedBox3d bounds_;
+  const SegmentationOptions& options_;
+  int threads_{1};
+  std::vector<Region> regions_;
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<int> parent_;
+  std::vector<Vector3d> samples_;
+  std::vector<double> obstacle_clearance_;
+  std::vector<double> region_clearance_;
+  std::vector<char> covered_;
+  int num_covered_{0};
+  bool roadmap_built_{false};
+  double radius_{0.0};
+  std::vector<std::vector<int>> adjacency_;
+};
 
 }  // namespace
+
+const char* ToString(SegmentationStage stage) {
+  switch (stage) {
+    case SegmentationStage::kExplicitSeeds:
+      return "explicit seeds";
+    case SegmentationStage::kConnectingRoute:
+      return "connecting route";
+    case SegmentationStage::kCoverage:
+      return "coverage";
+    case SegmentationStage::kDone:
+      return "done";
+  }
+  return "unknown";
+}
 
 std::vector<Seed> SeedsOf(const environment::Environment& environment) {
   std::vector<Seed> seeds{{environment.start, "start"}, {environment.goal, "goal"}};
@@ -63,137 +429,147 @@ std::vector<Seed> SeedsOf(const environment::Environment& environment) {
   return seeds;
 }
 
-RegionSet SegmentFreeSpace(const std::vector<environment::Obstacle>& obstacles,
-                           const Eigen::AlignedBox3d& bounds, const std::vector<Seed>& seeds,
-                           const SegmentationOptions& options) {
-  if (!(options.coverage_target > 0.0 && options.coverage_target <= 1.0)) {
-    throw std::invalid_argument("SegmentFreeSpace: coverage_target must be in (0, 1], got " +
-                                std::to_string(options.coverage_target));
+SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obstacle>& obstacles,
+                                              const Eigen::AlignedBox3d& bounds,
+                                              const std::vector<Seed>& seeds,
+                                              const SegmentationOptions& options) {
+  ValidateOptions(options, seeds.size());
+  if (!bounds.min().allFinite() || !bounds.max().allFinite() ||
+      !(bounds.min().array() < bounds.max().array()).all()) {
+    throw std::invalid_argument("SegmentFreeSpace: world bounds " + Vec(bounds.min()) + " - " +
+                                Vec(bounds.max()) + " are not a finite box of positive size");
   }
-  if (options.max_regions < static_cast<int>(seeds.size()) || options.max_regions < 1) {
-    throw std::invalid_argument("SegmentFreeSpace: max_regions (" +
-                                std::to_string(options.max_regions) +
-                                ") must be at least 1 and at least the number of explicit seeds (" +
-                                std::to_string(seeds.size()) + ")");
-  }
-  if (options.seeds_per_round < 1 || options.samples < 1 || options.num_threads < 0) {
-    throw std::invalid_argument(
-        "SegmentFreeSpace: seeds_per_round and samples must be positive and num_threads >= 0");
-  }
-  for (const Seed& s : seeds) {
-    if (!s.point.allFinite() || !bounds.contains(s.point)) {
-      throw std::invalid_argument("SegmentFreeSpace: " + s.kind +
-                                  " seed is outside the world bounds or not finite");
+  const ObstacleSet set(obstacles);
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    const Seed& s = seeds[i];
+    const std::string what = "SegmentFreeSpace: " + s.kind + " seed " + std::to_string(i) +
+                             " at " + Vec(s.point);
+    if (!s.point.allFinite()) throw std::invalid_argument(what + " is not finite");
+    if (!bounds.contains(s.point)) {
+      throw std::invalid_argument(what + " lies outside the world bounds " + Vec(bounds.min()) +
+                                  " - " + Vec(bounds.max()));
     }
-    for (const auto& o : obstacles) {
-      if (o.halfspaces.num_faces() > 0 && o.halfspaces.MaxViolation(s.point) <= 1e-12) {
-        throw std::invalid_argument("SegmentFreeSpace: " + s.kind +
-                                    " seed lies inside inflated obstacle '" + o.name + "'");
-      }
+    const int inside = set.ObstacleContaining(s.point);
+    if (inside >= 0) {
+      throw std::invalid_argument(what + " lies inside inflated obstacle '" + set.name(inside) +
+                                  "'");
     }
   }
-  const int threads = options.num_threads > 0
-                          ? options.num_threads
-                          : std::max(1u, std::thread::hardware_concurrency());
 
-  // Seeded free samples with a lower bound on their distance to the nearest obstacle.
-  std::mt19937 rng(options.random_seed);
-  std::uniform_real_distribution<double> ux(bounds.min().x(), bounds.max().x());
-  std::uniform_real_distribution<double> uy(bounds.min().y(), bounds.max().y());
-  std::uniform_real_distribution<double> uz(bounds.min().z(), bounds.max().z());
-  std::vector<Vector3d> free;
-  std::vector<double> obstacle_clearance;
-  free.reserve(options.samples);
-  for (int i = 0; i < options.samples; ++i) {
-    const Vector3d p(ux(rng), uy(rng), uz(rng));
-    double clearance = std::numeric_limits<double>::infinity();
-    for (const auto& o : obstacles) {
-      if (o.halfspaces.num_faces() == 0) continue;
-      clearance = std::min(clearance, o.halfspaces.MaxViolation(p));
-      if (clearance <= 0.0) break;
-    }
-    if (clearance > 0.0) {
-      free.push_back(p);
-      obstacle_clearance.push_back(clearance);
-    }
-  }
-  const int num_free = static_cast<int>(free.size());
+  Segmenter seg(set, bounds, options);
+  SegmentationResult result;
+  result.free_samples = seg.free_samples();
 
-  std::vector<Region> regions;
-  std::vector<int> parent;
-  std::vector<char> covered(num_free, 0);
-  int num_covered = 0;
-  auto add_regions = [&](std::vector<Region> grown) {
-    for (Region& r : grown) {
-      const int id = static_cast<int>(regions.size());
-      parent.push_back(id);
-      for (int k = 0; k < id; ++k) {
-        if (Find(parent, k) != Find(parent, id) &&
-            Overlaps(regions[k], r, options.min_overlap_depth)) {
-          parent[Find(parent, k)] = Find(parent, id);
-        }
-      }
-      for (int s = 0; s < num_free; ++s) {
-        if (!covered[s] && r.polytope.Contains(free[s])) {
-          covered[s] = 1;
-          ++num_covered;
-        }
-      }
-      regions.push_back(std::move(r));
+  // The route: first start, the waypoints in order, first goal (as region indices).
+  std::vector<int> route;
+  {
+    int start = -1, goal = -1;
+    std::vector<int> waypoints;
+    for (size_t i = 0; i < seeds.size(); ++i) {
+      if (seeds[i].kind == "start" && start < 0) start = static_cast<int>(i);
+      if (seeds[i].kind == "goal" && goal < 0) goal = static_cast<int>(i);
+      if (seeds[i].kind == "waypoint") waypoints.push_back(static_cast<int>(i));
     }
-  };
+    if (start >= 0) route.push_back(start);
+    route.insert(route.end(), waypoints.begin(), waypoints.end());
+    if (goal >= 0) route.push_back(goal);
+  }
   auto connected = [&] {
-    for (size_t i = 1; i < seeds.size(); ++i) {
-      if (Find(parent, static_cast<int>(i)) != Find(parent, 0)) return false;
+    for (size_t k = 0; k + 1 < route.size(); ++k) {
+      if (seg.Find(route[k]) != seg.Find(route[k + 1])) return false;
     }
     return true;
   };
-  auto report = [&] {
+  auto report = [&](SegmentationStage stage) {
     if (options.progress) {
-      options.progress(SegmentationProgress{
-          static_cast<int>(regions.size()),
-          num_free > 0 ? static_cast<double>(num_covered) / num_free : 1.0, connected()});
+      options.progress(
+          SegmentationProgress{seg.size(), seg.coverage(), connected(), stage, options.max_regions});
     }
   };
 
-  add_regions(GrowAll(obstacles, bounds, seeds, options.iris, threads));
-  report();
+  // Stage 1: explicit seeds.
+  seg.Add(seg.Grow(seeds));
+  result.explicit_regions = seg.size();
+  report(SegmentationStage::kExplicitSeeds);
 
-  while (static_cast<int>(regions.size()) < options.max_regions) {
-    const double coverage = num_free > 0 ? static_cast<double>(num_covered) / num_free : 1.0;
-    if (coverage >= options.coverage_target && connected()) break;
-    // Score every uncovered free sample by its distance (lower bound) to obstacles and regions.
-    std::vector<double> score(num_free, -1.0);
-    for (int s = 0; s < num_free; ++s) {
-      if (covered[s]) continue;
-      double v = obstacle_clearance[s];
-      for (const Region& r : regions) v = std::min(v, r.polytope.MaxViolation(free[s]));
-      score[s] = v;
-    }
-    const int want = std::min(options.seeds_per_round,
-                              options.max_regions - static_cast<int>(regions.size()));
-    std::vector<Seed> batch;
-    for (int k = 0; k < want; ++k) {
-      int best = -1;
-      double best_value = 0.0;
-      for (int s = 0; s < num_free; ++s) {
-        if (score[s] <= 0.0) continue;
-        double v = score[s];
-        for (const Seed& chosen : batch) v = std::min(v, (free[s] - chosen.point).norm());
-        if (v > best_value) {
-          best = s;
-          best_value = v;
+  // Stage 2: connect consecutive route points.
+  if (options.connect_route) {
+    for (size_t k = 0; k + 1 < route.size(); ++k) {
+      const Vector3d p = seeds[route[k]].point, q = seeds[route[k + 1]].point;
+      while (seg.Find(route[k]) != seg.Find(route[k + 1]) && seg.size() < options.max_regions &&
+             result.repair_regions < options.max_repair_regions) {
+        const std::vector<Vector3d> path = seg.FreePath(p, q);
+        if (path.empty()) break;
+        // Walk the path in steps of a quarter roadmap radius; find the first point outside the
+        // component of p's region.
+        const int root = seg.Find(route[k]);
+        const double step = 0.25 * seg.roadmap_radius();
+        Vector3d last_inside = p, gap = q;
+        bool found = false;
+        for (size_t i = 0; i + 1 < path.size() && !found; ++i) {
+          const double length = (path[i + 1] - path[i]).norm();
+          const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
+          for (int t = 1; t <= n; ++t) {
+            const Vector3d x = path[i] + (path[i + 1] - path[i]) * (static_cast<double>(t) / n);
+            if (seg.InComponent(root, x)) {
+              last_inside = x;
+            } else {
+              gap = x;
+              found = true;
+              break;
+            }
+          }
         }
+        if (!found) break;  // the path lies in the component: nothing to add (not expected)
+        // Try the gap point, then the middle of the gap step, then the last point inside.
+        bool joined = false;
+        for (const Vector3d& candidate : {gap, Vector3d(0.5 * (gap + last_inside)), last_inside}) {
+          if (seg.size() >= options.max_regions ||
+              result.repair_regions >= options.max_repair_regions) {
+            break;
+          }
+          if (set.ObstacleContaining(candidate) >= 0) continue;
+          seg.Add(seg.Grow({Seed{candidate, "auto"}}));
+          ++result.repair_regions;
+          report(SegmentationStage::kConnectingRoute);
+          if (seg.Find(seg.size() - 1) == seg.Find(route[k])) {
+            joined = true;
+            break;
+          }
+        }
+        if (!joined) break;
       }
-      if (best < 0) break;
-      batch.push_back(Seed{free[best], "auto"});
-      score[best] = -1.0;
     }
-    if (batch.empty()) break;
-    add_regions(GrowAll(obstacles, bounds, batch, options.iris, threads));
-    report();
   }
-  return RegionSet(std::move(regions), options.min_overlap_depth);
+
+  // Stage 3: coverage.
+  while (seg.size() < options.max_regions && seg.coverage() < options.coverage_target) {
+    const int want = std::min(options.seeds_per_round, options.max_regions - seg.size());
+    const std::vector<Seed> batch = seg.HeuristicSeeds(want);
+    if (batch.empty()) break;
+    seg.Add(seg.Grow(batch));
+    result.heuristic_regions += static_cast<int>(batch.size());
+    report(SegmentationStage::kCoverage);
+  }
+
+  result.coverage = seg.coverage();
+  result.route_connected = connected();
+  report(SegmentationStage::kDone);
+  result.regions = seg.TakeRegionSet();
+  return result;
+}
+
+RegionSet SegmentFreeSpace(const std::vector<environment::Obstacle>& obstacles,
+                           const Eigen::AlignedBox3d& bounds, const std::vector<Seed>& seeds,
+                           const SegmentationOptions& options) {
+  return SegmentFreeSpaceWithReport(obstacles, bounds, seeds, options).regions;
+}
+
+SegmentationResult SegmentFreeSpaceWithReport(const environment::Environment& environment,
+                                              const SegmentationOptions& options) {
+  return SegmentFreeSpaceWithReport(
+      environment::InflateObstacles(environment.obstacles, environment.vehicle_radius),
+      environment.bounds, SeedsOf(environment), options);
 }
 
 }  // namespace clutterfly::regions

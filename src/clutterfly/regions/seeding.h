@@ -1,8 +1,26 @@
 #pragma once
 /** @file
 Automatic free-space segmentation: IRIS regions grown from explicit seeds (start, goal,
-waypoints, user seeds) and from the seeding heuristic of Deits and Tedrake (ICRA 2015): the next
-seed is the free point farthest from every obstacle and every region grown so far. */
+waypoints, user seeds), then regions that connect the route through the intersection graph,
+then regions from the seeding heuristic of Deits and Tedrake ("Efficient mixed-integer planning
+for UAVs in cluttered environments", ICRA 2015): the next seed is the free point farthest from
+every obstacle and every region grown so far.
+
+Stages (docs/regions.md describes them with figures):
+1. Explicit seeds: one region per seed, grown in parallel (independent of each other).
+2. Route connection: the route is start, waypoints (in order), goal. While two consecutive route
+   points lie in different components of the intersection graph, a lazy probabilistic roadmap
+   over the free samples (edges checked exactly against the inflated obstacles) gives a free
+   path between them; the first point of the path outside the component of its start is the
+   next seed (if that region does not join the component, the midpoint of the gap step, then
+   the last point inside, are tried). One region at a time, up to max_repair_regions.
+3. Coverage: rounds of seeds_per_round heuristic seeds grown in parallel. Candidates are the
+   free Monte-Carlo samples that no region covers; a candidate's score is a lower bound on its
+   distance to the nearest obstacle and region (the largest face violation); within a round the
+   chosen seeds count as balls of their score. Stops at coverage_target, at max_regions, or
+   when no candidate is left.
+The result depends on the options only, never on num_threads: rounds are fixed in size and each
+round's regions are stored by seed index whatever thread grew them. */
 
 #include <functional>
 #include <string>
@@ -20,59 +38,97 @@ namespace clutterfly::regions {
 /** A seed given by the caller. */
 struct Seed {
   Eigen::Vector3d point{0, 0, 0};
-  /** "start", "goal", "waypoint" or "user" (kept in Region::seed_kind). */
+  /** "start", "goal", "waypoint" or "user" (kept in Region::seed_kind). The route that stage 2
+  connects is the first "start", the "waypoint" seeds in the order given, and the first "goal";
+  "user" seeds need not be connected. */
   std::string kind{"user"};
 };
 
-/** Progress of SegmentFreeSpace(), reported after every batch of regions. */
+/** Which stage SegmentFreeSpace() is in. */
+enum class SegmentationStage { kExplicitSeeds, kConnectingRoute, kCoverage, kDone };
+/** "explicit seeds", "connecting route", "coverage", "done". */
+const char* ToString(SegmentationStage stage);
+
+/** Progress of SegmentFreeSpace(), reported after every batch of regions (from the calling
+thread). */
 struct SegmentationProgress {
+  /** Regions grown so far. */
   int regions{0};
   /** Fraction of the free space (Monte-Carlo estimate) inside some region. */
   double coverage{0.0};
-  /** True once the regions holding the explicit seeds form one connected graph. */
+  /** True once consecutive route points (start, waypoints, goal) are connected in the
+  intersection graph (true when there is no route). */
   bool connected{false};
+  SegmentationStage stage{SegmentationStage::kExplicitSeeds};
+  /** SegmentationOptions::max_regions, for rendering a fraction. */
+  int max_regions{0};
 };
 
 /** Options for SegmentFreeSpace(). */
 struct SegmentationOptions {
-  /** Stop once this fraction of the free space is covered (and the explicit seeds' regions are
-  connected); in (0, 1]. */
+  /** Stop the coverage stage once this fraction of the free space is covered; in (0, 1]. */
   double coverage_target{0.8};
-  /** Never more regions than this; must be >= the number of explicit seeds. */
+  /** Never more regions than this; must be >= 1 and >= the number of explicit seeds. */
   int max_regions{40};
-  /** Heuristic seeds chosen per round (regions of a round grow in parallel). Fixed so that the
-  result does not depend on the thread count. */
+  /** Heuristic seeds chosen per round (regions of a round grow in parallel); >= 1. Fixed so that
+  the result does not depend on the thread count. */
   int seeds_per_round{2};
-  /** Worker threads for growing regions; 0 = hardware concurrency. The result is the same for
-  every value. */
+  /** Worker threads for growing regions; 0 = hardware concurrency; >= 0. The result is the
+  same for every value. */
   int num_threads{0};
-  /** Monte-Carlo samples for the coverage estimate and the candidate seeds. */
+  /** Monte-Carlo samples in the bounds (>= 1): the coverage estimate, the heuristic's
+  candidates and the roadmap's nodes. */
   int samples{4000};
   /** Seed of the sampler (std::mt19937). */
   unsigned random_seed{1};
   /** Options of every InflateRegion() call. */
   IrisOptions iris{};
-  /** Overlap depth (metres) below which two regions do not count as neighbours. */
+  /** Overlap depth (metres, >= 0) below which two regions do not count as neighbours. */
   double min_overlap_depth{1e-4};
-  /** Called after every batch (from the calling thread). */
+  /** Run stage 2 (connect the route through the intersection graph). */
+  bool connect_route{true};
+  /** Most regions stage 2 may add (>= 0); they also count towards max_regions. */
+  int max_repair_regions{12};
+  /** Called after every batch (from the calling thread); may be empty. */
   std::function<void(const SegmentationProgress&)> progress;
 };
 
-/** Grows regions in `bounds` around the INFLATED `obstacles`: first one per explicit seed (in
-parallel), then heuristic seeds in rounds: among seeded free sample points not covered by any
-region, the ones farthest from every obstacle and region (distance lower-bounded by the largest
-face violation) become seeds, until the coverage target is met with the explicit seeds' regions
-connected, or max_regions is reached. While the explicit seeds' regions are not connected,
-candidates are drawn only from points that no region covers, which extends coverage into the
-gaps between components.
-@throws std::invalid_argument if an explicit seed lies inside an obstacle or outside the bounds
-(naming the seed's kind and the obstacle), or if an option is out of range. */
+/** What SegmentFreeSpaceWithReport() returns. */
+struct SegmentationResult {
+  RegionSet regions;
+  /** Monte-Carlo estimate of the fraction of free space covered, over `free_samples` samples. */
+  double coverage{0.0};
+  int free_samples{0};
+  /** Consecutive route points are connected in the intersection graph (true without a route). */
+  bool route_connected{false};
+  /** Regions grown per stage. */
+  int explicit_regions{0};
+  int repair_regions{0};
+  int heuristic_regions{0};
+};
+
+/** Grows regions in `bounds` around the INFLATED `obstacles` (see the file comment for the three
+stages).
+@throws std::invalid_argument if an explicit seed is not finite, lies outside the bounds, or lies
+inside an obstacle (naming the seed's kind, its index and the obstacle); if the bounds are not a
+finite box of positive size; or if an option is out of range (naming it). */
+[[nodiscard]] SegmentationResult SegmentFreeSpaceWithReport(
+    const std::vector<environment::Obstacle>& obstacles, const Eigen::AlignedBox3d& bounds,
+    const std::vector<Seed>& seeds, const SegmentationOptions& options = {});
+
+/** SegmentFreeSpaceWithReport(...).regions. */
 [[nodiscard]] RegionSet SegmentFreeSpace(const std::vector<environment::Obstacle>& obstacles,
                                          const Eigen::AlignedBox3d& bounds,
                                          const std::vector<Seed>& seeds,
                                          const SegmentationOptions& options = {});
 
-/** The explicit seeds of an environment: start, goal, waypoints, user seeds (in that order). */
+/** The environment's obstacles inflated by its vehicle radius, its bounds and SeedsOf() it.
+@throws as the main overload, and std::invalid_argument if the vehicle radius is negative. */
+[[nodiscard]] SegmentationResult SegmentFreeSpaceWithReport(
+    const environment::Environment& environment, const SegmentationOptions& options = {});
+
+/** The explicit seeds of an environment: start, goal, waypoints (in order), then user seeds. So
+regions 0 and 1 of the result are the start's and the goal's. */
 std::vector<Seed> SeedsOf(const environment::Environment& environment);
 
 }  // namespace clutterfly::regions

@@ -1,0 +1,306 @@
+// Free-space segmentation benchmarks (bench/results/regions.md has the figures):
+//  (a) BM_Mvie*: the ellipsoid step alone, 8 to 1024 faces, cold (Chebyshev LP, analytic
+//      centre, Dikin start) and warm (from a ball at an interior point, as IRIS starts);
+//  (b) BM_InflateRegionCubes: one region against the obstacle count with iris-distro's
+//      protocol (+test/test_timing.m): n cubes of side 1/sqrt(n), centres uniform in [0, 10]^3,
+//      seed at the centre (5, 5, 5), 10 trials (scenes) per n, cycled through in the timed loop;
+//  (c) BM_SegmentCourse: the complete segmentation of each built-in course (inflation included)
+//      on 2 threads; BM_RegionVolume compares IRIS with one pass of tangent planes on the same
+//      seeds.
+// Every family has a "Smoke" variant on a tiny problem that ctest runs so it cannot rot.
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <benchmark/benchmark.h>
+
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/geometry/hpolytope.h"
+#include "clutterfly/geometry/vpolytope.h"
+#include "clutterfly/regions/iris.h"
+#include "clutterfly/regions/mvie.h"
+#include "clutterfly/regions/seeding.h"
+
+namespace {
+
+namespace env = clutterfly::environment;
+namespace geo = clutterfly::geometry;
+namespace reg = clutterfly::regions;
+using Eigen::Vector3d;
+
+// ---- (a) the ellipsoid step ----
+
+struct Faces {
+  Eigen::MatrixX3d A;
+  Eigen::VectorXd b;
+};
+
+// m tangent planes of spheres of radius 1 to 1.5 in random directions (m >= 8; redrawn until
+// bounded), 10 instances per size.
+const std::vector<Faces>& Polytopes(int m) {
+  static std::vector<std::pair<int, std::vector<Faces>>> cache;
+  for (const auto& [size, list] : cache) {
+    if (size == m) return list;
+  }
+  std::mt19937 rng(static_cast<unsigned>(m));
+  std::normal_distribution<double> normal(0, 1);
+  std::uniform_real_distribution<double> offset(1.0, 1.5);
+  std::vector<Faces> list;
+  while (list.size() < 10) {
+    Faces f{Eigen::MatrixX3d(m, 3), Eigen::VectorXd(m)};
+    for (int i = 0; i < m; ++i) {
+      f.A.row(i) = Vector3d(normal(rng), normal(rng), normal(rng)).normalized().transpose();
+      f.b(i) = offset(rng);
+    }
+    if (reg::SolveMvie(f.A, f.b).status == reg::MvieStatus::kOptimal) list.push_back(f);
+  }
+  cache.emplace_back(m, list);
+  return cache.back().second;
+}
+
+void BM_MvieCold(benchmark::State& state) {
+  const std::vector<Faces>& list = Polytopes(static_cast<int>(state.range(0)));
+  size_t k = 0;
+  double iterations = 0;
+  for (auto _ : state) {
+    const reg::MvieResult r = reg::SolveMvie(list[k].A, list[k].b);
+    iterations += r.iterations;
+    benchmark::DoNotOptimize(r.log_det);
+    k = (k + 1) % list.size();
+  }
+  state.counters["faces"] = static_cast<double>(state.range(0));
+  state.counters["ipm_iterations"] = iterations / state.iterations();
+}
+BENCHMARK(BM_MvieCold)->RangeMultiplier(2)->Range(8, 1024)->Unit(benchmark::kMicrosecond);
+
+// Warm start from the ball of radius 0.1 at the origin (inside every instance), as IRIS starts
+// its first ellipsoid step from the seed ball.
+void BM_MvieWarm(benchmark::State& state) {
+  const std::vector<Faces>& list = Polytopes(static_cast<int>(state.range(0)));
+  size_t k = 0;
+  double iterations = 0;
+  const Eigen::Matrix3d C0 = 0.1 * Eigen::Matrix3d::Identity();
+  for (auto _ : state) {
+    const reg::MvieResult r = reg::SolveMvie(list[k].A, list[k].b, C0, Vector3d::Zero());
+    iterations += r.iterations;
+    benchmark::DoNotOptimize(r.log_det);
+    k = (k + 1) % list.size();
+  }
+  state.counters["faces"] = static_cast<double>(state.range(0));
+  state.counters["ipm_iterations"] = iterations / state.iterations();
+}
+BENCHMARK(BM_MvieWarm)->RangeMultiplier(2)->Range(8, 1024)->Unit(benchmark::kMicrosecond);
+
+// The IRIS setting: 1e-6 relative-volume tolerance, warm start.
+void BM_MvieWarmIrisTolerance(benchmark::State& state) {
+  const std::vector<Faces>& list = Polytopes(static_cast<int>(state.range(0)));
+  reg::MvieOptions options;
+  options.tolerance = reg::IrisOptions{}.mvie.tolerance;
+  size_t k = 0;
+  const Eigen::Matrix3d C0 = 0.1 * Eigen::Matrix3d::Identity();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        reg::SolveMvie(list[k].A, list[k].b, C0, Vector3d::Zero(), options).log_det);
+    k = (k + 1) % list.size();
+  }
+  state.counters["faces"] = static_cast<double>(state.range(0));
+}
+BENCHMARK(BM_MvieWarmIrisTolerance)->Arg(32)->Unit(benchmark::kMicrosecond);
+
+void BM_MvieCold_Smoke(benchmark::State& state) {
+  const std::vector<Faces>& list = Polytopes(8);
+  for (auto _ : state) benchmark::DoNotOptimize(reg::SolveMvie(list[0].A, list[0].b).log_det);
+}
+BENCHMARK(BM_MvieCold_Smoke);
+
+// ---- (b) one region against the obstacle count (iris-distro's protocol) ----
+
+env::Obstacle Cube(const std::string& name, const Vector3d& center, double side) {
+  Eigen::Matrix3Xd V(3, 8);
+  for (int k = 0; k < 8; ++k) {
+    V.col(k) = center + 0.5 * side * Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
+  }
+  env::Obstacle o;
+  o.name = name;
+  o.hull = geo::VPolytope(V);
+  o.halfspaces = geo::HPolytope::FromBox(
+      Eigen::AlignedBox3d(center - Vector3d::Constant(0.5 * side),
+                          center + Vector3d::Constant(0.5 * side)));
+  return o;
+}
+
+const Eigen::AlignedBox3d kCubeBounds(Vector3d::Zero(), Vector3d::Constant(10.0));
+const Vector3d kCubeSeed(5, 5, 5);
+
+// Trial `trial` of n cubes; a cube that would contain the seed is redrawn.
+std::vector<env::Obstacle> CubeScene(int n, int trial) {
+  std::mt19937 rng(1000003u * static_cast<unsigned>(n) + static_cast<unsigned>(trial));
+  std::uniform_real_distribution<double> u(0.0, 10.0);
+  const double side = 1.0 / std::sqrt(static_cast<double>(n));
+  std::vector<env::Obstacle> out;
+  out.reserve(n);
+  while (static_cast<int>(out.size()) < n) {
+    const Vector3d c(u(rng), u(rng), u(rng));
+    if (((c - kCubeSeed).cwiseAbs().array() <= 0.5 * side + 1e-9).all()) continue;
+    out.push_back(Cube("cube_" + std::to_string(out.size()), c, side));
+  }
+  return out;
+}
+
+const std::vector<reg::ObstacleSet>& CubeSets(int n) {
+  static std::vector<std::pair<int, std::vector<reg::ObstacleSet>>> cache;
+  for (const auto& [size, list] : cache) {
+    if (size == n) return list;
+  }
+  std::vector<reg::ObstacleSet> list;
+  for (int trial = 0; trial < 10; ++trial) list.emplace_back(CubeScene(n, trial));
+  cache.emplace_back(n, std::move(list));
+  return cache.back().second;
+}
+
+void BM_InflateRegionCubes(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::vector<reg::ObstacleSet>& sets = CubeSets(n);
+  size_t k = 0;
+  double iterations = 0, planes = 0, faces = 0, mvie = 0, closest = 0, culled = 0;
+  for (auto _ : state) {
+    const reg::IrisResult r = reg::InflateRegion(sets[k], kCubeBounds, kCubeSeed);
+    iterations += r.iterations;
+    planes += r.statistics.planes;
+    faces += r.polytope.num_faces();
+    mvie += r.statistics.mvie_iterations;
+    closest += r.statistics.closest_points;
+    culled += r.statistics.box_culled;
+    k = (k + 1) % sets.size();
+  }
+  const double runs = static_cast<double>(state.iterations());
+  state.counters["obstacles"] = n;
+  state.counters["iris_iterations"] = iterations / runs;
+  state.counters["planes"] = planes / runs;
+  state.counters["faces"] = faces / runs;
+  state.counters["mvie_iterations"] = mvie / runs;
+  state.counters["closest_points"] = closest / runs;
+  state.counters["box_culled"] = culled / runs;
+}
+BENCHMARK(BM_InflateRegionCubes)
+    ->RangeMultiplier(10)
+    ->Range(10, 100000)
+    ->Unit(benchmark::kMillisecond);
+
+// The same, with the ObstacleSet preparation (copying vertices, spheres, boxes) inside the
+// timed loop, as the std::vector<Obstacle> overload does it.
+void BM_InflateRegionCubesWithSetup(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<std::vector<env::Obstacle>> scenes;
+  for (int trial = 0; trial < 10; ++trial) scenes.push_back(CubeScene(n, trial));
+  size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(reg::InflateRegion(scenes[k], kCubeBounds, kCubeSeed).iterations);
+    k = (k + 1) % scenes.size();
+  }
+  state.counters["obstacles"] = n;
+}
+BENCHMARK(BM_InflateRegionCubesWithSetup)
+    ->RangeMultiplier(10)
+    ->Range(100, 100000)
+    ->Unit(benchmark::kMillisecond);
+
+void BM_InflateRegionCubes_Smoke(benchmark::State& state) {
+  const std::vector<reg::ObstacleSet>& sets = CubeSets(10);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(reg::InflateRegion(sets[0], kCubeBounds, kCubeSeed).iterations);
+  }
+}
+BENCHMARK(BM_InflateRegionCubes_Smoke);
+
+// ---- (c) complete segmentation of the courses ----
+
+const char* const kCourses[] = {"forest", "walls", "poles11", "strings"};
+
+const env::Environment& Course(int i) {
+  static const std::vector<env::Environment> courses = [] {
+    std::vector<env::Environment> out;
+    for (const char* name : kCourses) out.push_back(env::LoadEnvironment(name));
+    return out;
+  }();
+  return courses.at(i);
+}
+
+void BM_SegmentCourse(benchmark::State& state) {
+  const env::Environment& course = Course(static_cast<int>(state.range(0)));
+  reg::SegmentationOptions options;
+  options.num_threads = static_cast<int>(state.range(1));
+  reg::SegmentationResult r;
+  for (auto _ : state) {
+    r = reg::SegmentFreeSpaceWithReport(course, options);
+    benchmark::DoNotOptimize(r.coverage);
+  }
+  state.SetLabel(course.name);
+  state.counters["regions"] = r.regions.size();
+  state.counters["repair"] = r.repair_regions;
+  state.counters["coverage"] = r.coverage;
+  state.counters["connected"] = r.route_connected ? 1 : 0;
+  state.counters["overlaps"] = static_cast<double>(r.regions.overlaps().size());
+}
+BENCHMARK(BM_SegmentCourse)
+    ->ArgsProduct({{0, 1, 2, 3}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_SegmentCourse_Smoke(benchmark::State& state) {
+  reg::SegmentationOptions options;
+  options.max_regions = 3;
+  options.samples = 200;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(reg::SegmentFreeSpaceWithReport(Course(0), options).coverage);
+  }
+}
+BENCHMARK(BM_SegmentCourse_Smoke)->Unit(benchmark::kMillisecond);
+
+// Region volume on the seeds of the course's segmentation: IRIS against one pass of tangent
+// planes around the seed (no ellipsoid iterations). Timed: both, for every seed.
+void RegionVolume(benchmark::State& state, int course_index, int max_seeds) {
+  const env::Environment& course = Course(course_index);
+  const auto inflated = env::InflateObstacles(course.obstacles, course.vehicle_radius);
+  const reg::RegionSet set = reg::SegmentFreeSpaceWithReport(course).regions;
+  double iris_polytope = 0, iris_ellipsoid = 0, single_polytope = 0, single_ellipsoid = 0;
+  const int n = std::min(set.size(), max_seeds);
+  for (auto _ : state) {
+    iris_polytope = iris_ellipsoid = single_polytope = single_ellipsoid = 0;
+    for (int i = 0; i < n; ++i) {
+      const Vector3d seed = set.region(i).seed;
+      const reg::IrisResult iris = reg::InflateRegion(inflated, course.bounds, seed);
+      reg::IrisOptions one;
+      one.max_iterations = 1;
+      const reg::IrisResult single = reg::InflateRegion(inflated, course.bounds, seed, one);
+      iris_polytope += iris.polytope.Volume();
+      iris_ellipsoid += iris.ellipsoid.Volume();
+      single_polytope += single.polytope.Volume();
+      single_ellipsoid += single.ellipsoid.Volume();
+    }
+  }
+  state.SetLabel(course.name);
+  state.counters["seeds"] = n;
+  state.counters["iris_polytope_m3"] = iris_polytope;
+  state.counters["single_polytope_m3"] = single_polytope;
+  state.counters["polytope_ratio"] = iris_polytope / single_polytope;
+  state.counters["iris_ellipsoid_m3"] = iris_ellipsoid;
+  state.counters["single_ellipsoid_m3"] = single_ellipsoid;
+  state.counters["ellipsoid_ratio"] = iris_ellipsoid / single_ellipsoid;
+}
+
+void BM_RegionVolume(benchmark::State& state) {
+  RegionVolume(state, static_cast<int>(state.range(0)), 1000);
+}
+BENCHMARK(BM_RegionVolume)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+
+void BM_RegionVolume_Smoke(benchmark::State& state) { RegionVolume(state, 0, 1); }
+BENCHMARK(BM_RegionVolume_Smoke)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
