@@ -40,3 +40,8 @@ clutterfly_add_test(sysid_test
     test/sysid_test.cc
     test/simulator_sysid_test.cc
   DEPS clutterfly::sysid clutterfly::control clutterfly::simulation)
+
+clutterfly_add_test(sysid_long_test
+  SOURCES test/synthetic_flight.cc test/sysid_long_test.cc
+  DEPS clutterfly::sysid clutterfly::control
+  LONG)

@@ -68,11 +68,15 @@ TEST(FlightDataCsv, RoundTripsASimulatedLog) {
         // The reader normalizes; a unit quaternion stays the same to rounding.
         EXPECT_LT((a.pose->q_WB.coeffs() - b.pose->q_WB.coeffs()).norm(), 1e-15);
       }
-      if (a.gyro) EXPECT_EQ(*a.gyro, *b.gyro);
+      if (a.gyro) {
+        EXPECT_EQ(*a.gyro, *b.gyro);
+      }
       if (a.command) {
         EXPECT_EQ(a.command->squared_speeds, b.command->squared_speeds);
         EXPECT_EQ(a.command->duty, b.command->duty);
-        if (duty) EXPECT_EQ(a.command->battery_voltage, b.command->battery_voltage);
+        if (duty) {
+          EXPECT_EQ(a.command->battery_voltage, b.command->battery_voltage);
+        }
       }
     }
   }
@@ -286,8 +290,12 @@ TEST(LcmLogImport, ReadsPosesAndTelemetryByMessageTime) {
     EXPECT_NEAR(back.samples[i].t, d.samples[i].t, 1e-6);
     ASSERT_EQ(back.samples[i].pose.has_value(), d.samples[i].pose.has_value());
     ASSERT_EQ(back.samples[i].gyro.has_value(), d.samples[i].gyro.has_value());
-    if (d.samples[i].pose) EXPECT_EQ(back.samples[i].pose->p_W, d.samples[i].pose->p_W);
-    if (d.samples[i].gyro) EXPECT_EQ(*back.samples[i].gyro, *d.samples[i].gyro);
+    if (d.samples[i].pose) {
+      EXPECT_EQ(back.samples[i].pose->p_W, d.samples[i].pose->p_W);
+    }
+    if (d.samples[i].gyro) {
+      EXPECT_EQ(*back.samples[i].gyro, *d.samples[i].gyro);
+    }
   }
 }
 
