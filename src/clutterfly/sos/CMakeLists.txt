@@ -8,6 +8,7 @@ endif()
 clutterfly_add_module(sos
   SOURCES
     sdp.cc
+    native_sdp.cc
     interval_sos.cc
     chain_basis.cc
     chain_program.cc
@@ -42,3 +43,20 @@ endif()
 clutterfly_add_test(sos_paper_misocp_test
   SOURCES test/paper_misocp_test.cc test/oracles.cc
   DEPS clutterfly::sos)
+
+# Bonmin (EPL) as an oracle for the branch-and-bound, tests only.
+if(TARGET PkgConfig::BONMIN)
+  clutterfly_add_test(sos_bonmin_test
+    SOURCES test/bonmin_oracle_test.cc test/bonmin_oracle.cc test/oracles.cc
+    DEPS clutterfly::sos PkgConfig::BONMIN)
+endif()
+
+clutterfly_add_benchmark(sos_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/sos_bench.cc
+  DEPS clutterfly::sos
+  SMOKE_FILTER Smoke)
+if(TARGET sos_bench AND TARGET PkgConfig::BONMIN)
+  target_sources(sos_bench PRIVATE test/bonmin_oracle.cc)
+  target_link_libraries(sos_bench PRIVATE PkgConfig::BONMIN)
+  target_compile_definitions(sos_bench PRIVATE CLUTTERFLY_SOS_BENCH_BONMIN=1)
+endif()

@@ -137,10 +137,13 @@ void ChainProgram::EqualityRows(Eigen::MatrixXd* rows, Eigen::VectorXd* rhs) con
   }
 }
 
-void ChainProgram::AddTo(SdpProblem* problem, double cost_scale) {
+void ChainProgram::AddTo(SdpProblem* problem, double cost_scale, bool with_cost) {
   const int nc = basis_.num_coefficients();
   const int d = spec_.degree;
   const int N = spec_.num_pieces;
+  if (problem->num_variables() != 0) {
+    throw std::logic_error("ChainProgram::AddTo: the problem must be empty");
+  }
   first_variable_ = problem->AddVariables(3 * nc);
   Eigen::MatrixXd rows;
   Eigen::VectorXd rhs;
@@ -153,7 +156,7 @@ void ChainProgram::AddTo(SdpProblem* problem, double cost_scale) {
     problem->AddEquality(e);
   }
   const int nr = static_cast<int>(cost_factor_.rows());
-  if (nr == 0) return;
+  if (nr == 0 || !with_cost) return;
   const double inv_sqrt_scale = 1.0 / std::sqrt(cost_scale);
   for (int j = 0; j < N; ++j) {
     const int t = problem->AddVariables(1);

@@ -86,68 +86,108 @@ bool Propagate(const Context& ctx, Allowed* allowed) {
   return true;
 }
 
+/** The SDP of a node: chain (with cost, or without cost and with a common slack v added to
+every face for phase one), H variables for pieces with a choice, pooled faces. */
+struct NodeProblem {
+  SdpProblem problem;
+  std::vector<int> h_first;
+  int slack{-1};
+};
+
+void BuildNodeProblem(Context* ctx, const Allowed& allowed, bool phase_one, NodeProblem* out) {
+  const int N = ctx->spec->num_pieces;
+  const bool sos = ctx->options->containment == MisocpContainment::kSumOfSquares;
+  SdpProblem& problem = out->problem;
+  ctx->chain->AddTo(&problem, ctx->cost_scale, !phase_one);
+  if (phase_one) {
+    out->slack = problem.AddVariables(1);
+    problem.AddObjective(out->slack, 1.0);
+  }
+  // H variables for pieces that still have a choice; sum_r H_rj = 1, H >= 0.
+  out->h_first.assign(static_cast<size_t>(N), -1);
+  for (int j = 0; j < N; ++j) {
+    const int n = static_cast<int>(allowed[j].size());
+    if (n < 2) continue;
+    out->h_first[j] = problem.AddVariables(n);
+    AffineExpr sum(-1.0);
+    for (int i = 0; i < n; ++i) {
+      sum.Add(out->h_first[j] + i, 1.0);
+      problem.AddNonnegative(AffineExpr::Variable(out->h_first[j] + i));
+    }
+    problem.AddEquality(sum);
+  }
+  for (int j = 0; j < N; ++j) {
+    for (size_t i = 0; i < allowed[j].size(); ++i) {
+      const int r = allowed[j][i];
+      const auto& reg = (*ctx->regions)[r];
+      for (int l = 0; l < reg.num_faces(); ++l) {
+        if (!ctx->pool[j][r][l]) continue;
+        std::vector<AffineExpr> q = ctx->chain->FaceCoefficients(
+            j, reg.A().row(l).transpose(), reg.b()(l) - ctx->options->margin);
+        for (AffineExpr& e : q) {
+          if (out->h_first[j] >= 0) {
+            e.constant += ctx->big_m;
+            e.Add(out->h_first[j] + static_cast<int>(i), -ctx->big_m);
+          }
+          if (phase_one) e.Add(out->slack, 1.0);
+        }
+        if (sos) {
+          AddIntervalNonnegativity(&problem, *ctx->basis, q);
+        } else {
+          for (const AffineExpr& e : q) problem.AddNonnegative(e);
+        }
+      }
+    }
+  }
+}
+
+/** Phase one after a failed solve: the smallest common face slack v that makes the node
+feasible. This SDP always has an interior, so CSDP settles it reliably; v > 1e-7 m proves the
+node infeasible. */
+bool ProvedInfeasibleByPhaseOne(Context* ctx, const Allowed& allowed) {
+  NodeProblem np;
+  BuildNodeProblem(ctx, allowed, true, &np);
+  SdpOptions o;
+  o.relative_gap = 1e-9;
+  o.solver = ctx->options->solver;
+  const SdpSolution sol = np.problem.Solve(o);
+  ++ctx->sdp_solves;
+  if (sol.status != SdpStatus::kOptimal && sol.status != SdpStatus::kReducedAccuracy) return false;
+  return std::min(sol.objective, sol.dual_bound) > 1e-7;
+}
+
 Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_above) {
   const int N = ctx->spec->num_pieces;
   const double margin = ctx->options->margin;
-  const bool sos = ctx->options->containment == MisocpContainment::kSumOfSquares;
   SdpOptions sdp_options;
   sdp_options.relative_gap = ctx->options->node_relative_gap;
+  sdp_options.solver = ctx->options->solver;
   Relaxation out;
   for (int attempt = 0;;) {
     if (Clock::now() >= ctx->deadline) {
       out.kind = Relaxation::kTimeout;
       return out;
     }
-    SdpProblem problem;
-    ctx->chain->AddTo(&problem, ctx->cost_scale);
-    // H variables for pieces that still have a choice; sum_r H_rj = 1, H >= 0.
-    std::vector<int> h_first(static_cast<size_t>(N), -1);
-    for (int j = 0; j < N; ++j) {
-      const int n = static_cast<int>(allowed[j].size());
-      if (n < 2) continue;
-      h_first[j] = problem.AddVariables(n);
-      AffineExpr sum(-1.0);
-      for (int i = 0; i < n; ++i) {
-        sum.Add(h_first[j] + i, 1.0);
-        problem.AddNonnegative(AffineExpr::Variable(h_first[j] + i));
-      }
-      problem.AddEquality(sum);
-    }
-    for (int j = 0; j < N; ++j) {
-      for (size_t i = 0; i < allowed[j].size(); ++i) {
-        const int r = allowed[j][i];
-        const auto& reg = (*ctx->regions)[r];
-        for (int l = 0; l < reg.num_faces(); ++l) {
-          if (!ctx->pool[j][r][l]) continue;
-          std::vector<AffineExpr> q = ctx->chain->FaceCoefficients(
-              j, reg.A().row(l).transpose(), reg.b()(l) - margin);
-          if (h_first[j] >= 0) {
-            for (AffineExpr& e : q) {
-              e.constant += ctx->big_m;
-              e.Add(h_first[j] + static_cast<int>(i), -ctx->big_m);
-            }
-          }
-          if (sos) {
-            AddIntervalNonnegativity(&problem, *ctx->basis, q);
-          } else {
-            for (const AffineExpr& e : q) problem.AddNonnegative(e);
-          }
-        }
-      }
-    }
+    NodeProblem np;
+    BuildNodeProblem(ctx, allowed, false, &np);
+    const std::vector<int>& h_first = np.h_first;
     SdpOptions o = sdp_options;
     if (attempt > 0) {
       o.perturb_objective = false;
       o.relative_gap = std::max(1e-6, sdp_options.relative_gap);
       o.feasibility_tolerance = 1e-7;
     }
-    const SdpSolution sol = problem.Solve(o);
+    const SdpSolution sol = np.problem.Solve(o);
     ++ctx->sdp_solves;
     if (sol.status == SdpStatus::kInfeasible) {
       out.kind = Relaxation::kInfeasible;
       return out;
     }
     if (sol.status != SdpStatus::kOptimal && sol.status != SdpStatus::kReducedAccuracy) {
+      if (ProvedInfeasibleByPhaseOne(ctx, allowed)) {
+        out.kind = Relaxation::kInfeasible;
+        return out;
+      }
       if (attempt == 0) {
         attempt = 1;
         continue;
@@ -382,7 +422,9 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
   {
     SdpProblem p;
     chain.AddTo(&p);
-    const SdpSolution s = p.Solve();
+    SdpOptions so;
+    so.solver = options.solver;
+    const SdpSolution s = p.Solve(so);
     ++ctx.sdp_solves;
     if (s.status == SdpStatus::kInfeasible) {
       result.status = SolveStatus::kInfeasible;

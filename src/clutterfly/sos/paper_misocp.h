@@ -13,6 +13,7 @@ branch-and-bound over CSDP relaxations. Kept as the reference "paper mode". */
 
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/sos/polynomial_program.h"
+#include "clutterfly/sos/sdp.h"
 
 namespace clutterfly::sos {
 
@@ -62,6 +63,8 @@ struct PaperMisocpOptions {
   bool use_region_graph{true};
   /** Relative duality gap of each node's SDP (CSDP objtol). */
   double node_relative_gap{1e-7};
+  /** SDP solver of every node: CSDP (reference) or the native sparse interior-point method. */
+  SdpSolver solver{SdpSolver::kCsdp};
 };
 
 struct PaperMisocpResult {

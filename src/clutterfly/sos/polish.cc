@@ -59,22 +59,36 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
   }
   SdpOptions sdp_options;
   sdp_options.relative_gap = options.relative_gap;
+  sdp_options.solver = options.solver;
   const double violation_threshold = 0.999 * options.margin - 1e-12;
   double cost_scale = 1.0;
 
-  while (true) {
-    SdpProblem problem;
-    chain.AddTo(&problem, cost_scale);
-    std::vector<IntervalSosHandle> handles;
+  // Builds the SDP with the faces in in_sdp: the polish itself, or (phase one) the smallest
+  // common slack v added to every face, without cost.
+  auto build = [&](SdpProblem* problem, std::vector<IntervalSosHandle>* handles, bool phase_one) {
+    chain.AddTo(problem, cost_scale, !phase_one);
+    int slack = -1;
+    if (phase_one) {
+      slack = problem->AddVariables(1);
+      problem->AddObjective(slack, 1.0);
+    }
     for (int j = 0; j < N; ++j) {
       for (int l = 0; l < regions[j].num_faces(); ++l) {
         if (!in_sdp[j][l]) continue;
-        handles.push_back(AddIntervalNonnegativity(
-            &problem, basis,
-            chain.FaceCoefficients(j, regions[j].A().row(l).transpose(),
-                                   regions[j].b()(l) - options.margin)));
+        std::vector<AffineExpr> q = chain.FaceCoefficients(
+            j, regions[j].A().row(l).transpose(), regions[j].b()(l) - options.margin);
+        if (phase_one) {
+          for (AffineExpr& e : q) e.Add(slack, 1.0);
+        }
+        handles->push_back(AddIntervalNonnegativity(problem, basis, q));
       }
     }
+  };
+
+  while (true) {
+    SdpProblem problem;
+    std::vector<IntervalSosHandle> handles;
+    build(&problem, &handles, false);
     const SdpSolution sol = problem.Solve(sdp_options);
     ++result.sdp_solves;
     result.faces_in_sdp = static_cast<int>(handles.size());
@@ -85,8 +99,25 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
       return finish();
     }
     if (sol.status != SdpStatus::kOptimal && sol.status != SdpStatus::kReducedAccuracy) {
-      result.status = SolveStatus::kNumericalError;
-      result.message = "SDP solve failed (" + ToString(sol.status) + "): " + sol.message;
+      // CSDP stalls on problems that are infeasible or have no interior; phase one always has
+      // an interior and tells the two apart.
+      SdpProblem phase_one;
+      std::vector<IntervalSosHandle> unused;
+      build(&phase_one, &unused, true);
+      SdpOptions o;
+      o.relative_gap = 1e-9;
+      o.solver = options.solver;
+      const SdpSolution p1 = phase_one.Solve(o);
+      ++result.sdp_solves;
+      if ((p1.status == SdpStatus::kOptimal || p1.status == SdpStatus::kReducedAccuracy) &&
+          std::min(p1.objective, p1.dual_bound) > 1e-7) {
+        result.status = SolveStatus::kInfeasible;
+        result.message = "infeasible: the faces need " + std::to_string(p1.objective) +
+                         " m more room (phase one)";
+      } else {
+        result.status = SolveStatus::kNumericalError;
+        result.message = "SDP solve failed (" + ToString(sol.status) + "): " + sol.message;
+      }
       return finish();
     }
     std::vector<Eigen::MatrixXd> points = chain.ControlPoints(sol.y);

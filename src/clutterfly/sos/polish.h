@@ -9,6 +9,7 @@ pieces with sum-of-squares containment (paper eq. 13-15), solved by CSDP. */
 
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/sos/polynomial_program.h"
+#include "clutterfly/sos/sdp.h"
 
 namespace clutterfly::sos {
 
@@ -24,6 +25,8 @@ struct PolishOptions {
   the last one is feasible for it); faces never added are certified by the exact check rather
   than by a Gram matrix. false: every face in one SDP. */
   bool lazy_faces{true};
+  /** SDP solver: CSDP (reference) or the native sparse interior-point method. */
+  SdpSolver solver{SdpSolver::kCsdp};
 };
 
 struct PolishResult {

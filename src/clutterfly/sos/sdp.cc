@@ -1,5 +1,7 @@
 #include "clutterfly/sos/sdp.h"
 
+#include "clutterfly/sos/native_sdp.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -852,6 +854,17 @@ SdpSolution SdpProblem::Solve(const SdpOptions& options) const {
     solution.status = SdpStatus::kOptimal;
     solution.message = "solved (no free variables)";
     solution.objective = solution.dual_bound = reduced.objective_constant;
+  } else if (options.solver == SdpSolver::kNative) {
+    SolveReducedNative(reduced, options, &x, &solution);
+    const SdpStatus s = solution.status;
+    if (options.fallback_to_csdp && (s == SdpStatus::kNumericalError ||
+                                     s == SdpStatus::kIterationLimit || s == SdpStatus::kUnbounded)) {
+      const std::string native_message = solution.message;
+      const int iterations = solution.iterations;
+      SolveReducedWithCsdp(reduced, options, &x, &solution);
+      solution.iterations = iterations;
+      solution.message += " (after the native solver: " + native_message + ")";
+    }
   } else {
     SolveReducedWithCsdp(reduced, options, &x, &solution);
   }

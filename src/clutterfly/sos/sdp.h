@@ -66,8 +66,19 @@ enum class SdpStatus {
 };
 std::string ToString(SdpStatus status);
 
-/** Settings passed to CSDP (its `paramstruc`); the others keep CSDP's defaults. */
+/** Which solver SdpProblem::Solve() uses. */
+enum class SdpSolver {
+  /** CSDP (libsdp): dense Schur complement, the reference. */
+  kCsdp,
+  /** Our own interior-point method with a sparse Schur complement (native_sdp.h): much faster
+  for many small blocks; cross-checked against CSDP in the tests. */
+  kNative,
+};
+
+/** Solver settings. For CSDP they fill its `paramstruc` (the others keep CSDP's defaults); the
+native solver uses the same tolerances with the same meaning. */
 struct SdpOptions {
+  SdpSolver solver{SdpSolver::kCsdp};
   /** Relative duality gap at which CSDP stops (its objtol); must be positive. */
   double relative_gap{1e-8};
   /** Relative primal and dual infeasibility at which CSDP stops (axtol, atytol); positive. */
@@ -76,6 +87,9 @@ struct SdpOptions {
   int max_iterations{100};
   /** CSDP's objective perturbation (perturbobj); on by default as in CSDP. */
   bool perturb_objective{true};
+  /** With the native solver: if it ends in kNumericalError, kIterationLimit or kUnbounded, solve
+  again with CSDP and return CSDP's answer (the message says so). */
+  bool fallback_to_csdp{true};
 };
 
 /** What SdpProblem::Solve() returns. */
@@ -99,6 +113,8 @@ struct SdpSolution {
   int reduced_variables{0};
   /** Wall time of Solve() in seconds. */
   double solve_seconds{0.0};
+  /** Interior-point iterations (native solver; 0 for CSDP, which does not report them). */
+  int iterations{0};
   std::string message;
 };
 

@@ -112,11 +112,13 @@ TEST(PaperMisocpTest, MatchesBruteForceOnSmallInstances) {
     const Instance in = RandomInstance(N, R, rng);
     const BruteForce bf = Enumerate(in, MisocpContainment::kSumOfSquares);
     for (auto branching : {MisocpBranching::kMostFractional, MisocpBranching::kPieceRegion}) {
-      for (bool graph : {true, false}) {
+      for (int variant = 0; variant < 3; ++variant) {
+        const bool graph = variant != 1;
         PaperMisocpOptions o;
         o.relative_gap = 1e-6;
         o.branching = branching;
         o.use_region_graph = graph;
+        o.solver = variant == 2 ? SdpSolver::kNative : SdpSolver::kCsdp;
         const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
         if (!std::isfinite(bf.cost)) {
           EXPECT_EQ(r.status, SolveStatus::kInfeasible) << "trial " << trial << " " << r.message;
@@ -142,6 +144,7 @@ TEST(PaperMisocpTest, BernsteinModeMatchesBruteForce) {
     PaperMisocpOptions o;
     o.relative_gap = 1e-6;
     o.containment = MisocpContainment::kBernstein;
+    o.solver = trial == 1 ? SdpSolver::kNative : SdpSolver::kCsdp;
     const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
     if (!std::isfinite(bf.cost)) {
       EXPECT_EQ(r.status, SolveStatus::kInfeasible);
@@ -170,9 +173,11 @@ Instance Disconnected() {
 
 TEST(PaperMisocpTest, DisconnectedRegionsAreInfeasible) {
   const Instance in = Disconnected();
-  for (bool graph : {true, false}) {
+  for (int variant = 0; variant < 3; ++variant) {
+    const bool graph = variant == 0;
     PaperMisocpOptions o;
     o.use_region_graph = graph;
+    o.solver = variant == 2 ? SdpSolver::kNative : SdpSolver::kCsdp;
     const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
     EXPECT_EQ(r.status, SolveStatus::kInfeasible) << "graph " << graph << ": " << r.message;
     EXPECT_TRUE(r.assignment.empty());

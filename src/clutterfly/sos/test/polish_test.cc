@@ -67,9 +67,11 @@ TEST(PolishTest, LooseRegionsGiveUnconstrainedMinimumSnap) {
     Corridor c = MakeCorridor(degree);
     const auto kkt = testing::SolveChainKkt(c.spec);
     ASSERT_TRUE(kkt.solved);
-    for (bool lazy : {true, false}) {
+    for (int variant = 0; variant < 4; ++variant) {
+      const bool lazy = variant % 2 == 0;
       PolishOptions o;
       o.lazy_faces = lazy;
+      o.solver = variant < 2 ? SdpSolver::kCsdp : SdpSolver::kNative;
       const PolishResult r = SolveSosPolish(c.spec, LooseBoxes(c.spec.num_pieces), o);
       ASSERT_EQ(r.status, SolveStatus::kOptimal) << r.message;
       // IPM tolerance 1e-8 relative on the cost; control points are O(1) metres.
@@ -85,11 +87,14 @@ TEST(PolishTest, LooseRegionsGiveUnconstrainedMinimumSnap) {
   }
 }
 
-TEST(PolishTest, ActiveContainmentMatchesActiveSetKkt) {
+class PolishSolverTest : public ::testing::TestWithParam<SdpSolver> {};
+
+TEST_P(PolishSolverTest, ActiveContainmentMatchesActiveSetKkt) {
   for (int degree : {3, 5}) {
     Corridor c = MakeCorridor(degree);
     const auto free_kkt = testing::SolveChainKkt(c.spec);
     PolishOptions o;
+    o.solver = GetParam();
     const PolishResult r = SolveSosPolish(c.spec, c.regions, o);
     ASSERT_EQ(r.status, SolveStatus::kOptimal) << r.message;
     EXPECT_GT(r.cost, free_kkt.cost * (1.0 + 1e-3));  // containment is active
@@ -172,16 +177,24 @@ TEST(PolishTest, SameProgramSolvedByDsdp) {
 #endif
 }
 
-TEST(PolishTest, StartOutsideItsRegionIsInfeasible) {
+TEST_P(PolishSolverTest, StartOutsideItsRegionIsInfeasible) {
   Corridor c = MakeCorridor(5);
   c.spec.constraints[0].position = {-0.5, 0, 0};
   for (bool lazy : {true, false}) {
     PolishOptions o;
     o.lazy_faces = lazy;
+    o.solver = GetParam();
     const PolishResult r = SolveSosPolish(c.spec, c.regions, o);
     EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.message;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Solvers, PolishSolverTest,
+                         ::testing::Values(SdpSolver::kCsdp, SdpSolver::kNative),
+                         [](const auto& info) {
+                           return info.param == SdpSolver::kCsdp ? std::string("Csdp")
+                                                                 : std::string("Native");
+                         });
 
 TEST(PolishTest, WaypointVelocityIsImposed) {
   Corridor c = MakeCorridor(5);

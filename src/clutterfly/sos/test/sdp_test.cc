@@ -47,7 +47,16 @@ SdpProblem LargestEigenvalueProblem(const Eigen::MatrixXd& m) {
   return p;
 }
 
-TEST(SdpTest, LinearProgram) {
+class SdpSolverTest : public ::testing::TestWithParam<SdpSolver> {
+ protected:
+  SdpOptions Opt() const {
+    SdpOptions o;
+    o.solver = GetParam();
+    return o;
+  }
+};
+
+TEST_P(SdpSolverTest, LinearProgram) {
   // minimize x + 2 y  s.t.  x >= 1, y >= 2, x + y >= 4  ->  x = 2, y = 2, objective 6.
   SdpProblem p;
   const int x = p.AddVariables(2);
@@ -57,7 +66,7 @@ TEST(SdpTest, LinearProgram) {
   p.AddNonnegative(AffineExpr(-1.0).Add(x, 1.0));
   p.AddNonnegative(AffineExpr(-2.0).Add(y, 1.0));
   p.AddNonnegative(AffineExpr(-4.0).Add(x, 1.0).Add(y, 1.0));
-  const SdpSolution s = p.Solve();
+  const SdpSolution s = p.Solve(Opt());
   ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.message;
   EXPECT_NEAR(s.objective, 6.0, kTol);
   EXPECT_NEAR(s.y(x), 2.0, kTol);
@@ -67,11 +76,11 @@ TEST(SdpTest, LinearProgram) {
   EXPECT_NEAR(s.inequality_values(2), 0.0, kTol);
 }
 
-TEST(SdpTest, LargestEigenvalueMatchesEigen) {
+TEST_P(SdpSolverTest, LargestEigenvalueMatchesEigen) {
   std::mt19937 rng(7);
   for (int n : {2, 3, 5, 8}) {
     const Eigen::MatrixXd m = RandomSymmetric(n, rng);
-    const SdpSolution s = LargestEigenvalueProblem(m).Solve();
+    const SdpSolution s = LargestEigenvalueProblem(m).Solve(Opt());
     ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.message;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m);
     EXPECT_NEAR(s.objective, es.eigenvalues().maxCoeff(), kTol) << "n = " << n;
@@ -81,7 +90,7 @@ TEST(SdpTest, LargestEigenvalueMatchesEigen) {
   }
 }
 
-TEST(SdpTest, EqualitiesAreEliminated) {
+TEST_P(SdpSolverTest, EqualitiesAreEliminated) {
   // minimize x1 + x2 s.t. [[x1, 1], [1, x2]] psd, x1 - 4 x2 == 0  ->  x1 = 2, x2 = 1/2.
   SdpProblem p;
   const int x1 = p.AddVariables(2);
@@ -95,7 +104,7 @@ TEST(SdpTest, EqualitiesAreEliminated) {
   p.AddEquality(AffineExpr().Add(x1, 1.0).Add(x2, -4.0));
   // A redundant copy of the same equality is dropped.
   p.AddEquality(AffineExpr().Add(x1, 2.0).Add(x2, -8.0));
-  const SdpSolution s = p.Solve();
+  const SdpSolution s = p.Solve(Opt());
   ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.message;
   EXPECT_EQ(s.reduced_variables, 1);
   EXPECT_NEAR(s.y(x1), 2.0, kTol);
@@ -103,7 +112,7 @@ TEST(SdpTest, EqualitiesAreEliminated) {
   EXPECT_NEAR(s.objective, 2.5, kTol);
 }
 
-TEST(SdpTest, ChainedEqualitiesAndUnusedVariables) {
+TEST_P(SdpSolverTest, ChainedEqualitiesAndUnusedVariables) {
   // y0 = y1 + 1, y1 = y2 + 1, y2 >= 0, minimize y0; y3 appears nowhere (value 0).
   SdpProblem p;
   p.AddVariables(4);
@@ -111,7 +120,7 @@ TEST(SdpTest, ChainedEqualitiesAndUnusedVariables) {
   p.AddEquality(AffineExpr(-1.0).Add(0, 1.0).Add(1, -1.0));
   p.AddEquality(AffineExpr(-1.0).Add(1, 1.0).Add(2, -1.0));
   p.AddNonnegative(AffineExpr::Variable(2));
-  const SdpSolution s = p.Solve();
+  const SdpSolution s = p.Solve(Opt());
   ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.message;
   EXPECT_NEAR(s.y(0), 2.0, kTol);
   EXPECT_NEAR(s.y(1), 1.0, kTol);
@@ -119,7 +128,7 @@ TEST(SdpTest, ChainedEqualitiesAndUnusedVariables) {
   EXPECT_EQ(s.y(3), 0.0);
 }
 
-TEST(SdpTest, InfeasibleLmi) {
+TEST_P(SdpSolverTest, InfeasibleLmi) {
   // [[-1, x], [x, -1]] can never be PSD.
   SdpProblem p;
   const int x = p.AddVariables(1);
@@ -128,16 +137,16 @@ TEST(SdpTest, InfeasibleLmi) {
   p.AddToBlock(b, 0, 0, AffineExpr(-1.0));
   p.AddToBlock(b, 0, 1, AffineExpr::Variable(x));
   p.AddToBlock(b, 1, 1, AffineExpr(-1.0));
-  EXPECT_EQ(p.Solve().status, SdpStatus::kInfeasible);
+  EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kInfeasible);
 }
 
-TEST(SdpTest, InfeasibleInequalities) {
+TEST_P(SdpSolverTest, InfeasibleInequalities) {
   SdpProblem p;
   const int x = p.AddVariables(1);
   p.AddNonnegative(AffineExpr(-1.0).Add(x, 1.0));  // x >= 1
   p.AddNonnegative(AffineExpr().Add(x, -1.0));     // x <= 0
   p.AddObjective(x, 1.0);
-  EXPECT_EQ(p.Solve().status, SdpStatus::kInfeasible);
+  EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kInfeasible);
 }
 
 TEST(SdpTest, InconsistentEqualities) {
@@ -152,7 +161,7 @@ TEST(SdpTest, InconsistentEqualities) {
   EXPECT_EQ(s.csdp_return_code, -1);
 }
 
-TEST(SdpTest, ConstantBlockViolated) {
+TEST_P(SdpSolverTest, ConstantBlockViolated) {
   SdpProblem p;
   const int x = p.AddVariables(1);
   p.AddNonnegative(AffineExpr::Variable(x));
@@ -161,36 +170,36 @@ TEST(SdpTest, ConstantBlockViolated) {
   p.AddToBlock(b, 0, 0, AffineExpr(1.0));
   p.AddToBlock(b, 0, 1, AffineExpr(2.0));
   p.AddToBlock(b, 1, 1, AffineExpr(1.0));
-  EXPECT_EQ(p.Solve().status, SdpStatus::kInfeasible);
+  EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kInfeasible);
 }
 
-TEST(SdpTest, Unbounded) {
+TEST_P(SdpSolverTest, Unbounded) {
   {
     SdpProblem p;  // a free variable with a cost and no constraint
     const int x = p.AddVariables(1);
     p.AddObjective(x, 1.0);
-    EXPECT_EQ(p.Solve().status, SdpStatus::kUnbounded);
+    EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kUnbounded);
   }
   {
     SdpProblem p;  // minimize -x subject to x >= 0
     const int x = p.AddVariables(1);
     p.AddObjective(x, -1.0);
     p.AddNonnegative(AffineExpr::Variable(x));
-    EXPECT_EQ(p.Solve().status, SdpStatus::kUnbounded);
+    EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kUnbounded);
   }
 }
 
-TEST(SdpTest, PrintsNothing) {
+TEST_P(SdpSolverTest, PrintsNothing) {
   std::mt19937 rng(3);
   const SdpProblem p = LargestEigenvalueProblem(RandomSymmetric(6, rng));
   testing::internal::CaptureStdout();
-  const SdpSolution s = p.Solve();
+  const SdpSolution s = p.Solve(Opt());
   const std::string out = testing::internal::GetCapturedStdout();
   EXPECT_EQ(s.status, SdpStatus::kOptimal);
   EXPECT_EQ(out, "");
 }
 
-TEST(SdpTest, IgnoresParamFileInWorkingDirectory) {
+TEST_P(SdpSolverTest, IgnoresParamFileInWorkingDirectory) {
   // A param.csdp with maxiter=1 would stop CSDP after one iteration if it were read.
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("sos_param_test_" + std::to_string(::getpid()));
@@ -206,7 +215,7 @@ TEST(SdpTest, IgnoresParamFileInWorkingDirectory) {
   std::mt19937 rng(5);
   const Eigen::MatrixXd m = RandomSymmetric(5, rng);
   testing::internal::CaptureStdout();
-  const SdpSolution s = LargestEigenvalueProblem(m).Solve();
+  const SdpSolution s = LargestEigenvalueProblem(m).Solve(Opt());
   const std::string out = testing::internal::GetCapturedStdout();
   std::filesystem::current_path(old);
   std::filesystem::remove_all(dir);
@@ -216,26 +225,28 @@ TEST(SdpTest, IgnoresParamFileInWorkingDirectory) {
   EXPECT_NEAR(s.objective, es.eigenvalues().maxCoeff(), kTol);
 }
 
-TEST(SdpTest, IterationLimitIsReported) {
+TEST_P(SdpSolverTest, IterationLimitIsReported) {
   std::mt19937 rng(9);
-  SdpOptions o;
+  SdpOptions o = Opt();
   o.max_iterations = 1;
   const SdpSolution s = LargestEigenvalueProblem(RandomSymmetric(6, rng)).Solve(o);
   EXPECT_EQ(s.status, SdpStatus::kIterationLimit);
-  EXPECT_EQ(s.csdp_return_code, 4);
+  if (GetParam() == SdpSolver::kCsdp) {
+    EXPECT_EQ(s.csdp_return_code, 4);
+  }
 }
 
-TEST(SdpTest, ConcurrentSolvesAgree) {
+TEST_P(SdpSolverTest, ConcurrentSolvesAgree) {
   std::mt19937 rng(11);
   std::vector<Eigen::MatrixXd> mats;
   for (int i = 0; i < 8; ++i) mats.push_back(RandomSymmetric(6, rng));
   std::vector<double> serial(mats.size()), parallel(mats.size());
-  for (size_t i = 0; i < mats.size(); ++i) serial[i] = LargestEigenvalueProblem(mats[i]).Solve().objective;
+  for (size_t i = 0; i < mats.size(); ++i) serial[i] = LargestEigenvalueProblem(mats[i]).Solve(Opt()).objective;
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t]() {
       for (size_t i = t; i < mats.size(); i += 4) {
-        parallel[i] = LargestEigenvalueProblem(mats[i]).Solve().objective;
+        parallel[i] = LargestEigenvalueProblem(mats[i]).Solve(Opt()).objective;
       }
     });
   }
@@ -243,7 +254,7 @@ TEST(SdpTest, ConcurrentSolvesAgree) {
   for (size_t i = 0; i < mats.size(); ++i) EXPECT_DOUBLE_EQ(serial[i], parallel[i]);
 }
 
-TEST(SdpTest, ZeroRowsOfABlockAreDropped) {
+TEST_P(SdpSolverTest, ZeroRowsOfABlockAreDropped) {
   // Block [[x, 0, 0], [0, 0, 0], [0, 0, 1]]: row 1 is identically zero.
   SdpProblem p;
   const int x = p.AddVariables(1);
@@ -251,7 +262,7 @@ TEST(SdpTest, ZeroRowsOfABlockAreDropped) {
   const int b = p.AddPsdBlock(3);
   p.AddToBlock(b, 0, 0, AffineExpr(-3.0).Add(x, 1.0));
   p.AddToBlock(b, 2, 2, AffineExpr(1.0));
-  const SdpSolution s = p.Solve();
+  const SdpSolution s = p.Solve(Opt());
   ASSERT_EQ(s.status, SdpStatus::kOptimal) << s.message;
   EXPECT_NEAR(s.y(x), 3.0, kTol);
   EXPECT_EQ(s.block_values[0].rows(), 3);
@@ -295,6 +306,62 @@ TEST(SdpTest, ThrowsOnBadInput) {
   o.max_iterations = 0;
   EXPECT_THAT([&] { (void)p.Solve(o); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("max_iterations")));
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, SdpSolverTest,
+                         ::testing::Values(SdpSolver::kCsdp, SdpSolver::kNative),
+                         [](const auto& info) {
+                           return info.param == SdpSolver::kCsdp ? std::string("Csdp")
+                                                                 : std::string("Native");
+                         });
+
+TEST(SdpTest, NativeMatchesCsdpOnRandomLmis) {
+  // Random LMIs sum_i x_i A_i + B psd with several blocks, objective c = tr(A_i W) for a PSD W
+  // (so the problem is bounded), and B = I - sum_i x0_i A_i (so x0 is strictly feasible).
+  std::mt19937 rng(13);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    const int k = 3 + trial % 5;
+    const std::vector<int> sizes = {2, 3, 1 + trial % 4, 5};
+    SdpProblem p;
+    p.AddVariables(k);
+    Eigen::VectorXd x0(k);
+    for (int i = 0; i < k; ++i) x0(i) = g(rng);
+    for (int size : sizes) {
+      const int b = p.AddPsdBlock(size);
+      std::vector<Eigen::MatrixXd> A;
+      for (int i = 0; i < k; ++i) A.push_back(RandomSymmetric(size, rng));
+      const Eigen::MatrixXd W = RandomSymmetric(size, rng) * RandomSymmetric(size, rng).transpose() +
+                                Eigen::MatrixXd::Identity(size, size);
+      Eigen::MatrixXd B = Eigen::MatrixXd::Identity(size, size);
+      for (int i = 0; i < k; ++i) B -= x0(i) * A[i];
+      for (int r = 0; r < size; ++r) {
+        for (int cc = r; cc < size; ++cc) {
+          AffineExpr e(B(r, cc));
+          for (int i = 0; i < k; ++i) e.Add(i, A[i](r, cc));
+          p.AddToBlock(b, r, cc, e);
+        }
+      }
+      const Eigen::MatrixXd Wsym = 0.5 * (W + W.transpose());
+      for (int i = 0; i < k; ++i) p.AddObjective(i, (A[i].array() * Wsym.array()).sum());
+    }
+    // A few scalar inequalities as well.
+    for (int q = 0; q < 3; ++q) {
+      AffineExpr e(1.0);
+      for (int i = 0; i < k; ++i) e.Add(i, 0.3 * g(rng));
+      AffineExpr shifted = e;
+      for (const auto& [v, cc] : e.terms) shifted.constant -= cc * x0(v);
+      p.AddNonnegative(shifted);
+    }
+    SdpOptions oc, on;
+    on.solver = SdpSolver::kNative;
+    const SdpSolution a = p.Solve(oc);
+    const SdpSolution b = p.Solve(on);
+    ASSERT_EQ(a.status, SdpStatus::kOptimal) << trial;
+    ASSERT_EQ(b.status, SdpStatus::kOptimal) << trial << " " << b.message;
+    EXPECT_NEAR(a.objective, b.objective, 1e-6 * (1.0 + std::abs(a.objective))) << trial;
+    EXPECT_GT(b.iterations, 0);
+  }
 }
 
 TEST(SdpTest, StatusNames) {
