@@ -1,14 +1,16 @@
 # Verification: exact collision checks written apart from the planner's certificate.
 # Core: Eigen + the trajectory type only. FCL is the independent, sampled cross-check.
-# environment::Obstacle and geometry::VPolytope appear in the interface through their inline
-# accessors only, so the library needs no link to those modules.
-set(_verification_deps clutterfly::trajectory)
+# The checks use the trajectory type and Eigen only (environment::Obstacle and
+# geometry::VPolytope through their inline accessors); property_check.cc draws random problems
+# from the environment module's generators.
+set(_verification_deps clutterfly::trajectory clutterfly::environment)
 
 clutterfly_add_module(verification
-  SOURCES hull_distance.cc clearance.cc sampled_check.cc
+  SOURCES hull_distance.cc clearance.cc sampled_check.cc property_check.cc
   DEPS ${_verification_deps})
 target_link_libraries(clutterfly_verification PRIVATE PkgConfig::FCL)
 
 clutterfly_add_test(verification_test
   SOURCES test/hull_distance_test.cc test/clearance_test.cc test/sampled_check_test.cc
+          test/property_check_test.cc
   DEPS clutterfly::verification clutterfly::geometry PkgConfig::FCL)
