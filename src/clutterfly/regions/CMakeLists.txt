@@ -2,15 +2,17 @@ clutterfly_add_module(regions
   SOURCES mvie.cc iris.cc region_set.cc region_set_io.cc seeding.cc
   DEPS clutterfly::geometry clutterfly::environment nlohmann_json::nlohmann_json Threads::Threads)
 
+clutterfly_add_test(regions_test
+  SOURCES test/iris_test.cc test/seeding_test.cc test/region_set_test.cc
+  DEPS clutterfly::regions)
+if(TARGET regions_test)
+  target_include_directories(regions_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+endif()
+
 # DSDP (Debian libdsdp-dev, installed by scripts/setup.sh) is the independent SDP solver the
-# ellipsoid tests compare against; it is linked into the tests only, never into the library.
+# ellipsoid tests compare against; it is linked into that test only, never into the library.
 find_path(CLUTTERFLY_DSDP_INCLUDE_DIR dsdp5.h PATH_SUFFIXES dsdp)
 find_library(CLUTTERFLY_DSDP_LIBRARY NAMES dsdp)
-
-clutterfly_add_test(regions_iris_test
-  SOURCES test/iris_test.cc
-  DEPS clutterfly::regions)
-
 if(CLUTTERFLY_DSDP_INCLUDE_DIR AND CLUTTERFLY_DSDP_LIBRARY)
   clutterfly_add_test(regions_mvie_test
     SOURCES test/mvie_test.cc test/dsdp_mvie.cc

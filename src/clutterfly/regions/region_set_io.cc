@@ -1,43 +1,80 @@
 #include "clutterfly/regions/region_set_io.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "clutterfly/regions/seeding.h"
 
 namespace clutterfly::regions {
 namespace {
 
 using nlohmann::json;
 
+// Ellipsoids and seeds may lie outside their polytope by this much (metres): round-off of
+// the decimal text and of the solver's strict-feasibility margin.
+constexpr double kContainmentTolerance = 1e-7;
+
 json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-[[noreturn]] void Fail(const std::string& source, const std::string& field,
-                       const std::string& expected) {
-  throw std::invalid_argument(source + ": field '" + field + "': expected " + expected);
+std::string Describe(const json& j) {
+  std::string text = j.dump();
+  if (text.size() > 40) {
+    text.resize(37);
+    text.append("...");
+  }
+  return std::string(j.type_name()) + " " + text;
 }
 
-const json& Field(const json& j, const char* key, const std::string& source,
-                  const std::string& path) {
-  if (!j.is_object() || !j.contains(key)) Fail(source, path + key, "a value (missing)");
-  return j.at(key);
+[[noreturn]] void Fail(const std::string& source, const std::string& field,
+                       const std::string& expected, const std::string& got) {
+  throw std::invalid_argument(source + ": " + field + ": expected " + expected + ", got " + got);
+}
+
+// Checks that j is an object with the required keys and no others (optional keys allowed).
+void CheckKeys(const json& j, const std::string& source, const std::string& field,
+               const std::set<std::string>& required, const std::set<std::string>& optional) {
+  if (!j.is_object()) Fail(source, field, "an object", Describe(j));
+  for (const std::string& key : required) {
+    if (!j.contains(key)) {
+      Fail(source, (field.empty() ? "" : field + ".") + key, "a value", "nothing (missing)");
+    }
+  }
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!required.count(it.key()) && !optional.count(it.key())) {
+      Fail(source, (field.empty() ? "" : field + ".") + it.key(), "no such field",
+           "an unknown field");
+    }
+  }
 }
 
 double Number(const json& j, const std::string& source, const std::string& field) {
-  if (!j.is_number()) Fail(source, field, "a number");
+  if (!j.is_number()) Fail(source, field, "a number", Describe(j));
   const double v = j.get<double>();
-  if (!std::isfinite(v)) Fail(source, field, "a finite number");
+  if (!std::isfinite(v)) Fail(source, field, "a finite number", Describe(j));
   return v;
 }
 
 Eigen::Vector3d Vector(const json& j, const std::string& source, const std::string& field) {
-  if (!j.is_array() || j.size() != 3) Fail(source, field, "an array of 3 numbers");
+  if (!j.is_array() || j.size() != 3) Fail(source, field, "an array of 3 numbers", Describe(j));
   return {Number(j[0], source, field + "[0]"), Number(j[1], source, field + "[1]"),
           Number(j[2], source, field + "[2]")};
 }
+
+std::string ErrnoText() { return std::strerror(errno); }
 
 }  // namespace
 
@@ -61,30 +98,58 @@ std::string RegionSetToJson(const RegionSet& set) {
   for (const RegionOverlap& o : set.overlaps()) {
     overlaps.push_back({{"a", o.a}, {"b", o.b}, {"point", Vec(o.point)}, {"depth", o.depth}});
   }
-  json out = {{"format", "clutterfly-regions"},
-              {"version", 1},
+  json out = {{"format", kRegionSetFormat},
+              {"version", kRegionSetVersion},
               {"min_overlap_depth", set.min_overlap_depth()},
               {"regions", regions},
               {"overlaps", overlaps}};
-  return out.dump(1);
+  return out.dump(1) + "\n";
 }
 
 void SaveRegionSet(const std::string& path, const RegionSet& set) {
   const std::string text = RegionSetToJson(set);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("SaveRegionSet: cannot write " + tmp);
-    f << text << '\n';
-    f.flush();
-    if (!f) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("SaveRegionSet: write failed for " + tmp);
-    }
+  const std::filesystem::path target(path);
+  const std::filesystem::path folder =
+      target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  std::string leaf = ".";
+  leaf.append(target.filename().string());
+  leaf.append(".tmp.XXXXXX");
+  const std::string name = (folder / leaf).string();
+  std::vector<char> buffer(name.begin(), name.end());
+  buffer.push_back('\0');
+  const int fd = mkstemp(buffer.data());
+  if (fd < 0) {
+    throw std::runtime_error("SaveRegionSet: " + path + ": cannot create a temporary file in '" +
+                             folder.string() + "': " + ErrnoText());
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("SaveRegionSet: cannot rename " + tmp + " to " + path);
+  const std::string temp(buffer.data());
+  auto fail = [&](const std::string& what) {
+    const std::string reason = ErrnoText();
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw std::runtime_error("SaveRegionSet: " + path + ": " + what + ": " + reason);
+  };
+  size_t written = 0;
+  while (written < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write failed");
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fchmod(fd, 0644) != 0) fail("cannot set permissions");
+  if (::fsync(fd) != 0) fail("cannot flush to disk");
+  if (::close(fd) != 0) {
+    const std::string reason = ErrnoText();
+    ::unlink(temp.c_str());
+    throw std::runtime_error("SaveRegionSet: " + path + ": close failed: " + reason);
+  }
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    const std::string reason = ErrnoText();
+    ::unlink(temp.c_str());
+    throw std::runtime_error("SaveRegionSet: " + path + ": cannot rename the temporary file: " +
+                             reason);
   }
 }
 
@@ -93,56 +158,93 @@ RegionSet RegionSetFromJson(const std::string& text, const std::string& source) 
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
+    throw std::invalid_argument(source + ": malformed JSON at byte " + std::to_string(e.byte) +
+                                ": " + e.what());
+  } catch (const json::exception& e) {  // e.g. a number too large for a double
     throw std::invalid_argument(source + ": malformed JSON: " + e.what());
   }
-  if (!j.is_object()) Fail(source, "(top level)", "an object");
-  const json& format = Field(j, "format", source, "");
-  if (!format.is_string() || format.get<std::string>() != "clutterfly-regions") {
-    Fail(source, "format", "\"clutterfly-regions\"");
+  CheckKeys(j, source, "(top level)", {"format", "version", "regions"},
+            {"min_overlap_depth", "overlaps"});
+  const json& format = j["format"];
+  if (!format.is_string() || format.get<std::string>() != kRegionSetFormat) {
+    Fail(source, "format", std::string("\"") + kRegionSetFormat + "\"", Describe(format));
   }
-  const json& version = Field(j, "version", source, "");
-  if (!version.is_number_integer() || version.get<int>() != 1) Fail(source, "version", "1");
-  double depth = 1e-4;
+  const json& version = j["version"];
+  if (!version.is_number_integer() || version.get<long long>() != kRegionSetVersion) {
+    Fail(source, "version", std::to_string(kRegionSetVersion), Describe(version));
+  }
+  double depth = SegmentationOptions{}.min_overlap_depth;
   if (j.contains("min_overlap_depth")) {
     depth = Number(j["min_overlap_depth"], source, "min_overlap_depth");
+    if (depth < 0) Fail(source, "min_overlap_depth", "a number >= 0", Describe(j["min_overlap_depth"]));
   }
-  const json& list = Field(j, "regions", source, "");
-  if (!list.is_array()) Fail(source, "regions", "an array");
+  if (j.contains("overlaps")) {
+    const json& o = j["overlaps"];
+    if (!o.is_array()) Fail(source, "overlaps", "an array", Describe(o));
+    for (size_t i = 0; i < o.size(); ++i) {
+      if (!o[i].is_object()) {
+        Fail(source, "overlaps[" + std::to_string(i) + "]", "an object", Describe(o[i]));
+      }
+    }
+  }
+  const json& list = j["regions"];
+  if (!list.is_array()) Fail(source, "regions", "an array", Describe(list));
+  static const std::set<std::string> kinds = {"start", "goal", "waypoint", "user", "auto"};
   std::vector<Region> regions;
+  regions.reserve(list.size());
   for (size_t i = 0; i < list.size(); ++i) {
-    const std::string p = "regions[" + std::to_string(i) + "].";
+    const std::string p = "regions[" + std::to_string(i) + "]";
     const json& r = list[i];
-    const json& A = Field(r, "A", source, p);
-    const json& b = Field(r, "b", source, p);
-    if (!A.is_array() || !b.is_array() || A.size() != b.size() || A.empty()) {
-      Fail(source, p + "A", "a non-empty array of rows with one b entry per row");
+    CheckKeys(r, source, p, {"A", "b", "ellipsoid", "seed"}, {"seed_kind"});
+    const json& A = r["A"];
+    const json& b = r["b"];
+    if (!A.is_array() || A.empty()) Fail(source, p + ".A", "a non-empty array of rows", Describe(A));
+    if (!b.is_array()) Fail(source, p + ".b", "an array of numbers", Describe(b));
+    if (A.size() != b.size()) {
+      Fail(source, p + ".b", std::to_string(A.size()) + " entries (one per row of A)",
+           std::to_string(b.size()));
     }
     Eigen::MatrixX3d Am(A.size(), 3);
     Eigen::VectorXd bm(b.size());
     for (size_t k = 0; k < A.size(); ++k) {
-      Am.row(k) = Vector(A[k], source, p + "A[" + std::to_string(k) + "]").transpose();
-      bm[k] = Number(b[k], source, p + "b[" + std::to_string(k) + "]");
+      const std::string row = p + ".A[" + std::to_string(k) + "]";
+      Am.row(k) = Vector(A[k], source, row).transpose();
+      if (Am.row(k).norm() < 1e-12) Fail(source, row, "a nonzero normal", Describe(A[k]));
+      bm[k] = Number(b[k], source, p + ".b[" + std::to_string(k) + "]");
     }
-    const json& e = Field(r, "ellipsoid", source, p);
-    const json& C = Field(e, "C", source, p + "ellipsoid.");
-    if (!C.is_array() || C.size() != 3) Fail(source, p + "ellipsoid.C", "a 3x3 array");
+    const json& e = r["ellipsoid"];
+    CheckKeys(e, source, p + ".ellipsoid", {"C", "d"}, {});
+    const json& C = e["C"];
+    if (!C.is_array() || C.size() != 3) {
+      Fail(source, p + ".ellipsoid.C", "a 3 x 3 array (3 rows of 3 numbers)", Describe(C));
+    }
     Eigen::Matrix3d Cm;
     for (int k = 0; k < 3; ++k) {
-      Cm.row(k) = Vector(C[k], source, p + "ellipsoid.C[" + std::to_string(k) + "]").transpose();
+      Cm.row(k) = Vector(C[k], source, p + ".ellipsoid.C[" + std::to_string(k) + "]").transpose();
     }
-    const Eigen::Vector3d d = Vector(Field(e, "d", source, p + "ellipsoid."), source,
-                                     p + "ellipsoid.d");
+    const Eigen::Vector3d d = Vector(e["d"], source, p + ".ellipsoid.d");
     Region region;
+    region.polytope = geometry::HPolytope(Am, bm);
     try {
-      region.polytope = geometry::HPolytope(Am, bm);
       region.ellipsoid = geometry::Ellipsoid(Cm, d);
     } catch (const std::invalid_argument& err) {
-      throw std::invalid_argument(source + ": " + p.substr(0, p.size() - 1) + ": " + err.what());
+      Fail(source, p + ".ellipsoid.C", "a symmetric positive definite matrix", err.what());
     }
-    region.seed = Vector(Field(r, "seed", source, p), source, p + "seed");
+    if (!region.ellipsoid.IsInside(region.polytope, kContainmentTolerance)) {
+      Fail(source, p + ".ellipsoid", "an ellipsoid inside the region's polytope",
+           "one that leaves it");
+    }
+    region.seed = Vector(r["seed"], source, p + ".seed");
+    if (!region.polytope.Contains(region.seed, kContainmentTolerance)) {
+      Fail(source, p + ".seed", "a point inside the region's polytope", "one outside it");
+    }
     if (r.contains("seed_kind")) {
-      if (!r["seed_kind"].is_string()) Fail(source, p + "seed_kind", "a string");
-      region.seed_kind = r["seed_kind"].get<std::string>();
+      const json& kind = r["seed_kind"];
+      if (!kind.is_string() || !kinds.count(kind.get<std::string>())) {
+        Fail(source, p + ".seed_kind", "one of \"start\", \"goal\", \"waypoint\", \"user\", \"auto\"",
+             Describe(kind));
+      }
+      region.seed_kind = kind.get<std::string>();
     }
     regions.push_back(std::move(region));
   }
@@ -151,7 +253,12 @@ RegionSet RegionSetFromJson(const std::string& text, const std::string& source) 
 
 RegionSet LoadRegionSet(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::invalid_argument(path + ": cannot open the regions file");
+  if (!f || std::filesystem::is_directory(path)) {
+    throw std::invalid_argument(path + ": cannot open the regions file (" +
+                                (std::filesystem::exists(path) ? std::string("not a readable file")
+                                                               : std::string("no such file")) +
+                                ")");
+  }
   std::stringstream ss;
   ss << f.rdbuf();
   return RegionSetFromJson(ss.str(), path);

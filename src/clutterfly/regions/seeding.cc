@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <exception>
 #include <limits>
-#include <map>
 #include <numeric>
 #include <queue>
 #include <random>
@@ -25,9 +24,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Roadmap: each free sample links to at most this many nearest samples, within a radius of
 // kRoadmapRadiusFactor mean sample spacings.
 constexpr int kRoadmapNeighbors = 10;
-constexpr double kRoadmapRadiusFactor = 3.0;
-// Roadmap queries give up after this many edges found in collision.
-constexpr int kMaxInvalidEdges = 5000;
+constexpr double kRoadmapRadiusFactor = 2.0;
+// A roadmap query gives up after checking this many edges.
+constexpr int kMaxEdgeChecks = 200000;
 
 std::string Vec(const Vector3d& v) {
   char buf[96];
@@ -193,101 +192,83 @@ class Segmenter {
     return batch;
   }
 
-  // True if some region of component `root` contains x with a margin of min_overlap_depth.
-  bool InComponent(int root, const Vector3d& x) {
+  // Roots of the components whose regions contain x with the given margin (metres), ascending.
+  std::vector<int> ComponentsHolding(const Vector3d& x, double margin) {
+    std::vector<int> out;
     for (int k = 0; k < size(); ++k) {
-      if (Find(k) == root && regions_[k].polytope.MaxViolation(x) <= -options_.min_overlap_depth) {
-        return true;
-      }
+      if (regions_[k].polytope.MaxViolation(x) <= -margin) out.push_back(Find(k));
     }
-    return false;
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
   }
 
-  // A free path from p to q over the roadmap of free samples (lazy collision checking), as a
-  // polyline from p to q; empty if none is found.
+  // A free path from p to q over the roadmap of free samples, as a polyline from p to q; empty
+  // if none is found. A* whose edges are checked against the obstacles only when the search
+  // would use them (when their far node is popped), so few of the roadmap's edges are checked.
   std::vector<Vector3d> FreePath(const Vector3d& p, const Vector3d& q) {
     BuildRoadmap();
     const int n = static_cast<int>(samples_.size());
     const int src = n, dst = n + 1;
-    auto position = [&](int v) -> const Vector3d& { return v == src ? p : v == dst ? q : samples_[v]; };
-    // Neighbours of the two end points: the nearest samples within the roadmap radius.
+    auto position = [&](int v) -> const Vector3d& {
+      return v == src ? p : v == dst ? q : samples_[v];
+    };
+    if (SegmentFree(p, q)) return {p, q};
+    // The end points link to their nearest samples within the roadmap radius.
     auto nearest = [&](const Vector3d& x) {
       std::vector<std::pair<double, int>> c;
       for (int v = 0; v < n; ++v) {
         const double dist = (samples_[v] - x).norm();
         if (dist <= radius_) c.push_back({dist, v});
       }
-      std::sort(c.begin(), c.end());
+      const size_t keep = std::min<size_t>(c.size(), 2 * kRoadmapNeighbors);
+      std::partial_sort(c.begin(), c.begin() + keep, c.end());
       std::vector<int> out;
-      for (size_t i = 0; i < c.size() && static_cast<int>(i) < 2 * kRoadmapNeighbors; ++i) {
-        out.push_back(c[i].second);
-      }
+      for (size_t i = 0; i < keep; ++i) out.push_back(c[i].second);
       return out;
     };
-    const std::vector<int> near_p = nearest(p), near_q = nearest(q);
-    std::map<std::pair<int, int>, bool> checked;  // edge -> free (keys: endpoint ids, sorted)
-    auto edge_free = [&](int u, int v) {
-      const std::pair<int, int> key(std::min(u, v), std::max(u, v));
-      auto it = checked.find(key);
-      if (it != checked.end()) return it->second;
-      const bool free = SegmentFree(position(u), position(v));
-      checked.emplace(key, free);
-      return free;
+    const std::vector<int> near_p = nearest(p);
+    std::vector<char> links_goal(n, 0);
+    for (int v : nearest(q)) links_goal[v] = 1;
+
+    struct Item {
+      double f, g;
+      int node, parent;
+      bool operator>(const Item& o) const {
+        return f > o.f || (f == o.f && node > o.node);
+      }
     };
-    auto neighbours = [&](int u) {
-      std::vector<int> out;
-      if (u == src) return near_p;
-      if (u == dst) return std::vector<int>{};
-      out = adjacency_[u];
-      if (std::find(near_q.begin(), near_q.end(), u) != near_q.end()) out.push_back(dst);
-      return out;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+    std::vector<double> best(n + 2, kInf);
+    std::vector<int> from(n + 2, -1);
+    std::vector<char> closed(n + 2, 0);
+    best[src] = 0;
+    closed[src] = 1;
+    auto relax = [&](int u, double gu, int v) {
+      const double g = gu + (position(u) - position(v)).norm();
+      if (closed[v] || g >= best[v]) return;
+      best[v] = g;
+      open.push({g + (position(v) - q).norm(), g, v, u});
     };
-    // Direct segment first.
-    if (edge_free(src, dst)) return {p, q};
-    for (int invalid = 0; invalid < kMaxInvalidEdges;) {
-      // A* with edges known to collide skipped.
-      std::vector<double> g(n + 2, kInf);
-      std::vector<int> from(n + 2, -1);
-      using Item = std::pair<double, int>;
-      std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
-      g[src] = 0;
-      open.push({(p - q).norm(), src});
-      while (!open.empty()) {
-        const auto [f, u] = open.top();
-        open.pop();
-        if (u == dst) break;
-        if (f > g[u] + (position(u) - q).norm() + 1e-12) continue;
-        for (int v : neighbours(u)) {
-          const std::pair<int, int> key(std::min(u, v), std::max(u, v));
-          auto it = checked.find(key);
-          if (it != checked.end() && !it->second) continue;
-          const double cost = g[u] + (position(u) - position(v)).norm();
-          if (cost < g[v]) {
-            g[v] = cost;
-            from[v] = u;
-            open.push({cost + (position(v) - q).norm(), v});
-          }
-        }
-      }
-      if (from[dst] < 0) return {};
-      std::vector<int> path{dst};
-      while (path.back() != src) path.push_back(from[path.back()]);
-      std::reverse(path.begin(), path.end());
-      bool ok = true;
-      for (size_t i = 0; i + 1 < path.size(); ++i) {
-        if (!edge_free(path[i], path[i + 1])) {
-          ok = false;
-          ++invalid;
-          break;
-        }
-      }
-      if (ok) {
-        std::vector<Vector3d> out;
-        for (int v : path) out.push_back(position(v));
-        return out;
-      }
+    for (int v : near_p) relax(src, 0.0, v);
+    int checks = 0;
+    while (!open.empty() && checks < kMaxEdgeChecks) {
+      const Item it = open.top();
+      open.pop();
+      if (closed[it.node]) continue;
+      ++checks;
+      if (!SegmentFree(position(it.parent), position(it.node))) continue;
+      closed[it.node] = 1;
+      from[it.node] = it.parent;
+      if (it.node == dst) break;
+      for (int v : adjacency_[it.node]) relax(it.node, it.g, v);
+      if (links_goal[it.node]) relax(it.node, it.g, dst);
     }
-    return {};
+    if (!closed[dst]) return {};
+    std::vector<Vector3d> out;
+    for (int v = dst; v != -1; v = from[v]) out.push_back(position(v));
+    std::reverse(out.begin(), out.end());
+    return out;
   }
 
   double roadmap_radius() {
@@ -492,65 +473,93 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
   result.explicit_regions = seg.size();
   report(SegmentationStage::kExplicitSeeds);
 
-  // Stage 2: connect consecutive route points.
+  // Coverage rounds (stage 3) up to `cap` regions; false once no candidate is left.
+  auto coverage_rounds = [&](int cap) {
+    while (seg.size() < cap && seg.coverage() < options.coverage_target) {
+      const std::vector<Seed> batch =
+          seg.HeuristicSeeds(std::min(options.seeds_per_round, cap - seg.size()));
+      if (batch.empty()) return;
+      seg.Add(seg.Grow(batch));
+      result.heuristic_regions += static_cast<int>(batch.size());
+      report(SegmentationStage::kCoverage);
+    }
+  };
+
+  // The heuristic's regions are large and often connect the route by themselves, so coverage
+  // runs first, keeping room for the route connection.
+  const int reserve = options.connect_route && !connected()
+                          ? std::min(options.max_repair_regions, options.max_regions - seg.size())
+                          : 0;
+  coverage_rounds(options.max_regions - reserve);
+
+  // Stage 2: connect consecutive route points along free paths (one path per pair, computed
+  // when first needed: it depends on the obstacles only).
   if (options.connect_route) {
-    for (size_t k = 0; k + 1 < route.size(); ++k) {
-      const Vector3d p = seeds[route[k]].point, q = seeds[route[k + 1]].point;
-      while (seg.Find(route[k]) != seg.Find(route[k + 1]) && seg.size() < options.max_regions &&
-             result.repair_regions < options.max_repair_regions) {
-        const std::vector<Vector3d> path = seg.FreePath(p, q);
-        if (path.empty()) break;
-        // Walk the path in steps of a quarter roadmap radius; find the first point outside the
-        // component of p's region.
-        const int root = seg.Find(route[k]);
+    std::vector<std::vector<Vector3d>> paths(route.size());
+    std::vector<char> have_path(route.size(), 0);
+    std::vector<Vector3d> tried;
+    const double margin = 2.0 * options.min_overlap_depth;
+    while (!connected() && seg.size() < options.max_regions &&
+           result.repair_regions < options.max_repair_regions) {
+      const int want = std::min({options.seeds_per_round, options.max_regions - seg.size(),
+                                 options.max_repair_regions - result.repair_regions});
+      std::vector<Seed> batch;
+      auto propose = [&](const Vector3d& x) {
+        for (const Vector3d& t : tried) {
+          if ((t - x).norm() <= 1e-9) return;
+        }
+        for (const Seed& b : batch) {
+          if ((b.point - x).norm() <= 1e-9) return;
+        }
+        if (set.ObstacleContaining(x) >= 0) return;
+        batch.push_back(Seed{x, "auto"});
+      };
+      for (size_t k = 0; k + 1 < route.size() && static_cast<int>(batch.size()) < want; ++k) {
+        if (seg.Find(route[k]) == seg.Find(route[k + 1])) continue;
+        const Vector3d p = seeds[route[k]].point, q = seeds[route[k + 1]].point;
+        if (!have_path[k]) {
+          paths[k] = seg.FreePath(p, q);
+          have_path[k] = 1;
+        }
+        const std::vector<Vector3d>& path = paths[k];
+        if (path.empty()) continue;
+        // Walk the path in steps of a quarter roadmap radius. A point is covered by the
+        // components of the regions that hold it with margin 2 min_overlap_depth (two regions
+        // holding the same point so overlap deeply enough to be neighbours). Seeds: the first
+        // point of every uncovered stretch, and the point after every step between points
+        // covered by no common component.
         const double step = 0.25 * seg.roadmap_radius();
-        Vector3d last_inside = p, gap = q;
-        bool found = false;
-        for (size_t i = 0; i + 1 < path.size() && !found; ++i) {
+        std::vector<int> previous{seg.Find(route[k])};
+        for (size_t i = 0; i + 1 < path.size() && static_cast<int>(batch.size()) < want; ++i) {
           const double length = (path[i + 1] - path[i]).norm();
           const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
-          for (int t = 1; t <= n; ++t) {
+          for (int t = 1; t <= n && static_cast<int>(batch.size()) < want; ++t) {
             const Vector3d x = path[i] + (path[i + 1] - path[i]) * (static_cast<double>(t) / n);
-            if (seg.InComponent(root, x)) {
-              last_inside = x;
-            } else {
-              gap = x;
-              found = true;
-              break;
+            std::vector<int> here = seg.ComponentsHolding(x, margin);
+            if (i + 2 == path.size() && t == n) here.push_back(seg.Find(route[k + 1]));
+            bool shared = false;
+            for (int c : here) {
+              shared = shared || std::find(previous.begin(), previous.end(), c) != previous.end();
             }
+            if (here.empty()) {
+              if (!previous.empty()) propose(x);  // first point of an uncovered stretch
+            } else if (!shared && !previous.empty()) {
+              propose(x);  // a step between components
+            }
+            previous = std::move(here);
           }
         }
-        if (!found) break;  // the path lies in the component: nothing to add (not expected)
-        // Try the gap point, then the middle of the gap step, then the last point inside.
-        bool joined = false;
-        for (const Vector3d& candidate : {gap, Vector3d(0.5 * (gap + last_inside)), last_inside}) {
-          if (seg.size() >= options.max_regions ||
-              result.repair_regions >= options.max_repair_regions) {
-            break;
-          }
-          if (set.ObstacleContaining(candidate) >= 0) continue;
-          seg.Add(seg.Grow({Seed{candidate, "auto"}}));
-          ++result.repair_regions;
-          report(SegmentationStage::kConnectingRoute);
-          if (seg.Find(seg.size() - 1) == seg.Find(route[k])) {
-            joined = true;
-            break;
-          }
-        }
-        if (!joined) break;
       }
+      if (batch.empty()) break;
+      for (const Seed& b : batch) tried.push_back(b.point);
+      seg.Add(seg.Grow(batch));
+      result.repair_regions += static_cast<int>(batch.size());
+      report(SegmentationStage::kConnectingRoute);
     }
   }
 
-  // Stage 3: coverage.
-  while (seg.size() < options.max_regions && seg.coverage() < options.coverage_target) {
-    const int want = std::min(options.seeds_per_round, options.max_regions - seg.size());
-    const std::vector<Seed> batch = seg.HeuristicSeeds(want);
-    if (batch.empty()) break;
-    seg.Add(seg.Grow(batch));
-    result.heuristic_regions += static_cast<int>(batch.size());
-    report(SegmentationStage::kCoverage);
-  }
+  // Stage 3 again with the rest of the budget.
+  coverage_rounds(options.max_regions);
 
   result.coverage = seg.coverage();
   result.route_connected = connected();

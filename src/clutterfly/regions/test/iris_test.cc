@@ -1,174 +1,238 @@
-// Tests of InflateRegion(), SegmentFreeSpace() and the RegionSet file format. Safety is checked
-// with an LP intersection test (HPolytope::Intersects), not with the code that built the regions.
-#include <cstdio>
+// Tests of InflateRegion() and SinglePassRegion(): safety on seeded random scenes and on large
+// fields (box culling), the first plane against a closed-form closest point, the pruning rule,
+// monotone volumes, the seed constraint, and every documented error.
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "clutterfly/environment/loaders.h"
-#include "clutterfly/environment/random_fields.h"
+#include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/regions/iris.h"
-#include "clutterfly/regions/region_set_io.h"
-#include "clutterfly/regions/seeding.h"
+#include "test/test_scenes.h"
 
 namespace clutterfly::regions {
 namespace {
 
 using Eigen::Vector3d;
+using testing::Cube;
+using testing::ExpectSafe;
 
-// Overlap allowed between a region and an inflated obstacle (metres): round-off only.
-constexpr double kOverlapTol = 1e-9;
+const Eigen::AlignedBox3d kBounds(Vector3d::Zero(), Vector3d::Constant(10.0));
 
-void ExpectSafe(const geometry::HPolytope& region, const std::vector<environment::Obstacle>& obs,
-                const Eigen::AlignedBox3d& bounds, const Vector3d& seed) {
-  EXPECT_TRUE(region.Contains(seed, 1e-9));
-  for (const auto& o : obs) {
-    EXPECT_FALSE(region.Intersects(o.halfspaces, kOverlapTol)) << "region meets " << o.name;
+template <typename F>
+void ExpectThrowsWith(F&& f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "expected std::invalid_argument containing '" << text << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
   }
-  const Eigen::AlignedBox3d box = region.BoundingBox();
-  EXPECT_TRUE(bounds.contains(box.min() + Vector3d::Constant(1e-9)));
-  EXPECT_TRUE(bounds.contains(box.max() - Vector3d::Constant(1e-9)));
 }
 
-std::vector<environment::Obstacle> RandomCubes(std::mt19937& rng, int n, double size) {
-  std::uniform_real_distribution<double> u(0.0, 10.0);
-  std::vector<environment::Obstacle> out;
-  for (int i = 0; i < n; ++i) {
-    const Vector3d c(u(rng), u(rng), u(rng));
-    Eigen::Matrix3Xd V(3, 8);
-    for (int k = 0; k < 8; ++k) {
-      V.col(k) = c + 0.5 * size * Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
-    }
-    out.push_back(environment::MakeObstacle("cube_" + std::to_string(i), V));
-  }
-  return out;
-}
-
-TEST(InflateRegionTest, RandomCubeScenesAreSafe) {
+TEST(InflateRegionTest, RandomScenesAreSafe) {
   std::mt19937 rng(7);
-  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Constant(10.0));
-  std::uniform_real_distribution<double> u(0.0, 10.0);
-  for (int trial = 0; trial < 20; ++trial) {
-    const auto obstacles = RandomCubes(rng, 50, 1.0);
-    Vector3d seed;
-    bool free = false;
-    while (!free) {
-      seed = Vector3d(u(rng), u(rng), u(rng));
-      free = true;
-      for (const auto& o : obstacles) free = free && !o.halfspaces.Contains(seed, 1e-6);
-    }
-    const IrisResult r = InflateRegion(obstacles, bounds, seed);
-    ExpectSafe(r.polytope, obstacles, bounds, seed);
-    EXPECT_TRUE(r.ellipsoid.IsInside(r.polytope, 1e-9));
-    ASSERT_FALSE(r.volumes.empty());
-    // Volumes never shrink by more than round-off: each ellipsoid is feasible for the next MVIE.
+  for (int trial = 0; trial < 24; ++trial) {
+    const auto obstacles = testing::RandomScene(rng, 20 + 5 * trial);
+    const Vector3d seed = testing::FreePoint(rng, obstacles, kBounds);
+    const IrisResult r = InflateRegion(obstacles, kBounds, seed);
+    const std::string what = "trial " + std::to_string(trial);
+    ExpectSafe(r.polytope, obstacles, kBounds, seed, what);
+    EXPECT_TRUE(r.ellipsoid.IsInside(r.polytope, 1e-12)) << what;
+    ASSERT_EQ(static_cast<int>(r.volumes.size()), r.iterations) << what;
+    ASSERT_GE(r.iterations, 1);
+    // Each ellipsoid lies in the next polytope, so volumes never decrease (beyond the solver's
+    // 1e-6 relative tolerance).
     for (size_t k = 1; k < r.volumes.size(); ++k) {
-      EXPECT_GE(r.volumes[k], r.volumes[k - 1] * (1 - 1e-6));
+      EXPECT_GE(r.volumes[k], r.volumes[k - 1] * (1 - 1e-6)) << what;
     }
-    // The iterations buy volume over one pass of tangent planes.
-    const geometry::HPolytope single = SinglePassRegion(obstacles, bounds, seed);
-    ExpectSafe(single, obstacles, bounds, seed);
-  }
-}
-
-TEST(InflateRegionTest, SeedInsideObstacleIsAnError) {
-  std::mt19937 rng(3);
-  const auto obstacles = RandomCubes(rng, 3, 1.0);
-  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Constant(10.0));
-  const Vector3d inside = obstacles[1].hull.Centroid();
-  try {
-    (void)InflateRegion(obstacles, bounds, inside);
-    FAIL() << "expected an error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("inside inflated obstacle 'cube_1'"), std::string::npos)
-        << e.what();
-  }
-  try {
-    (void)InflateRegion(obstacles, bounds, Vector3d(11, 5, 5));
-    FAIL() << "expected an error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("outside the world bounds"), std::string::npos);
-  }
-}
-
-TEST(SegmentFreeSpaceTest, CoursesAreSafeAndConnected) {
-  for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
-    const environment::Environment env = environment::LoadEnvironment(course);
-    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
-    const RegionSet set = SegmentFreeSpace(inflated, env.bounds, SeedsOf(env));
-    ASSERT_GT(set.size(), 1) << course;
-    for (const Region& r : set.regions()) ExpectSafe(r.polytope, inflated, env.bounds, r.seed);
-    // Overlap points are in both regions.
-    for (const RegionOverlap& o : set.overlaps()) {
-      EXPECT_TRUE(set.region(o.a).polytope.Contains(o.point, 1e-9));
-      EXPECT_TRUE(set.region(o.b).polytope.Contains(o.point, 1e-9));
-    }
-    // Start (region 0) and goal (region 1) are connected in the intersection graph.
-    std::vector<int> seen{0};
-    std::vector<char> mark(set.size(), 0);
-    mark[0] = 1;
-    for (size_t k = 0; k < seen.size(); ++k) {
-      for (int n : set.neighbors(seen[k])) {
-        if (!mark[n]) {
-          mark[n] = 1;
-          seen.push_back(n);
-        }
+    EXPECT_NEAR(r.volumes.back(), r.ellipsoid.Volume(), 1e-9 * r.volumes.back());
+    EXPECT_TRUE(r.status == IrisStatus::kConverged || r.status == IrisStatus::kSeedConstraint)
+        << what << ": " << ToString(r.status);
+    // Redundant faces were removed: dropping any face enlarges the region (LP per face).
+    for (int i = 0; i < r.polytope.num_faces(); ++i) {
+      Eigen::MatrixX3d A(r.polytope.num_faces() - 1, 3);
+      Eigen::VectorXd b(r.polytope.num_faces() - 1);
+      for (int j = 0, k = 0; j < r.polytope.num_faces(); ++j) {
+        if (j == i) continue;
+        A.row(k) = r.polytope.A().row(j);
+        b(k++) = r.polytope.b()(j);
       }
+      const geometry::HPolytope without(A, b);
+      // Some point of `without` lies 1e-8 m beyond face i: -a.x <= -b - 1e-8.
+      const geometry::HPolytope beyond(-r.polytope.A().row(i),
+                                       Eigen::VectorXd::Constant(1, -r.polytope.b()(i) - 1e-8));
+      EXPECT_FALSE(without.Intersection(beyond).IsEmpty()) << what << ": face " << i
+                                                           << " is redundant";
     }
-    EXPECT_TRUE(mark[1]) << course << ": start and goal regions are not connected";
+    // One pass of tangent planes is safe too, and its ellipsoid is no larger.
+    ExpectSafe(SinglePassRegion(obstacles, kBounds, seed), obstacles, kBounds, seed,
+               what + " single pass");
+    IrisOptions one;
+    one.max_iterations = 1;
+    const IrisResult first = InflateRegion(obstacles, kBounds, seed, one);
+    EXPECT_EQ(first.iterations, 1);
+    EXPECT_EQ(first.status, IrisStatus::kIterationLimit);
+    EXPECT_LE(first.ellipsoid.Volume(), r.ellipsoid.Volume() * (1 + 1e-6)) << what;
   }
 }
 
-TEST(SegmentFreeSpaceTest, SameResultForAnyThreadCount) {
-  environment::RandomForestOptions forest;
-  forest.num_poles = 30;
-  forest.seed = 5;
-  const environment::Environment env = environment::GenerateRandomForest(forest);
-  const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
-  SegmentationOptions one;
-  one.num_threads = 1;
-  one.max_regions = 12;
-  SegmentationOptions two = one;
-  two.num_threads = 3;
-  const std::vector<Seed> seeds{{env.bounds.min() + Vector3d(0.1, 0.5, 0.5), "start"}};
-  const RegionSet a = SegmentFreeSpace(inflated, env.bounds, seeds, one);
-  const RegionSet b = SegmentFreeSpace(inflated, env.bounds, seeds, two);
-  EXPECT_EQ(RegionSetToJson(a), RegionSetToJson(b));
+TEST(InflateRegionTest, LargeFieldsUseBoxCullingAndStaySafe) {
+  // 4000 small cubes: the queue is large enough for the box culls to run.
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0.0, 10.0);
+  std::vector<environment::Obstacle> obstacles;
+  for (int i = 0; i < 4000; ++i) {
+    obstacles.push_back(Cube("cube_" + std::to_string(i), Vector3d(u(rng), u(rng), u(rng)), 0.1));
+  }
+  const ObstacleSet set(obstacles);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Vector3d seed = testing::FreePoint(rng, obstacles, kBounds);
+    const IrisResult r = InflateRegion(set, kBounds, seed);
+    EXPECT_GT(r.statistics.box_culled, 0);
+    EXPECT_EQ(r.statistics.relevant_obstacles, 4000);
+    ExpectSafe(r.polytope, obstacles, kBounds, seed, "large field " + std::to_string(trial));
+    // The same answer as from the vector overload.
+    const IrisResult again = InflateRegion(obstacles, kBounds, seed);
+    EXPECT_EQ(again.polytope.b(), r.polytope.b());
+  }
 }
 
-TEST(RegionSetIoTest, RoundTripAndErrors) {
-  std::mt19937 rng(11);
-  const auto obstacles = RandomCubes(rng, 20, 1.0);
-  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Constant(10.0));
-  SegmentationOptions options;
-  options.max_regions = 5;
-  const RegionSet set = SegmentFreeSpace(obstacles, bounds, {}, options);
-  const std::string path = ::testing::TempDir() + "/regions_roundtrip.json";
-  SaveRegionSet(path, set);
-  const RegionSet back = LoadRegionSet(path);
-  ASSERT_EQ(back.size(), set.size());
-  EXPECT_EQ(back.overlaps().size(), set.overlaps().size());
-  for (int i = 0; i < set.size(); ++i) {
-    EXPECT_LT((back.region(i).polytope.A() - set.region(i).polytope.A()).norm(), 1e-12);
-    EXPECT_LT((back.region(i).ellipsoid.C() - set.region(i).ellipsoid.C()).norm(), 1e-12);
+TEST(InflateRegionTest, FirstPlaneIsTangentAtTheClosestPoint) {
+  // One cube; from a ball at the seed the plane is tangent to the sphere through the cube's
+  // closest point, which for a box is the clamp of the seed onto it.
+  const Eigen::AlignedBox3d cube(Vector3d(4, 4, 4), Vector3d(6, 6, 6));
+  const std::vector<environment::Obstacle> obstacles{Cube("cube", cube.center(), 2.0)};
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vector3d seed = testing::FreePoint(rng, obstacles, kBounds, 0.05);
+    const Vector3d closest = seed.cwiseMax(cube.min()).cwiseMin(cube.max());
+    IrisOptions one;
+    one.max_iterations = 1;
+    one.reduce_faces = false;
+    const IrisResult r = InflateRegion(obstacles, kBounds, seed, one);
+    ASSERT_EQ(r.polytope.num_faces(), 7);  // six bounds faces, then the plane
+    const Vector3d a = r.polytope.A().row(6).transpose();
+    EXPECT_LT((a - (closest - seed).normalized()).norm(), 1e-10);
+    EXPECT_NEAR(r.polytope.b()(6), a.dot(closest), 1e-10);
+    EXPECT_EQ(r.statistics.planes, 1);
+    // The nearest point of a box is a vertex only if the seed is off all three face slabs.
+    const int inside_slabs = ((seed.array() > cube.min().array()) &&
+                              (seed.array() < cube.max().array())).count();
+    EXPECT_EQ(r.statistics.vertex_shortcuts, inside_slabs == 0 ? 1 : 0);
   }
-  std::remove(path.c_str());
-  auto message = [](const std::string& text) {
-    try {
-      (void)RegionSetFromJson(text, "bad.json");
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+}
+
+TEST(InflateRegionTest, AnObstacleTouchingAPlaneIsNotPrunedUnlessItLiesBeyond) {
+  // The seed at the origin; cube A's face x = 1 gives the first plane x <= 1. Obstacle B has a
+  // vertex on that plane and crosses it: pruning B on that touch point would leave a region
+  // that contains part of B. Obstacle C touches the plane from beyond: it may be pruned.
+  const Eigen::AlignedBox3d bounds(Vector3d::Constant(-3), Vector3d::Constant(3));
+  Eigen::Matrix3Xd b(3, 4), c(3, 4);
+  b << 1.0, 0.2, 0.2, 0.2,  //
+      0.8, 1.5, 2.0, 1.5,   //
+      0.0, -0.3, 0.0, 0.3;
+  c << 1.0, 1.6, 1.6, 1.6,  //
+      -1.0, -1.5, -0.5, -1.0,  //
+      0.0, 0.0, 0.0, 0.5;
+  const std::vector<environment::Obstacle> obstacles{
+      Cube("A", Vector3d(1.5, 0, 0), 1.0), environment::MakeObstacle("B", b),
+      environment::MakeObstacle("C", c)};
+  IrisOptions one;
+  one.max_iterations = 1;
+  const IrisResult r = InflateRegion(obstacles, bounds, Vector3d::Zero(), one);
+  ExpectSafe(r.polytope, obstacles, bounds, Vector3d::Zero(), "touching obstacles");
+  const IrisResult full = InflateRegion(obstacles, bounds, Vector3d::Zero());
+  ExpectSafe(full.polytope, obstacles, bounds, Vector3d::Zero(), "touching obstacles, IRIS");
+  // B needed its own plane; C did not.
+  EXPECT_EQ(r.statistics.planes, 2);
+}
+
+TEST(InflateRegionTest, SeedConstraintKeepsTheSeed) {
+  // Seeds close to an obstacle in clutter: whenever an iteration would cut the seed off, the
+  // previous region is returned; without the option the region may lose the seed.
+  std::mt19937 rng(10);
+  int constrained = 0, lost = 0;
+  for (int trial = 0; trial < 60 && (constrained == 0 || lost == 0); ++trial) {
+    const auto obstacles = testing::RandomScene(rng, 60);
+    // A point 1 cm outside a random face of obstacle 0.
+    const geometry::HPolytope& h = obstacles[0].halfspaces;
+    std::uniform_int_distribution<int> face(0, h.num_faces() - 1);
+    const int f = face(rng);
+    const Vector3d on_face = obstacles[0].hull.Centroid() +
+                             (h.b()(f) - h.A().row(f).dot(obstacles[0].hull.Centroid())) *
+                                 h.A().row(f).transpose();
+    const Vector3d seed = on_face + 0.01 * h.A().row(f).transpose();
+    bool free = kBounds.contains(seed);
+    for (const auto& o : obstacles) free = free && o.halfspaces.MaxViolation(seed) > 1e-6;
+    if (!free) continue;
+    const IrisResult keep = InflateRegion(obstacles, kBounds, seed);
+    EXPECT_TRUE(keep.polytope.Contains(seed, testing::kContainTol));
+    constrained += keep.status == IrisStatus::kSeedConstraint;
+    IrisOptions loose;
+    loose.require_seed_inside = false;
+    const IrisResult free_run = InflateRegion(obstacles, kBounds, seed, loose);
+    EXPECT_NE(free_run.status, IrisStatus::kSeedConstraint);
+    lost += !free_run.polytope.Contains(seed, testing::kContainTol);
+    ExpectSafe(keep.polytope, obstacles, kBounds, seed, "seed constraint");
+  }
+  EXPECT_GT(constrained, 0) << "no seed constraint was met: the test did not exercise it";
+  EXPECT_GT(lost, 0) << "no seed was lost without the constraint";
+}
+
+TEST(InflateRegionTest, ObstaclesWithoutHalfspacesGetThemFromTheirHull) {
+  environment::Obstacle hull_only;
+  hull_only.name = "hull only";
+  hull_only.hull = geometry::VPolytope(Cube("x", Vector3d(5, 5, 5), 2.0).hull.vertices());
+  const std::vector<environment::Obstacle> obstacles{hull_only};
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(5, 5, 5)); },
+                   "inside inflated obstacle 'hull only'");
+  const IrisResult r = InflateRegion(obstacles, kBounds, Vector3d(1, 1, 1));
+  EXPECT_FALSE(r.polytope.Intersects(Cube("x", Vector3d(5, 5, 5), 2.0).halfspaces,
+                                     testing::kOverlapTol));
+  environment::Obstacle empty;
+  empty.name = "empty";
+  ExpectThrowsWith([&] { (void)ObstacleSet({empty}); }, "obstacle 'empty' has no vertices");
+}
+
+TEST(InflateRegionTest, ErrorsNameTheProblem) {
+  const std::vector<environment::Obstacle> obstacles{Cube("cube_0", Vector3d(2, 2, 2), 1.0),
+                                                     Cube("cube_1", Vector3d(7, 7, 7), 2.0)};
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(7.5, 7, 6.5)); },
+                   "lies inside inflated obstacle 'cube_1'");
+  // On the boundary: a vertex and a face point count as inside.
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(2.5, 2.5, 2.5)); },
+                   "lies inside inflated obstacle 'cube_0'");
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(8, 7, 7)); },
+                   "lies inside inflated obstacle 'cube_1'");
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(11, 5, 5)); },
+                   "lies outside the world bounds");
+  ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(NAN, 5, 5)); },
+                   "is not finite");
+  ExpectThrowsWith(
+      [&] {
+        (void)InflateRegion(obstacles, Eigen::AlignedBox3d(Vector3d::Zero(), Vector3d(1, 0, 1)),
+                            Vector3d(0.5, 0, 0.5));
+      },
+      "are not a finite box of positive size");
+  ExpectThrowsWith([&] { (void)SinglePassRegion(obstacles, kBounds, Vector3d(2, 2, 2)); },
+                   "lies inside inflated obstacle 'cube_0'");
+  auto with = [&](auto change, const std::string& text) {
+    IrisOptions o;
+    change(o);
+    ExpectThrowsWith([&] { (void)InflateRegion(obstacles, kBounds, Vector3d(5, 5, 5), o); },
+                     text);
   };
-  EXPECT_NE(message("{").find("malformed JSON"), std::string::npos);
-  EXPECT_NE(message(R"({"format":"x","version":1,"regions":[]})").find("'format'"),
-            std::string::npos);
-  EXPECT_NE(message(R"({"format":"clutterfly-regions","version":1,"regions":[{"A":[[1,0,0]],"b":[]}]})")
-                .find("regions[0].A"),
-            std::string::npos);
+  with([](IrisOptions& o) { o.relative_volume_tolerance = -0.1; },
+       "option relative_volume_tolerance");
+  with([](IrisOptions& o) { o.max_iterations = 0; }, "option max_iterations");
+  with([](IrisOptions& o) { o.initial_radius = 0.0; }, "option initial_radius");
+  with([](IrisOptions& o) { o.mvie.tolerance = 0.0; }, "SolveMvie: option tolerance");
+  EXPECT_STREQ(ToString(IrisStatus::kConverged), "converged");
+  EXPECT_STREQ(ToString(IrisStatus::kIterationLimit), "iteration limit");
+  EXPECT_STREQ(ToString(IrisStatus::kSeedConstraint), "seed constraint");
+  EXPECT_STREQ(ToString(IrisStatus::kEllipsoidFailure), "ellipsoid failure");
 }
 
 }  // namespace

@@ -1,0 +1,266 @@
+// Tests of SegmentFreeSpace(): safety and connectivity on the four built-in courses and random
+// forests, the route-connection stage, the coverage estimate against an independent sample,
+// thread-count invariance, the progress callback, the region cap and every documented error.
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/random_fields.h"
+#include "clutterfly/regions/region_set_io.h"
+#include "clutterfly/regions/seeding.h"
+#include "test/test_scenes.h"
+
+namespace clutterfly::regions {
+namespace {
+
+using Eigen::Vector3d;
+
+template <typename F>
+void ExpectThrowsWith(F&& f, const std::string& text) {
+  try {
+    f();
+    ADD_FAILURE() << "expected std::invalid_argument containing '" << text << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+  }
+}
+
+// Breadth-first search over RegionSet::neighbors(): the regions reachable from `from`.
+std::vector<char> Reachable(const RegionSet& set, int from) {
+  std::vector<char> mark(set.size(), 0);
+  std::vector<int> queue{from};
+  mark[from] = 1;
+  for (size_t k = 0; k < queue.size(); ++k) {
+    for (int n : set.neighbors(queue[k])) {
+      if (!mark[n]) {
+        mark[n] = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  return mark;
+}
+
+void ExpectSegmentationValid(const SegmentationResult& r,
+                             const std::vector<environment::Obstacle>& inflated,
+                             const Eigen::AlignedBox3d& bounds, const std::string& what) {
+  const RegionSet& set = r.regions;
+  for (int i = 0; i < set.size(); ++i) {
+    testing::ExpectSafe(set.region(i).polytope, inflated, bounds, set.region(i).seed,
+                        what + " region " + std::to_string(i));
+    EXPECT_TRUE(set.region(i).ellipsoid.IsInside(set.region(i).polytope, 1e-12));
+  }
+  // Overlap points lie in both regions with the recorded depth (a ball of that radius).
+  for (const RegionOverlap& o : set.overlaps()) {
+    EXPECT_LT(o.a, o.b);
+    EXPECT_GT(o.depth, set.min_overlap_depth());
+    EXPECT_LE(set.region(o.a).polytope.MaxViolation(o.point), -o.depth + 1e-9) << what;
+    EXPECT_LE(set.region(o.b).polytope.MaxViolation(o.point), -o.depth + 1e-9) << what;
+  }
+  EXPECT_EQ(set.size(), r.explicit_regions + r.repair_regions + r.heuristic_regions);
+}
+
+TEST(SegmentFreeSpaceTest, CoursesAreSafeConnectedAndCovered) {
+  for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
+    const environment::Environment env = environment::LoadEnvironment(course);
+    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+    const SegmentationOptions options;
+    const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
+    ExpectSegmentationValid(r, inflated, env.bounds, course);
+    EXPECT_TRUE(r.route_connected) << course;
+    // Start is region 0 and goal region 1 (SeedsOf order); the graph links them.
+    ASSERT_GE(r.regions.size(), 2);
+    EXPECT_EQ(r.regions.region(0).seed_kind, "start");
+    EXPECT_EQ(r.regions.region(1).seed_kind, "goal");
+    EXPECT_TRUE(Reachable(r.regions, 0)[1]) << course;
+    EXPECT_TRUE(r.coverage >= options.coverage_target || r.regions.size() == options.max_regions)
+        << course << ": coverage " << r.coverage;
+  }
+}
+
+TEST(SegmentFreeSpaceTest, RouteConnectionStageJoinsStartAndGoal) {
+  // A coverage target this low leaves the route to stage 2 (and one waypoint splits it).
+  int repaired = 0;
+  for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
+    environment::Environment env = environment::LoadEnvironment(course);
+    env.waypoints = {0.5 * (env.start + env.goal) + Vector3d(0, 0.0, 0.2)};
+    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+    if (inflated.empty()) continue;
+    bool waypoint_free = true;
+    for (const auto& o : inflated) waypoint_free &= o.halfspaces.MaxViolation(env.waypoints[0]) > 0;
+    if (!waypoint_free) env.waypoints.clear();
+    SegmentationOptions options;
+    options.coverage_target = 0.01;
+    const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
+    ExpectSegmentationValid(r, inflated, env.bounds, course + " (route stage)");
+    repaired += r.repair_regions > 0;
+    EXPECT_TRUE(r.route_connected) << course;
+    const std::vector<char> from_start = Reachable(r.regions, 0);
+    EXPECT_TRUE(from_start[1]) << course;
+    for (int i = 2; i < 2 + static_cast<int>(env.waypoints.size()); ++i) {
+      EXPECT_TRUE(from_start[i]) << course << ": waypoint region not connected";
+    }
+    // Without stage 2 no repair region is grown.
+    options.connect_route = false;
+    const SegmentationResult broken = SegmentFreeSpaceWithReport(env, options);
+    EXPECT_EQ(broken.repair_regions, 0);
+    if (r.repair_regions > 0) {
+      EXPECT_FALSE(broken.route_connected) << course << ": repaired although connected";
+    }
+  }
+  EXPECT_GE(repaired, 2) << "stage 2 was exercised on fewer than two courses";
+}
+
+TEST(SegmentFreeSpaceTest, RandomForestsAreSafe) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    environment::RandomForestOptions forest;
+    forest.num_poles = 40;
+    forest.seed = seed;
+    const environment::Environment env = environment::GenerateRandomForest(forest);
+    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+    SegmentationOptions options;
+    options.max_regions = 16;
+    const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
+    ExpectSegmentationValid(r, inflated, env.bounds, "forest " + std::to_string(seed));
+    EXPECT_LE(r.regions.size(), options.max_regions);
+  }
+}
+
+TEST(SegmentFreeSpaceTest, CoverageMatchesAnIndependentSample) {
+  const environment::Environment env = environment::LoadEnvironment("poles11");
+  const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+  const SegmentationResult r = SegmentFreeSpaceWithReport(env);
+  // 20000 fresh samples with another generator seed: free ones inside some region.
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> ux(env.bounds.min().x(), env.bounds.max().x());
+  std::uniform_real_distribution<double> uy(env.bounds.min().y(), env.bounds.max().y());
+  std::uniform_real_distribution<double> uz(env.bounds.min().z(), env.bounds.max().z());
+  int free = 0, covered = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vector3d p(ux(rng), uy(rng), uz(rng));
+    bool is_free = true;
+    for (const auto& o : inflated) is_free = is_free && !o.halfspaces.Contains(p);
+    if (!is_free) continue;
+    ++free;
+    covered += !r.regions.RegionsContaining(p).empty();
+  }
+  ASSERT_GT(free, 1000);
+  // Two independent estimates of the same fraction: standard error ~ sqrt(p(1-p)/n) ~ 0.007
+  // for the 4000-sample estimate; 0.04 is more than five of them.
+  EXPECT_NEAR(static_cast<double>(covered) / free, r.coverage, 0.04);
+}
+
+TEST(SegmentFreeSpaceTest, SameResultForAnyThreadCount) {
+  environment::RandomForestOptions forest;
+  forest.num_poles = 30;
+  forest.seed = 5;
+  const environment::Environment env = environment::GenerateRandomForest(forest);
+  std::string reference;
+  for (int threads : {1, 2, 3, 8}) {
+    SegmentationOptions options;
+    options.num_threads = threads;
+    options.max_regions = 12;
+    options.seeds_per_round = 3;
+    const std::string json = RegionSetToJson(SegmentFreeSpaceWithReport(env, options).regions);
+    if (reference.empty()) {
+      reference = json;
+    } else {
+      EXPECT_EQ(json, reference) << threads << " threads";
+    }
+  }
+  const environment::Environment strings = environment::LoadEnvironment("strings");
+  SegmentationOptions one, two;
+  one.num_threads = 1;
+  two.num_threads = 2;
+  EXPECT_EQ(RegionSetToJson(SegmentFreeSpaceWithReport(strings, one).regions),
+            RegionSetToJson(SegmentFreeSpaceWithReport(strings, two).regions));
+}
+
+TEST(SegmentFreeSpaceTest, ProgressAndRegionCap) {
+  const environment::Environment env = environment::LoadEnvironment("strings");
+  std::vector<SegmentationProgress> seen;
+  SegmentationOptions options;
+  options.max_regions = 5;
+  options.coverage_target = 1.0;
+  options.progress = [&](const SegmentationProgress& p) { seen.push_back(p); };
+  const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
+  EXPECT_EQ(r.regions.size(), 5);
+  ASSERT_GE(seen.size(), 2u);
+  EXPECT_EQ(seen.front().stage, SegmentationStage::kExplicitSeeds);
+  EXPECT_EQ(seen.front().regions, 2);
+  EXPECT_EQ(seen.back().stage, SegmentationStage::kDone);
+  EXPECT_EQ(seen.back().regions, 5);
+  EXPECT_DOUBLE_EQ(seen.back().coverage, r.coverage);
+  for (size_t k = 1; k < seen.size(); ++k) {
+    EXPECT_GE(seen[k].regions, seen[k - 1].regions);
+    EXPECT_GE(seen[k].coverage, seen[k - 1].coverage);
+    EXPECT_EQ(seen[k].max_regions, 5);
+  }
+  EXPECT_STREQ(ToString(SegmentationStage::kExplicitSeeds), "explicit seeds");
+  EXPECT_STREQ(ToString(SegmentationStage::kConnectingRoute), "connecting route");
+  EXPECT_STREQ(ToString(SegmentationStage::kCoverage), "coverage");
+  EXPECT_STREQ(ToString(SegmentationStage::kDone), "done");
+}
+
+TEST(SegmentFreeSpaceTest, SeedsOfListsStartGoalWaypointsThenUserSeeds) {
+  environment::Environment env;
+  env.start = Vector3d(0.1, 0.1, 0.1);
+  env.goal = Vector3d(0.9, 0.9, 0.9);
+  env.waypoints = {Vector3d(0.5, 0.5, 0.5)};
+  env.seeds = {Vector3d(0.2, 0.8, 0.5)};
+  const std::vector<Seed> s = SeedsOf(env);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[0].kind, "start");
+  EXPECT_EQ(s[1].kind, "goal");
+  EXPECT_EQ(s[2].kind, "waypoint");
+  EXPECT_EQ(s[3].kind, "user");
+  EXPECT_EQ(s[3].point, env.seeds[0]);
+}
+
+TEST(SegmentFreeSpaceTest, ErrorsNameTheProblem) {
+  const std::vector<environment::Obstacle> obstacles{
+      testing::Cube("block", Vector3d(0.5, 0.5, 0.5), 0.2)};
+  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Ones());
+  const std::vector<Seed> inside{{Vector3d(0.1, 0.1, 0.1), "start"},
+                                 {Vector3d(0.5, 0.5, 0.55), "goal"}};
+  ExpectThrowsWith([&] { (void)SegmentFreeSpace(obstacles, bounds, inside); },
+                   "goal seed 1 at (0.5, 0.5, 0.55) lies inside inflated obstacle 'block'");
+  const std::vector<Seed> outside{{Vector3d(0.1, 0.1, 1.5), "waypoint"}};
+  ExpectThrowsWith([&] { (void)SegmentFreeSpace(obstacles, bounds, outside); },
+                   "waypoint seed 0 at (0.1, 0.1, 1.5) lies outside the world bounds");
+  const std::vector<Seed> nan{{Vector3d(NAN, 0.1, 0.1), "user"}};
+  ExpectThrowsWith([&] { (void)SegmentFreeSpace(obstacles, bounds, nan); }, "is not finite");
+  ExpectThrowsWith(
+      [&] {
+        (void)SegmentFreeSpace(obstacles, Eigen::AlignedBox3d(Vector3d::Ones(), Vector3d::Zero()),
+                               {});
+      },
+      "are not a finite box of positive size");
+  auto with = [&](auto change, const std::string& text) {
+    SegmentationOptions o;
+    change(o);
+    ExpectThrowsWith([&] { (void)SegmentFreeSpace(obstacles, bounds, {}, o); }, text);
+  };
+  with([](SegmentationOptions& o) { o.coverage_target = 0.0; }, "option coverage_target");
+  with([](SegmentationOptions& o) { o.coverage_target = 1.5; }, "option coverage_target");
+  with([](SegmentationOptions& o) { o.max_regions = 0; }, "option max_regions");
+  with([](SegmentationOptions& o) { o.seeds_per_round = 0; }, "option seeds_per_round");
+  with([](SegmentationOptions& o) { o.num_threads = -1; }, "option num_threads");
+  with([](SegmentationOptions& o) { o.samples = 0; }, "option samples");
+  with([](SegmentationOptions& o) { o.min_overlap_depth = -1; }, "option min_overlap_depth");
+  with([](SegmentationOptions& o) { o.max_repair_regions = -1; }, "option max_repair_regions");
+  SegmentationOptions too_few;
+  too_few.max_regions = 1;
+  ExpectThrowsWith([&] { (void)SegmentFreeSpace(obstacles, bounds, inside, too_few); },
+                   "option max_regions = 1, expected >= 1 and >= the number of explicit seeds (2)");
+  environment::Environment env;
+  env.vehicle_radius = -1;
+  ExpectThrowsWith([&] { (void)SegmentFreeSpaceWithReport(env); }, "radius");
+}
+
+}  // namespace
+}  // namespace clutterfly::regions
