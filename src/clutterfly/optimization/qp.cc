@@ -374,11 +374,11 @@ class ProductCone {
     for (int d : dim_) m_ += d;
     w_.resize(dim_.size());
     eta_.assign(dim_.size(), 1.0);
-    hinv_.resize(dim_.size());
+    h_.resize(dim_.size());
     for (size_t k = 0; k < dim_.size(); ++k) {
       w_[k] = Vec::Zero(dim_[k]);
       w_[k][0] = 1.0;
-      hinv_[k] = Eigen::MatrixXd::Identity(dim_[k], dim_[k]);
+      h_[k] = Eigen::MatrixXd::Identity(dim_[k], dim_[k]);
     }
     d_ = Vec::Ones(mo_);
   }
@@ -446,25 +446,20 @@ class ProductCone {
       Vec lk;
       ApplyWBlock(k, zk, lk);
       lambda_.segment(start_[k], dim_[k]) = lk;
-      // W^{-2} as a dense block, column by column.
-      Eigen::MatrixXd& H = hinv_[k];
-      H.resize(dim_[k], dim_[k]);
-      Vec e = Vec::Zero(dim_[k]), t1, t2;
-      for (int c = 0; c < dim_[k]; ++c) {
-        e.setZero();
-        e[c] = 1.0;
-        ApplyWinvBlock(k, e, t1);
-        ApplyWinvBlock(k, t1, t2);
-        H.col(c) = t2;
-      }
-      H = 0.5 * (H + H.transpose()).eval();
+      // W^2 = eta^2 (2 w w' - J) as a dense block.
+      Eigen::MatrixXd& H = h_[k];
+      H = 2.0 * w * w.transpose();
+      H(0, 0) -= 1.0;
+      for (int i = 1; i < dim_[k]; ++i) H(i, i) += 1.0;
+      H *= eta_[k] * eta_[k];
     }
     return true;
   }
 
   const Vec& lambda() const { return lambda_; }
   const Vec& orthant_scaling() const { return d_; }  // z/s
-  const Eigen::MatrixXd& soc_hinv(int k) const { return hinv_[k]; }
+  /** The dense block W^2 of second-order cone k. */
+  const Eigen::MatrixXd& soc_h(int k) const { return h_[k]; }
 
   /** out = W v. */
   void ApplyW(const Vec& v, Vec& out) const {
@@ -486,12 +481,12 @@ class ProductCone {
       out.segment(start_[k], dim_[k]) = t;
     }
   }
-  /** out = W^{-2} v (= (z/s) .* v on the orthant). */
-  void ApplyHinv(const Vec& v, Vec& out) const {
+  /** out = W^2 v (= (s/z) .* v on the orthant). */
+  void ApplyH(const Vec& v, Vec& out) const {
     out.resize(m_);
-    out.head(mo_) = v.head(mo_).cwiseProduct(d_);
+    out.head(mo_) = v.head(mo_).cwiseQuotient(d_);
     for (int k = 0; k < num_socs(); ++k) {
-      out.segment(start_[k], dim_[k]) = hinv_[k] * v.segment(start_[k], dim_[k]);
+      out.segment(start_[k], dim_[k]) = h_[k] * v.segment(start_[k], dim_[k]);
     }
   }
   /** Jordan product u o v. */
@@ -524,6 +519,16 @@ class ProductCone {
   void AddIdentity(Vec& v, double alpha) const {
     v.head(mo_).array() += alpha;
     for (int k = 0; k < num_socs(); ++k) v[start_[k]] += alpha;
+  }
+
+  /** True if every second-order block of v has a margin of at least `relative` times its
+  first entry (the orthant is kept interior by the step rule alone). */
+  bool SafelyInterior(const Vec& v, double relative) const {
+    for (int k = 0; k < num_socs(); ++k) {
+      const auto b = v.segment(start_[k], dim_[k]);
+      if (!(Margin(b) > relative * b[0])) return false;
+    }
+    return true;
   }
 
   /** Largest alpha (possibly infinity) with v + alpha dv in the cone. */
@@ -589,61 +594,43 @@ class ProductCone {
   Vec lambda_;
   std::vector<Vec> w_;
   std::vector<double> eta_;
-  std::vector<Eigen::MatrixXd> hinv_;
+  std::vector<Eigen::MatrixXd> h_;
 };
 
-/** The reduced KKT system [P + Gi' H Gi + r I, Ae'; Ae, -r I] (H = W^{-2}) with a fixed
-sparsity pattern (both triangles stored): assembled from precomputed contributions (per
-orthant row, and a dense block per cone), factorized by our sparse LDL' with AMD ordering and
-dynamic regularization (the matrix is quasi-definite: positive pivots for the primal block,
-negative for the dual), solved with iterative refinement against the unregularized matrix. */
-class ReducedKkt {
+/** The augmented KKT system
+    [P + r I   Ae'     Gi'        ]
+    [Ae        -r I    0          ]
+    [Gi        0       -(W^2 + r I)]
+with a fixed sparsity pattern (both triangles stored; W^2 is diagonal on the orthant and a dense
+block per second-order cone). It is quasi-definite, so our sparse LDL' with AMD ordering and
+dynamic regularization factorizes it in any order; unlike the reduced (normal equations) form
+P + Gi' W^{-2} Gi it never squares the barrier's condition number. Solves use iterative
+refinement against the unregularized matrix. */
+class AugmentedKkt {
  public:
-  ReducedKkt(const StandardForm& f, const ProductCone& cone) : f_(f), cone_(cone) {
-    const int dim = f.n + f.me;
+  AugmentedKkt(const StandardForm& f, const ProductCone& cone) : f_(f), cone_(cone) {
+    const int dim = f.n + f.me + f.mi;
+    const int zoff = f.n + f.me;
     std::vector<Eigen::Triplet<double>> pattern;
-    pattern.reserve(dim + 2 * f.P.nonZeros() + 2 * f.Ae.nonZeros() + 8 * f.Gi.nonZeros());
+    pattern.reserve(dim + 2 * (f.P.nonZeros() + f.Ae.nonZeros() + f.Gi.nonZeros()));
     for (int i = 0; i < dim; ++i) pattern.emplace_back(i, i, 0.0);
     for (int k = 0; k < f.n; ++k) {
       for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
         pattern.emplace_back(e.row(), k, 0.0);
-        pattern.emplace_back(k, e.row(), 0.0);
       }
       for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
         pattern.emplace_back(k, f.n + e.row(), 0.0);
         pattern.emplace_back(f.n + e.row(), k, 0.0);
       }
-    }
-    gi_rows_ = Eigen::SparseMatrix<double, Eigen::RowMajor, int>(f.Gi);
-    const int* op = gi_rows_.outerIndexPtr();
-    const int* ip = gi_rows_.innerIndexPtr();
-    for (int r = 0; r < f.mo; ++r) {
-      for (int a = op[r]; a < op[r + 1]; ++a) {
-        for (int b = a + 1; b < op[r + 1]; ++b) {
-          pattern.emplace_back(ip[a], ip[b], 0.0);
-          pattern.emplace_back(ip[b], ip[a], 0.0);
-        }
+      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
+        pattern.emplace_back(k, zoff + e.row(), 0.0);
+        pattern.emplace_back(zoff + e.row(), k, 0.0);
       }
     }
-    blocks_.resize(cone.num_socs());
-    for (int k = 0; k < cone.num_socs(); ++k) {
-      SocBlock& B = blocks_[k];
-      const int r0 = cone.soc_start(k), m = cone.soc_dim(k);
-      for (int r = r0; r < r0 + m; ++r)
-        for (int a = op[r]; a < op[r + 1]; ++a) B.cols.push_back(ip[a]);
-      std::sort(B.cols.begin(), B.cols.end());
-      B.cols.erase(std::unique(B.cols.begin(), B.cols.end()), B.cols.end());
-      const int nc = static_cast<int>(B.cols.size());
-      B.G = Eigen::MatrixXd::Zero(m, nc);
-      for (int r = r0; r < r0 + m; ++r) {
-        for (int a = op[r]; a < op[r + 1]; ++a) {
-          const int c = static_cast<int>(std::lower_bound(B.cols.begin(), B.cols.end(), ip[a]) -
-                                         B.cols.begin());
-          B.G(r - r0, c) = gi_rows_.valuePtr()[a];
-        }
-      }
-      for (int i : B.cols)
-        for (int j : B.cols) pattern.emplace_back(i, j, 0.0);
+    for (int c = 0; c < cone.num_socs(); ++c) {
+      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) pattern.emplace_back(r0 + a, r0 + b, 0.0);
     }
     K_.resize(dim, dim);
     K_.setFromTriplets(pattern.begin(), pattern.end());
@@ -655,25 +642,22 @@ class ReducedKkt {
         base_[Index(k, f.n + e.row())] += e.value();
         base_[Index(f.n + e.row(), k)] += e.value();
       }
+      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
+        base_[Index(k, zoff + e.row())] += e.value();
+        base_[Index(zoff + e.row(), k)] += e.value();
+      }
     }
     diag_.resize(dim);
     for (int i = 0; i < dim; ++i) diag_[i] = Index(i, i);
+    soc_index_.resize(cone.num_socs());
+    for (int c = 0; c < cone.num_socs(); ++c) {
+      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
+      soc_index_[c].resize(m * m);
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) soc_index_[c][a * m + b] = Index(r0 + a, r0 + b);
+    }
     signs_ = Eigen::VectorXi::Ones(dim);
-    signs_.tail(f.me).setConstant(-1);
-    for (int r = 0; r < f.mo; ++r) {
-      for (int a = op[r]; a < op[r + 1]; ++a) {
-        for (int b = a; b < op[r + 1]; ++b) {
-          const double prod = gi_rows_.valuePtr()[a] * gi_rows_.valuePtr()[b];
-          contributions_.push_back({Index(ip[a], ip[b]), a == b ? -1 : Index(ip[b], ip[a]), r, prod});
-        }
-      }
-    }
-    for (SocBlock& B : blocks_) {
-      const int nc = static_cast<int>(B.cols.size());
-      B.index.resize(nc * nc);
-      for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b) B.index[a * nc + b] = Index(B.cols[a], B.cols[b]);
-    }
+    signs_.tail(f.me + f.mi).setConstant(-1);
     ldl_.Analyze(K_);
   }
 
@@ -682,29 +666,26 @@ class ReducedKkt {
   bool Factor(double r) {
     double* values = K_.valuePtr();
     std::copy(base_.begin(), base_.end(), values);
-    const Vec& D = cone_.orthant_scaling();
-    for (const Contribution& c : contributions_) {
-      const double v = D[c.row] * c.product;
-      values[c.index] += v;
-      if (c.mirror >= 0) values[c.mirror] += v;
-    }
-    for (int k = 0; k < static_cast<int>(blocks_.size()); ++k) {
-      const SocBlock& B = blocks_[k];
-      const Eigen::MatrixXd S = B.G.transpose() * cone_.soc_hinv(k) * B.G;
-      const int nc = static_cast<int>(B.cols.size());
-      for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b) values[B.index[a * nc + b]] += S(a, b);
+    const int zoff = f_.n + f_.me;
+    const Vec& D = cone_.orthant_scaling();  // z/s
+    for (int i = 0; i < f_.mo; ++i) values[diag_[zoff + i]] -= 1.0 / D[i];
+    for (int c = 0; c < cone_.num_socs(); ++c) {
+      const Eigen::MatrixXd& W2 = cone_.soc_h(c);
+      const int m = cone_.soc_dim(c);
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) values[soc_index_[c][a * m + b]] -= W2(a, b);
     }
     for (int i = 0; i < f_.n; ++i) values[diag_[i]] += r;
-    for (int i = 0; i < f_.me; ++i) values[diag_[f_.n + i]] -= r;
+    for (int i = f_.n; i < zoff + f_.mi; ++i) values[diag_[i]] -= r;
     return ldl_.Factorize(K_, signs_, kDynamicEpsilon, kDynamicDelta) >= 0;
   }
 
-  /** Solves K [x; y] = [rx; ry] for the matrix of the last Factor() without regularization. */
-  void Solve(const Vec& rx, const Vec& ry, Vec& x, Vec& y, int refinement_steps) const {
-    const int dim = f_.n + f_.me;
+  /** Solves the unregularized system for [x; y; z] given [rx; ry; rz]. */
+  void Solve(const Vec& rx, const Vec& ry, const Vec& rz, Vec& x, Vec& y, Vec& z,
+             int refinement_steps) const {
+    const int dim = f_.n + f_.me + f_.mi;
     Vec rhs(dim);
-    rhs << rx, ry;
+    rhs << rx, ry, rz;
     Vec v = rhs;
     ldl_.Solve(v);
     const double rhs_norm = InfNorm(rhs);
@@ -715,24 +696,13 @@ class ReducedKkt {
       v += res;
     }
     x = v.head(f_.n);
-    y = v.tail(f_.me);
+    y = v.segment(f_.n, f_.me);
+    z = v.tail(f_.mi);
   }
 
  private:
   static constexpr double kDynamicEpsilon = 1e-13;
   static constexpr double kDynamicDelta = 2e-7;
-
-  struct Contribution {
-    int index;
-    int mirror;
-    int row;
-    double product;
-  };
-  struct SocBlock {
-    std::vector<int> cols;
-    Eigen::MatrixXd G;
-    std::vector<int> index;
-  };
 
   int Index(int row, int col) const {
     const int* begin = K_.innerIndexPtr() + K_.outerIndexPtr()[col];
@@ -741,27 +711,27 @@ class ReducedKkt {
     return static_cast<int>(it - K_.innerIndexPtr());
   }
 
-  /** The unregularized reduced matrix times v. */
+  /** The unregularized matrix times v. */
   Vec Multiply(const Vec& v) const {
     const Vec vx = v.head(f_.n);
-    const Vec vy = v.tail(f_.me);
-    Vec out(f_.n + f_.me);
-    Vec gx;
-    cone_.ApplyHinv(f_.Gi * vx, gx);
-    out.head(f_.n) = f_.P * vx + f_.Gi.transpose() * gx + f_.Ae.transpose() * vy;
-    out.tail(f_.me) = f_.Ae * vx;
+    const Vec vy = v.segment(f_.n, f_.me);
+    const Vec vz = v.tail(f_.mi);
+    Vec out(v.size());
+    out.head(f_.n) = f_.P * vx + f_.Ae.transpose() * vy + f_.Gi.transpose() * vz;
+    out.segment(f_.n, f_.me) = f_.Ae * vx;
+    Vec hz;
+    cone_.ApplyH(vz, hz);
+    out.tail(f_.mi) = f_.Gi * vx - hz;
     return out;
   }
 
   const StandardForm& f_;
   const ProductCone& cone_;
-  Eigen::SparseMatrix<double, Eigen::RowMajor, int> gi_rows_;
   SparseMatrix K_;
   std::vector<double> base_;
   std::vector<int> diag_;
+  std::vector<std::vector<int>> soc_index_;
   Eigen::VectorXi signs_;
-  std::vector<Contribution> contributions_;
-  std::vector<SocBlock> blocks_;
   QuasiDefiniteLdl ldl_;
 };
 
@@ -778,7 +748,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   const int num_cones = static_cast<int>(problem.cones.size());
 
   ProductCone cone(mo, f.soc_start, f.soc_dim);
-  ReducedKkt kkt(f, cone);
+  AugmentedKkt kkt(f, cone);
   const double reg = options.regularization;
 
   QpResult result;
@@ -854,10 +824,9 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     if (!kkt.Factor(reg)) {
       return finish_user(QpStatus::kNumericalError, "KKT factorization failed at the initial point");
     }
-    const Vec rx = -f.q + f.Gi.transpose() * f.h;
-    kkt.Solve(rx, f.be, x, y, options.refinement_steps);
-    s = f.h - f.Gi * x;
-    z = -s;
+    // [P Ae' Gi'; Ae 0 0; Gi 0 -I] [x; y; z] = [-q; be; h]: then s = h - Gi x = -z.
+    kkt.Solve(-f.q, f.be, f.h, x, y, z, options.refinement_steps);
+    s = -z;
     cone.ShiftToInterior(s);
     cone.ShiftToInterior(z);
   } else {
@@ -886,7 +855,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   Vec Px, Aex, Gix, Aty, Gtz;
   Vec dx1, dy1, dx2, dy2;
   Vec dx, dy, dz, ds;
-  Vec tmp, qc, winvq;
+  Vec qc;
   double dtau = 0.0, dkappa = 0.0;
   int stalls = 0;
   bool reduced_ok = false;
@@ -979,31 +948,27 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     if (!kkt.Factor(reg)) return stop(QpStatus::kNumericalError, "KKT factorization failed");
     const Vec& lambda = cone.lambda();
     // Constant part (the direction per unit change of tau).
-    cone.ApplyHinv(f.h, tmp);
-    kkt.Solve(-f.q + f.Gi.transpose() * tmp, f.be, dx2, dy2, options.refinement_steps);
     Vec dz2;
-    cone.ApplyHinv(f.Gi * dx2 - f.h, dz2);
+    kkt.Solve(-f.q, f.be, f.h, dx2, dy2, dz2, options.refinement_steps);
     const Vec w = f.q + 2.0 * Px / tau;
     const double denom =
         w.dot(dx2) + f.be.dot(dy2) + f.h.dot(dz2) - xPx / (tau * tau) - kappa / tau;
 
     auto direction = [&](double eta, const Vec& xi, double xi_tau) {
+      // Complementarity row: lambda o (W dz + W^{-1} ds) = -xi, i.e. ds = -W q - W^2 dz with
+      // q = lambda \ xi; hence Gi dx - W^2 dz = -eta r_i + W q (+ h dtau).
       cone.Divide(lambda, xi, qc);
-      cone.ApplyWinv(qc, winvq);
-      Vec t;
-      cone.ApplyHinv(eta * r_i, t);
-      t -= winvq;
-      kkt.Solve(-eta * r_x - f.Gi.transpose() * t, -eta * r_e, dx1, dy1,
-                options.refinement_steps);
+      Vec wq;
+      cone.ApplyW(qc, wq);
       Vec dz1;
-      cone.ApplyHinv(f.Gi * dx1 + eta * r_i, dz1);
-      dz1 -= winvq;
+      kkt.Solve(-eta * r_x, -eta * r_e, -eta * r_i + wq, dx1, dy1, dz1,
+                options.refinement_steps);
       dtau = (-eta * r_tau + xi_tau / tau - w.dot(dx1) - f.be.dot(dy1) - f.h.dot(dz1)) / denom;
       dx = dx1 + dtau * dx2;
       dy = dy1 + dtau * dy2;
       dz = dz1 + dtau * dz2;
       // ds from the linearized cone-row equation Gi dx + ds - h dtau = -eta r_i (equal to
-      // -W q - W^2 dz in exact arithmetic, but without its cancellation when W is extreme).
+      // -W q - W^2 dz in exact arithmetic, without its cancellation when W is extreme).
       ds = -eta * r_i - f.Gi * dx + f.h * dtau;
       dkappa = -(xi_tau + kappa * dtau) / tau;
     };
@@ -1029,7 +994,14 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     cone.AddIdentity(xi, -sigma * mu);
     const double xi_tau = tau * kappa + dtau * dkappa - sigma * mu;
     direction(1.0 - sigma, xi, xi_tau);
-    const double alpha = std::min(1.0, options.step_fraction * max_step());
+    double alpha = std::min(1.0, options.step_fraction * max_step());
+    // Second-order blocks: back off if rounding would put an iterate on the boundary.
+    for (int back = 0; back < 30 && cone.num_socs() > 0; ++back) {
+      if (cone.SafelyInterior(s + alpha * ds, 1e-13) && cone.SafelyInterior(z + alpha * dz, 1e-13)) {
+        break;
+      }
+      alpha *= 0.5;
+    }
     if (!std::isfinite(alpha) || !std::isfinite(dtau) || !std::isfinite(dkappa) ||
         !dx.allFinite() || !dy.allFinite() || !dz.allFinite() || !ds.allFinite()) {
       return stop(QpStatus::kNumericalError, "non-finite search direction");

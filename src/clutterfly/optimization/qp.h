@@ -84,7 +84,7 @@ struct QpOptions {
   /** Ruiz equilibration passes (0 disables scaling). */
   int equilibration_iterations{10};
   /** Static regularization of the KKT matrix after scaling (primal +r, dual -r). */
-  double regularization{1e-9};
+  double regularization{1e-8};
   /** Iterative refinement steps per KKT solve (>= 0). */
   int refinement_steps{3};
   /** Fraction of the step to the boundary that is taken, in (0, 1). */

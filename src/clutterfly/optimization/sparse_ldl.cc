@@ -9,7 +9,8 @@
 
 namespace clutterfly::optimization {
 
-void QuasiDefiniteLdl::Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K) {
+void QuasiDefiniteLdl::Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K,
+                               const Eigen::VectorXi& signs) {
   if (K.rows() != K.cols()) {
     throw std::invalid_argument("QuasiDefiniteLdl::Analyze: the matrix is " +
                                 std::to_string(K.rows()) + "x" + std::to_string(K.cols()) +
@@ -21,6 +22,15 @@ void QuasiDefiniteLdl::Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor
   Eigen::AMDOrdering<int> ordering;
   ordering(K, amd);
   perm_.assign(amd.indices().data(), amd.indices().data() + n);
+  if (signs.size() > 0) {
+    if (signs.size() != n) {
+      throw std::invalid_argument("QuasiDefiniteLdl::Analyze: " + std::to_string(signs.size()) +
+                                  " signs for a " + std::to_string(n) + "x" + std::to_string(n) +
+                                  " matrix");
+    }
+    // Positive rows first, each group in AMD order.
+    std::stable_partition(perm_.begin(), perm_.end(), [&](int old) { return signs[old] >= 0; });
+  }
   inverse_.assign(n, 0);
   for (int k = 0; k < n; ++k) inverse_[perm_[k]] = k;
 
@@ -107,7 +117,9 @@ int QuasiDefiniteLdl::Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajo
     const double sign = signs[kk] >= 0 ? 1.0 : -1.0;
     const double scale = std::max(1.0, std::abs(diag));
     if (sign * dk < epsilon * scale) {
-      dk = sign * delta * scale;
+      // A pivot of the wrong sign is rounding garbage; keeping its magnitude (not replacing it
+      // by a tiny number) avoids the blow-up of every later pivot that depends on it.
+      dk = sign * std::max(delta * scale, std::abs(dk));
       ++replaced;
     }
     d_[k] = dk;

@@ -17,14 +17,19 @@ namespace clutterfly::optimization {
 class QuasiDefiniteLdl {
  public:
   /** Symbolic analysis of the pattern of K (square, both triangles stored, column-major and
-  compressed). Must precede Factorize(); later matrices must have this exact pattern.
-  @throws std::invalid_argument if K is not square. */
-  void Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K);
+  compressed). Must precede Factorize(); later matrices must have this exact pattern. With
+  `signs` (the expected pivot signs, as for Factorize()), every positive row is eliminated
+  before every negative one (each group in AMD order): then the factorization is two
+  Cholesky-like sweeps, free of the cancellation that eliminating a tiny negative pivot first
+  causes, at the price of some fill.
+  @throws std::invalid_argument if K is not square or signs has the wrong size. */
+  void Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K,
+               const Eigen::VectorXi& signs = Eigen::VectorXi());
 
   /** Numeric factorization P K P' = L D L'. `signs[i]` (+1 or -1) is the expected sign of the
   pivot of row i of K; a pivot d with signs[i] * d < epsilon * m is replaced by
-  signs[i] * delta * m, where m = max(1, |K_ii|) (thresholds relative to the row's own scale, so
-  that rows with huge barrier terms are not perturbed by relatively tiny pivots).
+  signs[i] * max(delta * m, |d|), where m = max(1, |K_ii|) (thresholds relative to the row's own
+  scale, so that rows with huge barrier terms are not perturbed by relatively tiny pivots).
   Returns the number of replaced pivots, or -1 if a pivot is not finite.
   @throws std::invalid_argument if Analyze() was not called or sizes differ. */
   int Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K,

@@ -89,9 +89,9 @@ struct IndicatorProblem {
         out.status = Relaxation::Status::kInfeasible;
         return out;
       }
-      if (r.status != QpStatus::kOptimal) return out;
+      if (r.status != QpStatus::kOptimal && r.status != QpStatus::kOptimalInaccurate) return out;
       out.status = Relaxation::Status::kSolved;
-      out.bound = r.objective + Constant();
+      out.bound = std::min(r.objective, r.dual_objective) + Constant();
       out.binaries = r.x.tail(k);
       out.payload = r.x;
       return out;
@@ -127,7 +127,7 @@ double BruteForce(const IndicatorProblem& p, std::vector<signed char>* best_b) {
     BinaryFixings fix(p.k);
     for (int i = 0; i < p.k; ++i) fix[i] = (mask >> i) & 1;
     const QpResult r = SolveQp(p.RelaxationQp(fix));
-    if (r.status != QpStatus::kOptimal) continue;
+    if (r.status != QpStatus::kOptimal && r.status != QpStatus::kOptimalInaccurate) continue;
     const double v = r.objective + p.Constant();
     if (v < best) {
       best = v;

@@ -1,0 +1,12 @@
+# The planner: assignment of pieces to regions (tight formulation, own branch-and-bound),
+# polish, certificate, and the top-level API.
+clutterfly_add_module(planning
+  SOURCES
+    region_graph.cc
+    assignment.cc
+  DEPS clutterfly::geometry clutterfly::trajectory clutterfly::optimization clutterfly::sos)
+
+clutterfly_add_test(planning_test
+  SOURCES
+    test/assignment_test.cc
+  DEPS clutterfly::planning)

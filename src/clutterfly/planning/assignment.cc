@@ -1,0 +1,823 @@
+#include "clutterfly/planning/assignment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <Eigen/SparseCore>
+
+namespace clutterfly::planning {
+
+using optimization::BinaryFixings;
+using optimization::BranchAndBoundResult;
+using optimization::QpProblem;
+using optimization::QpResult;
+using optimization::QpStatus;
+using optimization::Relaxation;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Binom(int n, int k) {
+  if (k < 0 || k > n) return 0.0;
+  double r = 1.0;
+  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  return r;
+}
+
+double FallingFactorial(int d, int k) {
+  double r = 1.0;
+  for (int i = 0; i < k; ++i) r *= d - i;
+  return r;
+}
+
+/** Coefficients w (size d+1) of the k-th forward difference at the start (s = 0) or end
+(s = 1) of a piece: p^(k)(s0) = d!/(d-k)! * w.c. */
+Eigen::VectorXd DifferenceRow(int d, int k, bool at_end) {
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(d + 1);
+  const int first = at_end ? d - k : 0;
+  for (int i = 0; i <= k; ++i) w[first + i] = ((k - i) % 2 == 0 ? 1.0 : -1.0) * Binom(k, i);
+  return w;
+}
+
+/** A linear term. */
+struct Term {
+  int var;
+  double coef;
+};
+
+/** Accumulates a sparse QP row by row. */
+class QpBuilder {
+ public:
+  int Add(int count) {
+    const int first = n_;
+    n_ += count;
+    return first;
+  }
+  int n() const { return n_; }
+  void Equality(const std::vector<Term>& terms, double rhs) {
+    const int row = static_cast<int>(b_.size());
+    for (const Term& t : terms) a_.emplace_back(row, t.var, t.coef);
+    b_.push_back(rhs);
+  }
+  void Inequality(const std::vector<Term>& terms, double lo, double hi) {
+    const int row = static_cast<int>(l_.size());
+    for (const Term& t : terms) g_.emplace_back(row, t.var, t.coef);
+    l_.push_back(lo);
+    u_.push_back(hi);
+  }
+  /** Adds value to the linear cost of variable i. */
+  void Linear(int i, double value) { q_.emplace_back(i, value); }
+  /** Adds the cone constraint (rows[0] x, rows[1] x, ...) in {(t, v) : t >= ||v||}. */
+  void Cone(const std::vector<std::vector<Term>>& rows) { cones_.push_back(rows); }
+  /** Adds value to P(i, j) and P(j, i) (once on the diagonal). */
+  void Hessian(int i, int j, double value) {
+    p_.emplace_back(i, j, value);
+    if (i != j) p_.emplace_back(j, i, value);
+  }
+  QpProblem Build() const {
+    QpProblem qp;
+    qp.P.resize(n_, n_);
+    qp.P.setFromTriplets(p_.begin(), p_.end());
+    qp.q = Eigen::VectorXd::Zero(n_);
+    for (const auto& [i, v] : q_) qp.q[i] += v;
+    for (const auto& rows : cones_) {
+      optimization::SecondOrderCone c;
+      std::vector<Eigen::Triplet<double>> t;
+      for (size_t r = 0; r < rows.size(); ++r)
+        for (const Term& term : rows[r]) t.emplace_back(static_cast<int>(r), term.var, term.coef);
+      c.C.resize(static_cast<int>(rows.size()), n_);
+      c.C.setFromTriplets(t.begin(), t.end());
+      c.d = Eigen::VectorXd::Zero(static_cast<int>(rows.size()));
+      qp.cones.push_back(std::move(c));
+    }
+    qp.A.resize(static_cast<int>(b_.size()), n_);
+    qp.A.setFromTriplets(a_.begin(), a_.end());
+    qp.b = Eigen::Map<const Eigen::VectorXd>(b_.data(), static_cast<int>(b_.size()));
+    qp.G.resize(static_cast<int>(l_.size()), n_);
+    qp.G.setFromTriplets(g_.begin(), g_.end());
+    qp.l = Eigen::Map<const Eigen::VectorXd>(l_.data(), static_cast<int>(l_.size()));
+    qp.u = Eigen::Map<const Eigen::VectorXd>(u_.data(), static_cast<int>(u_.size()));
+    return qp;
+  }
+
+ private:
+  int n_{0};
+  std::vector<Eigen::Triplet<double>> a_, g_, p_;
+  std::vector<double> b_, l_, u_;
+  std::vector<std::pair<int, double>> q_;
+  std::vector<std::vector<std::vector<Term>>> cones_;
+};
+
+/** Semantic key of a variable, stable across nodes (for warm starts). */
+enum class VarKind : uint64_t {
+  kAggregate = 0,
+  kCopy = 1,
+  kWeight = 2,
+  kFlow = 3,
+  kJunction = 4,
+  kEpigraph = 5
+};
+uint64_t Key(VarKind kind, int piece, int r, int r2, int local) {
+  return (static_cast<uint64_t>(kind) << 60) | (static_cast<uint64_t>(piece) << 44) |
+         (static_cast<uint64_t>(r + 1) << 28) | (static_cast<uint64_t>(r2 + 1) << 12) |
+         static_cast<uint64_t>(local);
+}
+
+/** A node's QP and where its variables are. */
+struct NodeProgram {
+  std::vector<std::vector<int>> cand;
+  std::vector<int> agg;
+  std::vector<std::vector<int>> copy;
+  std::vector<std::vector<int>> weight;
+  QpProblem qp;
+  std::vector<uint64_t> keys;
+};
+
+/** What a solved node hands on: its candidate sets, its solution keyed for warm starts, the
+aggregate control points. */
+struct NodePayload {
+  std::vector<std::vector<int>> cand;
+  std::vector<std::pair<uint64_t, double>> solution;  // sorted by key
+  std::vector<std::pair<uint64_t, double>> duals_unused;
+  std::vector<Eigen::MatrixXd> control_points;
+  double cost{0.0};
+};
+
+class Formulation {
+ public:
+  Formulation(const AssignmentProblem& p, const AssignmentOptions& o) : p_(p), o_(o) {
+    const sos::ChainSpec& s = p.spec;
+    N_ = s.num_pieces;
+    d_ = s.degree;
+    Q_ = BernsteinCostMatrix(d_, s.cost_derivative);
+    L_ = CostFactor(d_, s.cost_derivative);
+    for (const geometry::HPolytope& R : p.regions) {
+      const Eigen::AlignedBox3d box = R.BoundingBox();
+      extent_.push_back(box.sizes());
+    }
+    pair_index_.resize(N_);
+    for (int j = 0; j < N_; ++j) {
+      for (size_t k = 0; k < p.candidates[j].size(); ++k) {
+        pair_index_[j].push_back(num_pairs_++);
+        pair_piece_.push_back(j);
+        pair_region_.push_back(p.candidates[j][k]);
+      }
+    }
+  }
+
+  int num_pairs() const { return num_pairs_; }
+  int pair_piece(int pair) const { return pair_piece_[pair]; }
+  int pair_region(int pair) const { return pair_region_[pair]; }
+  int PairOf(int piece, int region) const {
+    const auto& c = p_.candidates[piece];
+    const auto it = std::lower_bound(c.begin(), c.end(), region);
+    if (it == c.end() || *it != region) return -1;
+    return pair_index_[piece][it - c.begin()];
+  }
+
+  /** Candidate sets after applying fixings and time-expanded propagation; empty if none. */
+  std::vector<std::vector<int>> Propagate(const BinaryFixings& fix) const {
+    std::vector<std::vector<int>> cand(N_);
+    for (int j = 0; j < N_; ++j) {
+      int forced = -1;
+      for (size_t k = 0; k < p_.candidates[j].size(); ++k) {
+        const signed char v = fix[pair_index_[j][k]];
+        if (v == 1) {
+          if (forced >= 0) return {};
+          forced = p_.candidates[j][k];
+        }
+        if (v != 0) cand[j].push_back(p_.candidates[j][k]);
+      }
+      if (forced >= 0) cand[j] = {forced};
+      if (cand[j].empty()) return {};
+    }
+    cand = PruneCandidates(p_.graph, std::move(cand));
+    if (cand.empty() || cand[0].empty()) return {};
+    return cand;
+  }
+
+  NodeProgram Build(std::vector<std::vector<int>> cand) const {
+    NodeProgram np;
+    np.cand = std::move(cand);
+    const auto& cs = np.cand;
+    const int nc = (d_ + 1) * 3;
+    QpBuilder B;
+    std::vector<uint64_t>& keys = np.keys;
+    auto add = [&](int count, VarKind kind, int piece, int r, int r2) {
+      const int first = B.Add(count);
+      for (int k = 0; k < count; ++k) keys.push_back(Key(kind, piece, r, r2, k));
+      return first;
+    };
+    np.agg.resize(N_);
+    np.copy.resize(N_);
+    np.weight.resize(N_);
+    for (int j = 0; j < N_; ++j) np.agg[j] = add(nc, VarKind::kAggregate, j, -1, -1);
+    for (int j = 0; j < N_; ++j) {
+      if (cs[j].size() < 2) continue;
+      for (int r : cs[j]) {
+        np.copy[j].push_back(add(nc, VarKind::kCopy, j, r, -1));
+        np.weight[j].push_back(add(1, VarKind::kWeight, j, r, -1));
+      }
+    }
+    auto X = [&](int first, int i, int dim) { return first + i * 3 + dim; };
+    std::vector<Term> t;
+    // Cost: sum_j sum_dim c'Qc with P = 2Q so that 1/2 x'Px is the cost itself; with the
+    // perspective option a piece with several candidate regions pays instead
+    // sum_r t_{jr} with t_{jr} y_{jr} >= ||L X_{jr}||^2 (added below).
+    for (int j = 0; j < N_; ++j) {
+      if (o_.perspective_cost && cs[j].size() > 1) continue;
+      for (int dim = 0; dim < 3; ++dim) {
+        for (int a = 0; a <= d_; ++a) {
+          for (int b = a; b <= d_; ++b) {
+            if (Q_(a, b) != 0.0) {
+              B.Hessian(X(np.agg[j], a, dim), X(np.agg[j], b, dim), 2.0 * Q_(a, b));
+            }
+          }
+        }
+      }
+    }
+    // Continuity of derivatives 0..r at interior breakpoints. Where both sides have several
+    // candidates and junction flows decompose the junction, the orders they carry are implied
+    // (and left out: redundant equalities only hurt the interior-point method).
+    const int junction_orders =
+        !o_.junction_flows ? 0 : (o_.junction_derivatives ? p_.spec.continuity_order + 1 : 1);
+    auto junction_decomposed = [&](int j) {
+      return junction_orders > 0 && cs[j].size() > 1 && cs[j + 1].size() > 1;
+    };
+    for (int j = 0; j + 1 < N_; ++j) {
+      for (int k = junction_decomposed(j) ? junction_orders : 0; k <= p_.spec.continuity_order;
+           ++k) {
+        const Eigen::VectorXd we = DifferenceRow(d_, k, true), ws = DifferenceRow(d_, k, false);
+        for (int dim = 0; dim < 3; ++dim) {
+          t.clear();
+          for (int i = 0; i <= d_; ++i) {
+            if (we[i] != 0.0) t.push_back({X(np.agg[j], i, dim), we[i]});
+            if (ws[i] != 0.0) t.push_back({X(np.agg[j + 1], i, dim), -ws[i]});
+          }
+          B.Equality(t, 0.0);
+        }
+      }
+    }
+    // Containment of a point (first variable `first`, control point i) in region r, scaled by
+    // weight variable `w` (or by 1 when w < 0).
+    auto contain = [&](int first, int i, int r, int w) {
+      const geometry::HPolytope& R = p_.regions[r];
+      for (int f = 0; f < R.num_faces(); ++f) {
+        t.clear();
+        for (int dim = 0; dim < 3; ++dim) {
+          const double a = R.A()(f, dim);
+          if (a != 0.0) t.push_back({X(first, i, dim), a});
+        }
+        const double rhs = R.b()[f] - o_.margin;
+        if (w >= 0) {
+          t.push_back({w, -rhs});
+          B.Inequality(t, -kInf, 0.0);
+        } else {
+          B.Inequality(t, -kInf, rhs);
+        }
+      }
+    };
+    for (int j = 0; j < N_; ++j) {
+      if (cs[j].size() == 1) {
+        for (int i = 0; i <= d_; ++i) contain(np.agg[j], i, cs[j][0], -1);
+        continue;
+      }
+      const int m = static_cast<int>(cs[j].size());
+      for (int i = 0; i <= d_; ++i) {
+        for (int dim = 0; dim < 3; ++dim) {
+          t.clear();
+          t.push_back({X(np.agg[j], i, dim), 1.0});
+          for (int a = 0; a < m; ++a) t.push_back({X(np.copy[j][a], i, dim), -1.0});
+          B.Equality(t, 0.0);
+        }
+      }
+      // sum_r y_jr = 1 (implied by the flows from the previous piece when those exist).
+      if (!(j > 0 && junction_decomposed(j - 1))) {
+        t.clear();
+        for (int a = 0; a < m; ++a) t.push_back({np.weight[j][a], 1.0});
+        B.Equality(t, 1.0);
+      }
+      for (int a = 0; a < m; ++a) {
+        B.Inequality({{np.weight[j][a], 1.0}}, 0.0, kInf);
+        for (int i = 0; i <= d_; ++i) contain(np.copy[j][a], i, cs[j][a], np.weight[j][a]);
+        if (o_.perspective_cost) {
+          // (t + y, t - y, 2 L X) in the second-order cone  <=>  t y >= ||L X||^2, t, y >= 0.
+          const int tv = add(1, VarKind::kEpigraph, j, cs[j][a], -1);
+          B.Linear(tv, 1.0);
+          std::vector<std::vector<Term>> rows;
+          rows.push_back({{tv, 1.0}, {np.weight[j][a], 1.0}});
+          rows.push_back({{tv, 1.0}, {np.weight[j][a], -1.0}});
+          for (int dim = 0; dim < 3; ++dim) {
+            for (int row = 0; row < L_.rows(); ++row) {
+              std::vector<Term> r;
+              for (int i = 0; i <= d_; ++i) {
+                if (L_(row, i) != 0.0) r.push_back({X(np.copy[j][a], i, dim), 2.0 * L_(row, i)});
+              }
+              rows.push_back(std::move(r));
+            }
+          }
+          B.Cone(rows);
+        }
+      }
+    }
+    // Breakpoint constraints: on the aggregate of a piece with one candidate region, and on
+    // every copy of a piece with several (scaled by its weight: the perspective of an equality),
+    // which ties each copy to the start, goal and waypoints.
+    for (const sos::BreakpointConstraint& c : p_.spec.constraints) {
+      const bool outer = c.breakpoint == 0 || c.breakpoint == N_;
+      std::vector<std::pair<int, bool>> sides;  // (piece, constraint at its end)
+      if (c.breakpoint > 0) sides.emplace_back(c.breakpoint - 1, true);
+      if (c.breakpoint < N_) sides.emplace_back(c.breakpoint, false);
+      for (const auto& [piece, end] : sides) {
+        // On aggregates an interior constraint is imposed once, on the later piece (continuity
+        // carries it over); copies of either side are tied separately.
+        const bool multi = cs[piece].size() > 1;
+        if (!multi && !outer && end) continue;
+        auto impose = [&](int order, const Eigen::Vector3d& value) {
+          if (order > d_) return;
+          const Eigen::VectorXd w = DifferenceRow(d_, order, end) * FallingFactorial(d_, order);
+          const int copies = multi ? static_cast<int>(cs[piece].size()) : 1;
+          for (int a = 0; a < copies; ++a) {
+            const int first = multi ? np.copy[piece][a] : np.agg[piece];
+            for (int dim = 0; dim < 3; ++dim) {
+              t.clear();
+              for (int i = 0; i <= d_; ++i) {
+                if (w[i] != 0.0) t.push_back({X(first, i, dim), w[i]});
+              }
+              if (multi) {
+                if (value[dim] != 0.0) t.push_back({np.weight[piece][a], -value[dim]});
+                B.Equality(t, 0.0);
+              } else {
+                B.Equality(t, value[dim]);
+              }
+            }
+          }
+        };
+        impose(0, c.position);
+        if (c.velocity) {
+          impose(1, *c.velocity);
+        } else if (outer) {
+          impose(1, Eigen::Vector3d::Zero());
+        }
+        if (c.acceleration) {
+          impose(2, *c.acceleration);
+        } else if (outer) {
+          impose(2, Eigen::Vector3d::Zero());
+        }
+      }
+    }
+    // Junctions between consecutive pieces.
+    for (int j = 0; j + 1 < N_; ++j) {
+      const int ma = static_cast<int>(cs[j].size()), mb = static_cast<int>(cs[j + 1].size());
+      if (ma == 1 && mb == 1) continue;
+      if (ma == 1 || mb == 1) {
+        // The free side's copies must meet the fixed region at the junction.
+        const bool left_fixed = ma == 1;
+        const int fixed_region = left_fixed ? cs[j][0] : cs[j + 1][0];
+        const int piece = left_fixed ? j + 1 : j;
+        const int point = left_fixed ? 0 : d_;
+        for (size_t a = 0; a < cs[piece].size(); ++a) {
+          if (cs[piece][a] == fixed_region) continue;
+          contain(np.copy[piece][a], point, fixed_region, np.weight[piece][a]);
+        }
+        continue;
+      }
+      if (!o_.junction_flows) continue;
+      struct Edge {
+        int a, b, f, w;
+      };
+      // Each edge carries the junction's differences of order 0..r (3 each): the copies of
+      // piece j decompose their end over the edges, the copies of piece j+1 their start, so
+      // every flow path is continuous on its own. Order 0 lies in both regions.
+      const int orders = junction_orders;
+      std::vector<Edge> edges;
+      for (int a = 0; a < ma; ++a) {
+        for (int b = 0; b < mb; ++b) {
+          const int ra = cs[j][a], rb = cs[j + 1][b];
+          if (!p_.graph.Adjacent(ra, rb)) continue;
+          Edge e{a, b, add(1, VarKind::kFlow, j, ra, rb),
+                 add(3 * orders, VarKind::kJunction, j, ra, rb)};
+          edges.push_back(e);
+          B.Inequality({{e.f, 1.0}}, 0.0, kInf);
+          contain(e.w, 0, ra, e.f);
+          if (rb != ra) contain(e.w, 0, rb, e.f);
+          // Differences of order k of control points in a region are bounded by 2^(k-1) times
+          // its extent; in perspective form this bounds the junction copies (and removes the
+          // directions in which they would otherwise be free).
+          for (int k = 1; k < orders; ++k) {
+            for (int dim = 0; dim < 3; ++dim) {
+              const double bound = std::ldexp(1.0, k - 1) *
+                                   std::max(extent_[ra][dim], extent_[rb][dim]);
+              B.Inequality({{e.w + 3 * k + dim, 1.0}, {e.f, -bound}}, -kInf, 0.0);
+              B.Inequality({{e.w + 3 * k + dim, 1.0}, {e.f, bound}}, 0.0, kInf);
+            }
+          }
+        }
+      }
+      for (int side = 0; side < 2; ++side) {
+        const int piece = j + side;
+        const int count = side == 0 ? ma : mb;
+        for (int a = 0; a < count; ++a) {
+          auto mine = [&](const Edge& e) { return (side == 0 ? e.a : e.b) == a; };
+          t.clear();
+          for (const Edge& e : edges)
+            if (mine(e)) t.push_back({e.f, 1.0});
+          t.push_back({np.weight[piece][a], -1.0});
+          B.Equality(t, 0.0);
+          for (int k = 0; k < orders; ++k) {
+            const Eigen::VectorXd w = DifferenceRow(d_, k, side == 0);
+            for (int dim = 0; dim < 3; ++dim) {
+              t.clear();
+              for (const Edge& e : edges)
+                if (mine(e)) t.push_back({e.w + 3 * k + dim, 1.0});
+              for (int i = 0; i <= d_; ++i) {
+                if (w[i] != 0.0) t.push_back({X(np.copy[piece][a], i, dim), -w[i]});
+              }
+              B.Equality(t, 0.0);
+            }
+          }
+        }
+      }
+    }
+    np.qp = B.Build();
+    return np;
+  }
+
+  std::vector<Eigen::MatrixXd> ControlPoints(const NodeProgram& np, const Eigen::VectorXd& x) const {
+    std::vector<Eigen::MatrixXd> cps(N_, Eigen::MatrixXd(d_ + 1, 3));
+    for (int j = 0; j < N_; ++j)
+      for (int i = 0; i <= d_; ++i)
+        for (int dim = 0; dim < 3; ++dim) cps[j](i, dim) = x[np.agg[j] + i * 3 + dim];
+    return cps;
+  }
+
+  double Cost(const std::vector<Eigen::MatrixXd>& cps) const {
+    double c = 0.0;
+    for (const auto& P : cps) c += (P.transpose() * Q_ * P).trace();
+    return c;
+  }
+
+  /** Relaxed weights of every pair (0 for pairs the node removed). */
+  Eigen::VectorXd Weights(const NodeProgram& np, const Eigen::VectorXd& x) const {
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(num_pairs_);
+    for (int j = 0; j < N_; ++j) {
+      if (np.cand[j].size() == 1) {
+        y[PairOf(j, np.cand[j][0])] = 1.0;
+        continue;
+      }
+      for (size_t a = 0; a < np.cand[j].size(); ++a) {
+        y[PairOf(j, np.cand[j][a])] = std::clamp(x[np.weight[j][a]], 0.0, 1.0);
+      }
+    }
+    return y;
+  }
+
+  int N() const { return N_; }
+  int d() const { return d_; }
+  const AssignmentProblem& problem() const { return p_; }
+  const AssignmentOptions& options() const { return o_; }
+
+ private:
+  const AssignmentProblem& p_;
+  const AssignmentOptions& o_;
+  int N_{0};
+  int d_{0};
+  Eigen::MatrixXd Q_;
+  Eigen::MatrixXd L_;  // L'L = Q
+  std::vector<Eigen::Vector3d> extent_;  // bounding-box sizes of the regions (metres)
+  int num_pairs_{0};
+  std::vector<std::vector<int>> pair_index_;
+  std::vector<int> pair_piece_;
+  std::vector<int> pair_region_;
+};
+
+void Validate(const AssignmentProblem& p, const char* who) {
+  const int R = static_cast<int>(p.regions.size());
+  const sos::ChainSpec& s = p.spec;
+  auto fail = [&](const std::string& m) { throw std::invalid_argument(std::string(who) + ": " + m); };
+  if (s.num_pieces < 1) fail("spec.num_pieces is " + std::to_string(s.num_pieces) + "; expected >= 1");
+  if (s.degree < 1 || s.degree > 15) {
+    fail("spec.degree is " + std::to_string(s.degree) + "; expected 1..15");
+  }
+  if (s.continuity_order < 0 || s.continuity_order >= s.degree) {
+    fail("spec.continuity_order is " + std::to_string(s.continuity_order) + "; expected 0.." +
+         std::to_string(s.degree - 1));
+  }
+  if (s.cost_derivative < 0 || s.cost_derivative > s.degree) {
+    fail("spec.cost_derivative is " + std::to_string(s.cost_derivative) + "; expected 0.." +
+         std::to_string(s.degree));
+  }
+  for (const auto& c : s.constraints) {
+    if (c.breakpoint < 0 || c.breakpoint > s.num_pieces) {
+      fail("spec.constraints has breakpoint " + std::to_string(c.breakpoint) + "; expected 0.." +
+           std::to_string(s.num_pieces));
+    }
+  }
+  if (p.graph.size() != R) {
+    fail("graph has " + std::to_string(p.graph.size()) + " regions; expected " +
+         std::to_string(R) + " (the size of regions)");
+  }
+  if (static_cast<int>(p.candidates.size()) != s.num_pieces) {
+    fail("candidates has " + std::to_string(p.candidates.size()) + " entries; expected " +
+         std::to_string(s.num_pieces) + " (spec.num_pieces)");
+  }
+  for (size_t j = 0; j < p.candidates.size(); ++j) {
+    for (int r : p.candidates[j]) {
+      if (r < 0 || r >= R) {
+        fail("candidates[" + std::to_string(j) + "] holds region " + std::to_string(r) +
+             "; expected 0.." + std::to_string(R - 1));
+      }
+    }
+    if (!std::is_sorted(p.candidates[j].begin(), p.candidates[j].end()) ||
+        std::adjacent_find(p.candidates[j].begin(), p.candidates[j].end()) !=
+            p.candidates[j].end()) {
+      fail("candidates[" + std::to_string(j) + "] is not sorted and unique");
+    }
+  }
+}
+
+void ValidateOptions(const AssignmentOptions& o, const char* who) {
+  if (!(o.margin >= 0.0) || !std::isfinite(o.margin)) {
+    throw std::invalid_argument(std::string(who) + ": options.margin is " +
+                                std::to_string(o.margin) + "; expected a finite number >= 0");
+  }
+}
+
+std::vector<std::pair<uint64_t, double>> KeyedSolution(const NodeProgram& np,
+                                                       const Eigen::VectorXd& x) {
+  std::vector<std::pair<uint64_t, double>> s(np.keys.size());
+  for (size_t k = 0; k < np.keys.size(); ++k) s[k] = {np.keys[k], x[k]};
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+Eigen::VectorXd WarmStartFrom(const NodeProgram& np,
+                              const std::vector<std::pair<uint64_t, double>>& parent) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(np.keys.size());
+  for (size_t k = 0; k < np.keys.size(); ++k) {
+    const auto it = std::lower_bound(parent.begin(), parent.end(),
+                                     std::make_pair(np.keys[k], -kInf));
+    if (it != parent.end() && it->first == np.keys[k]) x[k] = it->second;
+  }
+  return x;
+}
+
+}  // namespace
+
+Eigen::MatrixXd CostFactor(int degree, int derivative) {
+  const int d = degree, k = derivative;
+  if (k > d) return Eigen::MatrixXd::Zero(1, d + 1);
+  const int m = d - k;
+  Eigen::MatrixXd Dk = Eigen::MatrixXd::Zero(m + 1, d + 1);
+  for (int i = 0; i <= m; ++i) {
+    for (int l = 0; l <= k; ++l) Dk(i, i + l) = ((k - l) % 2 == 0 ? 1.0 : -1.0) * Binom(k, l);
+  }
+  Eigen::MatrixXd G(m + 1, m + 1);
+  for (int a = 0; a <= m; ++a)
+    for (int b = 0; b <= m; ++b) G(a, b) = Binom(m, a) * Binom(m, b) / (Binom(2 * m, a + b) * (2 * m + 1));
+  const Eigen::MatrixXd R = G.llt().matrixU();  // G = R'R
+  return FallingFactorial(d, k) * R * Dk;
+}
+
+Eigen::MatrixXd BernsteinCostMatrix(int degree, int derivative) {
+  const int d = degree, k = derivative;
+  if (d < 0 || k < 0) {
+    throw std::invalid_argument("BernsteinCostMatrix: degree " + std::to_string(d) +
+                                " and derivative " + std::to_string(k) + "; expected both >= 0");
+  }
+  if (k > d) return Eigen::MatrixXd::Zero(d + 1, d + 1);
+  const int m = d - k;
+  Eigen::MatrixXd Dk = Eigen::MatrixXd::Zero(m + 1, d + 1);  // k-th forward differences
+  for (int i = 0; i <= m; ++i) {
+    for (int l = 0; l <= k; ++l) Dk(i, i + l) = ((k - l) % 2 == 0 ? 1.0 : -1.0) * Binom(k, l);
+  }
+  Eigen::MatrixXd G(m + 1, m + 1);
+  for (int a = 0; a <= m; ++a)
+    for (int b = 0; b <= m; ++b) G(a, b) = Binom(m, a) * Binom(m, b) / (Binom(2 * m, a + b) * (2 * m + 1));
+  const double f = FallingFactorial(d, k);
+  return f * f * Dk.transpose() * G * Dk;
+}
+
+FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
+                                           const std::vector<int>& assignment,
+                                           const AssignmentOptions& options) {
+  Validate(problem, "SolveFixedAssignment");
+  ValidateOptions(options, "SolveFixedAssignment");
+  const int N = problem.spec.num_pieces;
+  if (static_cast<int>(assignment.size()) != N) {
+    throw std::invalid_argument("SolveFixedAssignment: assignment has " +
+                                std::to_string(assignment.size()) + " entries; expected " +
+                                std::to_string(N) + " (spec.num_pieces)");
+  }
+  for (int j = 0; j < N; ++j) {
+    if (assignment[j] < 0 || assignment[j] >= static_cast<int>(problem.regions.size())) {
+      throw std::invalid_argument("SolveFixedAssignment: assignment[" + std::to_string(j) +
+                                  "] is " + std::to_string(assignment[j]) + "; expected 0.." +
+                                  std::to_string(problem.regions.size() - 1));
+    }
+  }
+  FixedAssignmentResult out;
+  for (int j = 0; j + 1 < N; ++j) {
+    if (!problem.graph.Adjacent(assignment[j], assignment[j + 1])) {
+      out.status = QpStatus::kPrimalInfeasible;
+      return out;
+    }
+  }
+  Formulation form(problem, options);
+  std::vector<std::vector<int>> cand(N);
+  for (int j = 0; j < N; ++j) cand[j] = {assignment[j]};
+  const NodeProgram np = form.Build(cand);
+  const QpResult r = optimization::SolveQp(np.qp, options.qp);
+  out.status = r.status == QpStatus::kOptimalInaccurate ? QpStatus::kOptimal : r.status;
+  out.qp_iterations = r.iterations;
+  if (out.status == QpStatus::kOptimal) {
+    out.control_points = form.ControlPoints(np, r.x);
+    out.cost = form.Cost(out.control_points);
+  }
+  return out;
+}
+
+AssignmentResult SolveAssignment(const AssignmentProblem& problem,
+                                 const AssignmentOptions& options) {
+  Validate(problem, "SolveAssignment");
+  ValidateOptions(options, "SolveAssignment");
+  const auto t0 = std::chrono::steady_clock::now();
+  Formulation form(problem, options);
+  const int N = form.N();
+  AssignmentResult out;
+
+  optimization::BranchAndBoundProblem bnb;
+  bnb.num_binaries = form.num_pairs();
+  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
+    Relaxation rel;
+    std::vector<std::vector<int>> cand = form.Propagate(fix);
+    if (cand.empty()) {
+      rel.status = Relaxation::Status::kInfeasible;
+      return rel;
+    }
+    const NodeProgram np = form.Build(std::move(cand));
+    optimization::QpWarmStart warm;
+    if (options.warm_start && parent) {
+      const auto& pp = std::any_cast<const std::shared_ptr<NodePayload>&>(parent->payload);
+      warm.x = WarmStartFrom(np, pp->solution);
+    }
+    const QpResult r = optimization::SolveQp(np.qp, options.qp, warm);
+    out.qp_iterations += r.iterations;
+    if (r.status == QpStatus::kPrimalInfeasible) {
+      rel.status = Relaxation::Status::kInfeasible;
+      return rel;
+    }
+    if (r.status != QpStatus::kOptimal && r.status != QpStatus::kOptimalInaccurate) {
+      rel.status = Relaxation::Status::kFailed;
+      return rel;
+    }
+    rel.status = Relaxation::Status::kSolved;
+    rel.bound = std::min(r.objective, r.dual_objective);
+    rel.binaries = form.Weights(np, r.x);
+    auto payload = std::make_shared<NodePayload>();
+    payload->cand = np.cand;
+    payload->solution = KeyedSolution(np, r.x);
+    payload->control_points = form.ControlPoints(np, r.x);
+    payload->cost = r.objective;
+    rel.payload = payload;
+    return rel;
+  };
+
+  bnb.branch = [&](const BinaryFixings& fix, const Relaxation& rel) {
+    const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(rel.payload);
+    int best_piece = -1, best_region = -1;
+    double best_max = kInf;
+    for (int j = 0; j < N; ++j) {
+      if (pl->cand[j].size() < 2) continue;
+      double mx = -1.0;
+      int arg = -1;
+      for (int r : pl->cand[j]) {
+        const double y = rel.binaries[form.PairOf(j, r)];
+        if (y > mx) {
+          mx = y;
+          arg = r;
+        }
+      }
+      if (mx < best_max) {
+        best_max = mx;
+        best_piece = j;
+        best_region = arg;
+      }
+    }
+    std::vector<BinaryFixings> children;
+    if (best_piece < 0) return children;
+    const int pair = form.PairOf(best_piece, best_region);
+    BinaryFixings one = fix, zero = fix;
+    one[pair] = 1;
+    zero[pair] = 0;
+    children.push_back(std::move(one));
+    children.push_back(std::move(zero));
+    return children;
+  };
+
+  std::set<std::vector<int>> tried;
+  bnb.heuristic = [&](const BinaryFixings&, const Relaxation& rel)
+      -> std::optional<optimization::Incumbent> {
+    const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(rel.payload);
+    // Most likely chain: maximize the sum of weights along a chain of adjacent regions.
+    std::vector<std::vector<double>> score(N);
+    std::vector<std::vector<int>> from(N);
+    for (int j = 0; j < N; ++j) {
+      const auto& c = pl->cand[j];
+      score[j].assign(c.size(), -kInf);
+      from[j].assign(c.size(), -1);
+      for (size_t a = 0; a < c.size(); ++a) {
+        const double y = rel.binaries[form.PairOf(j, c[a])];
+        if (j == 0) {
+          score[j][a] = y;
+          continue;
+        }
+        const auto& prev = pl->cand[j - 1];
+        for (size_t b = 0; b < prev.size(); ++b) {
+          if (!std::isfinite(score[j - 1][b]) || !problem.graph.Adjacent(prev[b], c[a])) continue;
+          if (score[j - 1][b] + y > score[j][a]) {
+            score[j][a] = score[j - 1][b] + y;
+            from[j][a] = static_cast<int>(b);
+          }
+        }
+      }
+    }
+    int a = -1;
+    double best = -kInf;
+    for (size_t k = 0; k < score[N - 1].size(); ++k) {
+      if (score[N - 1][k] > best) {
+        best = score[N - 1][k];
+        a = static_cast<int>(k);
+      }
+    }
+    if (a < 0) return std::nullopt;
+    std::vector<int> chain(N);
+    for (int j = N - 1; j >= 0; --j) {
+      chain[j] = pl->cand[j][a];
+      a = from[j][a];
+    }
+    if (!tried.insert(chain).second) return std::nullopt;
+    ++out.heuristic_solves;
+    const FixedAssignmentResult f = SolveFixedAssignment(problem, chain, options);
+    out.qp_iterations += f.qp_iterations;
+    if (f.status != QpStatus::kOptimal) return std::nullopt;
+    optimization::Incumbent inc;
+    inc.objective = f.cost;
+    inc.binaries.assign(form.num_pairs(), 0);
+    for (int j = 0; j < N; ++j) inc.binaries[form.PairOf(j, chain[j])] = 1;
+    auto payload = std::make_shared<NodePayload>();
+    payload->control_points = f.control_points;
+    payload->cost = f.cost;
+    inc.payload = payload;
+    return inc;
+  };
+
+  optimization::BranchAndBoundOptions bo;
+  bo.relative_gap = options.relative_gap;
+  bo.time_limit = options.time_limit;
+  bo.max_nodes = options.max_nodes;
+  bo.progress = options.progress;
+  bool root_seen = false;
+  auto inner_progress = bo.progress;
+  bo.progress = [&](const optimization::BranchAndBoundProgress& p) {
+    if (!root_seen) {
+      out.root_bound = p.lower_bound;
+      root_seen = true;
+    }
+    if (inner_progress) inner_progress(p);
+  };
+  const BranchAndBoundResult r = optimization::SolveBranchAndBound(bnb, bo);
+  out.status = r.status;
+  out.lower_bound = r.lower_bound;
+  out.gap = r.gap;
+  out.nodes = r.nodes_explored;
+  out.failed_nodes = r.failed_nodes;
+  if (r.incumbent) {
+    out.assignment.resize(N);
+    for (int k = 0; k < form.num_pairs(); ++k) {
+      if (r.incumbent->binaries[k] == 1) out.assignment[form.pair_piece(k)] = form.pair_region(k);
+    }
+    // Re-solve the chosen chain on its own: the returned trajectory then does not carry the
+    // tiny weights of other copies that a relaxation leaves behind.
+    const FixedAssignmentResult f = SolveFixedAssignment(problem, out.assignment, options);
+    out.qp_iterations += f.qp_iterations;
+    if (f.status == QpStatus::kOptimal) {
+      out.control_points = f.control_points;
+      out.cost = f.cost;
+    } else {
+      const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(r.incumbent->payload);
+      out.control_points = pl->control_points;
+      out.cost = form.Cost(out.control_points);
+    }
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace clutterfly::planning

@@ -1,0 +1,249 @@
+#include "clutterfly/planning/assignment.h"
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "clutterfly/planning/test/box_world.h"
+#include "clutterfly/trajectory/piecewise_polynomial.h"
+
+namespace clutterfly::planning {
+namespace {
+
+using optimization::BranchAndBoundResult;
+using optimization::QpStatus;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+sos::ChainSpec RestToRest(int pieces, int degree, const Eigen::Vector3d& a,
+                          const Eigen::Vector3d& b) {
+  sos::ChainSpec s;
+  s.num_pieces = pieces;
+  s.degree = degree;
+  s.continuity_order = degree - 1;
+  s.cost_derivative = std::min(degree, 4);
+  sos::BreakpointConstraint c0, c1;
+  c0.breakpoint = 0;
+  c0.position = a;
+  c1.breakpoint = pieces;
+  c1.position = b;
+  s.constraints = {c0, c1};
+  return s;
+}
+
+AssignmentProblem FromWorld(const testing::BoxWorld& w, int extra_pieces, int degree) {
+  const PieceLayout layout =
+      LayOutPieces(w.regions, w.graph, w.start, {}, w.goal, 1e-6, 0, extra_pieces);
+  EXPECT_EQ(layout.disconnection, Disconnection::kNone) << layout.message;
+  AssignmentProblem p;
+  p.spec = RestToRest(layout.num_pieces, degree, w.start, w.goal);
+  p.regions = w.regions;
+  p.graph = w.graph;
+  p.candidates = layout.candidates;
+  return p;
+}
+
+/** Every chain of candidate regions with consecutive regions adjacent, each solved as a QP. */
+double BruteForce(const AssignmentProblem& p, std::vector<int>* best_chain, int* count) {
+  const int N = p.spec.num_pieces;
+  std::vector<int> chain(N);
+  double best = kInf;
+  *count = 0;
+  std::function<void(int)> rec = [&](int j) {
+    if (j == N) {
+      ++*count;
+      const FixedAssignmentResult f = SolveFixedAssignment(p, chain);
+      if (f.status == QpStatus::kOptimal && f.cost < best) {
+        best = f.cost;
+        *best_chain = chain;
+      }
+      return;
+    }
+    for (int r : p.candidates[j]) {
+      if (j > 0 && !p.graph.Adjacent(chain[j - 1], r)) continue;
+      chain[j] = r;
+      rec(j + 1);
+    }
+  };
+  rec(0);
+  return best;
+}
+
+TEST(BernsteinCostMatrixTest, MatchesIntegralOfMonomialDerivative) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> N(0, 1);
+  for (int d : {3, 5, 7}) {
+    for (int k : {2, 3, 4}) {
+      if (k > d) continue;
+      Eigen::VectorXd c(d + 1);
+      for (int i = 0; i <= d; ++i) c[i] = N(rng);
+      const Eigen::VectorXd mono = trajectory::BernsteinToMonomial(d) * c;
+      // k-th derivative in monomial form, then the exact integral of its square on [0, 1].
+      Eigen::VectorXd der = Eigen::VectorXd::Zero(d + 1 - k);
+      for (int i = k; i <= d; ++i) {
+        double f = 1;
+        for (int t = 0; t < k; ++t) f *= i - t;
+        der[i - k] = f * mono[i];
+      }
+      double integral = 0;
+      for (int a = 0; a < der.size(); ++a)
+        for (int b = 0; b < der.size(); ++b) integral += der[a] * der[b] / (a + b + 1);
+      const double q = c.dot(BernsteinCostMatrix(d, k) * c);
+      EXPECT_NEAR(q, integral, 1e-9 * std::max(1.0, std::abs(integral))) << d << " " << k;
+      const Eigen::MatrixXd L = CostFactor(d, k);
+      EXPECT_NEAR((L * c).squaredNorm(), integral, 1e-9 * std::max(1.0, std::abs(integral)));
+    }
+  }
+}
+
+TEST(AssignmentTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
+  std::mt19937 rng(7);
+  int compared = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const testing::BoxWorld w = testing::RandomMaze(rng, 2 + trial % 2, 3, 0.75);
+    const AssignmentProblem p = FromWorld(w, 1, 5);
+    std::vector<int> chain;
+    int count = 0;
+    const double brute = BruteForce(p, &chain, &count);
+    AssignmentOptions o;
+    o.relative_gap = 1e-7;
+    const AssignmentResult r = SolveAssignment(p, o);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", " + std::to_string(count) + " chains");
+    if (!std::isfinite(brute)) {
+      EXPECT_EQ(r.status, BranchAndBoundResult::Status::kInfeasible);
+      continue;
+    }
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal)
+        << "cost " << r.cost << " brute " << brute << " lb " << r.lower_bound << " nodes "
+        << r.nodes << " failed " << r.failed_nodes;
+    constexpr double kTol = 1e-6;  // relative: QP tolerances
+    EXPECT_NEAR(r.cost, brute, kTol * brute);
+    EXPECT_LE(r.lower_bound, r.cost * (1 + 1e-9));
+    EXPECT_GE(r.lower_bound, brute * (1 - 1e-6));
+    EXPECT_LE(r.root_bound, brute * (1 + 1e-8));
+    ++compared;
+  }
+  EXPECT_GE(compared, 6);
+}
+
+TEST(AssignmentTest, SolutionIsContainedContinuousAndMeetsBoundaryConditions) {
+  std::mt19937 rng(8);
+  const testing::BoxWorld w = testing::RandomMaze(rng, 3, 3, 0.7);
+  const AssignmentProblem p = FromWorld(w, 1, 5);
+  AssignmentOptions o;
+  o.margin = 1e-3;
+  const AssignmentResult r = SolveAssignment(p, o);
+  ASSERT_TRUE(r.status == BranchAndBoundResult::Status::kOptimal) << ToString(r.status);
+  const trajectory::PiecewisePolynomial traj(std::vector<double>(p.spec.num_pieces, 1.0),
+                                             r.control_points);
+  EXPECT_LE(traj.ContinuityError(4), 1e-6);
+  EXPECT_LE((traj.Position(0.0) - w.start).norm(), 1e-7);
+  EXPECT_LE((traj.Position(traj.total_duration()) - w.goal).norm(), 1e-7);
+  EXPECT_LE(traj.Position(0.0, 1).norm(), 1e-6);
+  EXPECT_LE(traj.Position(traj.total_duration(), 2).norm(), 1e-5);
+  for (int j = 0; j < p.spec.num_pieces; ++j) {
+    const auto& R = p.regions[r.assignment[j]];
+    for (int i = 0; i <= 5; ++i) {
+      EXPECT_LE(R.MaxViolation(r.control_points[j].row(i).transpose()), -o.margin + 1e-8);
+    }
+    if (j > 0) {
+      EXPECT_TRUE(p.graph.Adjacent(r.assignment[j - 1], r.assignment[j]));
+    }
+  }
+}
+
+TEST(AssignmentTest, FixedAssignmentWithNonAdjacentRegionsIsInfeasible) {
+  const testing::BoxWorld w = testing::MakeBoxWorld(
+      {Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)),
+       Eigen::AlignedBox3d(Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(3, 1, 1))},
+      Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(2.5, 0.5, 0.5));
+  AssignmentProblem p;
+  p.spec = RestToRest(2, 5, w.start, w.goal);
+  p.regions = w.regions;
+  p.graph = w.graph;
+  p.candidates = {{0}, {1}};
+  EXPECT_EQ(SolveFixedAssignment(p, {0, 1}).status, QpStatus::kPrimalInfeasible);
+}
+
+TEST(AssignmentTest, TooFewPiecesForTheDynamicsIsInfeasibleNotATimeout) {
+  // An L-shaped corridor of two thin boxes: with one piece per box a rest-to-rest quintic
+  // spline cannot turn the corner inside the boxes; the relaxation proves it.
+  const testing::BoxWorld w = testing::MakeBoxWorld(
+      {Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 0.2, 0.2)),
+       Eigen::AlignedBox3d(Eigen::Vector3d(3.8, 0, 0), Eigen::Vector3d(4, 4, 0.2))},
+      Eigen::Vector3d(0.1, 0.1, 0.1), Eigen::Vector3d(3.9, 3.9, 0.1));
+  AssignmentProblem p;
+  p.spec = RestToRest(2, 5, w.start, w.goal);
+  p.regions = w.regions;
+  p.graph = w.graph;
+  p.candidates = {{0}, {1}};
+  const AssignmentResult r = SolveAssignment(p);
+  EXPECT_EQ(r.status, BranchAndBoundResult::Status::kInfeasible);
+}
+
+TEST(AssignmentTest, ThrowsOnInconsistentInput) {
+  const testing::BoxWorld w = testing::MakeBoxWorld(
+      {Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1))},
+      Eigen::Vector3d(0.2, 0.2, 0.2), Eigen::Vector3d(0.8, 0.8, 0.8));
+  AssignmentProblem p;
+  p.spec = RestToRest(1, 5, w.start, w.goal);
+  p.regions = w.regions;
+  p.graph = w.graph;
+  p.candidates = {{0}};
+  auto expect = [&](const AssignmentProblem& q, const std::string& what,
+                    const AssignmentOptions& o = {}) {
+    try {
+      (void)SolveAssignment(q, o);
+      ADD_FAILURE() << "no throw: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  AssignmentProblem q = p;
+  q.candidates = {{0}, {0}};
+  expect(q, "SolveAssignment: candidates has 2 entries; expected 1 (spec.num_pieces)");
+  q = p;
+  q.candidates = {{3}};
+  expect(q, "candidates[0] holds region 3; expected 0..0");
+  q = p;
+  q.graph.neighbors.push_back({});
+  expect(q, "graph has 2 regions; expected 1 (the size of regions)");
+  q = p;
+  q.spec.degree = 0;
+  expect(q, "spec.degree is 0; expected 1..15");
+  q = p;
+  q.spec.continuity_order = 5;
+  expect(q, "spec.continuity_order is 5; expected 0..4");
+  q = p;
+  q.spec.cost_derivative = 6;
+  expect(q, "spec.cost_derivative is 6; expected 0..5");
+  q = p;
+  q.spec.num_pieces = 0;
+  expect(q, "spec.num_pieces is 0; expected >= 1");
+  q = p;
+  q.spec.constraints[1].breakpoint = 4;
+  expect(q, "spec.constraints has breakpoint 4; expected 0..1");
+  AssignmentOptions o;
+  o.margin = -1;
+  expect(p, "options.margin is -1.000000", o);
+  try {
+    (void)SolveFixedAssignment(p, {0, 0});
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("assignment has 2 entries; expected 1"),
+              std::string::npos);
+  }
+  try {
+    (void)SolveFixedAssignment(p, {2});
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("assignment[0] is 2; expected 0..0"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace clutterfly::planning
