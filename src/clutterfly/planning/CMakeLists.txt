@@ -4,9 +4,11 @@ clutterfly_add_module(planning
   SOURCES
     region_graph.cc
     assignment.cc
+    certificate.cc
   DEPS clutterfly::geometry clutterfly::trajectory clutterfly::optimization clutterfly::sos)
 
 clutterfly_add_test(planning_test
   SOURCES
     test/assignment_test.cc
+    test/certificate_test.cc
   DEPS clutterfly::planning)
