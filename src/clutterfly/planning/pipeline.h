@@ -1,0 +1,40 @@
+#pragma once
+/** @file
+The whole planning pipeline in one call: environment -> inflated obstacles -> IRIS regions ->
+assignment -> polish -> certificate, with the time of every stage. Used by the CLI, the demo and
+the benchmarks. */
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/planning/planner.h"
+#include "clutterfly/regions/region_set.h"
+#include "clutterfly/regions/seeding.h"
+
+namespace clutterfly::planning {
+
+struct PipelineOptions {
+  regions::SegmentationOptions segmentation{};
+  PlannerOptions planner{};
+  /** If non-null, these regions are used instead of segmenting (e.g. loaded from a file). */
+  const regions::RegionSet* regions{nullptr};
+};
+
+struct PipelineResult {
+  std::vector<environment::Obstacle> inflated_obstacles;
+  regions::RegionSet regions;
+  PlanResult plan;
+  double inflation_seconds{0.0};
+  double segmentation_seconds{0.0};
+  /** Inflation + segmentation + assignment + polish + certificate. */
+  double total_seconds{0.0};
+};
+
+/** Runs the pipeline on a validated environment (environment::ValidateEnvironment()).
+@throws std::invalid_argument from the stages on bad input (e.g. a seed inside an obstacle). */
+[[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
+                                                    const PipelineOptions& options = {});
+
+}  // namespace clutterfly::planning

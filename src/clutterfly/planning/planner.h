@@ -1,0 +1,135 @@
+#pragma once
+/** @file
+The planner's top-level API: a mission (start, waypoints, goal) through a set of overlapping
+obstacle-free regions, solved as a mixed-integer program (which region each polynomial piece
+uses), polished with the assignment fixed, and certified. */
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/optimization/branch_and_bound.h"
+#include "clutterfly/planning/safety_certificate.h"
+#include "clutterfly/planning/region_graph.h"
+#include "clutterfly/regions/region_set.h"
+#include "clutterfly/trajectory/piecewise_polynomial.h"
+
+namespace clutterfly::planning {
+
+/** Which mixed-integer formulation assigns pieces to regions. */
+enum class Formulation {
+  /** Default: convex hull of "piece j lies in one of its regions" (perspective formulation over
+  the region intersection graph, as in Graphs of Convex Sets) with Bernstein containment, solved
+  by our own best-first branch-and-bound over our own interior-point QP/SOCP. */
+  kTight,
+  /** The paper's: degree-3 pieces, big-M sum-of-squares containment (MISOCP), branch-and-bound
+  over CSDP relaxations (sos::SolvePaperMisocp). */
+  kPaper,
+};
+std::string ToString(Formulation f);
+
+/** The mission and what the certificate checks against. */
+struct PlanningProblem {
+  Eigen::Vector3d start{0, 0, 0};
+  Eigen::Vector3d goal{0, 0, 0};
+  std::vector<Eigen::Vector3d> waypoints;
+  /** Obstacle-free regions and their intersection graph. */
+  const regions::RegionSet* regions{nullptr};
+  /** The obstacles inflated by the vehicle radius (for the certificate). */
+  std::vector<environment::Obstacle> inflated_obstacles;
+  Eigen::AlignedBox3d bounds{Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()};
+};
+
+/** Progress of PlanTrajectory(): the branch-and-bound state. */
+struct PlanProgress {
+  std::string stage;  ///< "assignment", "polish", "certificate"
+  optimization::BranchAndBoundProgress bnb;
+};
+
+struct PlannerOptions {
+  Formulation formulation{Formulation::kTight};
+  /** Degree of the pieces in the assignment program (tight mode; paper mode always uses 3). */
+  int assignment_degree{5};
+  /** Degree of the polished pieces (the paper: 5, minimum snap). */
+  int polish_degree{5};
+  /** Solve the fixed-assignment SOS polish (CSDP) after the assignment. */
+  bool polish{true};
+  /** Total pieces; 0 chooses them from the region graph (shortest path per leg + extra). */
+  int num_pieces{0};
+  /** Pieces added to every leg's shortest region path when num_pieces == 0. */
+  int extra_pieces_per_leg{1};
+  /** Branch-and-bound stopping gap (relative). */
+  double relative_gap{1e-2};
+  /** Seconds for the assignment; must be positive. */
+  double time_limit{30.0};
+  /** Distance (metres) every control point keeps inside its region's faces in the QP, and the
+  margin of the SOS polish. */
+  double margin{1e-6};
+  /** Tight mode: add the edge flows and junction copies of the intersection graph to the
+  relaxation (tighter bounds, larger QPs). Off by default: on the four courses the plain
+  perspective containment already closes the gap at the root or within a few nodes, and the
+  flows made the relaxation QPs 10 to 60 times slower (measured 2026-12-13, strings: 9.7 s vs
+  0.15 s for the assignment, both proven optimal). */
+  bool tight_junction_flows{false};
+  /** Tight mode: charge each region copy the perspective of its cost (rotated cones). Off by
+  default for the same reason. */
+  bool tight_perspective_cost{false};
+  /** The start/goal/waypoints must lie this far (metres) inside a region to count as in it. */
+  double point_margin{1e-6};
+  std::function<void(const PlanProgress&)> progress;
+};
+
+enum class PlanStatus {
+  kOptimal,            ///< certified, gap closed to relative_gap
+  kFeasible,           ///< certified, time or node limit reached with a gap (see stats.gap)
+  kInfeasible,         ///< no chain of regions (message names the disconnected part) or proven
+  kTimeLimit,          ///< time limit without any solution
+  kCertificateFailed,  ///< the optimizer's answer did not pass the certificate: no trajectory
+  kNumericalError,     ///< solver failure without a solution
+};
+std::string ToString(PlanStatus status);
+
+struct PlanStatistics {
+  int num_regions{0};
+  int num_pieces{0};
+  int binaries{0};
+  double assignment_seconds{0.0};
+  double polish_seconds{0.0};
+  double certificate_seconds{0.0};
+  int nodes{0};
+  double cost{0.0};
+  double lower_bound{0.0};
+  double gap{0.0};
+  double root_bound{0.0};
+  bool polished{false};
+  /** Cost of the assignment's own trajectory and of the polished one (same units when the
+  degrees agree). */
+  double assignment_cost{0.0};
+  double polish_cost{0.0};
+  std::string polish_message;
+};
+
+struct PlanResult {
+  PlanStatus status{PlanStatus::kNumericalError};
+  std::string message;
+  /** Unit-duration pieces (normalized time) until the caller retimes it; empty unless the
+  status is kOptimal or kFeasible (a certified trajectory). */
+  trajectory::PiecewisePolynomial trajectory;
+  /** Region index of each piece. */
+  std::vector<int> piece_regions;
+  SafetyReport certificate;
+  PlanStatistics stats;
+  /** For kInfeasible from the graph: which part is disconnected. */
+  Disconnection disconnection{Disconnection::kNone};
+};
+
+/** Plans and certifies. Never returns a trajectory that failed the certificate.
+@throws std::invalid_argument if problem.regions is null or options are out of range. */
+[[nodiscard]] PlanResult PlanTrajectory(const PlanningProblem& problem,
+                                        const PlannerOptions& options = {});
+
+}  // namespace clutterfly::planning

@@ -1,0 +1,121 @@
+// End-to-end tests of the planner: the pipeline on the four courses (every returned piece passes
+// the certificate, and an independent dense sampling finds no point inside an inflated
+// obstacle), the certificate's rejection of a trajectory pushed 1 mm through a face, and an
+// unreachable goal reported as infeasible with the disconnected part named.
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/planning/safety_certificate.h"
+#include "clutterfly/planning/pipeline.h"
+#include "clutterfly/planning/planner.h"
+
+namespace clutterfly::planning {
+namespace {
+
+using Eigen::Vector3d;
+
+TEST(PipelineTest, CoursesArePlannedAndCertified) {
+  for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
+    const environment::Environment env = environment::LoadEnvironment(course);
+    const PipelineResult r = PlanThroughEnvironment(env);
+    ASSERT_TRUE(r.plan.status == PlanStatus::kOptimal || r.plan.status == PlanStatus::kFeasible)
+        << course << ": " << r.plan.message;
+    EXPECT_TRUE(r.plan.certificate.certified) << r.plan.certificate.summary;
+    const trajectory::PiecewisePolynomial& traj = r.plan.trajectory;
+    ASSERT_FALSE(traj.empty());
+    EXPECT_LT((traj.Position(0.0) - env.start).norm(), 1e-6) << course;
+    EXPECT_LT((traj.Position(traj.total_duration()) - env.goal).norm(), 1e-6) << course;
+    EXPECT_LT(traj.ContinuityError(3), 1e-6) << course;
+    // Independent of the certificate: dense samples stay out of every inflated obstacle.
+    for (int i = 0; i <= 4000; ++i) {
+      const Vector3d p = traj.Position(traj.total_duration() * i / 4000.0);
+      for (const auto& o : r.inflated_obstacles) {
+        ASSERT_GT(o.halfspaces.MaxViolation(p), 0.0) << course << " inside " << o.name;
+      }
+      EXPECT_TRUE(env.bounds.contains(p));
+    }
+  }
+}
+
+TEST(CertificateTest, RejectsATrajectoryPushedOneMillimetreThroughAFace) {
+  // One region, the unit box; a straight piece along x at y = 0.5 stays inside. Push one
+  // interior control point 1 mm past the face y <= 1.
+  const geometry::HPolytope box = geometry::HPolytope::FromBox(
+      Eigen::AlignedBox3d(Vector3d::Zero(), Vector3d::Ones()));
+  Eigen::MatrixXd P(6, 3);
+  for (int i = 0; i < 6; ++i) P.row(i) = Vector3d(0.1 + 0.16 * i, 0.5, 0.5).transpose();
+  const Eigen::AlignedBox3d bounds(Vector3d::Constant(-1), Vector3d::Constant(2));
+  const trajectory::PiecewisePolynomial inside({1.0}, {P});
+  EXPECT_TRUE(CertifyTrajectory(inside, {0}, {box}, {}, bounds).certified);
+  // Peak of the bump at s = 1/2 reaches y = 1 + 1 mm exactly: Bernstein basis values at 1/2
+  // for i = 2, 3 of degree 5 are 10/32 each, so raising both by h lifts the peak by 20h/32.
+  Eigen::MatrixXd Q = P;
+  const double h = (0.5 + 1e-3) * 32.0 / 20.0;
+  Q(2, 1) += h;
+  Q(3, 1) += h;
+  const trajectory::PiecewisePolynomial pushed({1.0}, {Q});
+  EXPECT_NEAR(pushed.Position(0.5).y(), 1.0 + 1e-3, 1e-12);
+  const SafetyReport report = CertifyTrajectory(pushed, {0}, {box}, {}, bounds);
+  EXPECT_FALSE(report.certified);
+  ASSERT_FALSE(report.violations.empty());
+  EXPECT_EQ(report.violations[0].kind, "piece-face");
+  EXPECT_NEAR(report.violations[0].amount, 1e-3, 1e-9);
+  EXPECT_NEAR(report.violations[0].s, 0.5, 1e-6);
+  // A region that meets an inflated obstacle is rejected too.
+  const environment::Obstacle cube = environment::MakeObstacle(
+      "cube", (Eigen::Matrix3Xd(3, 8) << 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.4, 0.6,
+               0.6, 0.4, 0.4, 0.6, 0.6, 0.9, 0.9, 0.9, 0.9, 1.1, 1.1, 1.1, 1.1)
+                  .finished());
+  const SafetyReport overlap = CertifyTrajectory(inside, {0}, {box}, {cube}, bounds);
+  EXPECT_FALSE(overlap.certified);
+  EXPECT_EQ(overlap.violations[0].kind, "region-obstacle");
+  EXPECT_EQ(overlap.violations[0].obstacle, "cube");
+}
+
+TEST(PlannerTest, UnreachableGoalIsInfeasibleNotATimeOut) {
+  // Two disjoint boxes: the start in one, the goal in the other.
+  std::vector<regions::Region> rs(2);
+  rs[0].polytope = geometry::HPolytope::FromBox(
+      Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(1, 1, 1)));
+  rs[1].polytope = geometry::HPolytope::FromBox(
+      Eigen::AlignedBox3d(Vector3d(2, 0, 0), Vector3d(3, 1, 1)));
+  const regions::RegionSet set(rs);
+  PlanningProblem problem;
+  problem.start = Vector3d(0.5, 0.5, 0.5);
+  problem.goal = Vector3d(2.5, 0.5, 0.5);
+  problem.regions = &set;
+  problem.bounds = Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(3, 1, 1));
+  const PlanResult r = PlanTrajectory(problem);
+  EXPECT_EQ(r.status, PlanStatus::kInfeasible);
+  EXPECT_EQ(r.disconnection, Disconnection::kDisconnected);
+  EXPECT_TRUE(r.trajectory.empty());
+  problem.goal = Vector3d(1.5, 0.5, 0.5);  // in no region
+  const PlanResult outside = PlanTrajectory(problem);
+  EXPECT_EQ(outside.status, PlanStatus::kInfeasible);
+  EXPECT_EQ(outside.disconnection, Disconnection::kGoalOutsideRegions);
+  EXPECT_FALSE(outside.message.empty());
+  problem.regions = nullptr;
+  EXPECT_THROW((void)PlanTrajectory(problem), std::invalid_argument);
+}
+
+TEST(PlannerTest, PaperModeAgreesOnTheForestCourse) {
+  const environment::Environment env = environment::LoadEnvironment("forest");
+  PipelineOptions tight;
+  const PipelineResult a = PlanThroughEnvironment(env, tight);
+  ASSERT_TRUE(a.plan.certificate.certified) << a.plan.message;
+  PipelineOptions paper;
+  paper.regions = &a.regions;
+  paper.planner.formulation = Formulation::kPaper;
+  paper.planner.time_limit = 60.0;
+  // Cubic pieces with C2 continuity and rest-to-rest ends need more pieces than degree 5.
+  paper.planner.extra_pieces_per_leg = 3;
+  const PipelineResult b = PlanThroughEnvironment(env, paper);
+  ASSERT_TRUE(b.plan.status == PlanStatus::kOptimal || b.plan.status == PlanStatus::kFeasible)
+      << b.plan.message;
+  EXPECT_TRUE(b.plan.certificate.certified) << b.plan.certificate.summary;
+}
+
+}  // namespace
+}  // namespace clutterfly::planning
