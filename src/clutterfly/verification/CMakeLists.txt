@@ -14,3 +14,13 @@ clutterfly_add_test(verification_test
   SOURCES test/hull_distance_test.cc test/clearance_test.cc test/sampled_check_test.cc
           test/property_check_test.cc
   DEPS clutterfly::verification clutterfly::geometry PkgConfig::FCL)
+
+# Crashes found by the fuzzers (fuzz/, docs/fuzzing.md), as regression tests of the parsers'
+# contracts; the parsers belong to io and model (added after this module, so test for their
+# folders rather than their targets).
+if(EXISTS "${PROJECT_SOURCE_DIR}/src/clutterfly/io/CMakeLists.txt" AND
+   EXISTS "${PROJECT_SOURCE_DIR}/src/clutterfly/model/CMakeLists.txt")
+  clutterfly_add_test(verification_parser_regression_test
+    SOURCES test/parser_regression_test.cc
+    DEPS clutterfly::io clutterfly::model)
+endif()
