@@ -4,6 +4,7 @@ clutterfly_add_module(planning
   SOURCES
     region_graph.cc
     assignment.cc
+    certificate.cc
     safety_certificate.cc
     planner.cc
     pipeline.cc
@@ -13,6 +14,7 @@ clutterfly_add_module(planning
 clutterfly_add_test(planning_test
   SOURCES
     test/assignment_test.cc
+    test/certificate_test.cc
   DEPS clutterfly::planning)
 
 clutterfly_add_test(planner_pipeline_test
