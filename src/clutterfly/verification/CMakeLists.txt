@@ -24,3 +24,16 @@ if(EXISTS "${PROJECT_SOURCE_DIR}/src/clutterfly/io/CMakeLists.txt" AND
     SOURCES test/parser_regression_test.cc
     DEPS clutterfly::io clutterfly::model)
 endif()
+
+# The planning pipeline through the property harness: 20 problems by default, 1000 as LONG.
+if(TARGET clutterfly::planning)
+  clutterfly_add_test(verification_pipeline_property_test
+    SOURCES test/pipeline_property_test.cc
+    DEPS clutterfly::verification clutterfly::planning)
+  clutterfly_add_test(verification_pipeline_property_long_test LONG
+    SOURCES test/pipeline_property_test.cc
+    DEPS clutterfly::verification clutterfly::planning)
+  if(TARGET verification_pipeline_property_long_test)
+    target_compile_definitions(verification_pipeline_property_long_test PRIVATE CLUTTERFLY_PROPERTY_PROBLEMS=1000)
+  endif()
+endif()
