@@ -1,5 +1,7 @@
 #include "clutterfly/planning/planner.h"
 
+#include "clutterfly/planning/certificate.h"
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -249,6 +251,15 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
     if (second.certified) {
       traj = fallback;
       report = second;
+    }
+  }
+  // Second, independent containment proof (Bernstein bound with de Casteljau subdivision and a
+  // rounding allowance, planning/certificate.h): both must pass.
+  if (report.certified) {
+    const CertificateReport containment = CertifyContainment(traj, assignment, polytopes);
+    if (!containment.valid) {
+      report.certified = false;
+      report.summary = "containment subdivision check failed: " + containment.message;
     }
   }
   result.stats.certificate_seconds = Since(t2);
