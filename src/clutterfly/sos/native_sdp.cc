@@ -129,12 +129,15 @@ bool InvertT(DenseBlock& b) {
   return true;
 }
 
-/** Calls f.template operator()<N>() with N = 2, 3 or Eigen::Dynamic for the block size. */
+/** Calls f with N = the block size for the sizes of Gram (2, 3) and epigraph (4, 7) blocks of
+cubic and quintic chains, Eigen::Dynamic otherwise. */
 template <typename F>
 auto BySize(int n, F&& f) {
   switch (n) {
     case 2: return f(std::integral_constant<int, 2>());
     case 3: return f(std::integral_constant<int, 3>());
+    case 4: return f(std::integral_constant<int, 4>());
+    case 7: return f(std::integral_constant<int, 7>());
     default: return f(std::integral_constant<int, Eigen::Dynamic>());
   }
 }

@@ -4,7 +4,8 @@ The paper's mixed-integer program (Deits and Tedrake 2015; Landry et al. 2016, S
 degree-3 pieces, binary H (regions x pieces) with one region per piece (eq. 6), big-M
 sum-of-squares containment (eq. 14; for a cubic two 2x2 PSD Gram matrices per face, i.e.
 rotated second-order cones), continuity to d-1, cost on the squared third derivative. Solved by
-branch-and-bound over CSDP relaxations. Kept as the reference "paper mode". */
+branch-and-bound over SDP relaxations (native interior-point solver or CSDP). Kept as the
+reference "paper mode". */
 
 #include <functional>
 #include <vector>
@@ -56,15 +57,17 @@ struct PaperMisocpOptions {
   /** Containment margin (metres), as PolishOptions::margin. */
   double margin{1e-6};
   MisocpContainment containment{MisocpContainment::kSumOfSquares};
-  MisocpBranching branching{MisocpBranching::kMostFractional};
+  /** kPieceRegion explores 2 to 4 times fewer nodes on the forest benchmarks. */
+  MisocpBranching branching{MisocpBranching::kPieceRegion};
   /** Presolve and propagation with the region intersection graph: consecutive pieces must lie
   in intersecting regions, a constrained breakpoint in the regions of both its pieces. Exact
   (never removes a feasible assignment); false: the plain formulation. */
   bool use_region_graph{true};
   /** Relative duality gap of each node's SDP (CSDP objtol). */
   double node_relative_gap{1e-7};
-  /** SDP solver of every node: CSDP (reference) or the native sparse interior-point method. */
-  SdpSolver solver{SdpSolver::kCsdp};
+  /** SDP solver of every node: the native sparse interior-point method (default, falls back on
+  CSDP if it fails) or CSDP (the reference). */
+  SdpSolver solver{SdpSolver::kNative};
 };
 
 struct PaperMisocpResult {

@@ -121,22 +121,36 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
       return finish();
     }
     std::vector<Eigen::MatrixXd> points = chain.ControlPoints(sol.y);
-    bool added = false;
+    // Exact slack of every face; faces outside the SDP that are violated enter it, together
+    // with those within the deepest violation of the margin (they are likely to be hit once
+    // the violated ones push the chain back), which saves rounds.
+    std::vector<std::vector<double>> slack(static_cast<size_t>(N));
     double min_slack = std::numeric_limits<double>::infinity();
+    double deepest = 0.0;
     for (int j = 0; j < N; ++j) {
+      slack[j].resize(static_cast<size_t>(regions[j].num_faces()));
       for (int l = 0; l < regions[j].num_faces(); ++l) {
-        const double slack =
-            FaceSlack(points[j], regions[j].A().row(l).transpose(), regions[j].b()(l));
-        min_slack = std::min(min_slack, slack);
-        if (!in_sdp[j][l] && slack < violation_threshold) {
-          in_sdp[j][l] = 1;
-          added = true;
+        slack[j][l] = FaceSlack(points[j], regions[j].A().row(l).transpose(), regions[j].b()(l));
+        min_slack = std::min(min_slack, slack[j][l]);
+        if (!in_sdp[j][l] && slack[j][l] < violation_threshold) {
+          deepest = std::max(deepest, options.margin - slack[j][l]);
+        }
+      }
+    }
+    bool added = false;
+    if (deepest > 0.0) {
+      for (int j = 0; j < N; ++j) {
+        for (int l = 0; l < regions[j].num_faces(); ++l) {
+          if (!in_sdp[j][l] && slack[j][l] < options.margin + deepest) {
+            in_sdp[j][l] = 1;
+            added = true;
+          }
         }
       }
     }
     const double cost = chain.Cost(points);
     if (added) {
-      if (cost > 1e-12) cost_scale = cost;
+      (void)cost;
       continue;
     }
     result.control_points = std::move(points);
