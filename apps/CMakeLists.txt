@@ -12,12 +12,37 @@ target_link_libraries(clutterfly PRIVATE
   clutterfly::report clutterfly::io clutterfly::simulation clutterfly::environment
   clutterfly::model clutterfly::regions CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 set_target_properties(clutterfly PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# plan, demo and bench drive the planner; they are built whenever the planning module is.
+if(TARGET clutterfly::planning)
+  target_sources(clutterfly PRIVATE cmd_plan.cc planning_glue.cc)
+  target_link_libraries(clutterfly PRIVATE clutterfly::planning)
+  target_compile_definitions(clutterfly PRIVATE CLUTTERFLY_HAVE_PLANNER=1)
+else()
+  message(WARNING "apps: no planning module: 'clutterfly plan', 'demo' and 'bench' are not built")
+endif()
 
 if(CLUTTERFLY_BUILD_TESTS)
   # Runs the built binary: exit codes, one-line errors, --json, no partial files.
   clutterfly_add_test(cli_test
     SOURCES test/cli_test.cc test/run_cli.cc
     DEPS clutterfly::io nlohmann_json::nlohmann_json)
-  target_compile_definitions(cli_test PRIVATE CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>")
+  target_compile_definitions(cli_test PRIVATE CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>"
+    CLUTTERFLY_HAVE_PLANNER=$<BOOL:$<TARGET_EXISTS:clutterfly::planning>>)
   add_dependencies(cli_test clutterfly)
+endif()
+
+if(CLUTTERFLY_BUILD_TESTS)
+  # The demo's report in headless Chromium (label "browser"; scripts/setup.sh installs chromium).
+  find_package(PNG REQUIRED)
+  add_executable(browser_test test/browser_test.cc test/run_cli.cc)
+  target_compile_features(browser_test PRIVATE cxx_std_20)
+  target_compile_options(browser_test PRIVATE ${CLUTTERFLY_WARNINGS})
+  target_link_libraries(browser_test PRIVATE PNG::PNG GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(browser_test PRIVATE
+    CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>"
+    CLUTTERFLY_SCREENSHOT="${CMAKE_CURRENT_BINARY_DIR}/report-screenshot.png"
+    CLUTTERFLY_HAVE_PLANNER=$<BOOL:$<TARGET_EXISTS:clutterfly::planning>>)
+  add_dependencies(browser_test clutterfly)
+  add_test(NAME browser COMMAND browser_test)
+  set_tests_properties(browser PROPERTIES LABELS browser TIMEOUT 600)
 endif()

@@ -130,6 +130,8 @@ std::string Seconds(double s) {
 
 std::string Metres(double m) {
   if (!std::isfinite(m)) return Num(m);
+  if (m == 0.0) return "0 m";
+  if (std::abs(m) < 1e-4) return fmt::format("{:.3g} um", m * 1e6);
   if (std::abs(m) < 0.01) return fmt::format("{:.2f} mm", m * 1e3);
   if (std::abs(m) < 1.0) return fmt::format("{:.2f} cm", m * 1e2);
   return fmt::format("{:.3f} m", m);

@@ -23,16 +23,22 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough(false);
   std::vector<Command> commands;
-  // AddDemoCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+#ifdef CLUTTERFLY_HAVE_PLANNER
+  AddDemoCommand(app, &commands);
+#endif
   AddCoursesCommand(app, &commands);
   AddEnvCommand(app, &commands);
   AddRegionsCommand(app, &commands);
-  // AddPlanCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+#ifdef CLUTTERFLY_HAVE_PLANNER
+  AddPlanCommand(app, &commands);
+#endif
   AddSimulateCommand(app, &commands);
   AddMaxSpeedCommand(app, &commands);
   AddExportCommand(app, &commands);
   AddReportCommand(app, &commands);
-  // AddBenchCommand(app, &commands);  // TODO(front): wire in when planning/pipeline.h lands
+#ifdef CLUTTERFLY_HAVE_PLANNER
+  AddBenchCommand(app, &commands);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

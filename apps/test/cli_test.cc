@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clutterfly/io/crazyswarm_csv.h"
+#include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/io/monomial_pieces.h"
 #include "run_cli.h"
 
@@ -47,13 +48,16 @@ void ExpectOneLineError(const CliRun& run, const std::string& prefix) {
 TEST(CliTest, HelpAndVersionSucceed) {
   const CliRun help = RunCli("--help");
   EXPECT_EQ(help.exit_code, 0);
-  for (const char* command : {"courses", "env", "regions", "simulate", "maxspeed", "export",
-                              "report"}) {
-    EXPECT_THAT(help.out, HasSubstr(std::string("  ") + command)) << command;
+  std::vector<std::string> commands = {"courses", "env", "regions", "simulate", "maxspeed", "export", "report"};
+  if (CLUTTERFLY_HAVE_PLANNER) {
+    for (const char* c : {"demo", "plan", "bench"}) commands.push_back(c);
   }
-  for (const char* command : {"courses", "env show", "regions", "simulate", "maxspeed", "export",
-                              "report"}) {
-    const CliRun sub = RunCli(std::string(command) + " --help");
+  for (const std::string& command : commands) {
+    EXPECT_THAT(help.out, HasSubstr("  " + command)) << command;
+  }
+  commands.push_back("env show");
+  for (const std::string& command : commands) {
+    const CliRun sub = RunCli(command + " --help");
     EXPECT_EQ(sub.exit_code, 0) << command;
     EXPECT_THAT(sub.out, HasSubstr("Usage")) << command;
   }
@@ -141,6 +145,76 @@ TEST(CliTest, QuietSilencesProgress) {
   EXPECT_EQ(quiet.err, "");
   EXPECT_EQ(quiet.exit_code, 0);
 }
+
+#if CLUTTERFLY_HAVE_PLANNER
+// A course closed by a wall across the whole bounds: the goal cannot be reached.
+std::string WalledCourse(const TempDir& dir) {
+  const std::string path = dir.File("walled.yaml");
+  FILE* f = std::fopen(path.c_str(), "w");
+  std::fputs("bounds: {min: [0, 0, 0], max: [2, 1, 1]}\n"
+             "start: [0.2, 0.5, 0.5]\n"
+             "goal: [1.8, 0.5, 0.5]\n"
+             "obstacles:\n"
+             "  - {name: wall, type: box, center: [1, 0.5, 0.5], size: [0.1, 1.4, 1.4]}\n",
+             f);
+  std::fclose(f);
+  return path;
+}
+
+TEST(CliTest, PlanCertifiesAndWritesReadableFiles) {
+  TempDir dir;
+  const CliRun run = RunCli("plan forest --out " + dir.File("t.json") + " --csv " + dir.File("t.csv") +
+                            " --speed 1.2 --json --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["status"], "certified");
+  EXPECT_NEAR(j["peak_speed_m_s"].get<double>(), 1.2, 1e-6);
+  const auto record = io::ReadTrajectoryJson(dir.File("t.json"));
+  ASSERT_TRUE(record.certificate);
+  EXPECT_TRUE(record.certificate->certified());
+  ASSERT_TRUE(record.environment);
+  EXPECT_EQ(record.environment->source, "forest");
+  EXPECT_EQ(record.piece_regions.size(), static_cast<size_t>(record.trajectory.num_pieces()));
+  const auto csv = io::ReadCrazyswarmCsv(dir.File("t.csv"));
+  EXPECT_LT((csv.Position(0.7) - record.trajectory.Position(0.7)).norm(), 1e-9);
+  // What plan wrote, simulate reads back (with the recorded environment).
+  const CliRun sim = RunCli("simulate " + dir.File("t.json") + " --ideal --json --quiet");
+  EXPECT_EQ(sim.exit_code, 0) << sim.err;
+  EXPECT_EQ(nlohmann::json::parse(sim.out)["collisions"], 0);
+}
+
+TEST(CliTest, PlanOverridesMissionFromTheCommandLine) {
+  const CliRun run = RunCli("plan forest --start 0.1,0.5,0.3 --goal 1.4,0.5,0.7 --radius 0.05 --json --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(nlohmann::json::parse(run.out)["status"], "certified");
+}
+
+TEST(CliTest, UnreachableGoalExitsThreeAndWritesNothing) {
+  TempDir dir;
+  const CliRun run = RunCli("plan " + WalledCourse(dir) + " --quiet --out " + dir.File("t.json"));
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  ExpectOneLineError(run, "clutterfly plan: error: ");
+  EXPECT_THAT(run.out, HasSubstr("infeasible"));
+  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
+}
+
+TEST(CliTest, TimeLimitWithoutTrajectoryExitsFour) {
+  TempDir dir;
+  const CliRun run = RunCli("plan strings --time-limit 1e-9 --quiet --out " + dir.File("t.json"));
+  EXPECT_EQ(run.exit_code, 4) << run.err << run.out;
+  ExpectOneLineError(run, "clutterfly plan: error: the time limit");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
+}
+
+TEST(CliTest, CertificateFailureExitsFive) {
+  TempDir dir;
+  // Demanding 5 cm from every region face beyond the inflation: the plan touches its faces.
+  const CliRun run = RunCli("plan forest --require-margin 0.05 --quiet --out " + dir.File("t.json"));
+  EXPECT_EQ(run.exit_code, 5) << run.err << run.out;
+  ExpectOneLineError(run, "clutterfly plan: error: certificate failed: ");
+  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
+}
+#endif
 
 TEST(CliTest, InternalErrorsExitOne) {
   // The documented self-test hook makes a command throw an exception nobody expects.

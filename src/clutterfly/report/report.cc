@@ -252,6 +252,7 @@ std::string ReportDataJson(const ReportData& data) {
     m["name"] = r.name;
     m["seed"] = Vec(r.seed);
     m["seed_kind"] = r.seed_kind;
+    m["used"] = r.used;
     scene["regions"].push_back(std::move(m));
   }
   j["scene"] = std::move(scene);

@@ -28,6 +28,8 @@ struct ReportRegion {
   TriangleMesh mesh;
   Eigen::Vector3d seed{0, 0, 0};
   std::string seed_kind;
+  /** True if a piece of the planned trajectory lies in it (drawn by default). */
+  bool used{false};
 };
 
 /** The 3-D scene (metres, world frame, z up). */

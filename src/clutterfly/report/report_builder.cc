@@ -26,6 +26,8 @@ std::string Seconds(double s) {
 
 std::string Metres(double m) {
   if (!std::isfinite(m)) return m > 0 ? "none" : "n/a";
+  if (m == 0.0) return "0 m";
+  if (std::abs(m) < 1e-4) return fmt::format("{:.3g} um", m * 1e6);
   if (std::abs(m) < 0.01) return fmt::format("{:.2f} mm", m * 1e3);
   if (std::abs(m) < 1.0) return fmt::format("{:.2f} cm", m * 1e2);
   return fmt::format("{:.3f} m", m);
@@ -122,8 +124,10 @@ ReportData BuildReport(const ReportInputs& in) {
       throw std::invalid_argument("BuildReport: region " + std::to_string(i) +
                                   " cannot be drawn: " + e.what());
     }
+    const bool used = std::find(plan.piece_regions.begin(), plan.piece_regions.end(),
+                                static_cast<int>(i)) != plan.piece_regions.end();
     s.regions.push_back({"region " + std::to_string(i), MeshFromPolytope(v.vertices(), h.A(), h.b(), 1e-7),
-                         r.seed, r.seed_kind});
+                         r.seed, r.seed_kind, used});
   }
 
   // Tracks.

@@ -158,23 +158,32 @@ function buildScene() {
 
   const inflation = layer('inflation', 'Inflation by the vehicle radius', COLORS.inflation, true);
   const inflationMaterial = new THREE.MeshStandardMaterial({ color: COLORS.inflation, transparent: true,
-    opacity: 0.16, depthWrite: false, side: THREE.DoubleSide, flatShading: true });
+    opacity: 0.10, depthWrite: false, side: THREE.DoubleSide, flatShading: true });
   for (const o of s.inflated) {
     const g = geometryOf(o);
     inflation.add(new THREE.Mesh(g, inflationMaterial));
     inflation.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 25),
-      new THREE.LineBasicMaterial({ color: COLORS.inflation, transparent: true, opacity: 0.25 })));
+      new THREE.LineBasicMaterial({ color: COLORS.inflation, transparent: true, opacity: 0.12 })));
   }
 
-  const regions = layer('regions', 'IRIS regions (' + s.regions.length + ')', '#a78bfa', s.regions.length <= 40);
-  s.regions.forEach((r, i) => {
+  // Regions: the ones the plan uses are shown, the others (often many) on demand.
+  const used = s.regions.filter((r) => r.used);
+  const unused = s.regions.filter((r) => !r.used);
+  const drawRegions = (group, list, opacity, edgeOpacity) => list.forEach((r) => {
     const g = geometryOf(r);
-    const color = regionColor(i);
-    regions.add(new THREE.Mesh(g, new THREE.MeshBasicMaterial({ color, transparent: true, opacity: 0.05,
-                                                                depthWrite: false, side: THREE.DoubleSide })));
-    regions.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 1),
-      new THREE.LineBasicMaterial({ color, transparent: true, opacity: 0.55 })));
+    const color = regionColor(s.regions.indexOf(r));
+    group.add(new THREE.Mesh(g, new THREE.MeshBasicMaterial({ color, transparent: true, opacity,
+                                                              depthWrite: false, side: THREE.DoubleSide })));
+    group.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 1),
+      new THREE.LineBasicMaterial({ color, transparent: true, opacity: edgeOpacity })));
   });
+  if (used.length) {
+    drawRegions(layer('regions', 'Regions the plan uses (' + used.length + ')', '#a78bfa', true), used, 0.06, 0.6);
+  }
+  if (unused.length) {
+    drawRegions(layer('other-regions', 'Other IRIS regions (' + unused.length + ')', '#64748b', !used.length),
+                unused, 0.03, 0.3);
+  }
 
   const marks = layer('mission', 'Start, goal, waypoints', COLORS.start, true);
   const markRadius = Math.max(s.vehicle_radius * 0.35, size * 0.006);
@@ -188,7 +197,7 @@ function buildScene() {
   addMark(s.goal, COLORS.goal);
   for (const w of s.waypoints) addMark(w, COLORS.waypoint);
 
-  const tubeRadius = Math.max(size * 0.0025, 0.002);
+  const tubeRadius = Math.max(size * 0.004, 0.003);
   if (data.planned) {
     const plan = layer('plan', 'Planned trajectory', COLORS.plan, true);
     const t = tube(data.planned, COLORS.plan, tubeRadius);
@@ -219,7 +228,7 @@ function buildScene() {
   const camera = new THREE.PerspectiveCamera(40, container.clientWidth / container.clientHeight,
                                              size / 200, size * 50);
   camera.up.set(0, 0, 1);
-  camera.position.set(center.x - 1.05 * size, center.y - 1.55 * size, center.z + 0.95 * size);
+  camera.position.set(center.x - 0.62 * size, center.y - 1.05 * size, center.z + 0.62 * size);
   const controls = new OrbitControls(camera, renderer.domElement);
   controls.target.copy(center);
   controls.enableDamping = true;

@@ -42,7 +42,7 @@ ReportData SampleReport() {
   s.inflated_obstacles.push_back(Box("string", {-0.06, 0.64, 0.44}, {1.06, 0.762, 0.562}));
   for (int r = 0; r < 3; ++r) {
     ReportBody b = Box("region", {0.05 + 0.3 * r, 0.05, 0.05}, {0.35 + 0.3 * r, 0.38, 0.95});
-    s.regions.push_back({"region " + std::to_string(r), b.mesh, {0.2 + 0.3 * r, 0.2, 0.5}, "auto"});
+    s.regions.push_back({"region " + std::to_string(r), b.mesh, {0.2 + 0.3 * r, 0.2, 0.5}, "auto", r < 2});
   }
   ReportTrack plan{"planned", {}, Eigen::Matrix3Xd(3, 401), {}, {}};
   ReportTrack flown{"flown", {}, Eigen::Matrix3Xd(3, 401), {}, {}};

@@ -1,0 +1,350 @@
+// `clutterfly plan`, `clutterfly demo` and `clutterfly bench`: the commands that run the planner.
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "cli.h"
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/io/atomic_file.h"
+#include "clutterfly/io/crazyswarm_csv.h"
+#include "clutterfly/io/flight_export.h"
+#include "clutterfly/io/monomial_pieces.h"
+#include "clutterfly/io/poly4d.h"
+#include "clutterfly/io/sampled_csv.h"
+#include "clutterfly/regions/region_set_io.h"
+#include "clutterfly/report/report_builder.h"
+#include "commands.h"
+#include "planning_glue.h"
+#include "workflow.h"
+
+namespace clutterfly::cli {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json OutcomeJson(const PlanOutcome& o) {
+  Json j;
+  j["status"] = ToString(o.status);
+  j["message"] = o.message.empty() ? Json(nullptr) : Json(o.message);
+  j["regions"] = o.regions.size();
+  j["timing_s"] = {{"regions", o.regions_seconds}, {"plan", o.plan_seconds},
+                   {"certificate", o.certificate_seconds}, {"total", o.total_seconds}};
+  const auto& t = o.record.trajectory;
+  if (!t.empty()) {
+    j["pieces"] = t.num_pieces();
+    j["degree"] = t.degree();
+    j["duration_s"] = t.total_duration();
+    j["peak_speed_m_s"] = t.PeakSpeed();
+    j["piece_regions"] = o.record.piece_regions;
+  }
+  if (o.record.certificate) {
+    const auto& c = *o.record.certificate;
+    j["certificate"] = {{"status", c.status},
+                        {"min_margin_m", std::isfinite(c.min_margin) ? Json(c.min_margin) : Json(nullptr)},
+                        {"pieces_checked", c.pieces_checked}, {"faces_checked", c.faces_checked}};
+  }
+  j["planner"] = o.record.planner;
+  return j;
+}
+
+void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
+  std::printf("%s: %s\n", env.name.c_str(), ToString(o.status));
+  if (!o.message.empty()) std::printf("  %s\n", o.message.c_str());
+  std::printf("  regions         %d in %s\n", o.regions.size(), Seconds(o.regions_seconds).c_str());
+  const auto& t = o.record.trajectory;
+  if (!t.empty()) {
+    std::printf("  trajectory      %d pieces of degree %d, %.2f s, peak speed %.2f m/s\n",
+                t.num_pieces(), t.degree(), t.total_duration(), t.PeakSpeed());
+  }
+  std::printf("  planning        %s", Seconds(o.plan_seconds).c_str());
+  const auto& s = o.record.planner;
+  if (s.contains("status") && s["status"].is_string()) std::printf(", %s", s["status"].get<std::string>().c_str());
+  if (s.contains("gap") && s["gap"].is_number()) std::printf(", proven gap %.2g %%", 100 * s["gap"].get<double>());
+  if (s.contains("nodes") && s["nodes"].is_number()) std::printf(", %d nodes", s["nodes"].get<int>());
+  std::printf("\n");
+  if (o.record.certificate) {
+    const auto& c = *o.record.certificate;
+    std::printf("  certificate     %s", c.status.c_str());
+    if (std::isfinite(c.min_margin)) std::printf(", min margin %s", Metres(c.min_margin).c_str());
+    std::printf(" (%d pieces, %d faces) in %s\n", c.pieces_checked, c.faces_checked,
+                Seconds(o.certificate_seconds).c_str());
+  }
+  std::printf("  total           %s\n", Seconds(o.total_seconds).c_str());
+}
+
+// The poly4d file(s) of a trajectory: one file up to 31 pieces, else parts.
+std::vector<std::pair<std::string, std::string>> Poly4dFiles(const trajectory::PiecewisePolynomial& t,
+                                                             const std::string& path) {
+  std::vector<std::pair<std::string, std::string>> files;
+  if (t.num_pieces() <= io::kPoly4dMaxPieces) {
+    files.emplace_back(path, io::EncodePoly4d(t));
+    return files;
+  }
+  const std::filesystem::path p(path);
+  int part = 1;
+  for (int first = 0; first < t.num_pieces(); first += io::kPoly4dMaxPieces, ++part) {
+    const int count = std::min(io::kPoly4dMaxPieces, t.num_pieces() - first);
+    files.emplace_back(
+        (p.parent_path() / (p.stem().string() + ".part" + std::to_string(part) + p.extension().string())).string(),
+        io::EncodePoly4d(io::SlicePieces(t, first, count)));
+  }
+  return files;
+}
+
+}  // namespace
+
+void AddPlanCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "plan", "Plan a certified trajectory: IRIS regions, mixed-integer assignment of pieces to "
+              "regions, polish, independent certificate; writes nothing unless certified");
+  struct Args {
+    CommonFlags common;
+    EnvironmentFlags env;
+    PlanFlags plan;
+    std::string spec;
+    std::string out;
+    std::string csv;
+    std::string poly4d;
+    std::string regions_out;
+    std::string report;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("ENV", a->spec, "Course name (see 'clutterfly courses'), YAML or URDF file")->required();
+  AddEnvironmentFlags(cmd, &a->env);
+  AddPlanFlags(cmd, &a->plan);
+  cmd->add_option("-o,--out", a->out, "Trajectory JSON (docs/trajectory_json.md)");
+  cmd->add_option("--csv", a->csv, "Also a Crazyswarm CSV (docs/crazyswarm_csv.md)");
+  cmd->add_option("--poly4d", a->poly4d, "Also the firmware's poly4d binary (split above 31 pieces)");
+  cmd->add_option("--regions-out", a->regions_out, "Also the regions (JSON, reusable with --regions)");
+  cmd->add_option("--report", a->report, "Also an HTML report of the plan (no flight; see 'report')");
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"plan", cmd, [a]() {
+    Progress progress(a->common.quiet);
+    const environment::Environment env = LoadEnvironmentWithFlags(a->spec, a->env);
+    if (!a->report.empty()) (void)ReportAssetsOrThrow();  // fail before the long work
+    const PlanOutcome o = RunPlan(env, a->spec, a->plan, progress);
+    std::vector<std::string> written;
+    if (o.status == PlanOutcome::Status::kCertified) {
+      // Encode everything first: a bad value (degree above 7 for the CSV, ...) writes nothing.
+      std::vector<std::pair<std::string, std::string>> files;
+      if (!a->out.empty()) files.emplace_back(a->out, io::FormatTrajectoryJson(o.record));
+      if (!a->csv.empty()) files.emplace_back(a->csv, io::FormatCrazyswarmCsv(o.record.trajectory));
+      if (!a->poly4d.empty()) {
+        for (auto& f : Poly4dFiles(o.record.trajectory, a->poly4d)) files.push_back(std::move(f));
+      }
+      if (!a->regions_out.empty()) files.emplace_back(a->regions_out, regions::RegionSetToJson(o.regions));
+      for (const auto& [path, bytes] : files) {
+        io::WriteFileAtomically(path, bytes);
+        written.push_back(path);
+      }
+      if (!a->report.empty()) {
+        report::ReportInputs in;
+        in.title = env.name + ": planned";
+        in.subtitle = "clutterfly plan " + a->spec;
+        in.environment = &env;
+        in.plan = &o.record;
+        report::WriteReport(a->report, report::BuildReport(in), ReportAssetsOrThrow());
+        written.push_back(a->report);
+      }
+    }
+    if (a->common.json) {
+      Json j = OutcomeJson(o);
+      j["environment"] = env.name;
+      j["written"] = written;
+      PrintJson(j);
+    } else {
+      PrintOutcome(o, env);
+      for (const auto& w : written) std::printf("  wrote %s\n", w.c_str());
+      if (written.empty() && o.status == PlanOutcome::Status::kCertified) {
+        std::printf("  (nothing written: give --out traj.json and/or --csv traj.csv)\n");
+      }
+    }
+    if (o.status != PlanOutcome::Status::kCertified) throw CommandError(ExitCodeOf(o.status), o.message);
+    return kSuccess;
+  }});
+}
+
+void AddDemoCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "demo", "The main job in one command: plan the built-in strings course, certify it, fly it "
+              "in the simulator, export it for the Crazyflie and write the HTML report");
+  struct Args {
+    CommonFlags common;
+    PlanFlags plan;
+    FlightFlags flight;
+    std::string course{"strings"};
+    std::string out{"clutterfly-demo"};
+    bool no_report{false};
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--course", a->course, "Course (or YAML/URDF file) to fly")->capture_default_str();
+  cmd->add_option("-o,--out", a->out, "Output folder (created)")->capture_default_str();
+  cmd->add_flag("--no-report", a->no_report, "Skip the HTML report");
+  cmd->add_option("--runs", a->flight.runs, "Monte-Carlo flights")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-seed", a->flight.seed, "Seed of the first flight's noise")->capture_default_str();
+  cmd->add_flag("--ideal", a->flight.ideal, "Fly without sensor noise, latency or battery sag");
+  cmd->add_option("--time-limit", a->plan.time_limit, "Planner time limit (s)")->capture_default_str();
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"demo", cmd, [a]() {
+    Progress progress(a->common.quiet);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string assets;
+    if (!a->no_report) assets = ReportAssetsOrThrow();
+    const environment::Environment env = environment::LoadValidEnvironment(a->course);
+    progress.Stage(fmt::format("demo: {} ({} obstacles, vehicle radius {})", env.name,
+                               env.obstacles.size(), Metres(env.vehicle_radius)));
+    const PlanOutcome o = RunPlan(env, a->course, a->plan, progress);
+    if (o.status != PlanOutcome::Status::kCertified) throw CommandError(ExitCodeOf(o.status), o.message);
+    const auto& traj = o.record.trajectory;
+    const model::VehicleParameters vehicle;
+    const Flights flights = Fly(traj, &env, vehicle, a->flight, progress);
+
+    progress.Stage("writing the outputs");
+    std::error_code ec;
+    std::filesystem::create_directories(a->out, ec);
+    if (ec) throw CommandError(kBadInput, "cannot create the output folder '" + a->out + "': " + ec.message());
+    const std::filesystem::path dir(a->out);
+    auto path = [&dir](const char* name) { return (dir / name).string(); };
+    std::vector<std::pair<std::string, std::string>> files;
+    files.emplace_back(path("trajectory.json"), io::FormatTrajectoryJson(o.record));
+    if (traj.degree() <= 7) {
+      files.emplace_back(path("trajectory.csv"), io::FormatCrazyswarmCsv(traj));
+      for (auto& f : Poly4dFiles(traj, path("trajectory.poly4d"))) files.push_back(std::move(f));
+    }
+    files.emplace_back(path("regions.json"), regions::RegionSetToJson(o.regions));
+    files.emplace_back(path("planned_states.csv"),
+                       io::FormatTimeSeriesCsv(io::SampleFlatStates(traj, vehicle, 100.0)));
+    files.emplace_back(path("flight.csv"), io::FormatTimeSeriesCsv(io::FlightLogSeries(flights.runs[0].log)));
+    for (const auto& [p, bytes] : files) io::WriteFileAtomically(p, bytes);
+    io::FlightLcmLogOptions lcm_options;
+    lcm_options.piece_regions = o.record.piece_regions;
+    lcm_options.certified = o.record.certificate && o.record.certificate->certified();
+    io::WriteFlightLcmLog(path("flight.lcmlog"), flights.runs[0].log, traj, lcm_options);
+    std::vector<std::string> written;
+    for (const auto& f : files) written.push_back(f.first);
+    written.push_back(path("flight.lcmlog"));
+    std::string report_path;
+    if (!a->no_report) {
+      report_path = path("report.html");
+      report::ReportInputs in;
+      in.title = env.name + " course: planned, certified, flown";
+      in.subtitle = fmt::format("{} pieces in {} regions, planned in {}, flown {} time(s) in the closed-loop "
+                                "Crazyflie simulation",
+                                traj.num_pieces(), o.regions.size(), Seconds(o.total_seconds),
+                                flights.runs.size());
+      in.environment = &env;
+      in.plan = &o.record;
+      in.vehicle = vehicle;
+      for (const auto& r : flights.runs) in.flights.push_back(&r);
+      in.extra_statistics.push_back({"Simulation", "noise", a->flight.ideal ? "ideal (none)" : "Vicon room defaults"});
+      in.extra_statistics.push_back({"Simulation", "TVLQR synthesis", Seconds(flights.synthesis_time)});
+      report::WriteReport(report_path, report::BuildReport(in), assets);
+      written.push_back(report_path);
+    }
+    const std::string problem = FlightProblem(flights, a->flight);
+    const double total = SecondsSince(t0);
+    if (a->common.json) {
+      Json j = {{"course", env.name}, {"plan", OutcomeJson(o)}, {"flight", FlightsJson(flights)},
+                {"passed", problem.empty()}, {"problem", problem.empty() ? Json(nullptr) : Json(problem)},
+                {"report", report_path.empty() ? Json(nullptr) : Json(report_path)},
+                {"written", written}, {"total_time_s", total}};
+      PrintJson(j);
+    } else {
+      PrintOutcome(o, env);
+      std::printf("  flight          max error %s, RMS %s, min clearance %s, saturation %s%s\n",
+                  Metres(flights.worst_max_error).c_str(), Metres(flights.worst_rms_error).c_str(),
+                  Metres(flights.min_clearance).c_str(), Seconds(flights.worst_saturation_time).c_str(),
+                  problem.empty() ? "" : (" -- " + problem).c_str());
+      std::printf("outputs in %s/:\n", a->out.c_str());
+      for (const auto& w : written) std::printf("  %s\n", w.c_str());
+      if (!report_path.empty()) {
+        std::printf("report: %s (open it in a browser; it works offline)\n",
+                    std::filesystem::absolute(report_path).string().c_str());
+      }
+    }
+    if (!problem.empty()) throw CommandError(kFlightFailed, problem);
+    return kSuccess;
+  }});
+}
+
+void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
+  auto* cmd = root.add_subcommand(
+      "bench", "Time the pipeline (regions, planning, certificate) on the built-in courses");
+  struct Args {
+    CommonFlags common;
+    PlanFlags plan;
+    std::vector<std::string> courses;
+    int repeat{3};
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--course", a->courses, "Course or file to time (repeat; default: the four courses)")
+      ->allow_extra_args(false);
+  cmd->add_option("--repeat", a->repeat, "Runs per course (the median is reported)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--time-limit", a->plan.time_limit, "Planner time limit per run (s)")->capture_default_str();
+  AddCommonFlags(cmd, &a->common);
+  commands->push_back({"bench", cmd, [a]() {
+    std::vector<std::string> courses = a->courses;
+    if (courses.empty()) {
+      for (const auto& c : environment::ListCourses()) courses.push_back(c.name);
+    }
+    Progress progress(a->common.quiet);
+    Progress silent(true);
+    Json rows = Json::array();
+    if (!a->common.json) {
+      std::printf("%-9s %-11s %7s %9s %9s %9s %9s %6s %8s\n", "course", "status", "regions",
+                  "regions", "plan", "certify", "total", "pieces", "gap");
+    }
+    int worst = kSuccess;
+    for (const auto& course : courses) {
+      const environment::Environment env = environment::LoadValidEnvironment(course);
+      progress.Stage(fmt::format("bench: {} ({} runs)", env.name, a->repeat));
+      std::vector<PlanOutcome> runs;
+      for (int r = 0; r < a->repeat; ++r) {
+        runs.push_back(RunPlan(env, course, a->plan, silent));
+        progress.Fraction(r + 1, a->repeat, fmt::format("run {}: {}", r + 1, Seconds(runs.back().total_seconds)));
+      }
+      progress.Finish();
+      auto median = [&runs](double PlanOutcome::*field) {
+        std::vector<double> v;
+        for (const auto& o : runs) v.push_back(o.*field);
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+      };
+      const PlanOutcome& last = runs.back();
+      const double gap = last.record.planner.contains("gap") && last.record.planner["gap"].is_number()
+                             ? last.record.planner["gap"].get<double>() : std::nan("");
+      const int pieces = last.record.trajectory.empty() ? 0 : last.record.trajectory.num_pieces();
+      if (last.status != PlanOutcome::Status::kCertified) worst = ExitCodeOf(last.status);
+      if (a->common.json) {
+        rows.push_back({{"course", env.name}, {"status", ToString(last.status)}, {"runs", a->repeat},
+                        {"regions", last.regions.size()},
+                        {"median_s", {{"regions", median(&PlanOutcome::regions_seconds)},
+                                      {"plan", median(&PlanOutcome::plan_seconds)},
+                                      {"certificate", median(&PlanOutcome::certificate_seconds)},
+                                      {"total", median(&PlanOutcome::total_seconds)}}},
+                        {"pieces", pieces}, {"gap", std::isfinite(gap) ? Json(gap) : Json(nullptr)}});
+      } else {
+        std::printf("%-9s %-11s %7d %9s %9s %9s %9s %6d %8s\n", env.name.c_str(),
+                    ToString(last.status), last.regions.size(),
+                    Seconds(median(&PlanOutcome::regions_seconds)).c_str(),
+                    Seconds(median(&PlanOutcome::plan_seconds)).c_str(),
+                    Seconds(median(&PlanOutcome::certificate_seconds)).c_str(),
+                    Seconds(median(&PlanOutcome::total_seconds)).c_str(), pieces,
+                    std::isfinite(gap) ? fmt::format("{:.2g} %", 100 * gap).c_str() : "-");
+      }
+    }
+    if (a->common.json) PrintJson({{"repeat", a->repeat}, {"courses", rows}});
+    if (worst != kSuccess) {
+      throw CommandError(worst, "not every course was planned and certified (see the table)");
+    }
+    return kSuccess;
+  }});
+}
+
+}  // namespace clutterfly::cli

@@ -1,0 +1,69 @@
+#pragma once
+/** @file
+The planning pipeline as the CLI drives it: environment -> regions -> plan -> certificate, with
+progress, and the outcome as a trajectory-file record plus a status that maps to an exit code. */
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli.h"
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/regions/region_set.h"
+
+namespace clutterfly::cli {
+
+/** Planner flags shared by plan, demo and bench. */
+struct PlanFlags {
+  std::optional<double> duration;
+  std::optional<double> speed;
+  int pieces{0};
+  std::string mode{"tight"};
+  double time_limit{10.0};
+  double gap{0.01};
+  int max_regions{40};
+  double coverage{0.8};
+  std::string regions_file;
+  int threads{0};
+  /** The certificate demands this distance (m) between every piece and every face of its
+  region, beyond the inflation by the vehicle radius (0: touching the inflated obstacles'
+  separating planes is allowed). */
+  double require_margin{0.0};
+};
+
+/** Adds --duration/--speed, --pieces, --mode, --time-limit, --gap, --max-regions, --coverage,
+--regions, --threads, --require-margin. */
+void AddPlanFlags(CLI::App* command, PlanFlags* flags);
+
+/** What planning produced. */
+struct PlanOutcome {
+  enum class Status { kCertified, kInfeasible, kTimeLimit, kCertificateFailed };
+  Status status{Status::kInfeasible};
+  /** Why it is not certified (one line; empty when certified). */
+  std::string message;
+  /** Trajectory (retimed as the flags ask), regions, certificate, planner statistics, and the
+  environment reference; the trajectory is empty when there is none. */
+  io::TrajectoryRecord record;
+  regions::RegionSet regions;
+  /** Wall-clock seconds per stage and in total. */
+  double regions_seconds{0.0};
+  double plan_seconds{0.0};
+  double certificate_seconds{0.0};
+  double total_seconds{0.0};
+};
+
+/** Runs the pipeline on a validated environment. `source` is what the user named (course or
+file), recorded in the trajectory file. @throws std::invalid_argument on bad flags. */
+PlanOutcome RunPlan(const environment::Environment& env, const std::string& source,
+                    const PlanFlags& flags, Progress& progress);
+
+/** The exit code of a plan status. */
+int ExitCodeOf(PlanOutcome::Status status);
+
+/** "certified", "infeasible", "time_limit", "certificate_failed". */
+const char* ToString(PlanOutcome::Status status);
+
+}  // namespace clutterfly::cli
