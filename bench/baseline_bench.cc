@@ -27,10 +27,8 @@
 #include "clutterfly/verification/clearance.h"
 #include "clutterfly/verification/hull_distance.h"
 
-#if __has_include("clutterfly/planning/pipeline.h") && defined(CLUTTERFLY_BENCH_WITH_PLANNER)
+#include "clutterfly/environment/mission.h"
 #include "clutterfly/planning/pipeline.h"
-#define CLUTTERFLY_HAVE_PIPELINE 1
-#endif
 
 namespace {
 
@@ -194,13 +192,20 @@ int RunComparisonMode(int argc, char** argv) {
   std::vector<baseline::ComparisonRun> all;
   for (size_t k = 0; k < resolutions.size(); ++k) {
     std::vector<baseline::NamedPlanner> others;
-#ifdef CLUTTERFLY_HAVE_PIPELINE
-    if (k == 0) {
-      others.push_back({"clutterfly", [](const environment::Environment& env) {
-                          return planning::PlanForComparison(env);
+    if (k == 0) {  // ours once: it is deterministic and does not depend on the resolution
+      others.push_back({"clutterfly (IRIS + MIQP + SOS, certified)", [](const environment::Environment& env) {
+                          environment::ValidateEnvironment(env);
+                          const planning::PipelineResult r = planning::PlanThroughEnvironment(env);
+                          baseline::PlannerOutcome out;
+                          out.status = planning::ToString(r.plan.status);
+                          out.planning_seconds = r.total_seconds;
+                          if (r.plan.status == planning::PlanStatus::kOptimal ||
+                              r.plan.status == planning::PlanStatus::kFeasible) {
+                            out.trajectory = r.plan.trajectory;
+                          }
+                          return out;
                         }});
     }
-#endif
     baseline::ComparisonOptions options;
     options.baseline_runs = runs;
     options.baseline.max_iterations = iterations;

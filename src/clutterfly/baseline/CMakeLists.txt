@@ -12,9 +12,9 @@ clutterfly_add_test(baseline_test
   SOURCES test/min_snap_test.cc test/rrt_star_min_snap_test.cc test/comparison_test.cc
   DEPS clutterfly::baseline)
 
-if(TARGET clutterfly::environment)
+if(TARGET clutterfly::environment AND TARGET clutterfly::planning)
   clutterfly_add_benchmark(baseline_bench
     SOURCES ${PROJECT_SOURCE_DIR}/bench/baseline_bench.cc
-    DEPS clutterfly::baseline clutterfly::environment
+    DEPS clutterfly::baseline clutterfly::environment clutterfly::planning
     SMOKE_FILTER "BM_Smoke|BM_HullDistance/8$")
 endif()
