@@ -22,7 +22,7 @@ if(EXISTS "${PROJECT_SOURCE_DIR}/src/clutterfly/io/CMakeLists.txt" AND
    EXISTS "${PROJECT_SOURCE_DIR}/src/clutterfly/model/CMakeLists.txt")
   clutterfly_add_test(verification_parser_regression_test
     SOURCES test/parser_regression_test.cc
-    DEPS clutterfly::io clutterfly::model)
+    DEPS clutterfly::io clutterfly::model clutterfly::regions)
 endif()
 
 # The planning pipeline through the property harness: 20 problems by default, 1000 as LONG.

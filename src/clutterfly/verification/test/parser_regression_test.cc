@@ -3,7 +3,7 @@
 // contract: bad input is rejected with std::invalid_argument only, and an accepted file writes
 // back to one that reads again.
 //
-// The parsers belong to other modules (io, model); these tests are DISABLED_ until their owners
+// The parsers belong to other modules (io, model, regions); these tests are DISABLED_ until their owners
 // fix the bugs (reported to the lead with the inputs). Run them with
 //   verification_parser_regression_test --gtest_also_run_disabled_tests
 #include <string>
@@ -15,6 +15,7 @@
 #include "clutterfly/io/lcm_messages.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/model/vehicle_yaml.h"
+#include "clutterfly/regions/region_set_io.h"
 
 namespace clutterfly::verification {
 namespace {
@@ -55,6 +56,23 @@ TEST(ParserRegressionTest, DISABLED_CrazyswarmCsvHugeCoefficientsRoundTrip) {
   const std::string text("duration,x^0,x^1,x^2,x^^2,yaw^3,yaw^4,yaw^5,yaw^6,yaw^7\n1,01e308,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,.5,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0*,0,0,0\n", 157);
   const trajectory::PiecewisePolynomial t = io::ParseCrazyswarmCsv(text, "huge.csv");
   EXPECT_NO_THROW((void)io::ParseCrazyswarmCsv(io::FormatCrazyswarmCsv(t), "roundtrip.csv"));
+}
+
+// fuzz_regions_json: the same number overflow in a region set file escaped
+// regions::RegionSetFromJson as nlohmann::json::out_of_range in the build the fuzzer ran on; the
+// regions module now converts json::exception (3f538f0), so this one is live.
+TEST(ParserRegressionTest, RegionsJsonNumberOverflowIsInvalidArgument) {
+  // The input libFuzzer wrote (a mutated two-box file with 1e3080 in a row of A).
+  const std::string text(
+      "{\"format\": \"cwaypointy-regions\", \"version\": 1, \"min_overlap_depth\": 1e-4,\n"
+      " \"regions\": [\n"
+      "  {\"A\": [[1,0,0],[-1,0,0],[0,1,0],[0,-1,0],[0,0,1],[0,0,-1]], \"b\": [0.6,0,1,0,1,0],\n"
+      "   \"ellipsoid\": {\"C\": [[0.25,0,0],[0,0.25,0],[0,0,0.25]], \"d\": [5.3,0.2,0.5]}, \"seed\": [0.3,0.5,0.5], \"seed_kin!\": \"start\"},\n"
+      "  {\"A\": [[140,0],[-1,0,0],[1e3080,1,0],[0,-1,0],[0,0.1],[0,0,-1]], \"b\": [1,-0.4,1,0,1,0],\n"
+      "  id\": {\"C\": [Z0.25,0,0],[0,0.25,0],[0,0,0.25]], \"d\": [a.7,0.5,0.5]}, \"seed\": [0.7,0.5,0.5], \"seed_kind\": \"auto\"}],\n"
+      " \"overlaps\": [{\"a\": 0,: [[1,0,0],[-1,0, [0.5,0.5,9.5], \"depth\": 0.1e308",
+      574);
+  EXPECT_THROW((void)regions::RegionSetFromJson(text, "overflow.json"), std::invalid_argument);
 }
 
 }  // namespace
