@@ -28,3 +28,5 @@ endif()
 clutterfly_add_benchmark(regions_bench
   SOURCES ${PROJECT_SOURCE_DIR}/bench/regions_bench.cc
   DEPS clutterfly::regions clutterfly::environment)
+# The solvers never read errno: let sqrt compile to the bare instruction.
+target_compile_options(clutterfly_regions PRIVATE -fno-math-errno)

@@ -85,6 +85,15 @@ struct Plane {
   double b;
 };
 
+// min over the columns v of V of a.v (no temporary: this runs for every plane and obstacle).
+double MinDot(const Vector3d& a, const Eigen::Ref<const Eigen::Matrix3Xd>& V) {
+  double best = kInf;
+  for (Eigen::Index k = 0; k < V.cols(); ++k) {
+    best = std::min(best, a(0) * V(0, k) + a(1) * V(1, k) + a(2) * V(2, k));
+  }
+  return best;
+}
+
 // The obstacles whose bounding box meets the bounds, with their centres and radii packed for the
 // vectorized lower bounds.
 struct Relevant {
@@ -122,7 +131,8 @@ struct Scratch {
   std::vector<char> done;      // obstacle k generated a plane or was set aside
   std::vector<Vector3d> closest;
   std::vector<double> distance;
-  Eigen::Matrix3Xd transformed;
+  Eigen::Matrix3Xd transformed;  // obstacle centres in the normalized frame
+  Eigen::Matrix3Xd vertices;     // one obstacle's vertices in the normalized frame
   Eigen::ArrayXd lower;
 };
 
@@ -212,9 +222,7 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
       const double ac = planes[p].a.dot(c);
       if (ac - r >= planes[p].b) return true;  // the bounding sphere is beyond
       if (ac + r < planes[p].b) continue;      // the whole sphere is on the near side
-      if ((planes[p].a.transpose() * obstacles.vertices(j)).minCoeff() >= planes[p].b) {
-        return true;
-      }
+      if (MinDot(planes[p].a, obstacles.vertices(j)) >= planes[p].b) return true;
     }
     s->checked[k] = static_cast<int>(planes.size());
     return false;
@@ -270,18 +278,27 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
     if (!e.exact) {
       // Exact closest point of the hull to the centre in the normalized frame.
       const auto V = obstacles.vertices(j);
-      s->transformed.noalias() = L * (V.colwise() - d);
+      Eigen::Matrix3Xd& Vt = s->vertices;
+      Vt.resize(3, V.cols());
       Eigen::Index best = 0;
-      s->transformed.colwise().squaredNorm().minCoeff(&best);
-      const Vector3d v = s->transformed.col(best);
+      double best_norm = kInf;
+      for (Eigen::Index c = 0; c < V.cols(); ++c) {
+        Vt.col(c).noalias() = L * (V.col(c) - d);
+        const double n2 = Vt.col(c).squaredNorm();
+        if (n2 < best_norm) {
+          best_norm = n2;
+          best = c;
+        }
+      }
+      const Vector3d v = Vt.col(best);
       ++stats->closest_points;
       // The nearest vertex is the nearest point iff the hull lies beyond its supporting plane.
-      if (((v.transpose() * s->transformed).array() - v.squaredNorm()).minCoeff() >= 0.0) {
+      if (MinDot(v, Vt) >= best_norm) {
         ++stats->vertex_shortcuts;
         s->closest[k] = v;
         s->distance[k] = v.norm();
       } else {
-        const geometry::MinimumNormPointResult mn = geometry::MinimumNormPoint(s->transformed);
+        const geometry::MinimumNormPointResult mn = geometry::MinimumNormPoint(Vt);
         s->closest[k] = mn.point;
         s->distance[k] = mn.distance;
       }
@@ -299,7 +316,7 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
     plane.a = (L * (s->closest[k] / s->distance[k])).normalized();
     // Offset at the obstacle's exact support value: every vertex satisfies a.v >= b as
     // computed, so the obstacle is excluded without relying on the closest point's round-off.
-    plane.b = (plane.a.transpose() * obstacles.vertices(j)).minCoeff();
+    plane.b = MinDot(plane.a, obstacles.vertices(j));
     planes.push_back(plane);
     s->done[k] = 1;
     ++stats->planes;

@@ -41,9 +41,9 @@ struct IrisOptions {
   nearest the ellipsoid (in the ellipsoid's metric) satisfies every other face strictly,
   otherwise after one small LP. Tolerance 1e-9 m. */
   bool reduce_faces{true};
-  /** Options of the ellipsoid step. The default tolerance, 1e-6 in relative volume, is far
-  below the 2 % that ends the iteration. */
-  MvieOptions mvie{.tolerance = 1e-6};
+  /** Options of the ellipsoid step. The default tolerance, 1e-4 in relative volume (so each
+  ellipsoid is within 0.01 % of the maximum), is far below the 2 % that ends the iteration. */
+  MvieOptions mvie{.tolerance = 1e-4};
 };
 
 /** Why InflateRegion() stopped. */

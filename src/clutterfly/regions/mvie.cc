@@ -51,6 +51,38 @@ Eigen::Matrix3d SymFromVec(const Vec9& x) {
   return C;
 }
 
+// Cholesky factor (lower) of the 9 x 9 Newton matrix, written out: Eigen's general-size paths
+// cost several times more at this size. False if the matrix is not positive definite.
+bool Cholesky9(const Mat9& H, Mat9* L) {
+  for (int j = 0; j < 9; ++j) {
+    double d = H(j, j);
+    for (int k = 0; k < j; ++k) d -= (*L)(j, k) * (*L)(j, k);
+    if (!(d > 0.0)) return false;
+    d = std::sqrt(d);
+    (*L)(j, j) = d;
+    const double inv = 1.0 / d;
+    for (int i = j + 1; i < 9; ++i) {
+      double v = H(i, j);
+      for (int k = 0; k < j; ++k) v -= (*L)(i, k) * (*L)(j, k);
+      (*L)(i, j) = v * inv;
+    }
+  }
+  return true;
+}
+
+// Solves L L^T x = b.
+Vec9 CholeskySolve9(const Mat9& L, Vec9 b) {
+  for (int i = 0; i < 9; ++i) {
+    for (int k = 0; k < i; ++k) b(i) -= L(i, k) * b(k);
+    b(i) /= L(i, i);
+  }
+  for (int i = 8; i >= 0; --i) {
+    for (int k = i + 1; k < 9; ++k) b(i) -= L(k, i) * b(k);
+    b(i) /= L(i, i);
+  }
+  return b;
+}
+
 // Sylvester's criterion for the symmetric C stored in x.
 bool IsPositiveDefinite(const Vec9& x) {
   const double m2 = x(0) * x(1) - x(3) * x(3);
@@ -319,113 +351,100 @@ bool WarmFrame(const Faces& f, const Eigen::Matrix3d& C0, const Eigen::Vector3d&
   return true;
 }
 
-// Per-face data in structure-of-arrays form (one column of `buffer` per quantity), so that the
-// per-face arithmetic, nearly all of the work, runs as vectorized array expressions.
+// Largest alpha >= 0 with x + alpha dx in the cone Q (x in its interior): the first positive
+// root of det(x + alpha dx) = qa alpha^2 + 2 qb alpha + qc (qc = det x > 0); +infinity if none.
+// The line cannot reach -Q without passing the apex, where det = 0, so the root is the boundary
+// crossing. With disc = qb^2 - qa qc the root is qc / (sqrt(disc) - qb) whenever it exists (qa
+// <= 0, or qa > 0, qb < 0 and disc >= 0); this form has no cancellation.
+inline double ConeStep(double x0, double x1, double x2, double x3, double d0, double d1,
+                       double d2, double d3) {
+  const double qa = d0 * d0 - d1 * d1 - d2 * d2 - d3 * d3;
+  const double qb = x0 * d0 - x1 * d1 - x2 * d2 - x3 * d3;
+  const double qc = x0 * x0 - x1 * x1 - x2 * x2 - x3 * x3;
+  const double disc = qb * qb - qa * qc;
+  if (qa <= 0.0 || (qb < 0.0 && disc >= 0.0)) return qc / (std::sqrt(std::max(disc, 0.0)) - qb);
+  return kInf;
+}
+
+// x0 > 0 and x0^2 > |x1|^2: strictly inside Q, without a square root.
+inline bool InCone(double x0, double x1, double x2, double x3) {
+  return x0 > 0.0 && x0 * x0 > x1 * x1 + x2 * x2 + x3 * x3;
+}
+
+// Per-face data in structure-of-arrays form: one column of `buffer` per quantity.
 class FaceArrays {
  public:
-  using Col = Eigen::Map<Eigen::ArrayXd>;
-  // Columns: normals and offsets; slack s and dual z; NT scaling v, beta, lambda, q = J wb;
-  // predictor and corrector directions; scratch.
   enum : int {
     kA0, kA1, kA2, kB,
     kS0, kS1, kS2, kS3, kZ0, kZ1, kZ2, kZ3,
     kV0, kV1, kV2, kV3, kBeta, kL0, kL1, kL2, kL3, kQ0, kQ1, kQ2, kQ3,
-    kDs0, kDs1, kDs2, kDs3, kDz0, kDz1, kDz2, kDz3,
-    kT0, kT1, kT2, kT3, kU0, kU1, kU2, kU3, kW, kC, kE, kTmp0, kTmp1, kTmp2, kTmp3,
+    kDsa0, kDsa1, kDsa2, kDsa3, kDza0, kDza1, kDza2, kDza3,
+    kT0, kT1, kT2, kT3, kDz0, kDz1, kDz2, kDz3,
     kNumColumns
   };
   explicit FaceArrays(int m) : m_(m), buffer_(static_cast<size_t>(m) * kNumColumns) {}
-  Col operator()(int k) { return Col(buffer_.data() + static_cast<size_t>(k) * m_, m_); }
-  // The m x 9 matrix whose row i is g_i^T = (G_i^T q_i)^T scaled by sqrt(2) / beta_i.
-  Eigen::MatrixXd& gq() { return gq_; }
+  double* operator()(int k) { return buffer_.data() + static_cast<size_t>(k) * m_; }
 
  private:
   int m_;
   std::vector<double> buffer_;
-  Eigen::MatrixXd gq_;
 };
-
-// Largest alpha >= 0 with x + alpha dx in the cone, for every face at once: the first positive
-// root of det(x + alpha dx) = qa alpha^2 + 2 qb alpha + qc (qc > 0); +infinity if none. The line
-// cannot reach -Q without passing the apex, where det = 0, so the root is the boundary crossing.
-// With disc = qb^2 - qa qc, the root is qc / (sqrt(disc) - qb) whenever it exists (qa <= 0, or
-// qa > 0, qb < 0 and disc >= 0); this form has no cancellation.
-double MaxConeStep(FaceArrays& f, int x, int dx) {
-  auto x0 = f(x), x1 = f(x + 1), x2 = f(x + 2), x3 = f(x + 3);
-  auto d0 = f(dx), d1 = f(dx + 1), d2 = f(dx + 2), d3 = f(dx + 3);
-  auto qa = f(FaceArrays::kTmp0), qb = f(FaceArrays::kTmp1), qc = f(FaceArrays::kTmp2);
-  auto disc = f(FaceArrays::kTmp3);
-  qa = d0 * d0 - d1 * d1 - d2 * d2 - d3 * d3;
-  qb = x0 * d0 - x1 * d1 - x2 * d2 - x3 * d3;
-  qc = x0 * x0 - x1 * x1 - x2 * x2 - x3 * x3;
-  disc = qb * qb - qa * qc;
-  const auto root = qc / (disc.max(0.0).sqrt() - qb);
-  const auto exists = (qa <= 0.0) || ((qb < 0.0) && (disc >= 0.0));
-  return exists.select(root, kInf).minCoeff();
-}
 
 MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& options) {
   using F = FaceArrays;
   const int m = static_cast<int>(world.b.size());
   MvieResult result;
   FaceArrays f(m);
-  auto a0 = f(F::kA0), a1 = f(F::kA1), a2 = f(F::kA2), bb = f(F::kB);
-  auto s0 = f(F::kS0), s1 = f(F::kS1), s2 = f(F::kS2), s3 = f(F::kS3);
-  auto z0 = f(F::kZ0), z1 = f(F::kZ1), z2 = f(F::kZ2), z3 = f(F::kZ3);
-  auto v0 = f(F::kV0), v1 = f(F::kV1), v2 = f(F::kV2), v3 = f(F::kV3), beta = f(F::kBeta);
-  auto l0 = f(F::kL0), l1 = f(F::kL1), l2 = f(F::kL2), l3 = f(F::kL3);
-  auto q0 = f(F::kQ0), q1 = f(F::kQ1), q2 = f(F::kQ2), q3 = f(F::kQ3);
-  auto ds0 = f(F::kDs0), ds1 = f(F::kDs1), ds2 = f(F::kDs2), ds3 = f(F::kDs3);
-  auto dz0 = f(F::kDz0), dz1 = f(F::kDz1), dz2 = f(F::kDz2), dz3 = f(F::kDz3);
-  auto t0 = f(F::kT0), t1 = f(F::kT1), t2 = f(F::kT2), t3 = f(F::kT3), wt = f(F::kW);
-  auto u0 = f(F::kU0), u1 = f(F::kU1), u2 = f(F::kU2), u3 = f(F::kU3);
-  auto c = f(F::kC), e = f(F::kE);  // per-face scratch scalars
-  Eigen::MatrixXd& gq = f.gq();
-  gq.resize(m, 9);
+  double *a0 = f(F::kA0), *a1 = f(F::kA1), *a2 = f(F::kA2), *bb = f(F::kB);
+  double *s0 = f(F::kS0), *s1 = f(F::kS1), *s2 = f(F::kS2), *s3 = f(F::kS3);
+  double *z0 = f(F::kZ0), *z1 = f(F::kZ1), *z2 = f(F::kZ2), *z3 = f(F::kZ3);
+  double *v0 = f(F::kV0), *v1 = f(F::kV1), *v2 = f(F::kV2), *v3 = f(F::kV3);
+  double* beta = f(F::kBeta);
+  double *l0 = f(F::kL0), *l1 = f(F::kL1), *l2 = f(F::kL2), *l3 = f(F::kL3);
+  double *q0 = f(F::kQ0), *q1 = f(F::kQ1), *q2 = f(F::kQ2), *q3 = f(F::kQ3);
+  double *dsa0 = f(F::kDsa0), *dsa1 = f(F::kDsa1), *dsa2 = f(F::kDsa2), *dsa3 = f(F::kDsa3);
+  double *dza0 = f(F::kDza0), *dza1 = f(F::kDza1), *dza2 = f(F::kDza2), *dza3 = f(F::kDza3);
+  double *t0 = f(F::kT0), *t1 = f(F::kT1), *t2 = f(F::kT2), *t3 = f(F::kT3);
+  double *dz0 = f(F::kDz0), *dz1 = f(F::kDz1), *dz2 = f(F::kDz2), *dz3 = f(F::kDz3);
+  // Row i: g_i = G_i^T q_i scaled by sqrt(2) / beta_i, so that sum_i 2 beta_i^-2 g g^T = gq^T gq.
+  Eigen::Matrix<double, Eigen::Dynamic, 9> gq(m, 9);
 
   // Faces in the frame: a.(T y + t) <= b  <=>  (T a).y <= b - a.t, normalized.
   for (int i = 0; i < m; ++i) {
     const Eigen::Vector3d Ta = frame.T * world.a[i];
     const double n = Ta.norm();
-    a0(i) = Ta(0) / n;
-    a1(i) = Ta(1) / n;
-    a2(i) = Ta(2) / n;
-    bb(i) = (world.b[i] - world.a[i].dot(frame.t)) / n;
+    a0[i] = Ta(0) / n;
+    a1[i] = Ta(1) / n;
+    a2[i] = Ta(2) / n;
+    bb[i] = (world.b[i] - world.a[i].dot(frame.t)) / n;
   }
 
   Vec9 x = Vec9::Zero();
   x(0) = x(1) = x(2) = frame.theta;
-  // s = (b - a.d, C a) for the point x.
+  // s = h - G x = (b - a.d, C a).
   auto set_slack = [&](const Vec9& xx) {
-    s0 = bb - a0 * xx(6) - a1 * xx(7) - a2 * xx(8);
-    s1 = xx(0) * a0 + xx(3) * a1 + xx(4) * a2;
-    s2 = xx(3) * a0 + xx(1) * a1 + xx(5) * a2;
-    s3 = xx(4) * a0 + xx(5) * a1 + xx(2) * a2;
+    for (int i = 0; i < m; ++i) {
+      s0[i] = bb[i] - a0[i] * xx(6) - a1[i] * xx(7) - a2[i] * xx(8);
+      s1[i] = xx(0) * a0[i] + xx(3) * a1[i] + xx(4) * a2[i];
+      s2[i] = xx(3) * a0[i] + xx(1) * a1[i] + xx(5) * a2[i];
+      s3[i] = xx(4) * a0[i] + xx(5) * a1[i] + xx(2) * a2[i];
+    }
   };
-  // Strictly inside every cone (no square roots: x0 > 0 and x0^2 > |x1|^2).
-  auto all_in_cone = [](const auto& c0, const auto& c1, const auto& c2, const auto& c3) {
-    return ((c0 > 0.0) && (c0 * c0 > c1 * c1 + c2 * c2 + c3 * c3)).all();
-  };
-  // G^T y summed over faces, for a cone-valued column y: c-part -(y1^T E_k a), d-part y0 a.
-  auto sum_gt = [&](const auto& y0, const auto& y1, const auto& y2, const auto& y3) {
-    Vec9 r;
-    r(0) = -(y1 * a0).sum();
-    r(1) = -(y2 * a1).sum();
-    r(2) = -(y3 * a2).sum();
-    r(3) = -(y1 * a1 + y2 * a0).sum();
-    r(4) = -(y1 * a2 + y3 * a0).sum();
-    r(5) = -(y2 * a2 + y3 * a1).sum();
-    r(6) = (y0 * a0).sum();
-    r(7) = (y0 * a1).sum();
-    r(8) = (y0 * a2).sum();
+  // sum_i G_i^T y_i for a cone-valued column y: c-part -(y1^T E_k a), d-part y0 a.
+  auto sum_gt = [&](const double* y0, const double* y1, const double* y2, const double* y3) {
+    Vec9 r = Vec9::Zero();
+    for (int i = 0; i < m; ++i) {
+      r(0) -= y1[i] * a0[i];
+      r(1) -= y2[i] * a1[i];
+      r(2) -= y3[i] * a2[i];
+      r(3) -= y1[i] * a1[i] + y2[i] * a0[i];
+      r(4) -= y1[i] * a2[i] + y3[i] * a0[i];
+      r(5) -= y2[i] * a2[i] + y3[i] * a1[i];
+      r(6) += y0[i] * a0[i];
+      r(7) += y0[i] * a1[i];
+      r(8) += y0[i] * a2[i];
+    }
     return r;
-  };
-  // ds = -G dx = (-(a.dd), dC a).
-  auto set_ds = [&](const Vec9& dx) {
-    ds0 = -(a0 * dx(6) + a1 * dx(7) + a2 * dx(8));
-    ds1 = dx(0) * a0 + dx(3) * a1 + dx(4) * a2;
-    ds2 = dx(3) * a0 + dx(1) * a1 + dx(5) * a2;
-    ds3 = dx(4) * a0 + dx(5) * a1 + dx(2) * a2;
   };
 
   // Dual start on the central path of the start point (z = mu s^-1 = mu J s / det s), mu fitted
@@ -435,27 +454,101 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
   Mat9 H;
   LogDetDerivatives(SymInverse(x), &grad, &H);
   {
-    wt = 1.0 / (s0 * s0 - s1 * s1 - s2 * s2 - s3 * s3);
-    z0 = s0 * wt;
-    z1 = -s1 * wt;
-    z2 = -s2 * wt;
-    z3 = -s3 * wt;
+    for (int i = 0; i < m; ++i) {
+      const double w = 1.0 / (s0[i] * s0[i] - s1[i] * s1[i] - s2[i] * s2[i] - s3[i] * s3[i]);
+      z0[i] = s0[i] * w;
+      z1[i] = -s1[i] * w;
+      z2[i] = -s2[i] * w;
+      z3[i] = -s3[i] * w;
+    }
     const Vec9 h = sum_gt(z0, z1, z2, z3);
     double mu0 = -grad.dot(h) / h.squaredNorm();
     if (!(mu0 > 0) || !std::isfinite(mu0)) mu0 = 1.0;
     mu0 = std::clamp(mu0, 1e-3, 1e3);
-    z0 *= mu0;
-    z1 *= mu0;
-    z2 *= mu0;
-    z3 *= mu0;
+    for (int i = 0; i < m; ++i) {
+      z0[i] *= mu0;
+      z1[i] *= mu0;
+      z2[i] *= mu0;
+      z3[i] *= mu0;
+    }
   }
 
   result.status = MvieStatus::kIterationLimit;
   int it = 0;
   for (;; ++it) {
     LogDetDerivatives(SymInverse(x), &grad, &H);
-    const Vec9 rx = grad + sum_gt(z0, z1, z2, z3);
-    const double gap = (s0 * z0 + s1 * z1 + s2 * z2 + s3 * z3).sum();
+    // One pass over the faces: duality gap, dual residual, Nesterov-Todd scaling (see the
+    // comment on the cone algebra above) and the Newton matrix's face terms.
+    Vec9 rx = grad;
+    double gap = 0.0;
+    double S00 = 0, S11 = 0, S22 = 0, S01 = 0, S02 = 0, S12 = 0;
+    for (int i = 0; i < m; ++i) {
+      const double sa = s0[i], sb1 = s1[i], sb2 = s2[i], sb3 = s3[i];
+      const double za = z0[i], zb1 = z1[i], zb2 = z2[i], zb3 = z3[i];
+      const double ai0 = a0[i], ai1 = a1[i], ai2 = a2[i];
+      gap += sa * za + sb1 * zb1 + sb2 * zb2 + sb3 * zb3;
+      rx(0) -= zb1 * ai0;
+      rx(1) -= zb2 * ai1;
+      rx(2) -= zb3 * ai2;
+      rx(3) -= zb1 * ai1 + zb2 * ai0;
+      rx(4) -= zb1 * ai2 + zb3 * ai0;
+      rx(5) -= zb2 * ai2 + zb3 * ai1;
+      rx(6) += za * ai0;
+      rx(7) += za * ai1;
+      rx(8) += za * ai2;
+      // sqrt(det s) and sqrt(det z), as products to avoid cancellation near the boundary.
+      const double sr = std::sqrt(sb1 * sb1 + sb2 * sb2 + sb3 * sb3);
+      const double zr = std::sqrt(zb1 * zb1 + zb2 * zb2 + zb3 * zb3);
+      const double sn = std::sqrt((sa - sr) * (sa + sr));
+      const double zn = std::sqrt((za - zr) * (za + zr));
+      const double isn = 1.0 / sn, izn = 1.0 / zn;
+      const double n0 = sa * isn, n1 = sb1 * isn, n2 = sb2 * isn, n3 = sb3 * isn;
+      const double m0 = za * izn, m1 = zb1 * izn, m2 = zb2 * izn, m3 = zb3 * izn;
+      // wb = (sb + J zb) / (2 gamma), gamma = sqrt((1 + sb.zb) / 2); q = J wb.
+      const double ig = 0.5 / std::sqrt(0.5 * (1.0 + n0 * m0 + n1 * m1 + n2 * m2 + n3 * m3));
+      const double w0 = (n0 + m0) * ig, w1 = (n1 - m1) * ig, w2 = (n2 - m2) * ig,
+                   w3 = (n3 - m3) * ig;
+      q0[i] = w0;
+      q1[i] = -w1;
+      q2[i] = -w2;
+      q3[i] = -w3;
+      // v = (wb + e) / sqrt(2 (wb0 + 1)); beta = sqrt(sqrt(det s) / sqrt(det z)).
+      const double r = 1.0 / std::sqrt(2.0 * (w0 + 1.0));
+      const double e0 = (w0 + 1.0) * r, e1 = w1 * r, e2 = w2 * r, e3 = w3 * r;
+      v0[i] = e0;
+      v1[i] = e1;
+      v2[i] = e2;
+      v3[i] = e3;
+      const double be = std::sqrt(sn * izn);
+      beta[i] = be;
+      // lambda = W z = beta (2 (v.z) v - J z).
+      const double c = 2.0 * (e0 * za + e1 * zb1 + e2 * zb2 + e3 * zb3);
+      l0[i] = be * (c * e0 - za);
+      l1[i] = be * (c * e1 + zb1);
+      l2[i] = be * (c * e2 + zb2);
+      l3[i] = be * (c * e3 + zb3);
+      // Newton matrix terms: W^-2 = beta^-2 (2 q q^T - J). The rank-one parts go to gq; the -J
+      // parts, beta^-2 (||dC a||^2 - (a.dd)^2), sum to S = sum_i beta_i^-2 a_i a_i^T.
+      const double ib = 1.0 / be;
+      const double wt = ib * ib;
+      const double g = std::sqrt(2.0) * ib;
+      const double p0 = w0, p1 = -w1, p2 = -w2, p3 = -w3;
+      gq(i, 0) = -(p1 * ai0) * g;
+      gq(i, 1) = -(p2 * ai1) * g;
+      gq(i, 2) = -(p3 * ai2) * g;
+      gq(i, 3) = -(p1 * ai1 + p2 * ai0) * g;
+      gq(i, 4) = -(p1 * ai2 + p3 * ai0) * g;
+      gq(i, 5) = -(p2 * ai2 + p3 * ai1) * g;
+      gq(i, 6) = p0 * ai0 * g;
+      gq(i, 7) = p0 * ai1 * g;
+      gq(i, 8) = p0 * ai2 * g;
+      S00 += wt * ai0 * ai0;
+      S11 += wt * ai1 * ai1;
+      S22 += wt * ai2 * ai2;
+      S01 += wt * ai0 * ai1;
+      S02 += wt * ai0 * ai2;
+      S12 += wt * ai1 * ai2;
+    }
     result.duality_gap = gap;
     // Dual residual made scale free: the C-part as a matrix gradient R times C, the d-part times
     // C (both dimensionless; O(1) at the start, where C = theta I).
@@ -469,6 +562,10 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
       result.status = MvieStatus::kOptimal;
       break;
     }
+    if (!std::isfinite(gap)) {
+      result.status = MvieStatus::kNumericalFailure;
+      break;
+    }
     if (std::max({x(0), x(1), x(2)}) * frame.T.norm() > options.max_radius) {
       result.status = MvieStatus::kUnbounded;
       break;
@@ -476,162 +573,135 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
     if (it >= options.max_iterations) break;
     const double mu = gap / m;
 
-    // Nesterov-Todd scaling of every face (see NtScaling for the formulas): t = s / sqrt(det s)
-    // and u = z / sqrt(det z) hold the normalized pairs for a moment; beta holds sqrt(det s) and
-    // e sqrt(det z) until beta = sqrt(sqrt(det s) / sqrt(det z)).
-    c = (s1 * s1 + s2 * s2 + s3 * s3).sqrt();
-    beta = ((s0 - c) * (s0 + c)).sqrt();
-    c = (z1 * z1 + z2 * z2 + z3 * z3).sqrt();
-    e = ((z0 - c) * (z0 + c)).sqrt();
-    c = 1.0 / beta;
-    t0 = s0 * c;
-    t1 = s1 * c;
-    t2 = s2 * c;
-    t3 = s3 * c;
-    c = 1.0 / e;
-    u0 = z0 * c;
-    u1 = z1 * c;
-    u2 = z2 * c;
-    u3 = z3 * c;
-    beta = (beta / e).sqrt();
-    // wb = (sb + J zb) / (2 gamma), gamma = sqrt((1 + sb.zb) / 2); q = J wb.
-    c = 1.0 / (2.0 * (0.5 * (1.0 + t0 * u0 + t1 * u1 + t2 * u2 + t3 * u3)).sqrt());
-    q0 = (t0 + u0) * c;
-    q1 = (u1 - t1) * c;
-    q2 = (u2 - t2) * c;
-    q3 = (u3 - t3) * c;
-    // v = (wb + e0) / sqrt(2 (wb0 + 1)), e0 = (1, 0, 0, 0).
-    c = 1.0 / (2.0 * (q0 + 1.0)).sqrt();
-    v0 = (q0 + 1.0) * c;
-    v1 = -q1 * c;
-    v2 = -q2 * c;
-    v3 = -q3 * c;
-    // lambda = W z = beta (2 (v.z) v - J z).
-    c = 2.0 * (v0 * z0 + v1 * z1 + v2 * z2 + v3 * z3);
-    l0 = beta * (c * v0 - z0);
-    l1 = beta * (c * v1 + z1);
-    l2 = beta * (c * v2 + z2);
-    l3 = beta * (c * v3 + z3);
-
-    // Newton matrix: d2f + sum_i G_i^T W_i^-2 G_i, W^-2 = beta^-2 (2 q q^T - J). The rank-one
-    // parts form gq^T gq; the -J parts contribute -(a.dd)^2 + ||dC a||^2 with weights beta^-2,
-    // i.e. -S in the d block and tr(dC S dC) in the C block for S = sum_i beta_i^-2 a_i a_i^T.
-    wt = 1.0 / (beta * beta);
-    c = std::sqrt(2.0) / beta;
-    gq.col(0) = (-(q1 * a0) * c).matrix();
-    gq.col(1) = (-(q2 * a1) * c).matrix();
-    gq.col(2) = (-(q3 * a2) * c).matrix();
-    gq.col(3) = (-(q1 * a1 + q2 * a0) * c).matrix();
-    gq.col(4) = (-(q1 * a2 + q3 * a0) * c).matrix();
-    gq.col(5) = (-(q2 * a2 + q3 * a1) * c).matrix();
-    gq.col(6) = (q0 * a0 * c).matrix();
-    gq.col(7) = (q0 * a1 * c).matrix();
-    gq.col(8) = (q0 * a2 * c).matrix();
     H.noalias() += gq.transpose().lazyProduct(gq);
     Eigen::Matrix3d S;
-    S(0, 0) = (wt * a0 * a0).sum();
-    S(1, 1) = (wt * a1 * a1).sum();
-    S(2, 2) = (wt * a2 * a2).sum();
-    S(0, 1) = S(1, 0) = (wt * a0 * a1).sum();
-    S(0, 2) = S(2, 0) = (wt * a0 * a2).sum();
-    S(1, 2) = S(2, 1) = (wt * a1 * a2).sum();
+    S << S00, S01, S02, S01, S11, S12, S02, S12, S22;
     AddTraceForm(S, &H);
     H.bottomRightCorner<3, 3>() -= S;
-    Eigen::LLT<Mat9> newton(H);
-    if (newton.info() != Eigen::Success) {
+    Mat9 factor;
+    if (!Cholesky9(H, &factor)) {
       result.status = MvieStatus::kNumericalFailure;
       break;
     }
 
     // Predictor (affine scaling): r_c = -lambda, right-hand side -grad f,
-    // dz_a = -z - W^-2 ds_a.
-    const Vec9 dxa = newton.solve(-grad);
-    set_ds(dxa);
-    c = 2.0 * (q0 * ds0 + q1 * ds1 + q2 * ds2 + q3 * ds3);
-    dz0 = -z0 - wt * (c * q0 - ds0);
-    dz1 = -z1 - wt * (c * q1 + ds1);
-    dz2 = -z2 - wt * (c * q2 + ds2);
-    dz3 = -z3 - wt * (c * q3 + ds3);
-    // (Positive definiteness of C is not part of this step bound; the step below backtracks.)
-    const double alpha_a =
-        std::min({1.0, MaxConeStep(f, F::kS0, F::kDs0), MaxConeStep(f, F::kZ0, F::kDz0)});
-    const double mu_aff = ((s0 + alpha_a * ds0) * (z0 + alpha_a * dz0) +
-                           (s1 + alpha_a * ds1) * (z1 + alpha_a * dz1) +
-                           (s2 + alpha_a * ds2) * (z2 + alpha_a * dz2) +
-                           (s3 + alpha_a * ds3) * (z3 + alpha_a * dz3))
-                              .sum() /
-                          m;
+    // ds_a = -G dx_a, dz_a = -z - W^-2 ds_a. (Positive definiteness of C is not part of the step
+    // bound; the step below backtracks if needed.)
+    const Vec9 dxa = CholeskySolve9(factor, -grad);
+    double alpha_a = 1.0;
+    for (int i = 0; i < m; ++i) {
+      const double d0 = -(a0[i] * dxa(6) + a1[i] * dxa(7) + a2[i] * dxa(8));
+      const double d1 = dxa(0) * a0[i] + dxa(3) * a1[i] + dxa(4) * a2[i];
+      const double d2 = dxa(3) * a0[i] + dxa(1) * a1[i] + dxa(5) * a2[i];
+      const double d3 = dxa(4) * a0[i] + dxa(5) * a1[i] + dxa(2) * a2[i];
+      const double wt = 1.0 / (beta[i] * beta[i]);
+      const double c = 2.0 * (q0[i] * d0 + q1[i] * d1 + q2[i] * d2 + q3[i] * d3);
+      const double e0 = -z0[i] - wt * (c * q0[i] - d0);
+      const double e1 = -z1[i] - wt * (c * q1[i] + d1);
+      const double e2 = -z2[i] - wt * (c * q2[i] + d2);
+      const double e3 = -z3[i] - wt * (c * q3[i] + d3);
+      dsa0[i] = d0;
+      dsa1[i] = d1;
+      dsa2[i] = d2;
+      dsa3[i] = d3;
+      dza0[i] = e0;
+      dza1[i] = e1;
+      dza2[i] = e2;
+      dza3[i] = e3;
+      alpha_a = std::min({alpha_a, ConeStep(s0[i], s1[i], s2[i], s3[i], d0, d1, d2, d3),
+                          ConeStep(z0[i], z1[i], z2[i], z3[i], e0, e1, e2, e3)});
+    }
+    double mu_aff = 0.0;
+    for (int i = 0; i < m; ++i) {
+      mu_aff += (s0[i] + alpha_a * dsa0[i]) * (z0[i] + alpha_a * dza0[i]) +
+                (s1[i] + alpha_a * dsa1[i]) * (z1[i] + alpha_a * dza1[i]) +
+                (s2[i] + alpha_a * dsa2[i]) * (z2[i] + alpha_a * dza2[i]) +
+                (s3[i] + alpha_a * dsa3[i]) * (z3[i] + alpha_a * dza3[i]);
+    }
+    mu_aff /= m;
     const double sigma = std::clamp(std::pow(std::max(mu_aff, 0.0) / mu, 3), 0.0, 1.0);
 
     // Corrector: r_c = lambda \ (sigma mu e - lambda o lambda - (W^-1 ds_a) o (W dz_a)), and
-    // t = W^-1 r_c. W^-1 y = (2 (Jv.y) Jv - J y) / beta, W y = beta (2 (v.y) v - J y).
-    // p = W^-1 ds_a into t, r = W dz_a into u.
-    c = 2.0 * (v0 * ds0 - v1 * ds1 - v2 * ds2 - v3 * ds3);
-    t0 = (c * v0 - ds0) / beta;
-    t1 = (-c * v1 + ds1) / beta;
-    t2 = (-c * v2 + ds2) / beta;
-    t3 = (-c * v3 + ds3) / beta;
-    c = 2.0 * (v0 * dz0 + v1 * dz1 + v2 * dz2 + v3 * dz3);
-    u0 = beta * (c * v0 - dz0);
-    u1 = beta * (c * v1 + dz1);
-    u2 = beta * (c * v2 + dz2);
-    u3 = beta * (c * v3 + dz3);
-    // w = sigma mu e0 - lambda o lambda - p o r into ds (Jordan product x o y = (x.y,
-    // x0 y1 + y0 x1)); ds_a is not needed any more.
-    ds0 = sigma * mu - (l0 * l0 + l1 * l1 + l2 * l2 + l3 * l3) -
-          (t0 * u0 + t1 * u1 + t2 * u2 + t3 * u3);
-    ds1 = -2.0 * l0 * l1 - (t0 * u1 + u0 * t1);
-    ds2 = -2.0 * l0 * l2 - (t0 * u2 + u0 * t2);
-    ds3 = -2.0 * l0 * l3 - (t0 * u3 + u0 * t3);
-    // r_c = lambda \ w into u: rc0 = (l0 w0 - l1.w1) / det(lambda), rc1 = (w1 - rc0 l1) / l0.
-    c = (l1 * l1 + l2 * l2 + l3 * l3).sqrt();
-    u0 = (l0 * ds0 - l1 * ds1 - l2 * ds2 - l3 * ds3) / ((l0 - c) * (l0 + c));
-    u1 = (ds1 - u0 * l1) / l0;
-    u2 = (ds2 - u0 * l2) / l0;
-    u3 = (ds3 - u0 * l3) / l0;
-    // t = W^-1 r_c.
-    c = 2.0 * (v0 * u0 - v1 * u1 - v2 * u2 - v3 * u3);
-    t0 = (c * v0 - u0) / beta;
-    t1 = (-c * v1 + u1) / beta;
-    t2 = (-c * v2 + u2) / beta;
-    t3 = (-c * v3 + u3) / beta;
-    const Vec9 dx = newton.solve(-rx - sum_gt(t0, t1, t2, t3));
+    // t = W^-1 r_c, with W^-1 y = (2 (Jv.y) Jv - J y) / beta and W y = beta (2 (v.y) v - J y).
+    for (int i = 0; i < m; ++i) {
+      const double e0 = v0[i], e1 = v1[i], e2 = v2[i], e3 = v3[i], be = beta[i], ib = 1.0 / be;
+      const double cp = 2.0 * (e0 * dsa0[i] - e1 * dsa1[i] - e2 * dsa2[i] - e3 * dsa3[i]);
+      const double p0 = (cp * e0 - dsa0[i]) * ib, p1 = (-cp * e1 + dsa1[i]) * ib,
+                   p2 = (-cp * e2 + dsa2[i]) * ib, p3 = (-cp * e3 + dsa3[i]) * ib;
+      const double cr = 2.0 * (e0 * dza0[i] + e1 * dza1[i] + e2 * dza2[i] + e3 * dza3[i]);
+      const double r0 = be * (cr * e0 - dza0[i]), r1 = be * (cr * e1 + dza1[i]),
+                   r2 = be * (cr * e2 + dza2[i]), r3 = be * (cr * e3 + dza3[i]);
+      const double la = l0[i], lb1 = l1[i], lb2 = l2[i], lb3 = l3[i];
+      // w = sigma mu e - lambda o lambda - p o r (x o y = (x.y, x0 y1 + y0 x1)).
+      const double w0 = sigma * mu - (la * la + lb1 * lb1 + lb2 * lb2 + lb3 * lb3) -
+                        (p0 * r0 + p1 * r1 + p2 * r2 + p3 * r3);
+      const double w1 = -2.0 * la * lb1 - (p0 * r1 + r0 * p1);
+      const double w2 = -2.0 * la * lb2 - (p0 * r2 + r0 * p2);
+      const double w3 = -2.0 * la * lb3 - (p0 * r3 + r0 * p3);
+      // r_c = lambda \ w: rc0 = (l0 w0 - l1.w1) / det(lambda), rc1 = (w1 - rc0 l1) / l0.
+      const double ln = std::sqrt(lb1 * lb1 + lb2 * lb2 + lb3 * lb3);
+      const double k0 = (la * w0 - lb1 * w1 - lb2 * w2 - lb3 * w3) / ((la - ln) * (la + ln));
+      const double il = 1.0 / la;
+      const double k1 = (w1 - k0 * lb1) * il, k2 = (w2 - k0 * lb2) * il,
+                   k3 = (w3 - k0 * lb3) * il;
+      const double ct = 2.0 * (e0 * k0 - e1 * k1 - e2 * k2 - e3 * k3);
+      t0[i] = (ct * e0 - k0) * ib;
+      t1[i] = (-ct * e1 + k1) * ib;
+      t2[i] = (-ct * e2 + k2) * ib;
+      t3[i] = (-ct * e3 + k3) * ib;
+    }
+    const Vec9 dx = CholeskySolve9(factor, -rx - sum_gt(t0, t1, t2, t3));
     if (!dx.allFinite()) {
       result.status = MvieStatus::kNumericalFailure;
       break;
     }
-    // ds = -G dx, dz = t - W^-2 ds.
-    set_ds(dx);
-    c = 2.0 * (q0 * ds0 + q1 * ds1 + q2 * ds2 + q3 * ds3);
-    dz0 = t0 - wt * (c * q0 - ds0);
-    dz1 = t1 - wt * (c * q1 + ds1);
-    dz2 = t2 - wt * (c * q2 + ds2);
-    dz3 = t3 - wt * (c * q3 + ds3);
-    double alpha = std::min(
-        1.0, options.step_fraction *
-                 std::min(MaxConeStep(f, F::kS0, F::kDs0), MaxConeStep(f, F::kZ0, F::kDz0)));
-    // Take the step, then check strict feasibility exactly (round-off could put a cone on its
-    // boundary, and C must stay positive definite); halve the step until all of it holds.
+    // ds = -G dx, dz = t - W^-2 ds; the step to the cones' boundary.
+    double alpha = kInf;
+    for (int i = 0; i < m; ++i) {
+      const double d0 = -(a0[i] * dx(6) + a1[i] * dx(7) + a2[i] * dx(8));
+      const double d1 = dx(0) * a0[i] + dx(3) * a1[i] + dx(4) * a2[i];
+      const double d2 = dx(3) * a0[i] + dx(1) * a1[i] + dx(5) * a2[i];
+      const double d3 = dx(4) * a0[i] + dx(5) * a1[i] + dx(2) * a2[i];
+      const double wt = 1.0 / (beta[i] * beta[i]);
+      const double c = 2.0 * (q0[i] * d0 + q1[i] * d1 + q2[i] * d2 + q3[i] * d3);
+      const double e0 = t0[i] - wt * (c * q0[i] - d0);
+      const double e1 = t1[i] - wt * (c * q1[i] + d1);
+      const double e2 = t2[i] - wt * (c * q2[i] + d2);
+      const double e3 = t3[i] - wt * (c * q3[i] + d3);
+      dz0[i] = e0;
+      dz1[i] = e1;
+      dz2[i] = e2;
+      dz3[i] = e3;
+      alpha = std::min({alpha, ConeStep(s0[i], s1[i], s2[i], s3[i], d0, d1, d2, d3),
+                        ConeStep(z0[i], z1[i], z2[i], z3[i], e0, e1, e2, e3)});
+    }
+    alpha = std::min(1.0, options.step_fraction * alpha);
+    // Take the step, then check strict feasibility exactly with the slack recomputed from the
+    // new point (round-off could put a cone on its boundary, and C must stay positive
+    // definite); halve the step until all of it holds.
     bool ok = false;
     for (int tries = 0; tries < 30 && !ok; ++tries, alpha *= 0.5) {
       const Vec9 xn = x + alpha * dx;
       if (!IsPositiveDefinite(xn)) continue;
-      u0 = z0 + alpha * dz0;
-      u1 = z1 + alpha * dz1;
-      u2 = z2 + alpha * dz2;
-      u3 = z3 + alpha * dz3;
-      if (!all_in_cone(u0, u1, u2, u3)) continue;
-      set_slack(xn);
-      if (!all_in_cone(s0, s1, s2, s3)) {
-        set_slack(x);
-        continue;
-      }
       ok = true;
-      x = xn;
-      z0 = u0;
-      z1 = u1;
-      z2 = u2;
-      z3 = u3;
+      for (int i = 0; i < m && ok; ++i) {
+        ok = InCone(z0[i] + alpha * dz0[i], z1[i] + alpha * dz1[i], z2[i] + alpha * dz2[i],
+                    z3[i] + alpha * dz3[i]) &&
+             InCone(bb[i] - a0[i] * xn(6) - a1[i] * xn(7) - a2[i] * xn(8),
+                    xn(0) * a0[i] + xn(3) * a1[i] + xn(4) * a2[i],
+                    xn(3) * a0[i] + xn(1) * a1[i] + xn(5) * a2[i],
+                    xn(4) * a0[i] + xn(5) * a1[i] + xn(2) * a2[i]);
+      }
+      if (ok) {
+        x = xn;
+        set_slack(x);
+        for (int i = 0; i < m; ++i) {
+          z0[i] += alpha * dz0[i];
+          z1[i] += alpha * dz1[i];
+          z2[i] += alpha * dz2[i];
+          z3[i] += alpha * dz3[i];
+        }
+      }
     }
     if (!ok) {
       result.status = MvieStatus::kNumericalFailure;
