@@ -89,10 +89,12 @@ Forest MakeBend() {
   return f;
 }
 
-void RunPolish(benchmark::State& state, int n, bool lazy) {
+void RunPolish(benchmark::State& state, int n, bool lazy, SdpSolver solver) {
   const Zigzag z = MakeZigzag(n);
   PolishOptions o;
   o.lazy_faces = lazy;
+  o.solver = solver;
+  state.SetLabel(solver == SdpSolver::kCsdp ? "csdp" : "native");
   PolishResult r;
   for (auto _ : state) {
     r = SolveSosPolish(z.spec, z.regions, o);
@@ -106,18 +108,27 @@ void RunPolish(benchmark::State& state, int n, bool lazy) {
   state.counters["cost"] = r.cost;
 }
 
-void BM_PolishLazy(benchmark::State& state) { RunPolish(state, static_cast<int>(state.range(0)), true); }
-void BM_PolishAllFaces(benchmark::State& state) { RunPolish(state, static_cast<int>(state.range(0)), false); }
-void BM_Smoke_Polish(benchmark::State& state) { RunPolish(state, 2, true); }
-BENCHMARK(BM_PolishLazy)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PolishAllFaces)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
+// arg0: pieces; arg1: 0 = CSDP, 1 = native solver.
+void BM_PolishLazy(benchmark::State& state) {
+  RunPolish(state, static_cast<int>(state.range(0)), true, static_cast<SdpSolver>(state.range(1)));
+}
+void BM_PolishAllFaces(benchmark::State& state) {
+  RunPolish(state, static_cast<int>(state.range(0)), false, static_cast<SdpSolver>(state.range(1)));
+}
+void BM_Smoke_Polish(benchmark::State& state) { RunPolish(state, 2, true, SdpSolver::kNative); }
+BENCHMARK(BM_PolishLazy)->ArgsProduct({{8, 16, 32}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PolishAllFaces)->ArgsProduct({{8, 16, 32}, {0, 1}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Smoke_Polish)->Unit(benchmark::kMillisecond);
 
 void RunMisocp(benchmark::State& state, const Forest& f, MisocpContainment containment,
-               MisocpBranching branching) {
+               MisocpBranching branching, SdpSolver solver = SdpSolver::kNative) {
   PaperMisocpOptions o;
   o.containment = containment;
   o.branching = branching;
+  o.solver = solver;
+  state.SetLabel(std::string(containment == MisocpContainment::kSumOfSquares ? "sos" : "bernstein") +
+                 (branching == MisocpBranching::kMostFractional ? ",most-fractional" : ",piece-region") +
+                 (solver == SdpSolver::kCsdp ? ",csdp" : ",native"));
   o.time_limit = 120.0;
   PaperMisocpResult r;
   for (auto _ : state) {
@@ -132,23 +143,24 @@ void RunMisocp(benchmark::State& state, const Forest& f, MisocpContainment conta
   state.counters["binaries"] = static_cast<double>(f.spec.num_pieces * f.regions.size());
 }
 
-// arg0: 0 = SOS (paper), 1 = Bernstein; arg1: 0 = most fractional, 1 = piece region.
+// arg0: 0 = SOS (paper), 1 = Bernstein; arg1: 0 = most fractional, 1 = piece region;
+// arg2: 0 = CSDP, 1 = native.
 void BM_PaperMisocpForest(benchmark::State& state) {
   RunMisocp(state, MakeForest(3, 7), static_cast<MisocpContainment>(state.range(0)),
-            static_cast<MisocpBranching>(state.range(1)));
+            static_cast<MisocpBranching>(state.range(1)), static_cast<SdpSolver>(state.range(2)));
 }
 void BM_PaperMisocpBend(benchmark::State& state) {
   RunMisocp(state, MakeBend(), static_cast<MisocpContainment>(state.range(0)),
-            static_cast<MisocpBranching>(state.range(1)));
+            static_cast<MisocpBranching>(state.range(1)), static_cast<SdpSolver>(state.range(2)));
 }
 void BM_Smoke_PaperMisocp(benchmark::State& state) {
   RunMisocp(state, MakeForest(1, 4), MisocpContainment::kSumOfSquares, MisocpBranching::kPieceRegion);
 }
 BENCHMARK(BM_PaperMisocpForest)
-    ->Args({0, 0})->Args({0, 1})->Args({1, 0})->Args({1, 1})
+    ->ArgsProduct({{0, 1}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_PaperMisocpBend)
-    ->Args({0, 0})->Args({0, 1})->Args({1, 0})->Args({1, 1})
+    ->ArgsProduct({{0, 1}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Smoke_PaperMisocp)->Unit(benchmark::kMillisecond);
 
@@ -178,9 +190,13 @@ void BM_BonminBend(benchmark::State& state) {
   state.SetLabel(kAlgorithms[state.range(0)]);
   RunBonmin(state, MakeBend(), kAlgorithms[state.range(0)]);
 }
-void BM_BonminForest(benchmark::State& state) { RunBonmin(state, MakeForest(3, 7), "B-Hyb"); }
+void BM_BonminForest(benchmark::State& state) {
+  static const char* kAlgorithms[] = {"B-BB", "B-OA", "B-Hyb"};
+  state.SetLabel(kAlgorithms[state.range(0)]);
+  RunBonmin(state, MakeForest(3, 7), kAlgorithms[state.range(0)]);
+}
 BENCHMARK(BM_BonminBend)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_BonminForest)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_BonminForest)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
 #endif
 
 }  // namespace

@@ -34,7 +34,8 @@ class ChainProgram {
   epigraph variable t_j per piece with the PSD block [[t_j, v'], [v, I]] (v = cost factor times
   the control points, so t_j >= cost of piece j) and objective sum_j t_j / cost_scale.
   Without cost (with_cost false) only the variables and equalities are added. Must be the first
-  thing added to a fresh problem (the chain's variables are numbered from 0). */
+  thing added to a fresh problem (the chain's variables are numbered from 0).
+  @throws std::logic_error if `problem` already has variables. */
   void AddTo(SdpProblem* problem, double cost_scale = 1.0, bool with_cost = true);
 
   /** Bernstein control point k (0..d) of piece j along output dim (0..2), as an expression. */

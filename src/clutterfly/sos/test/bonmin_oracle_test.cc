@@ -1,4 +1,4 @@
-// Bonmin as an oracle for the branch-and-bound on the paper's big-M program with Bernstein
+// Bonmin (B-OA, most-fractional variable selection) as an oracle for the branch-and-bound on the paper's big-M program with Bernstein
 // containment (the form Bonmin can take: linear constraints, quadratic cost), on a 16-binary
 // instance, against brute-force enumeration of all 256 assignments.
 
@@ -67,7 +67,8 @@ TEST(BonminOracleTest, BernsteinBigMMatchesBruteForceAndBranchAndBound) {
   ASSERT_GT(feasible, 1);
   EXPECT_NEAR(bb.cost, best, 1e-5 * best);
 
-  const testing::BonminResult bonmin = testing::SolveWithBonmin(in, "B-BB", 120.0);
+  // B-OA (outer approximation, Cbc on the MILP master): 0.1-0.3 s here; B-BB takes 5-15 s.
+  const testing::BonminResult bonmin = testing::SolveWithBonmin(in, "B-OA", 120.0);
   ASSERT_TRUE(bonmin.solved) << bonmin.status;
   // Ipopt tolerance 1e-9 on an O(10) objective.
   EXPECT_NEAR(bonmin.cost, best, 1e-5 * best);

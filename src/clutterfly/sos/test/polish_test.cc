@@ -250,6 +250,15 @@ TEST(PolishTest, ThrowsOnBadInput) {
   expect_throw(c.spec, c.regions, bad, "options.relative_gap must be positive");
 }
 
+TEST(PolishTest, ChainMustComeFirst) {
+  Corridor c = MakeCorridor(5);
+  ChainProgram chain(c.spec, "test");
+  SdpProblem p;
+  p.AddVariables(1);
+  EXPECT_THAT([&] { chain.AddTo(&p); },
+              ::testing::ThrowsMessage<std::logic_error>(HasSubstr("the problem must be empty")));
+}
+
 TEST(PolishTest, StatusNames) {
   EXPECT_EQ(ToString(SolveStatus::kOptimal), "optimal");
   EXPECT_EQ(ToString(SolveStatus::kFeasible), "feasible");

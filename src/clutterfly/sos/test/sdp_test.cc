@@ -364,6 +364,21 @@ TEST(SdpTest, NativeMatchesCsdpOnRandomLmis) {
   }
 }
 
+TEST(SdpTest, NativeFallsBackOnCsdp) {
+  std::mt19937 rng(17);
+  const SdpProblem p = LargestEigenvalueProblem(RandomSymmetric(6, rng));
+  SdpOptions o;
+  o.solver = SdpSolver::kNative;
+  o.max_iterations = 1;
+  const SdpSolution with = p.Solve(o);
+  EXPECT_THAT(with.message, HasSubstr("after the native solver"));
+  EXPECT_EQ(with.csdp_return_code, 4);  // CSDP's own iteration limit, reported as such
+  o.fallback_to_csdp = false;
+  const SdpSolution without = p.Solve(o);
+  EXPECT_EQ(without.status, SdpStatus::kIterationLimit);
+  EXPECT_EQ(without.csdp_return_code, -1);
+}
+
 TEST(SdpTest, StatusNames) {
   EXPECT_EQ(ToString(SdpStatus::kOptimal), "optimal");
   EXPECT_EQ(ToString(SdpStatus::kInfeasible), "infeasible");
