@@ -30,7 +30,7 @@ constexpr double kRedundancyTolerance = 1e-9;
 // wait (popping one that a sphere test sets aside costs a few nanoseconds per plane). It runs
 // when at least kCullMinQueue obstacles wait, after kFirstCull planes and then each time the
 // number of planes has doubled.
-constexpr size_t kCullMinQueue = 1024;
+constexpr size_t kCullMinQueue = 256;
 constexpr size_t kFirstCull = 8;
 
 std::string Vec(const Vector3d& v) {
@@ -100,6 +100,7 @@ struct Relevant {
   std::vector<int> index;
   Eigen::Matrix3Xd centers;
   Eigen::ArrayXd radii;
+  Eigen::Matrix3Xd box_min, box_max;  // bounding boxes, in the same order (sequential culls)
 };
 
 Relevant RelevantObstacles(const ObstacleSet& obstacles, const Eigen::AlignedBox3d& bounds) {
@@ -111,9 +112,13 @@ Relevant RelevantObstacles(const ObstacleSet& obstacles, const Eigen::AlignedBox
   const int n = static_cast<int>(r.index.size());
   r.centers.resize(3, n);
   r.radii.resize(n);
+  r.box_min.resize(3, n);
+  r.box_max.resize(3, n);
   for (int k = 0; k < n; ++k) {
     r.centers.col(k) = obstacles.center(r.index[k]);
     r.radii(k) = obstacles.radius(r.index[k]);
+    r.box_min.col(k) = obstacles.box(r.index[k]).min();
+    r.box_max.col(k) = obstacles.box(r.index[k]).max();
   }
   return r;
 }
@@ -125,10 +130,11 @@ struct Scratch {
     int k;       // index into Relevant::index
     bool exact;  // key is the exact normalized distance (else a lower bound)
   };
-  std::vector<Entry> queue;    // a binary heap
-  std::vector<Entry> reserve;  // obstacles not yet in the heap (lower bounds >= reserve_min)
-  std::vector<int> checked;    // planes already tested against obstacle k
-  std::vector<char> done;      // obstacle k generated a plane or was set aside
+  std::vector<Entry> queue;  // a binary heap
+  std::vector<int> checked;  // planes already tested against obstacle k
+  std::vector<char> done;    // obstacle k generated a plane or was set aside
+  std::vector<char> exact;   // distance[k] holds obstacle k's exact distance
+  std::vector<double> order; // scratch for selecting the nearest lower bounds
   std::vector<Vector3d> closest;
   std::vector<double> distance;
   Eigen::Matrix3Xd transformed;  // obstacle centres in the normalized frame
@@ -141,8 +147,9 @@ bool Later(const Scratch::Entry& x, const Scratch::Entry& y) {
   return x.key > y.key || (x.key == y.key && x.k > y.k);
 }
 
-// Obstacles taken into the heap at first: the rest wait in the reserve until the heap's nearest
-// key passes the smallest lower bound there, or a box cull thins them out.
+// About this many obstacles (the smallest lower bounds) enter the heap at first; the rest wait
+// in the reserve until the heap's nearest key passes their smallest lower bound, or a box cull
+// thins them out.
 constexpr size_t kHeapStart = 64;
 
 // Bounding box of {x : a_p.x <= b_p} intersected with the bounds (six LPs).
@@ -191,25 +198,29 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
   s->transformed.noalias() = L * (relevant.centers.colwise() - d);
   s->lower = (s->transformed.colwise().norm().transpose().array() - norm_L * relevant.radii)
                  .max(0.0);
-  s->queue.clear();
-  s->reserve.clear();
-  s->reserve.reserve(n);
-  for (int k = 0; k < n; ++k) s->reserve.push_back({s->lower(k), k, false});
-  double reserve_min = kInf;  // every reserve key is >= this
-  if (s->reserve.size() > kHeapStart) {
-    std::nth_element(s->reserve.begin(), s->reserve.begin() + kHeapStart, s->reserve.end(),
-                     [](const Scratch::Entry& x, const Scratch::Entry& y) { return Later(y, x); });
-    reserve_min = s->reserve[kHeapStart].key;
-    s->queue.assign(s->reserve.begin(), s->reserve.begin() + kHeapStart);
-    s->reserve.erase(s->reserve.begin(), s->reserve.begin() + kHeapStart);
-  } else {
-    s->queue.swap(s->reserve);
-  }
-  std::make_heap(s->queue.begin(), s->queue.end(), Later);
   s->checked.assign(n, 0);
   s->done.assign(n, 0);
+  s->exact.assign(n, 0);
   s->closest.resize(n);
   s->distance.resize(n);
+  s->queue.clear();
+  // The reserve is implicit: every obstacle not done with lower(k) >= reserve_min that is not in
+  // the heap yet. Selecting the threshold costs one nth_element over the lower bounds.
+  double reserve_min = kInf;
+  bool have_reserve = false;
+  if (static_cast<size_t>(n) > kHeapStart) {
+    s->order.assign(s->lower.data(), s->lower.data() + n);
+    std::nth_element(s->order.begin(), s->order.begin() + kHeapStart, s->order.end());
+    reserve_min = s->order[kHeapStart];
+    for (int k = 0; k < n; ++k) {
+      if (s->lower(k) < reserve_min) s->queue.push_back({s->lower(k), k, false});
+    }
+    have_reserve = true;
+  } else {
+    for (int k = 0; k < n; ++k) s->queue.push_back({s->lower(k), k, false});
+  }
+  std::make_heap(s->queue.begin(), s->queue.end(), Later);
+  int remaining = n;  // obstacles not done
 
   std::vector<Plane> planes;
   size_t next_cull = kFirstCull;
@@ -227,41 +238,33 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
     s->checked[k] = static_cast<int>(planes.size());
     return false;
   };
-  // Box cull of the heap and the reserve when they hold many obstacles (valid whenever planes
-  // exist: the final region lies in the box of the planes found so far); then the reserve joins
-  // the heap.
+  // Box cull of the heap and the reserve when many obstacles remain (valid whenever planes
+  // exist: the final region lies in the box of the planes found so far), in one sequential pass
+  // over the obstacles; the heap is rebuilt from every obstacle not done, the reserve included.
   auto cull_and_merge = [&] {
     Eigen::AlignedBox3d box = bounds;
-    const bool have_box = !planes.empty() &&
-                          s->queue.size() + s->reserve.size() >= kCullMinQueue &&
+    const bool have_box = !planes.empty() && static_cast<size_t>(remaining) >= kCullMinQueue &&
                           PlanesBox(planes, bounds, &box);
-    size_t kept = 0;
-    for (const Scratch::Entry& q : s->queue) {
-      if (s->done[q.k]) continue;
-      if (have_box && !obstacles.box(relevant.index[q.k]).intersects(box)) {
-        s->done[q.k] = 1;
+    s->queue.clear();
+    for (int k = 0; k < n; ++k) {
+      if (s->done[k]) continue;
+      if (have_box && ((relevant.box_min.col(k).array() > box.max().array()).any() ||
+                       (relevant.box_max.col(k).array() < box.min().array()).any())) {
+        s->done[k] = 1;
+        --remaining;
         ++stats->box_culled;
         continue;
       }
-      s->queue[kept++] = q;
+      s->queue.push_back({s->exact[k] ? s->distance[k] : s->lower(k), k, s->exact[k] != 0});
     }
-    s->queue.resize(kept);
-    for (const Scratch::Entry& q : s->reserve) {
-      if (have_box && !obstacles.box(relevant.index[q.k]).intersects(box)) {
-        s->done[q.k] = 1;
-        ++stats->box_culled;
-        continue;
-      }
-      s->queue.push_back(q);
-    }
-    s->reserve.clear();
+    have_reserve = false;
     reserve_min = kInf;
     std::make_heap(s->queue.begin(), s->queue.end(), Later);
   };
 
   for (;;) {
-    if (s->queue.empty() || (!s->reserve.empty() && s->queue.front().key > reserve_min)) {
-      if (s->reserve.empty()) break;
+    if (s->queue.empty() || (have_reserve && s->queue.front().key > reserve_min)) {
+      if (!have_reserve) break;
       cull_and_merge();
       continue;
     }
@@ -272,6 +275,7 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
     if (s->done[k]) continue;
     if (excluded(k)) {
       s->done[k] = 1;
+      --remaining;
       continue;
     }
     const int j = relevant.index[k];
@@ -306,6 +310,7 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
         throw std::invalid_argument("InflateRegion: the ellipsoid centre " + Vec(d) +
                                     " touches inflated obstacle '" + obstacles.name(j) + "'");
       }
+      s->exact[k] = 1;
       s->queue.push_back({s->distance[k], k, true});
       std::push_heap(s->queue.begin(), s->queue.end(), Later);
       continue;
@@ -319,9 +324,10 @@ std::vector<Plane> SeparatingPlanes(const ObstacleSet& obstacles, const Relevant
     plane.b = MinDot(plane.a, obstacles.vertices(j));
     planes.push_back(plane);
     s->done[k] = 1;
+    --remaining;
     ++stats->planes;
 
-    if (planes.size() >= next_cull && s->queue.size() + s->reserve.size() >= kCullMinQueue) {
+    if (planes.size() >= next_cull && static_cast<size_t>(remaining) >= kCullMinQueue) {
       next_cull = 2 * planes.size();
       cull_and_merge();
     }
