@@ -28,8 +28,6 @@ using nlohmann::json;
 // the decimal text and of the solver's strict-feasibility margin.
 constexpr double kContainmentTolerance = 1e-7;
 
-json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
 std::string Describe(const json& j) {
   std::string text = j.dump();
   if (text.size() > 40) {
@@ -76,34 +74,58 @@ Eigen::Vector3d Vector(const json& j, const std::string& source, const std::stri
 
 std::string ErrnoText() { return std::strerror(errno); }
 
+// JSON text of a double: the shortest decimal that reads back to the same value (nlohmann's
+// formatting); -0 is written as 0.
+std::string Num(double v) { return json(v + 0.0).dump(); }
+
+std::string Vec3(const Eigen::Vector3d& v) {
+  std::string out = "[";
+  out.append(Num(v.x())).append(", ").append(Num(v.y())).append(", ").append(Num(v.z()));
+  out.push_back(']');
+  return out;
+}
+
 }  // namespace
 
+// Written by hand rather than by json::dump() so that every vector sits on one line (one face
+// per line) while the numbers keep nlohmann's exact round-trip formatting.
 std::string RegionSetToJson(const RegionSet& set) {
-  json regions = json::array();
-  for (const Region& r : set.regions()) {
-    json A = json::array();
-    for (int i = 0; i < r.polytope.num_faces(); ++i) {
-      A.push_back(Vec(r.polytope.A().row(i).transpose()));
+  std::string out;
+  out += "{\n  \"format\": " + json(kRegionSetFormat).dump() + ",\n";
+  out += "  \"version\": " + std::to_string(kRegionSetVersion) + ",\n";
+  out += "  \"min_overlap_depth\": " + Num(set.min_overlap_depth()) + ",\n";
+  out += "  \"regions\": [";
+  for (int r = 0; r < set.size(); ++r) {
+    const Region& region = set.region(r);
+    out += r == 0 ? "\n" : ",\n";
+    out += "    {\n";
+    out += "      \"seed\": " + Vec3(region.seed) + ",\n";
+    out += "      \"seed_kind\": " + json(region.seed_kind).dump() + ",\n";
+    out += "      \"A\": [";
+    for (int i = 0; i < region.polytope.num_faces(); ++i) {
+      out += (i == 0 ? "\n        " : ",\n        ") +
+             Vec3(region.polytope.A().row(i).transpose());
     }
-    json C = json::array();
-    for (int i = 0; i < 3; ++i) C.push_back(Vec(r.ellipsoid.C().row(i).transpose()));
-    regions.push_back({{"A", A},
-                       {"b", std::vector<double>(r.polytope.b().data(),
-                                                 r.polytope.b().data() + r.polytope.num_faces())},
-                       {"ellipsoid", {{"C", C}, {"d", Vec(r.ellipsoid.d())}}},
-                       {"seed", Vec(r.seed)},
-                       {"seed_kind", r.seed_kind}});
+    out += "\n      ],\n      \"b\": [";
+    for (int i = 0; i < region.polytope.num_faces(); ++i) {
+      out += (i == 0 ? "" : ", ") + Num(region.polytope.b()(i));
+    }
+    out += "],\n      \"ellipsoid\": {\n        \"C\": [";
+    for (int i = 0; i < 3; ++i) {
+      out += (i == 0 ? "" : ", ") + Vec3(region.ellipsoid.C().row(i).transpose());
+    }
+    out += "],\n        \"d\": " + Vec3(region.ellipsoid.d()) + "\n      }\n    }";
   }
-  json overlaps = json::array();
-  for (const RegionOverlap& o : set.overlaps()) {
-    overlaps.push_back({{"a", o.a}, {"b", o.b}, {"point", Vec(o.point)}, {"depth", o.depth}});
+  out += set.size() > 0 ? "\n  ],\n" : "],\n";
+  out += "  \"overlaps\": [";
+  for (size_t k = 0; k < set.overlaps().size(); ++k) {
+    const RegionOverlap& o = set.overlaps()[k];
+    out += k == 0 ? "\n" : ",\n";
+    out += "    {\"a\": " + std::to_string(o.a) + ", \"b\": " + std::to_string(o.b) +
+           ", \"point\": " + Vec3(o.point) + ", \"depth\": " + Num(o.depth) + "}";
   }
-  json out = {{"format", kRegionSetFormat},
-              {"version", kRegionSetVersion},
-              {"min_overlap_depth", set.min_overlap_depth()},
-              {"regions", regions},
-              {"overlaps", overlaps}};
-  return out.dump(1) + "\n";
+  out += set.overlaps().empty() ? "]\n}\n" : "\n  ]\n}\n";
+  return out;
 }
 
 void SaveRegionSet(const std::string& path, const RegionSet& set) {
