@@ -388,7 +388,8 @@ SdpStatus SdpProblem::Reduce(ReducedSdp* reduced) const {
       ineq_has_var[-1 - c.block] = 1;
     }
   }
-  const double objective_scale = std::max(1.0, objective.cwiseAbs().maxCoeff());
+  double objective_scale = 1.0;
+  for (int v = 0; v < n; ++v) objective_scale = std::max(objective_scale, std::abs(objective(v)));
   for (int v = 0; v < n; ++v) {
     if (!eliminated[v] && !used[v] && std::abs(objective(v)) > 1e-13 * objective_scale) {
       return SdpStatus::kUnbounded;

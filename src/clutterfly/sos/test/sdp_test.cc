@@ -149,6 +149,21 @@ TEST_P(SdpSolverTest, InfeasibleInequalities) {
   EXPECT_EQ(p.Solve(Opt()).status, SdpStatus::kInfeasible);
 }
 
+TEST(SdpTest, EmptyProblemsAreTrivial) {
+  SdpProblem p;
+  p.AddObjectiveConstant(2.5);
+  const SdpSolution s = p.Solve();
+  EXPECT_EQ(s.status, SdpStatus::kOptimal);
+  EXPECT_EQ(s.objective, 2.5);
+  // Only constant blocks: checked directly.
+  const int b = p.AddPsdBlock(2);
+  p.AddToBlock(b, 0, 0, AffineExpr(1.0));
+  p.AddToBlock(b, 1, 1, AffineExpr(1.0));
+  EXPECT_EQ(p.Solve().status, SdpStatus::kOptimal);
+  p.AddToBlock(b, 0, 1, AffineExpr(3.0));
+  EXPECT_EQ(p.Solve().status, SdpStatus::kInfeasible);
+}
+
 TEST(SdpTest, InconsistentEqualities) {
   SdpProblem p;
   const int x = p.AddVariables(1);
@@ -251,7 +266,8 @@ TEST_P(SdpSolverTest, ConcurrentSolvesAgree) {
     });
   }
   for (auto& th : threads) th.join();
-  for (size_t i = 0; i < mats.size(); ++i) EXPECT_DOUBLE_EQ(serial[i], parallel[i]);
+  // BLAS kernels may take alignment-dependent paths, so allow round-off differences.
+  for (size_t i = 0; i < mats.size(); ++i) EXPECT_NEAR(serial[i], parallel[i], 1e-12 * (1.0 + std::abs(serial[i])));
 }
 
 TEST_P(SdpSolverTest, ZeroRowsOfABlockAreDropped) {
