@@ -165,7 +165,7 @@ class Segmenter {
     return i;
   }
 
-  // Up to `count` heuristic seeds (stage 3).
+  // Up to `count` heuristic seeds (the coverage stages).
   std::vector<Seed> HeuristicSeeds(int count) const {
     std::vector<Seed> batch;
     std::vector<double> radius;
@@ -473,7 +473,7 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
   result.explicit_regions = seg.size();
   report(SegmentationStage::kExplicitSeeds);
 
-  // Coverage rounds (stage 3) up to `cap` regions; false once no candidate is left.
+  // Coverage rounds up to `cap` regions (until the target is met or no candidate is left).
   auto coverage_rounds = [&](int cap) {
     while (seg.size() < cap && seg.coverage() < options.coverage_target) {
       const std::vector<Seed> batch =
@@ -492,7 +492,7 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
                           : 0;
   coverage_rounds(options.max_regions - reserve);
 
-  // Stage 2: connect consecutive route points along free paths (one path per pair, computed
+  // Route connection: consecutive route points along free paths (one path per pair, computed
   // when first needed: it depends on the obstacles only).
   if (options.connect_route) {
     std::vector<std::vector<Vector3d>> paths(route.size());
@@ -558,7 +558,7 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
     }
   }
 
-  // Stage 3 again with the rest of the budget.
+  // Coverage again with the rest of the budget.
   coverage_rounds(options.max_regions);
 
   result.coverage = seg.coverage();

@@ -1,24 +1,25 @@
 #pragma once
 /** @file
 Automatic free-space segmentation: IRIS regions grown from explicit seeds (start, goal,
-waypoints, user seeds), then regions that connect the route through the intersection graph,
-then regions from the seeding heuristic of Deits and Tedrake ("Efficient mixed-integer planning
-for UAVs in cluttered environments", ICRA 2015): the next seed is the free point farthest from
-every obstacle and every region grown so far.
+waypoints, user seeds), from the seeding heuristic of Deits and Tedrake ("Efficient mixed-integer
+planning for UAVs in cluttered environments", ICRA 2015: the next seed is the free point
+farthest from every obstacle and every region grown so far), and where the route between start
+and goal is not connected through the intersection graph, along a free path across the gaps.
 
-Stages (docs/regions.md describes them with figures):
+Stages (docs/regions.md describes them):
 1. Explicit seeds: one region per seed, grown in parallel (independent of each other).
-2. Route connection: the route is start, waypoints (in order), goal. While two consecutive route
-   points lie in different components of the intersection graph, a lazy probabilistic roadmap
-   over the free samples (edges checked exactly against the inflated obstacles) gives a free
-   path between them; the first point of the path outside the component of its start is the
-   next seed (if that region does not join the component, the midpoint of the gap step, then
-   the last point inside, are tried). One region at a time, up to max_repair_regions.
-3. Coverage: rounds of seeds_per_round heuristic seeds grown in parallel. Candidates are the
-   free Monte-Carlo samples that no region covers; a candidate's score is a lower bound on its
-   distance to the nearest obstacle and region (the largest face violation); within a round the
-   chosen seeds count as balls of their score. Stops at coverage_target, at max_regions, or
-   when no candidate is left.
+2. Coverage: rounds of seeds_per_round heuristic seeds grown in parallel, keeping room for stage 3
+   while the route is broken. Candidates are the free Monte-Carlo samples that no region covers;
+   a candidate's score is a lower bound on its distance to the nearest obstacle and region (the
+   largest face violation); within a round the chosen seeds count as balls of their score. Stops
+   at coverage_target, at the region budget, or when no candidate is left.
+3. Route connection: the route is start, waypoints (in order), goal. For consecutive route points
+   in different components of the intersection graph, a lazy probabilistic roadmap over the free
+   samples (edges checked exactly against the inflated obstacles when the search uses them) gives
+   a free path; walking it, the first point of every stretch no region covers and the point after
+   every step between points covered by no common component become seeds, grown in parallel
+   rounds, until the route is connected, no seed is left, or max_repair_regions is reached.
+4. Coverage again with the rest of the region budget.
 The result depends on the options only, never on num_threads: rounds are fixed in size and each
 round's regions are stored by seed index whatever thread grew them. */
 
@@ -66,7 +67,7 @@ struct SegmentationProgress {
 
 /** Options for SegmentFreeSpace(). */
 struct SegmentationOptions {
-  /** Stop the coverage stage once this fraction of the free space is covered; in (0, 1]. */
+  /** Stop the coverage stages once this fraction of the free space is covered; in (0, 1]. */
   double coverage_target{0.8};
   /** Never more regions than this; must be >= 1 and >= the number of explicit seeds. */
   int max_regions{40};
@@ -85,9 +86,9 @@ struct SegmentationOptions {
   IrisOptions iris{};
   /** Overlap depth (metres, >= 0) below which two regions do not count as neighbours. */
   double min_overlap_depth{1e-4};
-  /** Run stage 2 (connect the route through the intersection graph). */
+  /** Run stage 3 (connect the route through the intersection graph). */
   bool connect_route{true};
-  /** Most regions stage 2 may add (>= 0); they also count towards max_regions. */
+  /** Most regions stage 3 may add (>= 0); they also count towards max_regions. */
   int max_repair_regions{12};
   /** Called after every batch (from the calling thread); may be empty. */
   std::function<void(const SegmentationProgress&)> progress;
@@ -107,7 +108,7 @@ struct SegmentationResult {
   int heuristic_regions{0};
 };
 
-/** Grows regions in `bounds` around the INFLATED `obstacles` (see the file comment for the three
+/** Grows regions in `bounds` around the INFLATED `obstacles` (see the file comment for the
 stages).
 @throws std::invalid_argument if an explicit seed is not finite, lies outside the bounds, or lies
 inside an obstacle (naming the seed's kind, its index and the obstacle); if the bounds are not a

@@ -83,7 +83,7 @@ TEST(SegmentFreeSpaceTest, CoursesAreSafeConnectedAndCovered) {
 }
 
 TEST(SegmentFreeSpaceTest, RouteConnectionStageJoinsStartAndGoal) {
-  // A coverage target this low leaves the route to stage 2 (and one waypoint splits it).
+  // A coverage target this low leaves the route to the connection stage (and one waypoint splits it).
   int repaired = 0;
   for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
     environment::Environment env = environment::LoadEnvironment(course);
@@ -104,7 +104,7 @@ TEST(SegmentFreeSpaceTest, RouteConnectionStageJoinsStartAndGoal) {
     for (int i = 2; i < 2 + static_cast<int>(env.waypoints.size()); ++i) {
       EXPECT_TRUE(from_start[i]) << course << ": waypoint region not connected";
     }
-    // Without stage 2 no repair region is grown.
+    // Without the connection stage no repair region is grown.
     options.connect_route = false;
     const SegmentationResult broken = SegmentFreeSpaceWithReport(env, options);
     EXPECT_EQ(broken.repair_regions, 0);
@@ -112,7 +112,7 @@ TEST(SegmentFreeSpaceTest, RouteConnectionStageJoinsStartAndGoal) {
       EXPECT_FALSE(broken.route_connected) << course << ": repaired although connected";
     }
   }
-  EXPECT_GE(repaired, 2) << "stage 2 was exercised on fewer than two courses";
+  EXPECT_GE(repaired, 2) << "the connection stage ran on fewer than two courses";
 }
 
 TEST(SegmentFreeSpaceTest, RandomForestsAreSafe) {
