@@ -13,7 +13,6 @@ packages=(
   libompl-dev libfcl-dev libccd-dev
   libsdp-dev libdsdp-dev coinor-libbonmin-dev coinor-libipopt-dev
   libceres-dev
-  libdsdp-dev
 )
 # Node.js and npm: only when the machine has none (some images ship a newer one).
 if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
