@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -351,6 +352,36 @@ bool WarmFrame(const Faces& f, const Eigen::Matrix3d& C0, const Eigen::Vector3d&
   return true;
 }
 
+// ---- Per-face kernels, written once for one face (double) and for two faces at once
+// (Eigen::Array2d: one SSE2 / NEON register), so that the per-face arithmetic, nearly all of the
+// work, runs two lanes wide. ----
+
+using P2 = Eigen::Array2d;
+
+inline double Load(const double* p, double) { return *p; }
+inline P2 Load(const double* p, const P2&) { return Eigen::Map<const P2>(p); }
+inline void Store(double* p, double v) { *p = v; }
+inline void Store(double* p, const P2& v) {
+  Eigen::Map<P2> out(p);
+  out = v;
+}
+inline double Sqrt(double x) { return std::sqrt(x); }
+inline P2 Sqrt(const P2& x) { return x.sqrt(); }
+inline double Min(double x, double y) { return std::min(x, y); }
+inline P2 Min(const P2& x, const P2& y) { return x.min(y); }
+inline double Sum(double x) { return x; }
+inline double Sum(const P2& x) { return x.sum(); }
+inline double MinOf(double x) { return x; }
+inline double MinOf(const P2& x) { return x.minCoeff(); }
+template <typename V>
+V Constant(double x) {
+  if constexpr (std::is_same_v<V, double>) {
+    return x;
+  } else {
+    return V::Constant(x);
+  }
+}
+
 // Largest alpha >= 0 with x + alpha dx in the cone Q (x in its interior): the first positive
 // root of det(x + alpha dx) = qa alpha^2 + 2 qb alpha + qc (qc = det x > 0); +infinity if none.
 // The line cannot reach -Q without passing the apex, where det = 0, so the root is the boundary
@@ -366,48 +397,236 @@ inline double ConeStep(double x0, double x1, double x2, double x3, double d0, do
   return kInf;
 }
 
+inline P2 ConeStep(const P2& x0, const P2& x1, const P2& x2, const P2& x3, const P2& d0,
+                   const P2& d1, const P2& d2, const P2& d3) {
+  const P2 qa = d0 * d0 - d1 * d1 - d2 * d2 - d3 * d3;
+  const P2 qb = x0 * d0 - x1 * d1 - x2 * d2 - x3 * d3;
+  const P2 qc = x0 * x0 - x1 * x1 - x2 * x2 - x3 * x3;
+  const P2 disc = qb * qb - qa * qc;
+  const P2 root = qc / (disc.max(0.0).sqrt() - qb);
+  return ((qa <= 0.0) || ((qb < 0.0) && (disc >= 0.0))).select(root, P2::Constant(kInf));
+}
+
 // x0 > 0 and x0^2 > |x1|^2: strictly inside Q, without a square root.
 inline bool InCone(double x0, double x1, double x2, double x3) {
   return x0 > 0.0 && x0 * x0 > x1 * x1 + x2 * x2 + x3 * x3;
 }
 
 // Per-face data in structure-of-arrays form: one column of `buffer` per quantity.
-class FaceArrays {
- public:
-  enum : int {
-    kA0, kA1, kA2, kB,
-    kS0, kS1, kS2, kS3, kZ0, kZ1, kZ2, kZ3,
-    kV0, kV1, kV2, kV3, kBeta, kL0, kL1, kL2, kL3, kQ0, kQ1, kQ2, kQ3,
-    kDsa0, kDsa1, kDsa2, kDsa3, kDza0, kDza1, kDza2, kDza3,
-    kT0, kT1, kT2, kT3, kDz0, kDz1, kDz2, kDz3,
-    kNumColumns
-  };
-  explicit FaceArrays(int m) : m_(m), buffer_(static_cast<size_t>(m) * kNumColumns) {}
-  double* operator()(int k) { return buffer_.data() + static_cast<size_t>(k) * m_; }
-
- private:
-  int m_;
-  std::vector<double> buffer_;
+struct Columns {
+  explicit Columns(int m) : m(m), buffer(static_cast<size_t>(m) * 45), gq(m, 9) {
+    double* p = buffer.data();
+    for (double** c : {&a0, &a1, &a2, &bb, &s0, &s1, &s2, &s3, &z0, &z1, &z2, &z3, &v0, &v1,
+                       &v2, &v3, &beta, &l0, &l1, &l2, &l3, &q0, &q1, &q2, &q3, &dsa0, &dsa1,
+                       &dsa2, &dsa3, &dza0, &dza1, &dza2, &dza3, &t0, &t1, &t2, &t3, &dz0,
+                       &dz1, &dz2, &dz3}) {
+      *c = p;
+      p += m;
+    }
+  }
+  int m;
+  std::vector<double> buffer;
+  // Faces (unit normals, offsets) in the working frame; slack s = (b - a.d, C a) and dual z;
+  // Nesterov-Todd scaling v, beta, lambda, q = J wb; predictor directions; r_c scaled by W^-1
+  // (t); the corrector's dz.
+  double *a0, *a1, *a2, *bb, *s0, *s1, *s2, *s3, *z0, *z1, *z2, *z3;
+  double *v0, *v1, *v2, *v3, *beta, *l0, *l1, *l2, *l3, *q0, *q1, *q2, *q3;
+  double *dsa0, *dsa1, *dsa2, *dsa3, *dza0, *dza1, *dza2, *dza3;
+  double *t0, *t1, *t2, *t3, *dz0, *dz1, *dz2, *dz3;
+  // Row i: g_i = G_i^T q_i scaled by sqrt(2) / beta_i, so that sum_i 2 beta_i^-2 g g^T = gq^T gq.
+  Eigen::Matrix<double, Eigen::Dynamic, 9> gq;
 };
 
+// Runs kernel(lane, i) over the faces: two at a time, then the last one if m is odd.
+template <typename Kernel>
+void ForFaces(int m, Kernel&& kernel) {
+  int i = 0;
+  for (; i + 1 < m; i += 2) kernel(P2(), i);
+  if (i < m) kernel(0.0, i);
+}
+
+// Sums over the faces gathered by the scaling pass.
+template <typename V>
+struct ScalingSums {
+  V gap = Constant<V>(0.0);
+  V rx[9] = {Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0),
+             Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0),
+             Constant<V>(0.0)};
+  V S[6] = {Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0),
+            Constant<V>(0.0), Constant<V>(0.0), Constant<V>(0.0)};
+};
+
+// Duality gap, sum G^T z, Nesterov-Todd scaling (see the comment on the cone algebra above) and
+// the Newton matrix's face terms, for faces i (and i + 1).
+template <typename V>
+void ScaleFaces(Columns& c, int i, ScalingSums<V>* sum) {
+  const V sa = Load(c.s0 + i, V()), sb1 = Load(c.s1 + i, V()), sb2 = Load(c.s2 + i, V()),
+          sb3 = Load(c.s3 + i, V());
+  const V za = Load(c.z0 + i, V()), zb1 = Load(c.z1 + i, V()), zb2 = Load(c.z2 + i, V()),
+          zb3 = Load(c.z3 + i, V());
+  const V ai0 = Load(c.a0 + i, V()), ai1 = Load(c.a1 + i, V()), ai2 = Load(c.a2 + i, V());
+  sum->gap += sa * za + sb1 * zb1 + sb2 * zb2 + sb3 * zb3;
+  sum->rx[0] -= zb1 * ai0;
+  sum->rx[1] -= zb2 * ai1;
+  sum->rx[2] -= zb3 * ai2;
+  sum->rx[3] -= zb1 * ai1 + zb2 * ai0;
+  sum->rx[4] -= zb1 * ai2 + zb3 * ai0;
+  sum->rx[5] -= zb2 * ai2 + zb3 * ai1;
+  sum->rx[6] += za * ai0;
+  sum->rx[7] += za * ai1;
+  sum->rx[8] += za * ai2;
+  // sqrt(det s) and sqrt(det z), as products to avoid cancellation near the boundary.
+  const V sr = Sqrt(V(sb1 * sb1 + sb2 * sb2 + sb3 * sb3));
+  const V zr = Sqrt(V(zb1 * zb1 + zb2 * zb2 + zb3 * zb3));
+  const V sn = Sqrt(V((sa - sr) * (sa + sr)));
+  const V zn = Sqrt(V((za - zr) * (za + zr)));
+  const V isn = 1.0 / sn, izn = 1.0 / zn;
+  const V n0 = sa * isn, n1 = sb1 * isn, n2 = sb2 * isn, n3 = sb3 * isn;
+  const V m0 = za * izn, m1 = zb1 * izn, m2 = zb2 * izn, m3 = zb3 * izn;
+  // wb = (sb + J zb) / (2 gamma), gamma = sqrt((1 + sb.zb) / 2); q = J wb.
+  const V ig = 0.5 / Sqrt(V(0.5 * (1.0 + n0 * m0 + n1 * m1 + n2 * m2 + n3 * m3)));
+  const V w0 = (n0 + m0) * ig, w1 = (n1 - m1) * ig, w2 = (n2 - m2) * ig, w3 = (n3 - m3) * ig;
+  Store(c.q0 + i, w0);
+  Store(c.q1 + i, V(-w1));
+  Store(c.q2 + i, V(-w2));
+  Store(c.q3 + i, V(-w3));
+  // v = (wb + e) / sqrt(2 (wb0 + 1)); beta = sqrt(sqrt(det s) / sqrt(det z)).
+  const V r = 1.0 / Sqrt(V(2.0 * (w0 + 1.0)));
+  const V e0 = (w0 + 1.0) * r, e1 = w1 * r, e2 = w2 * r, e3 = w3 * r;
+  Store(c.v0 + i, e0);
+  Store(c.v1 + i, e1);
+  Store(c.v2 + i, e2);
+  Store(c.v3 + i, e3);
+  const V be = Sqrt(V(sn * izn));
+  Store(c.beta + i, be);
+  // lambda = W z = beta (2 (v.z) v - J z).
+  const V k = 2.0 * (e0 * za + e1 * zb1 + e2 * zb2 + e3 * zb3);
+  Store(c.l0 + i, V(be * (k * e0 - za)));
+  Store(c.l1 + i, V(be * (k * e1 + zb1)));
+  Store(c.l2 + i, V(be * (k * e2 + zb2)));
+  Store(c.l3 + i, V(be * (k * e3 + zb3)));
+  // Newton matrix terms: W^-2 = beta^-2 (2 q q^T - J). The rank-one parts go to gq; the -J
+  // parts, beta^-2 (||dC a||^2 - (a.dd)^2), sum to S = sum_i beta_i^-2 a_i a_i^T.
+  const V ib = 1.0 / be;
+  const V wt = ib * ib;
+  const V g = std::sqrt(2.0) * ib;
+  const V p1 = -w1, p2 = -w2, p3 = -w3;
+  double* gq = c.gq.data();
+  const int m = c.m;
+  Store(gq + 0 * m + i, V(-(p1 * ai0) * g));
+  Store(gq + 1 * m + i, V(-(p2 * ai1) * g));
+  Store(gq + 2 * m + i, V(-(p3 * ai2) * g));
+  Store(gq + 3 * m + i, V(-(p1 * ai1 + p2 * ai0) * g));
+  Store(gq + 4 * m + i, V(-(p1 * ai2 + p3 * ai0) * g));
+  Store(gq + 5 * m + i, V(-(p2 * ai2 + p3 * ai1) * g));
+  Store(gq + 6 * m + i, V(w0 * ai0 * g));
+  Store(gq + 7 * m + i, V(w0 * ai1 * g));
+  Store(gq + 8 * m + i, V(w0 * ai2 * g));
+  sum->S[0] += wt * ai0 * ai0;
+  sum->S[1] += wt * ai1 * ai1;
+  sum->S[2] += wt * ai2 * ai2;
+  sum->S[3] += wt * ai0 * ai1;
+  sum->S[4] += wt * ai0 * ai2;
+  sum->S[5] += wt * ai1 * ai2;
+}
+
+// ds = -G dx = (-(a.dd), dC a) and dz = base - W^-2 ds (base = -z for the predictor, t for the
+// corrector), stored in (ds_out, dz_out); returns the step to the cones' boundary.
+template <typename V>
+V Directions(Columns& c, int i, const Vec9& dx, const double* const base[4], bool negate_base,
+             double* const ds_out[4], double* const dz_out[4]) {
+  const V ai0 = Load(c.a0 + i, V()), ai1 = Load(c.a1 + i, V()), ai2 = Load(c.a2 + i, V());
+  const V d0 = -(ai0 * dx(6) + ai1 * dx(7) + ai2 * dx(8));
+  const V d1 = dx(0) * ai0 + dx(3) * ai1 + dx(4) * ai2;
+  const V d2 = dx(3) * ai0 + dx(1) * ai1 + dx(5) * ai2;
+  const V d3 = dx(4) * ai0 + dx(5) * ai1 + dx(2) * ai2;
+  const V be = Load(c.beta + i, V());
+  const V wt = 1.0 / (be * be);
+  const V q0 = Load(c.q0 + i, V()), q1 = Load(c.q1 + i, V()), q2 = Load(c.q2 + i, V()),
+          q3 = Load(c.q3 + i, V());
+  const V k = 2.0 * (q0 * d0 + q1 * d1 + q2 * d2 + q3 * d3);
+  const double sign = negate_base ? -1.0 : 1.0;
+  const V e0 = sign * Load(base[0] + i, V()) - wt * (k * q0 - d0);
+  const V e1 = sign * Load(base[1] + i, V()) - wt * (k * q1 + d1);
+  const V e2 = sign * Load(base[2] + i, V()) - wt * (k * q2 + d2);
+  const V e3 = sign * Load(base[3] + i, V()) - wt * (k * q3 + d3);
+  if (ds_out != nullptr) {
+    Store(ds_out[0] + i, d0);
+    Store(ds_out[1] + i, d1);
+    Store(ds_out[2] + i, d2);
+    Store(ds_out[3] + i, d3);
+  }
+  Store(dz_out[0] + i, e0);
+  Store(dz_out[1] + i, e1);
+  Store(dz_out[2] + i, e2);
+  Store(dz_out[3] + i, e3);
+  const V s0 = Load(c.s0 + i, V()), s1 = Load(c.s1 + i, V()), s2 = Load(c.s2 + i, V()),
+          s3 = Load(c.s3 + i, V());
+  const V z0 = Load(c.z0 + i, V()), z1 = Load(c.z1 + i, V()), z2 = Load(c.z2 + i, V()),
+          z3 = Load(c.z3 + i, V());
+  return Min(ConeStep(s0, s1, s2, s3, d0, d1, d2, d3), ConeStep(z0, z1, z2, z3, e0, e1, e2, e3));
+}
+
+// mu_aff's sum for faces i (and i + 1).
+template <typename V>
+V AffineGap(Columns& c, int i, double alpha) {
+  V out = Constant<V>(0.0);
+  const double* s[4] = {c.s0, c.s1, c.s2, c.s3};
+  const double* z[4] = {c.z0, c.z1, c.z2, c.z3};
+  const double* ds[4] = {c.dsa0, c.dsa1, c.dsa2, c.dsa3};
+  const double* dz[4] = {c.dza0, c.dza1, c.dza2, c.dza3};
+  for (int k = 0; k < 4; ++k) {
+    out += (Load(s[k] + i, V()) + alpha * Load(ds[k] + i, V())) *
+           (Load(z[k] + i, V()) + alpha * Load(dz[k] + i, V()));
+  }
+  return out;
+}
+
+// Corrector: r_c = lambda \ (sigma mu e - lambda o lambda - (W^-1 ds_a) o (W dz_a)), and
+// t = W^-1 r_c, with W^-1 y = (2 (Jv.y) Jv - J y) / beta and W y = beta (2 (v.y) v - J y).
+template <typename V>
+void Corrector(Columns& c, int i, double sigma_mu) {
+  const V e0 = Load(c.v0 + i, V()), e1 = Load(c.v1 + i, V()), e2 = Load(c.v2 + i, V()),
+          e3 = Load(c.v3 + i, V());
+  const V be = Load(c.beta + i, V());
+  const V ib = 1.0 / be;
+  const V x0 = Load(c.dsa0 + i, V()), x1 = Load(c.dsa1 + i, V()), x2 = Load(c.dsa2 + i, V()),
+          x3 = Load(c.dsa3 + i, V());
+  const V y0 = Load(c.dza0 + i, V()), y1 = Load(c.dza1 + i, V()), y2 = Load(c.dza2 + i, V()),
+          y3 = Load(c.dza3 + i, V());
+  const V cp = 2.0 * (e0 * x0 - e1 * x1 - e2 * x2 - e3 * x3);
+  const V p0 = (cp * e0 - x0) * ib, p1 = (x1 - cp * e1) * ib, p2 = (x2 - cp * e2) * ib,
+          p3 = (x3 - cp * e3) * ib;
+  const V cr = 2.0 * (e0 * y0 + e1 * y1 + e2 * y2 + e3 * y3);
+  const V r0 = be * (cr * e0 - y0), r1 = be * (cr * e1 + y1), r2 = be * (cr * e2 + y2),
+          r3 = be * (cr * e3 + y3);
+  const V la = Load(c.l0 + i, V()), lb1 = Load(c.l1 + i, V()), lb2 = Load(c.l2 + i, V()),
+          lb3 = Load(c.l3 + i, V());
+  // w = sigma mu e - lambda o lambda - p o r (x o y = (x.y, x0 y1 + y0 x1)).
+  const V w0 = sigma_mu - (la * la + lb1 * lb1 + lb2 * lb2 + lb3 * lb3) -
+               (p0 * r0 + p1 * r1 + p2 * r2 + p3 * r3);
+  const V w1 = -2.0 * la * lb1 - (p0 * r1 + r0 * p1);
+  const V w2 = -2.0 * la * lb2 - (p0 * r2 + r0 * p2);
+  const V w3 = -2.0 * la * lb3 - (p0 * r3 + r0 * p3);
+  // r_c = lambda \ w: rc0 = (l0 w0 - l1.w1) / det(lambda), rc1 = (w1 - rc0 l1) / l0.
+  const V ln = Sqrt(V(lb1 * lb1 + lb2 * lb2 + lb3 * lb3));
+  const V k0 = (la * w0 - lb1 * w1 - lb2 * w2 - lb3 * w3) / ((la - ln) * (la + ln));
+  const V il = 1.0 / la;
+  const V k1 = (w1 - k0 * lb1) * il, k2 = (w2 - k0 * lb2) * il, k3 = (w3 - k0 * lb3) * il;
+  const V ct = 2.0 * (e0 * k0 - e1 * k1 - e2 * k2 - e3 * k3);
+  Store(c.t0 + i, V((ct * e0 - k0) * ib));
+  Store(c.t1 + i, V((k1 - ct * e1) * ib));
+  Store(c.t2 + i, V((k2 - ct * e2) * ib));
+  Store(c.t3 + i, V((k3 - ct * e3) * ib));
+}
+
 MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& options) {
-  using F = FaceArrays;
   const int m = static_cast<int>(world.b.size());
   MvieResult result;
-  FaceArrays f(m);
-  double *a0 = f(F::kA0), *a1 = f(F::kA1), *a2 = f(F::kA2), *bb = f(F::kB);
-  double *s0 = f(F::kS0), *s1 = f(F::kS1), *s2 = f(F::kS2), *s3 = f(F::kS3);
-  double *z0 = f(F::kZ0), *z1 = f(F::kZ1), *z2 = f(F::kZ2), *z3 = f(F::kZ3);
-  double *v0 = f(F::kV0), *v1 = f(F::kV1), *v2 = f(F::kV2), *v3 = f(F::kV3);
-  double* beta = f(F::kBeta);
-  double *l0 = f(F::kL0), *l1 = f(F::kL1), *l2 = f(F::kL2), *l3 = f(F::kL3);
-  double *q0 = f(F::kQ0), *q1 = f(F::kQ1), *q2 = f(F::kQ2), *q3 = f(F::kQ3);
-  double *dsa0 = f(F::kDsa0), *dsa1 = f(F::kDsa1), *dsa2 = f(F::kDsa2), *dsa3 = f(F::kDsa3);
-  double *dza0 = f(F::kDza0), *dza1 = f(F::kDza1), *dza2 = f(F::kDza2), *dza3 = f(F::kDza3);
-  double *t0 = f(F::kT0), *t1 = f(F::kT1), *t2 = f(F::kT2), *t3 = f(F::kT3);
-  double *dz0 = f(F::kDz0), *dz1 = f(F::kDz1), *dz2 = f(F::kDz2), *dz3 = f(F::kDz3);
-  // Row i: g_i = G_i^T q_i scaled by sqrt(2) / beta_i, so that sum_i 2 beta_i^-2 g g^T = gq^T gq.
-  Eigen::Matrix<double, Eigen::Dynamic, 9> gq(m, 9);
+  Columns c(m);
+  double *a0 = c.a0, *a1 = c.a1, *a2 = c.a2, *bb = c.bb;
+  double *s0 = c.s0, *s1 = c.s1, *s2 = c.s2, *s3 = c.s3;
+  double *z0 = c.z0, *z1 = c.z1, *z2 = c.z2, *z3 = c.z3;
 
   // Faces in the frame: a.(T y + t) <= b  <=>  (T a).y <= b - a.t, normalized.
   for (int i = 0; i < m; ++i) {
@@ -473,82 +692,31 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
     }
   }
 
+  double* const dsa[4] = {c.dsa0, c.dsa1, c.dsa2, c.dsa3};
+  double* const dza[4] = {c.dza0, c.dza1, c.dza2, c.dza3};
+  double* const dz[4] = {c.dz0, c.dz1, c.dz2, c.dz3};
+  const double* const zcol[4] = {c.z0, c.z1, c.z2, c.z3};
+  const double* const tcol[4] = {c.t0, c.t1, c.t2, c.t3};
+
   result.status = MvieStatus::kIterationLimit;
   int it = 0;
   for (;; ++it) {
     LogDetDerivatives(SymInverse(x), &grad, &H);
-    // One pass over the faces: duality gap, dual residual, Nesterov-Todd scaling (see the
-    // comment on the cone algebra above) and the Newton matrix's face terms.
+    // One pass over the faces: duality gap, dual residual, scaling, Newton matrix face terms.
+    ScalingSums<P2> pair_sums;
+    ScalingSums<double> one_sums;
+    ForFaces(m, [&](auto lane, int i) {
+      if constexpr (std::is_same_v<decltype(lane), P2>) {
+        ScaleFaces(c, i, &pair_sums);
+      } else {
+        ScaleFaces(c, i, &one_sums);
+      }
+    });
     Vec9 rx = grad;
-    double gap = 0.0;
-    double S00 = 0, S11 = 0, S22 = 0, S01 = 0, S02 = 0, S12 = 0;
-    for (int i = 0; i < m; ++i) {
-      const double sa = s0[i], sb1 = s1[i], sb2 = s2[i], sb3 = s3[i];
-      const double za = z0[i], zb1 = z1[i], zb2 = z2[i], zb3 = z3[i];
-      const double ai0 = a0[i], ai1 = a1[i], ai2 = a2[i];
-      gap += sa * za + sb1 * zb1 + sb2 * zb2 + sb3 * zb3;
-      rx(0) -= zb1 * ai0;
-      rx(1) -= zb2 * ai1;
-      rx(2) -= zb3 * ai2;
-      rx(3) -= zb1 * ai1 + zb2 * ai0;
-      rx(4) -= zb1 * ai2 + zb3 * ai0;
-      rx(5) -= zb2 * ai2 + zb3 * ai1;
-      rx(6) += za * ai0;
-      rx(7) += za * ai1;
-      rx(8) += za * ai2;
-      // sqrt(det s) and sqrt(det z), as products to avoid cancellation near the boundary.
-      const double sr = std::sqrt(sb1 * sb1 + sb2 * sb2 + sb3 * sb3);
-      const double zr = std::sqrt(zb1 * zb1 + zb2 * zb2 + zb3 * zb3);
-      const double sn = std::sqrt((sa - sr) * (sa + sr));
-      const double zn = std::sqrt((za - zr) * (za + zr));
-      const double isn = 1.0 / sn, izn = 1.0 / zn;
-      const double n0 = sa * isn, n1 = sb1 * isn, n2 = sb2 * isn, n3 = sb3 * isn;
-      const double m0 = za * izn, m1 = zb1 * izn, m2 = zb2 * izn, m3 = zb3 * izn;
-      // wb = (sb + J zb) / (2 gamma), gamma = sqrt((1 + sb.zb) / 2); q = J wb.
-      const double ig = 0.5 / std::sqrt(0.5 * (1.0 + n0 * m0 + n1 * m1 + n2 * m2 + n3 * m3));
-      const double w0 = (n0 + m0) * ig, w1 = (n1 - m1) * ig, w2 = (n2 - m2) * ig,
-                   w3 = (n3 - m3) * ig;
-      q0[i] = w0;
-      q1[i] = -w1;
-      q2[i] = -w2;
-      q3[i] = -w3;
-      // v = (wb + e) / sqrt(2 (wb0 + 1)); beta = sqrt(sqrt(det s) / sqrt(det z)).
-      const double r = 1.0 / std::sqrt(2.0 * (w0 + 1.0));
-      const double e0 = (w0 + 1.0) * r, e1 = w1 * r, e2 = w2 * r, e3 = w3 * r;
-      v0[i] = e0;
-      v1[i] = e1;
-      v2[i] = e2;
-      v3[i] = e3;
-      const double be = std::sqrt(sn * izn);
-      beta[i] = be;
-      // lambda = W z = beta (2 (v.z) v - J z).
-      const double c = 2.0 * (e0 * za + e1 * zb1 + e2 * zb2 + e3 * zb3);
-      l0[i] = be * (c * e0 - za);
-      l1[i] = be * (c * e1 + zb1);
-      l2[i] = be * (c * e2 + zb2);
-      l3[i] = be * (c * e3 + zb3);
-      // Newton matrix terms: W^-2 = beta^-2 (2 q q^T - J). The rank-one parts go to gq; the -J
-      // parts, beta^-2 (||dC a||^2 - (a.dd)^2), sum to S = sum_i beta_i^-2 a_i a_i^T.
-      const double ib = 1.0 / be;
-      const double wt = ib * ib;
-      const double g = std::sqrt(2.0) * ib;
-      const double p0 = w0, p1 = -w1, p2 = -w2, p3 = -w3;
-      gq(i, 0) = -(p1 * ai0) * g;
-      gq(i, 1) = -(p2 * ai1) * g;
-      gq(i, 2) = -(p3 * ai2) * g;
-      gq(i, 3) = -(p1 * ai1 + p2 * ai0) * g;
-      gq(i, 4) = -(p1 * ai2 + p3 * ai0) * g;
-      gq(i, 5) = -(p2 * ai2 + p3 * ai1) * g;
-      gq(i, 6) = p0 * ai0 * g;
-      gq(i, 7) = p0 * ai1 * g;
-      gq(i, 8) = p0 * ai2 * g;
-      S00 += wt * ai0 * ai0;
-      S11 += wt * ai1 * ai1;
-      S22 += wt * ai2 * ai2;
-      S01 += wt * ai0 * ai1;
-      S02 += wt * ai0 * ai2;
-      S12 += wt * ai1 * ai2;
-    }
+    for (int k = 0; k < 9; ++k) rx(k) += Sum(pair_sums.rx[k]) + one_sums.rx[k];
+    const double gap = Sum(pair_sums.gap) + one_sums.gap;
+    double S6[6];
+    for (int k = 0; k < 6; ++k) S6[k] = Sum(pair_sums.S[k]) + one_sums.S[k];
     result.duality_gap = gap;
     // Dual residual made scale free: the C-part as a matrix gradient R times C, the d-part times
     // C (both dimensionless; O(1) at the start, where C = theta I).
@@ -573,9 +741,9 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
     if (it >= options.max_iterations) break;
     const double mu = gap / m;
 
-    H.noalias() += gq.transpose().lazyProduct(gq);
+    H.noalias() += c.gq.transpose().lazyProduct(c.gq);
     Eigen::Matrix3d S;
-    S << S00, S01, S02, S01, S11, S12, S02, S12, S22;
+    S << S6[0], S6[3], S6[4], S6[3], S6[1], S6[5], S6[4], S6[5], S6[2];
     AddTraceForm(S, &H);
     H.bottomRightCorner<3, 3>() -= S;
     Mat9 factor;
@@ -589,93 +757,36 @@ MvieResult Solve(const Faces& world, const Frame& frame, const MvieOptions& opti
     // bound; the step below backtracks if needed.)
     const Vec9 dxa = CholeskySolve9(factor, -grad);
     double alpha_a = 1.0;
-    for (int i = 0; i < m; ++i) {
-      const double d0 = -(a0[i] * dxa(6) + a1[i] * dxa(7) + a2[i] * dxa(8));
-      const double d1 = dxa(0) * a0[i] + dxa(3) * a1[i] + dxa(4) * a2[i];
-      const double d2 = dxa(3) * a0[i] + dxa(1) * a1[i] + dxa(5) * a2[i];
-      const double d3 = dxa(4) * a0[i] + dxa(5) * a1[i] + dxa(2) * a2[i];
-      const double wt = 1.0 / (beta[i] * beta[i]);
-      const double c = 2.0 * (q0[i] * d0 + q1[i] * d1 + q2[i] * d2 + q3[i] * d3);
-      const double e0 = -z0[i] - wt * (c * q0[i] - d0);
-      const double e1 = -z1[i] - wt * (c * q1[i] + d1);
-      const double e2 = -z2[i] - wt * (c * q2[i] + d2);
-      const double e3 = -z3[i] - wt * (c * q3[i] + d3);
-      dsa0[i] = d0;
-      dsa1[i] = d1;
-      dsa2[i] = d2;
-      dsa3[i] = d3;
-      dza0[i] = e0;
-      dza1[i] = e1;
-      dza2[i] = e2;
-      dza3[i] = e3;
-      alpha_a = std::min({alpha_a, ConeStep(s0[i], s1[i], s2[i], s3[i], d0, d1, d2, d3),
-                          ConeStep(z0[i], z1[i], z2[i], z3[i], e0, e1, e2, e3)});
-    }
+    ForFaces(m, [&](auto lane, int i) {
+      using V = decltype(lane);
+      alpha_a = std::min(alpha_a, MinOf(Directions<V>(c, i, dxa, zcol, true, dsa, dza)));
+    });
     double mu_aff = 0.0;
-    for (int i = 0; i < m; ++i) {
-      mu_aff += (s0[i] + alpha_a * dsa0[i]) * (z0[i] + alpha_a * dza0[i]) +
-                (s1[i] + alpha_a * dsa1[i]) * (z1[i] + alpha_a * dza1[i]) +
-                (s2[i] + alpha_a * dsa2[i]) * (z2[i] + alpha_a * dza2[i]) +
-                (s3[i] + alpha_a * dsa3[i]) * (z3[i] + alpha_a * dza3[i]);
-    }
+    ForFaces(m, [&](auto lane, int i) {
+      using V = decltype(lane);
+      mu_aff += Sum(AffineGap<V>(c, i, alpha_a));
+    });
     mu_aff /= m;
     const double sigma = std::clamp(std::pow(std::max(mu_aff, 0.0) / mu, 3), 0.0, 1.0);
 
-    // Corrector: r_c = lambda \ (sigma mu e - lambda o lambda - (W^-1 ds_a) o (W dz_a)), and
-    // t = W^-1 r_c, with W^-1 y = (2 (Jv.y) Jv - J y) / beta and W y = beta (2 (v.y) v - J y).
-    for (int i = 0; i < m; ++i) {
-      const double e0 = v0[i], e1 = v1[i], e2 = v2[i], e3 = v3[i], be = beta[i], ib = 1.0 / be;
-      const double cp = 2.0 * (e0 * dsa0[i] - e1 * dsa1[i] - e2 * dsa2[i] - e3 * dsa3[i]);
-      const double p0 = (cp * e0 - dsa0[i]) * ib, p1 = (-cp * e1 + dsa1[i]) * ib,
-                   p2 = (-cp * e2 + dsa2[i]) * ib, p3 = (-cp * e3 + dsa3[i]) * ib;
-      const double cr = 2.0 * (e0 * dza0[i] + e1 * dza1[i] + e2 * dza2[i] + e3 * dza3[i]);
-      const double r0 = be * (cr * e0 - dza0[i]), r1 = be * (cr * e1 + dza1[i]),
-                   r2 = be * (cr * e2 + dza2[i]), r3 = be * (cr * e3 + dza3[i]);
-      const double la = l0[i], lb1 = l1[i], lb2 = l2[i], lb3 = l3[i];
-      // w = sigma mu e - lambda o lambda - p o r (x o y = (x.y, x0 y1 + y0 x1)).
-      const double w0 = sigma * mu - (la * la + lb1 * lb1 + lb2 * lb2 + lb3 * lb3) -
-                        (p0 * r0 + p1 * r1 + p2 * r2 + p3 * r3);
-      const double w1 = -2.0 * la * lb1 - (p0 * r1 + r0 * p1);
-      const double w2 = -2.0 * la * lb2 - (p0 * r2 + r0 * p2);
-      const double w3 = -2.0 * la * lb3 - (p0 * r3 + r0 * p3);
-      // r_c = lambda \ w: rc0 = (l0 w0 - l1.w1) / det(lambda), rc1 = (w1 - rc0 l1) / l0.
-      const double ln = std::sqrt(lb1 * lb1 + lb2 * lb2 + lb3 * lb3);
-      const double k0 = (la * w0 - lb1 * w1 - lb2 * w2 - lb3 * w3) / ((la - ln) * (la + ln));
-      const double il = 1.0 / la;
-      const double k1 = (w1 - k0 * lb1) * il, k2 = (w2 - k0 * lb2) * il,
-                   k3 = (w3 - k0 * lb3) * il;
-      const double ct = 2.0 * (e0 * k0 - e1 * k1 - e2 * k2 - e3 * k3);
-      t0[i] = (ct * e0 - k0) * ib;
-      t1[i] = (-ct * e1 + k1) * ib;
-      t2[i] = (-ct * e2 + k2) * ib;
-      t3[i] = (-ct * e3 + k3) * ib;
-    }
-    const Vec9 dx = CholeskySolve9(factor, -rx - sum_gt(t0, t1, t2, t3));
+    ForFaces(m, [&](auto lane, int i) {
+      using V = decltype(lane);
+      Corrector<V>(c, i, sigma * mu);
+    });
+    const Vec9 dx = CholeskySolve9(factor, -rx - sum_gt(c.t0, c.t1, c.t2, c.t3));
     if (!dx.allFinite()) {
       result.status = MvieStatus::kNumericalFailure;
       break;
     }
-    // ds = -G dx, dz = t - W^-2 ds; the step to the cones' boundary.
+    // ds = -G dx (not stored: the step recomputes the slack), dz = t - W^-2 ds; the step to
+    // the cones' boundary.
     double alpha = kInf;
-    for (int i = 0; i < m; ++i) {
-      const double d0 = -(a0[i] * dx(6) + a1[i] * dx(7) + a2[i] * dx(8));
-      const double d1 = dx(0) * a0[i] + dx(3) * a1[i] + dx(4) * a2[i];
-      const double d2 = dx(3) * a0[i] + dx(1) * a1[i] + dx(5) * a2[i];
-      const double d3 = dx(4) * a0[i] + dx(5) * a1[i] + dx(2) * a2[i];
-      const double wt = 1.0 / (beta[i] * beta[i]);
-      const double c = 2.0 * (q0[i] * d0 + q1[i] * d1 + q2[i] * d2 + q3[i] * d3);
-      const double e0 = t0[i] - wt * (c * q0[i] - d0);
-      const double e1 = t1[i] - wt * (c * q1[i] + d1);
-      const double e2 = t2[i] - wt * (c * q2[i] + d2);
-      const double e3 = t3[i] - wt * (c * q3[i] + d3);
-      dz0[i] = e0;
-      dz1[i] = e1;
-      dz2[i] = e2;
-      dz3[i] = e3;
-      alpha = std::min({alpha, ConeStep(s0[i], s1[i], s2[i], s3[i], d0, d1, d2, d3),
-                        ConeStep(z0[i], z1[i], z2[i], z3[i], e0, e1, e2, e3)});
-    }
+    ForFaces(m, [&](auto lane, int i) {
+      using V = decltype(lane);
+      alpha = std::min(alpha, MinOf(Directions<V>(c, i, dx, tcol, false, nullptr, dz)));
+    });
     alpha = std::min(1.0, options.step_fraction * alpha);
+    double *dz0 = c.dz0, *dz1 = c.dz1, *dz2 = c.dz2, *dz3 = c.dz3;
     // Take the step, then check strict feasibility exactly with the slack recomputed from the
     // new point (round-off could put a cone on its boundary, and C must stay positive
     // definite); halve the step until all of it holds.

@@ -10,8 +10,10 @@ RegionSet files (JSON), so planning can reuse regions. Schema (docs/regions.md h
 
 Units: metres. Rows of A are unit outward normals. "overlaps" is written for readers of the
 file; on loading, the intersection graph is recomputed from the regions (it is derived data),
-and "overlaps" only has to be an array of objects if present. Numbers are written with 17
-significant digits, so a file reads back to the same doubles. */
+and "overlaps" only has to be an array of objects if present. Numbers are written as the
+shortest decimals that read back to the same doubles; on loading, HPolytope normalizes every row
+of A again, which in floating point can move a row (and its b) by a few units in the last place,
+so a loaded RegionSet matches the saved one to about 1e-15 in its faces and exactly elsewhere. */
 
 #include <string>
 
