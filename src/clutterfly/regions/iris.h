@@ -149,8 +149,9 @@ work on the obstacles near the region.
 @param bounds world box (metres); must be finite with positive size.
 @throws std::invalid_argument if the seed is not finite, lies outside `bounds` ("seed (x, y, z)
 lies outside the world bounds ..."), or lies inside or on the boundary of an obstacle ("... lies
-inside inflated obstacle 'NAME'"); if the bounds are not finite or empty; or if an option is out
-of range (naming it). */
+inside inflated obstacle 'NAME'", or "... touches inflated obstacle 'NAME'" when only the hull
+shows it); if the bounds are not finite or empty; or if an option is out of range (naming it).
+std::logic_error only on a broken internal invariant (never expected). */
 [[nodiscard]] IrisResult InflateRegion(const ObstacleSet& obstacles,
                                        const Eigen::AlignedBox3d& bounds,
                                        const Eigen::Vector3d& seed,

@@ -181,6 +181,23 @@ TEST(InflateRegionTest, SeedConstraintKeepsTheSeed) {
   EXPECT_GT(lost, 0) << "no seed was lost without the constraint";
 }
 
+TEST(InflateRegionTest, EmptySpaceGivesTheBoundsAndSeedsOnTheBoundaryWork) {
+  // No obstacles: the region is the bounds box and the ellipsoid its inscribed one.
+  const Eigen::AlignedBox3d bounds(Vector3d(0, 0, 0), Vector3d(4, 2, 1));
+  const IrisResult r = InflateRegion(std::vector<environment::Obstacle>{}, bounds, Vector3d(1, 1, 0.5));
+  EXPECT_EQ(r.polytope.num_faces(), 6);
+  EXPECT_NEAR(r.ellipsoid.Volume(), 4.0 / 3.0 * M_PI * 2.0 * 1.0 * 0.5, 1e-3);
+  EXPECT_LT((r.ellipsoid.d() - bounds.center()).norm(), 1e-3);
+  EXPECT_EQ(r.status, IrisStatus::kConverged);
+  // Seeds on a bounds face and at a bounds corner (the seed ball then starts outside).
+  const std::vector<environment::Obstacle> obstacles{Cube("cube", Vector3d(2, 1, 0.5), 0.4)};
+  for (const Vector3d& seed : {Vector3d(0, 1, 0.5), Vector3d(4, 2, 1), Vector3d(2, 0, 0)}) {
+    const IrisResult b = InflateRegion(obstacles, bounds, seed);
+    ExpectSafe(b.polytope, obstacles, bounds, seed, "seed on the boundary");
+    EXPECT_TRUE(b.ellipsoid.IsInside(b.polytope, 1e-12));
+  }
+}
+
 TEST(InflateRegionTest, ObstaclesWithoutHalfspacesGetThemFromTheirHull) {
   environment::Obstacle hull_only;
   hull_only.name = "hull only";
