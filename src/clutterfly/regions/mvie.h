@@ -15,11 +15,14 @@ i is exactly "the ellipsoid lies on the inner side of face i").
 Method: a primal-dual interior-point method of our own for this second-order-cone program with a
 log-det objective. Each face contributes one 4-dimensional Lorentz cone (b_i - a_i.d, C a_i); the
 Newton system uses Nesterov-Todd scaling and Mehrotra's predictor-corrector, and is reduced to
-one 9 x 9 positive-definite system (6 entries of C, 3 of d) per solve. Its assembly costs
-O(m) with a small constant: the cones' scaling matrices are rank-one plus a fixed part, and the
-fixed parts of all faces sum into one 3 x 3 matrix. Everything uses fixed-size 3-D Eigen types.
-The iteration runs in the affine frame of the starting ellipsoid (where that ellipsoid is the
-unit ball), so thin polytopes are as well conditioned as round ones once a warm start is known.
+one 9 x 9 positive-definite system (6 entries of C, 3 of d) per solve, with analytic
+derivatives. Its assembly costs O(m) with a small constant: the cones' scaling matrices are
+rank-one plus a fixed part, and the fixed parts of all faces sum into one 3 x 3 matrix. The
+per-face arithmetic runs on faces stored as structure-of-arrays, two faces per SIMD register;
+the 3 x 3 and 9 x 9 algebra uses fixed-size Eigen types. The iteration runs in the affine frame
+of the starting ellipsoid (where that ellipsoid is the unit ball), so thin polytopes are as well
+conditioned as round ones once a warm start is known; the cold start is the Dikin ellipsoid at
+the analytic centre, which has the polytope's shape.
 
 Guarantees: every iterate is strictly inside (||C a_i|| + a_i.d < b_i for every face and C
 positive definite), so the returned ellipsoid never leaves P whatever the status. On kOptimal the
