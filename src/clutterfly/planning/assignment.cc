@@ -130,6 +130,37 @@ uint64_t Key(VarKind kind, int piece, int r, int r2, int local) {
 }
 
 /** A node's QP and where its variables are. */
+/** SolveQp with two retries: from the default start if a warm start failed (a warm start from
+the parent can steer the interior point badly), then with shorter steps and more refinement if
+the solve failed numerically (seen on a 100-region field: "no progress" at iteration 20; the
+careful solve took 21 iterations to the optimum and closed the 77 % gap the failed node had left
+open). Counts the iterations and retries in `stats`. */
+template <typename Stats>
+QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& options,
+                       const optimization::QpWarmStart& warm, Stats* stats) {
+  QpResult r = optimization::SolveQp(qp, options, warm);
+  stats->qp_iterations += r.iterations;
+  auto failed = [](const QpResult& x) {
+    return x.status != QpStatus::kOptimal && x.status != QpStatus::kOptimalInaccurate &&
+           x.status != QpStatus::kPrimalInfeasible && x.status != QpStatus::kDualInfeasible;
+  };
+  if (failed(r) && warm.x.size() > 0) {
+    r = optimization::SolveQp(qp, options);
+    stats->qp_iterations += r.iterations;
+    ++stats->warm_start_retries;
+  }
+  if (failed(r)) {
+    optimization::QpOptions careful = options;
+    careful.step_fraction = std::min(options.step_fraction, 0.9);
+    careful.refinement_steps = std::max(options.refinement_steps, 10);
+    careful.max_iterations = 3 * options.max_iterations;
+    r = optimization::SolveQp(qp, careful);
+    stats->qp_iterations += r.iterations;
+    ++stats->careful_retries;
+  }
+  return r;
+}
+
 struct NodeProgram {
   std::vector<std::vector<int>> cand;
   std::vector<int> agg;
@@ -633,9 +664,14 @@ FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
   std::vector<std::vector<int>> cand(N);
   for (int j = 0; j < N; ++j) cand[j] = {assignment[j]};
   const NodeProgram np = form.Build(cand);
-  const QpResult r = optimization::SolveQp(np.qp, options.qp);
+  struct {
+    long qp_iterations{0};
+    int warm_start_retries{0};
+    int careful_retries{0};
+  } stats;
+  const QpResult r = SolveRobustly(np.qp, options.qp, optimization::QpWarmStart{}, &stats);
   out.status = r.status == QpStatus::kOptimalInaccurate ? QpStatus::kOptimal : r.status;
-  out.qp_iterations = r.iterations;
+  out.qp_iterations = static_cast<int>(stats.qp_iterations);
   if (out.status == QpStatus::kOptimal) {
     out.control_points = form.ControlPoints(np, r.x);
     out.cost = form.Cost(out.control_points);
@@ -667,8 +703,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       const auto& pp = std::any_cast<const std::shared_ptr<NodePayload>&>(parent->payload);
       warm.x = WarmStartFrom(np, pp->solution);
     }
-    const QpResult r = optimization::SolveQp(np.qp, options.qp, warm);
-    out.qp_iterations += r.iterations;
+    const QpResult r = SolveRobustly(np.qp, options.qp, warm, &out);
     if (r.status == QpStatus::kPrimalInfeasible) {
       rel.status = Relaxation::Status::kInfeasible;
       return rel;

@@ -104,6 +104,10 @@ struct AssignmentResult {
   /** Interior-point iterations over every QP solved (relaxations and heuristic solves). */
   long qp_iterations{0};
   int heuristic_solves{0};
+  /** Node QPs that failed from the parent's warm start and were solved again cold. */
+  int warm_start_retries{0};
+  /** Node QPs that failed twice and were solved again with shorter steps and more refinement. */
+  int careful_retries{0};
   double seconds{0.0};
 };
 

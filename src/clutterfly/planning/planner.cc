@@ -164,6 +164,8 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
     po.relative_gap = options.relative_gap;
     po.time_limit = options.time_limit;
     po.allowed_regions = layout.candidates;
+    po.containment = options.paper_containment;
+    po.margin = options.margin;
     if (options.progress) {
       po.progress = [&](const sos::PaperMisocpProgress& p) {
         optimization::BranchAndBoundProgress b;
@@ -224,10 +226,17 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
     const sos::PolishResult polished =
         sos::SolveSosPolish(MakeSpec(problem, layout, options.polish_degree), piece_regions, so);
     result.stats.polish_seconds = Since(t1);
-    if (polished.status == sos::SolveStatus::kOptimal && !polished.control_points.empty()) {
+    // kFeasible means the SDP stopped at reduced accuracy with containment verified; the
+    // certificate below checks the chain exactly either way, so both are worth keeping.
+    const bool usable = polished.status == sos::SolveStatus::kOptimal ||
+                        polished.status == sos::SolveStatus::kFeasible;
+    if (usable && !polished.control_points.empty()) {
       candidate = polished.control_points;
       result.stats.polished = true;
       result.stats.polish_cost = polished.cost;
+      if (polished.status == sos::SolveStatus::kFeasible) {
+        result.stats.polish_message = "SOS polish reached reduced accuracy: " + polished.message;
+      }
     } else {
       result.stats.polish_message = "SOS polish " + sos::ToString(polished.status) + ": " +
                                     polished.message +

@@ -16,6 +16,7 @@ uses), polished with the assignment fixed, and certified. */
 #include "clutterfly/planning/safety_certificate.h"
 #include "clutterfly/planning/region_graph.h"
 #include "clutterfly/regions/region_set.h"
+#include "clutterfly/sos/paper_misocp.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::planning {
@@ -78,6 +79,11 @@ struct PlannerOptions {
   /** Tight mode: charge each region copy the perspective of its cost (rotated cones). Off by
   default for the same reason. */
   bool tight_perspective_cost{false};
+  /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
+  paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
+  inside the region (conservative), which is the same program the tight mode solves at degree 3,
+  so the two must agree on the optimum (tested). */
+  sos::MisocpContainment paper_containment{sos::MisocpContainment::kSumOfSquares};
   /** The start/goal/waypoints must lie this far (metres) inside a region to count as in it. */
   double point_margin{1e-6};
   std::function<void(const PlanProgress&)> progress;

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "clutterfly/sos/interval_sos.h"
+
 namespace clutterfly::planning {
 namespace {
 
@@ -64,31 +66,6 @@ bool ProveNonnegative(const Eigen::VectorXd& c, double lo, double hi, double tol
          ProveNonnegative(right, mid, hi, tol, depth + 1, witness_s, witness_value);
 }
 
-// Exact minimum of the Bernstein polynomial c over [0, 1]: end points and the real roots of the
-// derivative.
-double ExactMinimum(const Eigen::VectorXd& c, double* argmin) {
-  const int d = static_cast<int>(c.size()) - 1;
-  double best = c[0];
-  *argmin = 0.0;
-  if (c[d] < best) {
-    best = c[d];
-    *argmin = 1.0;
-  }
-  if (d >= 2) {
-    const Eigen::VectorXd mono = trajectory::BernsteinToMonomial(d) * c;
-    Eigen::VectorXd deriv(d);
-    for (int k = 1; k <= d; ++k) deriv[k - 1] = k * mono[k];
-    for (double s : trajectory::RealRootsInInterval(deriv, 0.0, 1.0)) {
-      const double v = BernsteinValue(c, s);
-      if (v < best) {
-        best = v;
-        *argmin = s;
-      }
-    }
-  }
-  return best;
-}
-
 }  // namespace
 
 SafetyReport CertifyTrajectory(const trajectory::PiecewisePolynomial& trajectory,
@@ -125,8 +102,9 @@ SafetyReport CertifyTrajectory(const trajectory::PiecewisePolynomial& trajectory
       ++report.faces_checked;
       const Eigen::VectorXd q =
           (region.b()[f] - (P * region.A().row(f).transpose()).array()).matrix();
-      double argmin = 0.0;
-      const double exact = ExactMinimum(q, &argmin);
+      const sos::IntervalMinimum minimum = sos::ExactMinimumOnUnitInterval(q);
+      const double exact = minimum.value;
+      const double argmin = minimum.argmin;
       report.min_face_slack = std::min(report.min_face_slack, exact);
       double ws = argmin, wv = exact;
       if (!ProveNonnegative(q, 0.0, 1.0, options.tolerance, 0, &ws, &wv) ||

@@ -55,10 +55,10 @@ struct SafetyReport {
 
 /** Proves (or refutes) that `trajectory` is safe:
 1. for every piece j and every face (a, b) of regions[piece_regions[j]], q(s) = b - a.p_j(s) >= 0
-   on [0, 1]: the exact minimum over the end points and the real roots of q' (a polynomial of
-   degree d - 1 in monomial form, roots by trajectory::RealRootsInInterval), evaluated in
-   Bernstein form; a root finder that missed a root is caught by also checking the Bernstein
-   control-point lower bound on subintervals between the candidates;
+   on [0, 1], proved by Bernstein subdivision (the smallest coefficient bounds q from below on
+   each half-interval, halving until every bound is >= -tolerance or a point below -tolerance
+   is found); the exact minimum (sos::ExactMinimumOnUnitInterval: end points and real roots of
+   q') is reported as the slack and must pass too, so a missed root cannot pass on its own;
 2. every used region is disjoint from every inflated obstacle (an LP: no point lies in both with
    depth above overlap_tolerance), independent of how the regions were built;
 3. every used region lies inside `bounds` (its vertices, by LP on each bound face).

@@ -1,7 +1,9 @@
 // End-to-end tests of the planner: the pipeline on the four courses (every returned piece passes
 // the certificate, and an independent dense sampling finds no point inside an inflated
 // obstacle), the certificate's rejection of a trajectory pushed 1 mm through a face, and an
-// unreachable goal reported as infeasible with the disconnected part named.
+// unreachable goal reported as infeasible with the disconnected part named, and the tight and
+// paper formulations agreeing on the optimum of the same program.
+#include <random>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -10,6 +12,7 @@
 #include "clutterfly/planning/safety_certificate.h"
 #include "clutterfly/planning/pipeline.h"
 #include "clutterfly/planning/planner.h"
+#include "clutterfly/planning/test/box_world.h"
 
 namespace clutterfly::planning {
 namespace {
@@ -115,6 +118,57 @@ TEST(PlannerTest, PaperModeAgreesOnTheForestCourse) {
   ASSERT_TRUE(b.plan.status == PlanStatus::kOptimal || b.plan.status == PlanStatus::kFeasible)
       << b.plan.message;
   EXPECT_TRUE(b.plan.certificate.certified) << b.plan.certificate.summary;
+}
+
+// The tight formulation at degree 3 and the paper's big-M program with Bernstein containment
+// are two mixed-integer models of the same problem (cubic pieces, C2, minimum jerk, every control
+// point in the piece's region), so their optima must agree. The paper's SOS containment is exact
+// for a cubic, a superset of the Bernstein condition, so its optimum can only be lower or equal.
+TEST(PlannerTest, TightAndPaperModesAgreeOnTheOptimum) {
+  std::mt19937 rng(7);
+  int compared = 0;
+  for (int instance = 0; instance < 6; ++instance) {
+    const testing::BoxWorld w = testing::RandomMaze(rng, 3, 3 + instance % 2, 0.7);
+    std::vector<regions::Region> rs;
+    Eigen::AlignedBox3d bounds;
+    bounds.setEmpty();
+    for (const auto& b : w.boxes) {
+      regions::Region r;
+      r.polytope = geometry::HPolytope::FromBox(b);
+      rs.push_back(r);
+      bounds.extend(b);
+    }
+    const regions::RegionSet set(rs);
+    PlanningProblem problem;
+    problem.start = w.start;
+    problem.goal = w.goal;
+    problem.regions = &set;
+    problem.bounds = bounds;
+    const int hops = HopDistances(w.graph, {0}).back();
+    PlannerOptions o;
+    o.polish = false;
+    o.num_pieces = hops + 3;
+    o.relative_gap = 1e-5;
+    o.time_limit = 120.0;
+    o.assignment_degree = 3;
+    const PlanResult tight = PlanTrajectory(problem, o);
+    o.formulation = Formulation::kPaper;
+    o.paper_containment = sos::MisocpContainment::kBernstein;
+    const PlanResult bernstein = PlanTrajectory(problem, o);
+    o.paper_containment = sos::MisocpContainment::kSumOfSquares;
+    const PlanResult sos_paper = PlanTrajectory(problem, o);
+    ASSERT_EQ(tight.status, PlanStatus::kOptimal) << "instance " << instance << ": " << tight.message;
+    ASSERT_EQ(bernstein.status, PlanStatus::kOptimal) << "instance " << instance << ": "
+                                                      << bernstein.message;
+    ASSERT_EQ(sos_paper.status, PlanStatus::kOptimal) << "instance " << instance << ": "
+                                                      << sos_paper.message;
+    const double c = tight.stats.assignment_cost;
+    ASSERT_GT(c, 0.0) << "instance " << instance;
+    EXPECT_NEAR(bernstein.stats.assignment_cost, c, 1e-4 * c + 1e-9) << "instance " << instance;
+    EXPECT_LE(sos_paper.stats.assignment_cost, c * (1 + 1e-4) + 1e-9) << "instance " << instance;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 6);
 }
 
 }  // namespace

@@ -1,0 +1,274 @@
+// Benchmarks of the planner (issue 4): the whole pipeline on the four courses with the time of
+// every stage, the assignment on random pole fields of 10 to 100 regions, and the formulations
+// side by side on the same instance (tight at degree 5 and 3, the paper's MISOCP with SOS and
+// with Bernstein containment, and Bonmin on the big-M program with Bernstein containment).
+//
+// Every fixture is seeded and deterministic; regions are grown once per fixture, outside the
+// timed loop, except in BM_Course where segmentation is one of the stages being timed.
+// Counters carry the per-stage times (ms), so one run gives the table of bench/results/planning.md.
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/random_fields.h"
+#include "clutterfly/planning/pipeline.h"
+#include "clutterfly/planning/planner.h"
+#include "clutterfly/regions/seeding.h"
+#ifdef CLUTTERFLY_PLANNING_BENCH_BONMIN
+#include "../src/clutterfly/sos/test/bonmin_oracle.h"
+#endif
+
+namespace {
+
+using namespace clutterfly;
+
+const char* const kCourses[] = {"forest", "walls", "poles11", "strings"};
+
+void StageCounters(benchmark::State& state, const planning::PlanResult& plan) {
+  state.counters["regions"] = plan.stats.num_regions;
+  state.counters["pieces"] = plan.stats.num_pieces;
+  state.counters["binaries"] = plan.stats.binaries;
+  state.counters["nodes"] = plan.stats.nodes;
+  state.counters["gap_pct"] = 100.0 * plan.stats.gap;
+  state.counters["root_bound"] = plan.stats.root_bound;
+  state.counters["cost"] = plan.stats.cost;
+  state.counters["assign_ms"] = 1e3 * plan.stats.assignment_seconds;
+  state.counters["polish_ms"] = 1e3 * plan.stats.polish_seconds;
+  state.counters["cert_ms"] = 1e3 * plan.stats.certificate_seconds;
+  state.counters["certified"] = plan.certificate.certified ? 1 : 0;
+}
+
+bool Certified(const planning::PlanResult& plan) {
+  return (plan.status == planning::PlanStatus::kOptimal ||
+          plan.status == planning::PlanStatus::kFeasible) &&
+         plan.certificate.certified;
+}
+
+// The whole pipeline on a course, as `clutterfly plan --course <name>` runs it (one thread).
+void BM_Course(benchmark::State& state) {
+  const std::string name = kCourses[state.range(0)];
+  state.SetLabel(name);
+  const environment::Environment env = environment::LoadEnvironment(name);
+  planning::PipelineOptions options;
+  options.segmentation.num_threads = 1;
+  options.planner.time_limit = 30.0;
+  planning::PipelineResult r;
+  for (auto _ : state) {
+    r = planning::PlanThroughEnvironment(env, options);
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
+  StageCounters(state, r.plan);
+  state.counters["obstacles"] = static_cast<double>(env.obstacles.size());
+  state.counters["regions_ms"] = 1e3 * (r.inflation_seconds + r.segmentation_seconds);
+  state.counters["total_ms"] = 1e3 * r.total_seconds;
+}
+BENCHMARK(BM_Course)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
+    ->UseRealTime()->Iterations(3);
+
+// The tight formulation's relaxation options on a course: range(1) = 0 plain (default),
+// 1 perspective cost per copy, 2 edge flows with junction copies, 3 both. Assignment only.
+void BM_TightOptions(benchmark::State& state) {
+  const std::string name = kCourses[state.range(0)];
+  const int variant = static_cast<int>(state.range(1));
+  static const char* const kVariant[] = {"plain", "perspective", "flows", "perspective+flows"};
+  state.SetLabel(name + "," + kVariant[variant]);
+  const environment::Environment env = environment::LoadEnvironment(name);
+  planning::PipelineOptions options;
+  options.segmentation.num_threads = 1;
+  options.planner.polish = false;
+  options.planner.time_limit = 60.0;
+  options.planner.tight_perspective_cost = (variant & 1) != 0;
+  options.planner.tight_junction_flows = (variant & 2) != 0;
+  planning::PipelineResult r = planning::PlanThroughEnvironment(env, options);
+  options.regions = &r.regions;
+  for (auto _ : state) {
+    r.plan = planning::PlanThroughEnvironment(env, options).plan;
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
+  StageCounters(state, r.plan);
+}
+BENCHMARK(BM_TightOptions)->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
+
+/** A field of `poles` random vertical poles in a 4 m x 4 m x 1 m box, segmented up to `regions`
+regions (coverage target 1, so the budget is what stops it). Cached: each size is grown once. */
+struct Field {
+  environment::Environment env;
+  std::vector<environment::Obstacle> inflated;
+  regions::RegionSet regions;
+  double segmentation_seconds{0.0};
+};
+
+const Field& RandomField(int max_regions) {
+  static std::map<int, std::unique_ptr<Field>> cache;
+  auto& slot = cache[max_regions];
+  if (!slot) {
+    slot = std::make_unique<Field>();
+    environment::RandomForestOptions fo;
+    fo.num_poles = 40;
+    fo.region = Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 4, 1));
+    fo.min_radius = 0.03;
+    fo.max_radius = 0.08;
+    fo.vehicle_radius = 0.1;
+    fo.seed = 11;
+    slot->env = environment::GenerateRandomForest(fo);
+    regions::SegmentationOptions so;
+    so.max_regions = max_regions;
+    so.coverage_target = 1.0;
+    so.samples = 20000;
+    so.num_threads = 1;
+    slot->inflated = environment::InflateObstacles(slot->env.obstacles, slot->env.vehicle_radius);
+    const auto t0 = std::chrono::steady_clock::now();
+    slot->regions = regions::SegmentFreeSpace(slot->inflated, slot->env.bounds,
+                                              regions::SeedsOf(slot->env), so);
+    slot->segmentation_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return *slot;
+}
+
+// Assignment, polish and certificate on a random field with `range(0)` regions at most.
+void BM_RandomField(benchmark::State& state) {
+  const Field& f = RandomField(static_cast<int>(state.range(0)));
+  planning::PlanningProblem problem;
+  problem.start = f.env.start;
+  problem.goal = f.env.goal;
+  problem.regions = &f.regions;
+  problem.inflated_obstacles = f.inflated;
+  problem.bounds = f.env.bounds;
+  planning::PlannerOptions o;
+  o.time_limit = 60.0;
+  planning::PlanResult r;
+  for (auto _ : state) {
+    r = planning::PlanTrajectory(problem, o);
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r)) state.SkipWithError(r.message.c_str());
+  StageCounters(state, r);
+  state.counters["regions_ms"] = 1e3 * f.segmentation_seconds;
+}
+BENCHMARK(BM_RandomField)->Arg(10)->Arg(25)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
+
+/** The instance every formulation solves: a course's regions, grown once, and its start and
+goal. */
+struct Instance {
+  environment::Environment env;
+  std::vector<environment::Obstacle> inflated;
+  regions::RegionSet regions;
+};
+
+const Instance& CourseInstance(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<Instance>> cache;
+  auto& slot = cache[name];
+  if (!slot) {
+    slot = std::make_unique<Instance>();
+    slot->env = environment::LoadEnvironment(name);
+    regions::SegmentationOptions so;
+    so.num_threads = 1;
+    slot->inflated = environment::InflateObstacles(slot->env.obstacles, slot->env.vehicle_radius);
+    slot->regions = regions::SegmentFreeSpace(slot->inflated, slot->env.bounds,
+                                              regions::SeedsOf(slot->env), so);
+  }
+  return *slot;
+}
+
+enum Mode { kTight5, kTight3, kPaperSos, kPaperBernstein, kBonminOa, kBonminHyb };
+const char* const kModeNames[] = {"tight-deg5",      "tight-deg3",     "paper-sos-deg3",
+                                  "paper-bernstein-deg3", "bonmin-B-OA", "bonmin-B-Hyb"};
+
+// One course instance and one piece count for every formulation: range(0) course, range(1)
+// mode, range(2) extra pieces per leg. Degree 3 modes solve the same program (C2, minimum jerk,
+// rest to rest) without the polish, so their costs compare directly.
+void BM_Formulation(benchmark::State& state) {
+  const std::string course = kCourses[state.range(0)];
+  const Mode mode = static_cast<Mode>(state.range(1));
+  const Instance& in = CourseInstance(course);
+  state.SetLabel(course + "," + kModeNames[mode]);
+  planning::PlanningProblem problem;
+  problem.start = in.env.start;
+  problem.goal = in.env.goal;
+  problem.regions = &in.regions;
+  problem.inflated_obstacles = in.inflated;
+  problem.bounds = in.env.bounds;
+  planning::PlannerOptions o;
+  o.time_limit = 120.0;
+  o.polish = false;
+  o.extra_pieces_per_leg = static_cast<int>(state.range(2));
+  o.assignment_degree = mode == kTight5 ? 5 : 3;
+  if (mode == kPaperSos || mode == kPaperBernstein) o.formulation = planning::Formulation::kPaper;
+  if (mode == kPaperBernstein) o.paper_containment = sos::MisocpContainment::kBernstein;
+  if (mode == kBonminOa || mode == kBonminHyb) {
+#ifdef CLUTTERFLY_PLANNING_BENCH_BONMIN
+    // The same pieces and regions as the paper's program; Bonmin gets the plain big-M model
+    // (every piece may use every region), the M our solver uses, and 120 s.
+    o.formulation = planning::Formulation::kPaper;
+    o.paper_containment = sos::MisocpContainment::kBernstein;
+    const planning::PlanResult ours = planning::PlanTrajectory(problem, o);
+    sos::testing::BonminInstance bi;
+    bi.num_pieces = ours.stats.num_pieces;
+    bi.start = problem.start;
+    bi.goal = problem.goal;
+    for (const auto& r : in.regions.regions()) bi.regions.push_back(r.polytope);
+    bi.big_m = 2.0 * in.env.bounds.sizes().norm();
+    bi.margin = o.margin;
+    sos::testing::BonminResult br;
+    for (auto _ : state) {
+      br = sos::testing::SolveWithBonmin(bi, mode == kBonminOa ? "B-OA" : "B-Hyb", 120.0);
+      benchmark::DoNotOptimize(br);
+    }
+    state.counters["pieces"] = bi.num_pieces;
+    state.counters["binaries"] = static_cast<double>(bi.num_pieces * bi.regions.size());
+    state.counters["cost"] = br.solved ? br.cost : std::nan("");
+    state.counters["ours_cost"] = ours.stats.assignment_cost;
+    state.counters["solved"] = br.solved ? 1 : 0;
+    // Kept as a row (not an error) so that the time Bonmin spent shows in the table.
+    if (!br.solved) state.SetLabel(course + "," + kModeNames[mode] + ",UNSOLVED:" + br.status);
+    return;
+#else
+    state.SkipWithError("built without Bonmin (coinor-libbonmin-dev)");
+    return;
+#endif
+  }
+  planning::PlanResult r;
+  for (auto _ : state) {
+    r = planning::PlanTrajectory(problem, o);
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r)) state.SkipWithError(r.message.c_str());
+  StageCounters(state, r);
+  state.counters["cost"] = r.stats.assignment_cost;
+}
+// Forest and strings; degree-3 modes need extra pieces (see planner.h), so 3 per leg for all.
+BENCHMARK(BM_Formulation)
+    ->ArgsProduct({{0, 3}, {kTight5, kTight3, kPaperSos, kPaperBernstein, kBonminOa, kBonminHyb},
+                   {3}})
+    ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
+
+// ctest smoke: the smallest course end to end, once.
+void BM_Smoke_Forest(benchmark::State& state) {
+  const environment::Environment env = environment::LoadEnvironment("forest");
+  planning::PipelineOptions options;
+  options.segmentation.num_threads = 1;
+  planning::PipelineResult r;
+  for (auto _ : state) {
+    r = planning::PlanThroughEnvironment(env, options);
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r.plan)) state.SkipWithError(r.plan.message.c_str());
+  StageCounters(state, r.plan);
+}
+BENCHMARK(BM_Smoke_Forest)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
