@@ -1,6 +1,9 @@
 #include "clutterfly/io/trajectory_json.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 #include "clutterfly/io/atomic_file.h"
@@ -77,9 +80,20 @@ class Reader {
     return Number(*it, Join(path, key));
   }
 
-  int Integer(const Json& v, const std::string& path) const {
+  // An integer that fits in [lo, hi]; the range is checked on the 64-bit value nlohmann holds,
+  // as get<int>() would wrap (4294967297 would read as 1).
+  int Integer(const Json& v, const std::string& path,
+              int lo = std::numeric_limits<int>::min(),
+              int hi = std::numeric_limits<int>::max()) const {
     if (!v.is_number_integer()) Fail(path, "an integer", &v);
-    return v.get<int>();
+    const bool in_range =
+        v.is_number_unsigned()
+            ? hi >= 0 && v.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi)
+            : v.get<std::int64_t>() >= lo && v.get<std::int64_t>() <= hi;
+    if (!in_range) {
+      Fail(path, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", &v);
+    }
+    return static_cast<int>(v.get<std::int64_t>());
   }
 
   std::string String(const Json& object, const std::string& path, const char* key,
@@ -126,6 +140,88 @@ class Reader {
  private:
   std::string source_;
 };
+
+// nlohmann::json reports a number too large for a double ("1e3080") as out_of_range (406), which,
+// unlike parse_error, carries no position. Run over the text again after such a failure, this
+// handler records where the parser stopped and the token it could not take.
+class StopLocator final : public nlohmann::json_sax<Json> {
+ public:
+  bool null() override { return true; }
+  bool boolean(bool) override { return true; }
+  bool number_integer(number_integer_t) override { return true; }
+  bool number_unsigned(number_unsigned_t) override { return true; }
+  bool number_float(number_float_t, const string_t&) override { return true; }
+  bool string(string_t&) override { return true; }
+  bool binary(binary_t&) override { return true; }
+  bool start_object(std::size_t) override { return true; }
+  bool key(string_t&) override { return true; }
+  bool end_object() override { return true; }
+  bool start_array(std::size_t) override { return true; }
+  bool end_array() override { return true; }
+  bool parse_error(std::size_t position, const std::string& token,
+                   const Json::exception&) override {
+    stopped = true;
+    end = position;
+    last_token = token;
+    return false;
+  }
+
+  bool stopped{false};
+  // Characters read when the parser stopped (just past `last_token`).
+  std::size_t end{0};
+  std::string last_token;
+};
+
+// The message for a json::exception other than parse_error thrown while parsing `text`: what
+// went wrong and the line and column (1-based) of the token the parser could not take.
+std::string DescribeParseFailure(std::string_view text, const Json::exception& e) {
+  StopLocator where;
+  (void)Json::sax_parse(text.begin(), text.end(), &where);
+  std::string what = e.id == 406 ? "number out of range" : std::string(e.what());
+  if (where.stopped) {
+    const std::size_t end = std::min(text.size(), where.end);
+    const std::size_t start = end - std::min(end, where.last_token.size());
+    const std::string_view before = text.substr(0, start);
+    const std::size_t newline = before.rfind('\n');
+    const auto line = 1 + std::count(before.begin(), before.end(), '\n');
+    const std::size_t column = newline == std::string_view::npos ? start + 1 : start - newline;
+    what += " at line " + std::to_string(line) + ", column " + std::to_string(column);
+    if (e.id == 406) {
+      what += ": " + where.last_token + " does not fit in a double (largest magnitude 1.8e308)";
+    }
+  }
+  return what;
+}
+
+// Whether control points converted from monomial coefficients are the given control points.
+bool MonomialFormAgrees(const Eigen::MatrixXd& from_monomial, const Eigen::MatrixXd& bernstein,
+                        double* gap) {
+  // The two encodings are written from one another; allow for the rounding of the
+  // seconds-scaled conversion (condition number of the basis change times duration powers).
+  const double scale = 1.0 + bernstein.cwiseAbs().maxCoeff();
+  *gap = (from_monomial - bernstein).cwiseAbs().maxCoeff();
+  return *gap <= 1e-6 * scale;  // false for a NaN gap
+}
+
+// The piece as the writer stores it: control points and, beside them, monomial coefficients in
+// seconds (differences of control points over powers of the duration). A reader of the written
+// file gets the same polynomial back only if those coefficients are finite and convert back to
+// the control points; a very short piece (1e-310 s: one over the duration overflows) or a very
+// long one does not. This depends on the control points and the duration alone, so a file the
+// writer wrote from an accepted piece passes it again.
+bool WritesBack(const Eigen::MatrixXd& bernstein, double duration) {
+  const Eigen::MatrixXd monomial =
+      PiecewisePolynomial({duration}, {bernstein}).MonomialCoefficients(0);
+  if (!monomial.allFinite()) return false;
+  Eigen::MatrixXd again;
+  try {
+    again = PiecewisePolynomial::FromMonomial({duration}, {monomial}).control_points(0);
+  } catch (const std::invalid_argument&) {  // the conversion back overflowed
+    return false;
+  }
+  double gap = 0.0;
+  return MonomialFormAgrees(again, bernstein, &gap);
+}
 
 }  // namespace
 
@@ -237,6 +333,8 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
     const size_t at = what.find("parse error");
     throw std::invalid_argument(file + ": not valid JSON: " +
                                 (at == std::string::npos ? what : what.substr(at)));
+  } catch (const nlohmann::json::exception& e) {  // out_of_range 406: a number beyond a double
+    throw std::invalid_argument(file + ": not valid JSON: " + DescribeParseFailure(text, e));
   }
   const Reader r(file);
   if (!root.is_object()) r.Fail("(top level)", "a JSON object", &root);
@@ -265,7 +363,9 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
   int degree = -1;
   int dim = -1;
   if (t.contains("degree")) {
-    degree = r.Integer(t["degree"], "trajectory.degree");
+    // At most INT_MAX - 1, so that the row count degree + 1 below is an int.
+    degree = r.Integer(t["degree"], "trajectory.degree", std::numeric_limits<int>::min(),
+                       std::numeric_limits<int>::max() - 1);
     if (degree < 0) r.Fail("trajectory.degree", "a degree >= 0", &t["degree"]);
   }
   if (t.contains("dimension")) {
@@ -298,18 +398,29 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
     }
     Eigen::MatrixXd from_monomial;
     if (monomial) {
-      from_monomial = PiecewisePolynomial::FromMonomial({duration}, {*monomial}).control_points(0);
+      try {
+        from_monomial =
+            PiecewisePolynomial::FromMonomial({duration}, {*monomial}).control_points(0);
+      } catch (const std::invalid_argument&) {  // coefficient x duration^k overflowed
+        r.Fail(path + ".monomial_coefficients",
+               "coefficients whose values over the piece (coefficient x duration_s^k) fit in a "
+               "double",
+               &p["monomial_coefficients"]);
+      }
     }
     if (bernstein && monomial) {
-      // The two encodings are written from one another; allow for the rounding of the
-      // seconds-scaled conversion (condition number of the basis change times duration powers).
-      const double scale = 1.0 + bernstein->cwiseAbs().maxCoeff();
-      const double gap = (from_monomial - *bernstein).cwiseAbs().maxCoeff();
-      if (gap > 1e-6 * scale) {
+      double gap = 0.0;
+      if (!MonomialFormAgrees(from_monomial, *bernstein, &gap)) {
         r.Fail(path + ".monomial_coefficients",
                "the same polynomial as control_points (they differ by " + FormatDouble(gap) + ")",
                &p["monomial_coefficients"]);
       }
+    }
+    if (!WritesBack(bernstein ? *bernstein : from_monomial, duration)) {
+      r.Fail(path + ".duration_s",
+             "a duration for which the piece's monomial coefficients in seconds (control points "
+             "over powers of the duration, written beside them) are finite",
+             &p["duration_s"]);
     }
     if (degree < 0) degree = static_cast<int>((bernstein ? *bernstein : from_monomial).rows()) - 1;
     if (dim < 0) dim = static_cast<int>((bernstein ? *bernstein : from_monomial).cols());

@@ -1,5 +1,8 @@
 #include "clutterfly/io/trajectory_json.h"
 
+#include <cmath>
+#include <random>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -163,6 +166,102 @@ TEST(TrajectoryJsonTest, ErrorsNameTheFieldAndWhatWasExpected) {
                  {"duration_s": 1, "control_points": [[0, 0, 0]]}]},
                  "regions": [{"A": [[1, 0, 0]], "b": [1, 2]}]})"),
               HasSubstr("regions[0].b: expected an array of 1 numbers"));
+}
+
+TEST(TrajectoryJsonTest, NumberBeyondADoubleIsRejectedWithItsPosition) {
+  // nlohmann::json throws out_of_range (not parse_error) for these; they must still be
+  // std::invalid_argument, with the line and column of the number.
+  EXPECT_THAT(ParseMessage("{\"trajectory\": {\"pieces\": [\n  {\"duration_s\": 1e3080}]}}"),
+              HasSubstr("t.json: not valid JSON: number out of range at line 2, column 18: 1e3080 "
+                        "does not fit in a double"));
+  EXPECT_THAT(ParseMessage("[-2.5e400]"),
+              HasSubstr("number out of range at line 1, column 2: -2.5e400 does not fit"));
+  // Beyond 64-bit integers but within a double: read as a double (and then rejected as a
+  // version, which must be an integer).
+  EXPECT_THAT(ParseMessage(R"({"version": 123456789012345678901234567890, "trajectory": {}})"),
+              HasSubstr("version: expected an integer, got 1.2345678901234568e+29"));
+}
+
+TEST(TrajectoryJsonTest, IntegersOutsideIntAreRejectedNotWrapped) {
+  // get<int>() would read 4294967297 as 1 and 4294967296 as 0.
+  EXPECT_THAT(ParseMessage(R"({"version": 4294967297, "trajectory": {}})"),
+              HasSubstr("version: expected an integer in [-2147483648, 2147483647], got "
+                        "4294967297"));
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": [
+                 {"duration_s": 1, "control_points": [[0, 0, 0]], "region": 4294967296}]},
+                 "regions": [{"A": [[1, 0, 0]], "b": [1]}]})"),
+              HasSubstr("trajectory.pieces[0].region: expected an integer in"));
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": [
+                 {"duration_s": 1, "control_points": [[0, 0, 0]]}]},
+                 "certificate": {"pieces_checked": -9223372036854775808}})"),
+              HasSubstr("certificate.pieces_checked: expected an integer in"));
+  // degree + 1 must not overflow.
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"degree": 2147483647, "pieces": [
+                 {"duration_s": 1, "control_points": [[0]]}]}})"),
+              HasSubstr("trajectory.degree: expected an integer in [-2147483648, 2147483646]"));
+}
+
+TEST(TrajectoryJsonTest, PiecesThatWouldNotWriteBackAreRejected) {
+  // Monomial coefficients are the control point differences over duration^k: 1 / 1e-310 is inf,
+  // which the writer cannot store (JSON has no inf; nlohmann writes null).
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": [
+                 {"duration_s": 1e-310, "control_points": [[0], [1]]}]}})"),
+              HasSubstr("trajectory.pieces[0].duration_s: expected a duration for which the "
+                        "piece's monomial coefficients in seconds"));
+  // A coefficient times duration^2 beyond a double.
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": [
+                 {"duration_s": 1e200, "monomial_coefficients": [[0], [0], [1]]}]}})"),
+              HasSubstr("trajectory.pieces[0].monomial_coefficients: expected coefficients whose "
+                        "values over the piece"));
+  // Control points alone, but so long a piece that duration^2 overflows on the way back.
+  EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": [
+                 {"duration_s": 1e200, "control_points": [[0], [0.5], [1]]}]}})"),
+              HasSubstr("trajectory.pieces[0].duration_s: expected a duration for which"));
+}
+
+// The fuzz target's property as a test: whatever is accepted writes back to a file that reads to
+// the same durations and control points, bit for bit, and does so again (pieces of extreme
+// durations and magnitudes, where the monomial conversion overflows or loses everything).
+TEST(TrajectoryJsonTest, AcceptedExtremePiecesWriteBackExactly) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> exponent(-320.0, 310.0);
+  std::uniform_real_distribution<double> duration_exponent(-320.0, 308.0);
+  std::uniform_int_distribution<int> degree_of(0, 7);
+  int accepted = 0;
+  int rejected = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int degree = degree_of(rng);
+    const bool monomial = trial % 2 == 1;
+    const double duration =
+        std::pow(10.0, trial % 4 == 0 ? duration_exponent(rng) / 8 : duration_exponent(rng));
+    Json rows = Json::array();
+    for (int i = 0; i <= degree; ++i) {
+      const double magnitude = std::pow(10.0, trial % 3 == 0 ? exponent(rng) / 20 : exponent(rng));
+      rows.push_back(Json::array({rng() % 3 == 0 ? 0.0 : (rng() % 2 ? 1 : -1) * magnitude}));
+    }
+    Json piece = {{"duration_s", duration}};
+    piece[monomial ? "monomial_coefficients" : "control_points"] = rows;
+    const Json file = {{"trajectory", {{"pieces", Json::array({piece})}}}};
+    TrajectoryRecord first;
+    try {
+      first = ParseTrajectoryJson(file.dump(), "extreme.json");
+    } catch (const std::invalid_argument&) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    TrajectoryRecord second;
+    ASSERT_NO_THROW(second = ParseTrajectoryJson(FormatTrajectoryJson(first), "w1.json"))
+        << file.dump();
+    EXPECT_EQ(second.trajectory.durations(), first.trajectory.durations());
+    EXPECT_EQ(second.trajectory.all_control_points(), first.trajectory.all_control_points());
+    TrajectoryRecord third;
+    ASSERT_NO_THROW(third = ParseTrajectoryJson(FormatTrajectoryJson(second), "w2.json"));
+    EXPECT_EQ(third.trajectory.all_control_points(), first.trajectory.all_control_points());
+  }
+  // Both outcomes occur, so the test exercises the check rather than one side of it.
+  EXPECT_GT(accepted, 40);
+  EXPECT_GT(rejected, 40);
 }
 
 TEST(TrajectoryJsonTest, WriterRejectsInconsistentRecords) {
