@@ -83,6 +83,53 @@ PiecewisePolynomial FromLcmTrajectory(const clutterfly_lcm::trajectory_t& m) {
   return PiecewisePolynomial::FromMonomial(m.durations, coefficients);
 }
 
+namespace detail {
+
+void CheckTrajectoryEncoding(const std::string& bytes, const std::string& what) {
+  // The encoding: type hash (8 bytes), utime (8), frame as int32 length (with the terminating
+  // zero) and that many bytes, num_pieces (4), num_coefficients (4), then durations
+  // [num_pieces] (8 each), coefficients [num_pieces][4][num_coefficients] (8 each), regions
+  // [num_pieces] (4 each), certified (1). Big-endian, read with LCM's own functions.
+  const char* data = bytes.data();
+  const int size = static_cast<int>(bytes.size());  // DecodeLcm checked that it fits
+  int64_t hash = 0;
+  if (__int64_t_decode_array(data, 0, size, &hash, 1) < 0 ||
+      hash != clutterfly_lcm::trajectory_t::getHash()) {
+    return;
+  }
+  const std::string message = what + ": " + std::to_string(bytes.size()) +
+                              " bytes do not decode as trajectory_t: ";
+  int32_t frame_length = 0;
+  if (__int32_t_decode_array(data, 16, size - 16, &frame_length, 1) < 0) return;
+  if (frame_length < 1) {
+    throw std::invalid_argument(message + "frame length " + std::to_string(frame_length) +
+                                ", expected at least 1 (the string's terminating zero)");
+  }
+  const int64_t counts_at = 20 + static_cast<int64_t>(frame_length);
+  if (counts_at + 8 > size) return;
+  int32_t num_pieces = 0;
+  int32_t num_coefficients = 0;
+  const int at = static_cast<int>(counts_at);
+  (void)__int32_t_decode_array(data, at, size - at, &num_pieces, 1);
+  (void)__int32_t_decode_array(data, at + 4, size - at - 4, &num_coefficients, 1);
+  if (num_pieces < 0 || num_coefficients < 0) {
+    throw std::invalid_argument(message + "num_pieces " + std::to_string(num_pieces) +
+                                ", num_coefficients " + std::to_string(num_coefficients) +
+                                ", expected both >= 0");
+  }
+  // Per piece: a duration, 4 x num_coefficients coefficients, a region; then the certified flag.
+  const uint64_t left = static_cast<uint64_t>(size - at - 8);
+  const uint64_t per_piece = 8 + 4 * 8 * static_cast<uint64_t>(num_coefficients) + 4;
+  if (left < 1 || static_cast<uint64_t>(num_pieces) > (left - 1) / per_piece) {
+    throw std::invalid_argument(
+        message + "num_pieces " + std::to_string(num_pieces) + " with num_coefficients " +
+        std::to_string(num_coefficients) + " need " + std::to_string(per_piece) +
+        " bytes per piece, but " + std::to_string(left) + " bytes follow the counts");
+  }
+}
+
+}  // namespace detail
+
 void WriteLcmLog(const std::string& path, const std::vector<LcmLogEvent>& events) {
   for (size_t i = 0; i < events.size(); ++i) {
     if (events[i].channel.empty()) {

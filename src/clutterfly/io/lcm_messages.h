@@ -6,7 +6,10 @@ log files (lcm::LogFile, the file provider: no network traffic) that lcm-logplay
 read. Channels and fields: docs/lcm.md. */
 
 #include <cstdint>
+#include <limits>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "clutterfly/trajectory/piecewise_polynomial.h"
@@ -47,15 +50,42 @@ std::string EncodeLcm(const Message& message) {
   return bytes;
 }
 
-/** Decodes bytes into an lcm-gen message.
+namespace detail {
+
+/** lcm-gen's decoder sizes trajectory_t's arrays from num_pieces and num_coefficients before it
+checks that the bytes hold them (a 23-byte message can ask for 16 GiB, a negative count throws
+std::length_error). Throws std::invalid_argument naming `what` if a trajectory_t encoding has a
+frame length below 1, a negative count, or counts whose arrays need more bytes than `bytes` has;
+returns quietly for bytes too short to hold the counts or of another type (the decoder rejects
+those). */
+void CheckTrajectoryEncoding(const std::string& bytes, const std::string& what);
+
+}  // namespace detail
+
+/** Decodes bytes into an lcm-gen message. The bytes may come from anywhere (a log, the network):
+a string or array length field in them is checked before it sizes anything (for trajectory_t by
+detail::CheckTrajectoryEncoding(); a message type with another variable-length array needs such
+a check too).
 @throws std::invalid_argument naming `what` if the bytes do not decode (wrong type fingerprint,
-truncated). */
+truncated, a length field that does not fit the bytes). */
 template <typename Message>
 Message DecodeLcm(const std::string& bytes, const std::string& what) {
+  const auto fail = [&](const std::string& why) {
+    return std::invalid_argument(what + ": " + std::to_string(bytes.size()) +
+                                 " bytes do not decode as " + Message::getTypeName() + why);
+  };
+  if (bytes.size() > static_cast<size_t>(std::numeric_limits<int>::max())) {
+    throw fail(" (more than an LCM message can hold)");
+  }
+  if constexpr (std::is_same_v<Message, clutterfly_lcm::trajectory_t>) {
+    detail::CheckTrajectoryEncoding(bytes, what);
+  }
   Message message;
-  if (message.decode(bytes.data(), 0, static_cast<int>(bytes.size())) < 0) {
-    throw std::invalid_argument(what + ": " + std::to_string(bytes.size()) +
-                                " bytes do not decode as " + Message::getTypeName());
+  try {
+    if (message.decode(bytes.data(), 0, static_cast<int>(bytes.size())) < 0) throw fail("");
+  } catch (const std::length_error&) {
+    // lcm-gen decodes a string as assign(data, length - 1): a length field <= 0 throws this.
+    throw fail(" (a string length field below 1)");
   }
   return message;
 }

@@ -62,6 +62,60 @@ TEST(LcmTest, MalformedTrajectoryMessagesAreRejected) {
   EXPECT_THROW((void)FromLcmTrajectory(message), std::invalid_argument);
 }
 
+// Overwrites the big-endian int32 at `at`.
+void PutInt32(std::string* bytes, size_t at, uint32_t value) {
+  for (int k = 0; k < 4; ++k) (*bytes)[at + k] = static_cast<char>(value >> (24 - 8 * k));
+}
+
+std::string DecodeMessage(const std::string& bytes) {
+  try {
+    (void)DecodeLcm<clutterfly_lcm::trajectory_t>(bytes, "t.lcm");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "decoded";
+}
+
+TEST(LcmTest, LengthFieldsAreCheckedBeforeTheyAllocate) {
+  const std::string good = EncodeLcm(ToLcmTrajectory(RandomTrajectory(2, 7, 4, 34), {}, false, 5));
+  // Layout: hash 0-7, utime 8-15, frame length 16-19 ("world" and its zero: 6), frame 20-25,
+  // num_pieces 26-29, num_coefficients 30-33.
+  ASSERT_EQ(DecodeMessage(good), "decoded");
+  std::string bytes = good;
+  PutInt32(&bytes, 26, 0x7fffffff);  // 16 GiB of durations from a 571-byte message
+  const std::string prefix =
+      "t.lcm: " + std::to_string(good.size()) + " bytes do not decode as trajectory_t";
+  EXPECT_THAT(DecodeMessage(bytes),
+              HasSubstr(prefix + ": num_pieces 2147483647 with num_coefficients 8 need"));
+  bytes = good;
+  PutInt32(&bytes, 30, 0x7fffffff);
+  EXPECT_THAT(DecodeMessage(bytes), HasSubstr("num_coefficients 2147483647 need"));
+  bytes = good;
+  PutInt32(&bytes, 26, 0xffffffff);
+  EXPECT_THAT(DecodeMessage(bytes),
+              HasSubstr("num_pieces -1, num_coefficients 8, expected both >= 0"));
+  bytes = good;
+  PutInt32(&bytes, 30, 0x80000000);
+  EXPECT_THAT(DecodeMessage(bytes), HasSubstr("expected both >= 0"));
+  for (uint32_t length : {0u, 0xffffffffu, 0x80000000u}) {
+    bytes = good;
+    PutInt32(&bytes, 16, length);
+    EXPECT_THAT(DecodeMessage(bytes), HasSubstr("frame length")) << length;
+  }
+  bytes = good;
+  PutInt32(&bytes, 16, 0x7fffffff);  // longer than the message: lcm-gen's own check
+  EXPECT_EQ(DecodeMessage(bytes), prefix);
+  // One more piece than the bytes hold, and every truncation.
+  bytes = good;
+  PutInt32(&bytes, 26, 3);
+  EXPECT_THAT(DecodeMessage(bytes),
+              HasSubstr("num_pieces 3 with num_coefficients 8 need 268 bytes per piece"));
+  for (size_t n = 0; n < good.size(); ++n) {
+    EXPECT_THAT(DecodeMessage(good.substr(0, n)),
+                HasSubstr("t.lcm: " + std::to_string(n) + " bytes do not decode"));
+  }
+}
+
 TEST(LcmTest, StateCommandAndPoseEncodeAndDecode) {
   clutterfly_lcm::vehicle_state_t state{};
   state.utime = 42;
