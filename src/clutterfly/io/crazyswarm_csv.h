@@ -36,9 +36,16 @@ void WriteCrazyswarmCsv(const std::string& path, const trajectory::PiecewisePoly
 of numbers); blank lines and lines starting with '#' are skipped; each row needs at least 33
 numbers (a trailing comma is accepted, columns beyond 33 are ignored, as Crazyswarm does).
 Returns a 4-output degree-7 trajectory. `source` names the file in messages.
+
+Only rows that FormatCrazyswarmCsv() can write back to a file that reads again are accepted: a
+duration T in [1e-43, 1e42] s, and for every coefficient c of tau^k, |c| T^k at most 2^-32 of
+the largest double (4.2e298) times min(1, T)^7. The conversion to Bernstein form and back
+divides rounding errors by T^k, so shorter pieces allow smaller scaled coefficients. A one-row
+file is written as two halves, so there T is half the row's duration (at least 1e-43 s) and the
+bound on |c| T^k (with the row's duration) is halved again.
 @throws std::invalid_argument naming `source`, the line, the field and what was expected
-("figure8.csv line 4, field 7 (x^5): 'abc' is not a number"), or if there is no row, or a
-duration is not positive. */
+("figure8.csv line 4, field 7 (x^5): 'abc' is not a number"), or if there is no row, a
+duration is not positive, or a duration or coefficient is outside the range above. */
 trajectory::PiecewisePolynomial ParseCrazyswarmCsv(std::string_view text, std::string_view source);
 
 /** Reads and parses `path`. @throws FileError if unreadable; as ParseCrazyswarmCsv(). */

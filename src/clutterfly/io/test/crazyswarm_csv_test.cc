@@ -1,7 +1,9 @@
 #include "clutterfly/io/crazyswarm_csv.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -9,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/io/atomic_file.h"
+#include "clutterfly/io/text_fields.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "random_trajectory.h"
 
@@ -244,6 +247,121 @@ TEST(CrazyswarmCsvTest, ParseErrorsNameFileLineAndField) {
               HasSubstr("line 2, field 1 (duration): 0 s, expected a positive duration"));
   // Blank lines and comments are skipped, extra columns ignored.
   EXPECT_EQ(ParseCrazyswarmCsv(header + "\n# note\n" + row + ",9,9\n", "ok.csv").num_pieces(), 1);
+}
+
+// A row: duration, then 32 coefficients, with `value` in column `column` (1-based) if given.
+std::string Row(double duration, int column = 0, double value = 0.0) {
+  std::string row = FormatDouble(duration);
+  for (int c = 2; c <= 33; ++c) row += "," + (c == column ? FormatDouble(value) : std::string("0"));
+  return row + "\n";
+}
+
+std::string ParseMessage(const std::string& text) {
+  try {
+    (void)ParseCrazyswarmCsv(text, "big.csv");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(CrazyswarmCsvTest, RowsThatCannotWriteBackAreRejectedNamingLineAndField) {
+  const std::string header = CrazyswarmHeader() + "\n";
+  // 1e308 is a finite double, but its Bernstein form converts back to inf.
+  EXPECT_THAT(ParseMessage(header + Row(1) + Row(1, 2, 1e308)),
+              HasSubstr("big.csv line 3, field 2 (x^0): 1e+308 is too large to write back for a "
+                        "1 s piece: |x^0| x duration^0 must be at most 4.1"));
+  // The bound is on the coefficient times duration^k: yaw^7 of 1e292 over 10 s is 1e299.
+  EXPECT_THAT(ParseMessage(header + Row(1) + Row(10, 33, 1e292)),
+              HasSubstr("big.csv line 3, field 33 (yaw^7): 1e+292 is too large"));
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(10, 33, 1e291)), "no error");
+  // Shorter pieces divide rounding errors by duration^k on the way back: a smaller bound
+  // (4.2e298 x duration^7).
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(1, 2, 1e20)), "no error");
+  EXPECT_THAT(ParseMessage(header + Row(1) + Row(1e-40, 2, 1e20)),
+              HasSubstr("big.csv line 3, field 2 (x^0): 1e+20 is too large to write back for a "
+                        "1e-40 s piece"));
+  EXPECT_THAT(ParseMessage(header + Row(1) + Row(2e-43, 18, 1.0)),
+              HasSubstr("big.csv line 3, field 18 (z^0): 1 is too large"));
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(2e-43, 18, 0.5)), "no error");
+  // Durations whose seventh power is not a normal double.
+  EXPECT_THAT(ParseMessage(header + Row(1e-50) + Row(1)),
+              HasSubstr("big.csv line 2, field 1 (duration): 1e-50 s, expected a duration in "
+                        "[1e-43, 1e+42] s"));
+  EXPECT_THAT(ParseMessage(header + Row(1) + Row(1e50)),
+              HasSubstr("line 3, field 1 (duration): 1e+50 s"));
+  // A one-row file is written as two halves: half its duration must be long enough.
+  EXPECT_EQ(ParseMessage(header + Row(1.5e-43) + Row(1)), "no error");
+  EXPECT_THAT(ParseMessage(header + Row(1.5e-43)),
+              HasSubstr("[2e-43, 1e+42] s, so that the coefficients convert and write back (a "
+                        "one-row file is written as two halves)"));
+}
+
+// The fuzz target's property as a test, on rows of extreme durations and magnitudes: an
+// accepted file writes back to one that reads again with max(2, rows) pieces, twice over.
+TEST(CrazyswarmCsvTest, AcceptedExtremeRowsWriteBack) {
+  std::mt19937 rng(78);
+  std::uniform_real_distribution<double> exponent(-320.0, 308.0);
+  std::uniform_real_distribution<double> duration_exponent(-46.0, 44.0);
+  int accepted = 0;
+  int rejected = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int rows = 1 + trial % 3;
+    std::string text = CrazyswarmHeader() + "\n";
+    for (int r = 0; r < rows; ++r) {
+      const double duration = std::pow(10.0, duration_exponent(rng));
+      text += FormatDouble(duration);
+      for (int c = 1; c < 33; ++c) {
+        const double magnitude = std::pow(10.0, exponent(rng) / (1 + trial % 5));
+        const double v = rng() % 4 == 0 ? 0.0 : (rng() % 2 ? 1 : -1) * magnitude;
+        text += "," + FormatDouble(v);
+      }
+      text += "\n";
+    }
+    PiecewisePolynomial first;
+    try {
+      first = ParseCrazyswarmCsv(text, "extreme.csv");
+    } catch (const std::invalid_argument&) {
+      ++rejected;
+      continue;
+    }
+    ++accepted;
+    PiecewisePolynomial second;
+    ASSERT_NO_THROW(second = ParseCrazyswarmCsv(FormatCrazyswarmCsv(first), "w1.csv")) << text;
+    EXPECT_EQ(second.num_pieces(), std::max(2, rows));
+    ASSERT_NO_THROW((void)ParseCrazyswarmCsv(FormatCrazyswarmCsv(second), "w2.csv")) << text;
+  }
+  EXPECT_GT(accepted, 30);
+  EXPECT_GT(rejected, 30);
+}
+
+// Rows at 0.99 of the bound in every column (the largest rounding errors the bound allows) write
+// back and read again, for one and for two rows.
+TEST(CrazyswarmCsvTest, RowsJustInsideTheBoundWriteBack) {
+  const double largest = std::numeric_limits<double>::max() / 4294967296.0;
+  for (double duration : {1e-43 * 2.5, 1e-3, 0.5, 1.0, 3.0, 1e40}) {
+    for (int rows : {1, 2}) {
+      const double written = rows == 1 ? duration / 2 : duration;
+      const double shrink = std::pow(std::min(1.0, written), 7) * (rows == 1 ? 0.5 : 1.0);
+      std::string text = CrazyswarmHeader() + "\n";
+      for (int r = 0; r < rows; ++r) {
+        text += FormatDouble(duration);
+        for (int c = 1; c < 33; ++c) {
+          const int power = (c - 1) % 8;
+          const double sign = (c + r) % 3 == 0 ? -1.0 : 1.0;
+          text += "," + FormatDouble(sign * 0.99 * largest * shrink / std::pow(duration, power));
+        }
+        text += "\n";
+      }
+      PiecewisePolynomial first;
+      ASSERT_NO_THROW(first = ParseCrazyswarmCsv(text, "edge.csv")) << duration << " " << rows;
+      PiecewisePolynomial second;
+      ASSERT_NO_THROW(second = ParseCrazyswarmCsv(FormatCrazyswarmCsv(first), "w1.csv"))
+          << duration << " " << rows;
+      ASSERT_NO_THROW((void)ParseCrazyswarmCsv(FormatCrazyswarmCsv(second), "w2.csv"))
+          << duration << " " << rows;
+    }
+  }
 }
 
 TEST(CrazyswarmCsvTest, MissingFileIsAFileError) {
