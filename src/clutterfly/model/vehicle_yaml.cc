@@ -1,16 +1,108 @@
 #include "clutterfly/model/vehicle_yaml.h"
 
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
 
 namespace clutterfly::model {
 namespace {
+
+// Decodes the UTF-8 sequence at text[*at] into *code_point and advances *at; false if the bytes
+// there are not well-formed UTF-8 (a stray continuation byte, a truncated sequence, an overlong
+// form, a surrogate or a value above U+10FFFF).
+bool NextCodePoint(std::string_view text, size_t* at, char32_t* code_point) {
+  const auto lead = static_cast<unsigned char>(text[*at]);
+  int extra = 0;
+  char32_t value = 0;
+  if (lead < 0x80) {
+    value = lead;
+  } else if ((lead & 0xE0) == 0xC0) {
+    extra = 1;
+    value = lead & 0x1F;
+  } else if ((lead & 0xF0) == 0xE0) {
+    extra = 2;
+    value = lead & 0x0F;
+  } else if ((lead & 0xF8) == 0xF0) {
+    extra = 3;
+    value = lead & 0x07;
+  } else {
+    return false;
+  }
+  if (text.size() - *at <= static_cast<size_t>(extra)) return false;
+  for (int k = 1; k <= extra; ++k) {
+    const auto next = static_cast<unsigned char>(text[*at + k]);
+    if ((next & 0xC0) != 0x80) return false;
+    value = (value << 6) | (next & 0x3F);
+  }
+  constexpr char32_t kSmallest[4] = {0, 0x80, 0x800, 0x10000};
+  if (value < kSmallest[extra] || value > 0x10FFFF || (value >= 0xD800 && value <= 0xDFFF)) {
+    return false;
+  }
+  *at += extra + 1;
+  *code_point = value;
+  return true;
+}
+
+// Offset of the first byte that is not well-formed UTF-8, or npos.
+size_t FirstNonUtf8(std::string_view text) {
+  size_t at = 0;
+  char32_t ignored = 0;
+  while (at < text.size()) {
+    if (!NextCodePoint(text, &at, &ignored)) return at;
+  }
+  return std::string_view::npos;
+}
+
+// `text` (well-formed UTF-8) as a YAML double-quoted scalar that yaml-cpp reads back to the same
+// bytes: quote and backslash escaped, and every code point that YAML does not allow raw or that
+// a reader may alter (controls, DEL, C1 controls, line and paragraph separators, the byte order
+// mark, noncharacters) written as an escape; other text stays as it is.
+std::string DoubleQuoted(std::string_view text) {
+  std::string out = "\"";
+  size_t at = 0;
+  while (at < text.size()) {
+    const size_t begin = at;
+    char32_t c = 0;
+    if (!NextCodePoint(text, &at, &c)) {
+      throw std::invalid_argument("vehicle name: byte " + std::to_string(begin) +
+                                  " is not UTF-8, which YAML cannot hold");
+    }
+    const bool noncharacter = (c >= 0xFDD0 && c <= 0xFDEF) || (c & 0xFFFE) == 0xFFFE;
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c < 0x20 || (c >= 0x7F && c < 0xA0) || c == 0x2028 || c == 0x2029 || c == 0xFEFF ||
+               noncharacter) {
+      char escape[12];
+      const auto value = static_cast<unsigned>(c);
+      if (c <= 0xFF) {
+        std::snprintf(escape, sizeof escape, "\\x%02X", value);
+      } else if (c <= 0xFFFF) {
+        std::snprintf(escape, sizeof escape, "\\u%04X", value);
+      } else {
+        std::snprintf(escape, sizeof escape, "\\U%08X", value);
+      }
+      out += escape;
+    } else {
+      out.append(text.substr(begin, at - begin));
+    }
+  }
+  out += '"';
+  return out;
+}
 
 // Walks a mapping, remembering which keys were read so that unknown keys can be reported.
 class Section {
@@ -33,12 +125,19 @@ class Section {
     return Number(key);
   }
 
+  // A string of well-formed UTF-8 (what a YAML file can hold, so that it writes back).
   std::string StringOr(const std::string& key, const std::string& fallback) {
     seen_.insert(key);
     const YAML::Node v = node_[key];
     if (!v) return fallback;
     if (!v.IsScalar()) Error(v, "key " + Path(key) + ": expected a string");
-    return v.as<std::string>();
+    const std::string text = v.as<std::string>();
+    const size_t bad = FirstNonUtf8(text);
+    if (bad != std::string::npos) {
+      Error(v, "key " + Path(key) + ": expected UTF-8 text, but byte " + std::to_string(bad) +
+                   " of the string is not");
+    }
+    return text;
   }
 
   Section Child(const std::string& key) { return Section(Get(key), source_, Path(key)); }
@@ -46,6 +145,11 @@ class Section {
   // Throws on keys that were never asked for.
   void Finish() const {
     for (const auto& kv : node_) {
+      // A key that is itself a sequence or a mapping ("? [a, b]") is never one of ours.
+      if (!kv.first.IsScalar() && !kv.first.IsNull()) {
+        Error(kv.first, "unknown key in " + (path_.empty() ? std::string("the top level") : path_) +
+                            ": a sequence or mapping used as a key");
+      }
       const std::string key = kv.first.as<std::string>();
       if (!seen_.count(key)) {
         Error(kv.first, "unknown key " + Path(key) + " (misspelt? see docs/vehicle_format.md)");
@@ -174,7 +278,7 @@ VehicleParameters LoadVehicle(const std::string& path) {
 std::string VehicleToYaml(const VehicleParameters& p) {
   std::ostringstream o;
   o.precision(17);
-  o << "name: \"" << p.name << "\"\n"
+  o << "name: " << DoubleQuoted(p.name) << "\n"
     << "mass_kg: " << p.mass << "\n"
     << "gravity_m_per_s2: " << p.gravity << "\n"
     << "arm_length_m: " << p.arm_length << "\n"

@@ -4,6 +4,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gmock/gmock.h>
@@ -117,6 +118,82 @@ TEST(VehicleYaml, ErrorsNameFileLineAndKey) {
   EXPECT_THAT(msg, HasSubstr("cannot open vehicle file '/nonexistent/vehicle.yaml'"));
   msg = ThrowMessage([&] { ParseVehicle("", "v.yaml"); });
   EXPECT_THAT(msg, HasSubstr("empty vehicle file"));
+}
+
+// UTF-8 bytes of one code point (written here apart from the module's decoder).
+std::string Utf8(char32_t c) {
+  std::string s;
+  if (c < 0x80) {
+    s += static_cast<char>(c);
+  } else if (c < 0x800) {
+    s += static_cast<char>(0xC0 | (c >> 6));
+    s += static_cast<char>(0x80 | (c & 0x3F));
+  } else if (c < 0x10000) {
+    s += static_cast<char>(0xE0 | (c >> 12));
+    s += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
+    s += static_cast<char>(0x80 | (c & 0x3F));
+  } else {
+    s += static_cast<char>(0xF0 | (c >> 18));
+    s += static_cast<char>(0x80 | ((c >> 12) & 0x3F));
+    s += static_cast<char>(0x80 | ((c >> 6) & 0x3F));
+    s += static_cast<char>(0x80 | (c & 0x3F));
+  }
+  return s;
+}
+
+TEST(VehicleYaml, NamesWithQuotesBackslashesAndControlsRoundTrip) {
+  std::vector<std::string> names = {
+      "cr\\zyflie", "\"quoted\"", "it's", "back\\\"slash", "line\nbreak", "cr\r\nlf", "tab\there",
+      std::string("nul\0inside", 11), "", "null", "~", "true", "0.5", "- x: #y", "{a: b}", "[1]",
+      "  leading", "trailing  ", "&anchor *alias !tag", "%YAML", "---", "...", "\x7f",
+      "caf\u00e9", "\U0001F681 quadrotor"};
+  std::string ascii;
+  for (int c = 0; c < 128; ++c) ascii += static_cast<char>(c);
+  names.push_back(ascii);
+  // Code points a YAML reader may drop or alter when written raw, then a sample of the rest.
+  for (char32_t c : {0x85, 0xA0, 0x2028, 0x2029, 0xFEFF, 0xFDD0, 0xFDEF, 0xFFFD, 0xFFFE, 0xFFFF,
+                     0x1FFFE, 0x10FFFF, 0xE000}) {
+    names.push_back("a" + Utf8(c) + "b");
+  }
+  for (char32_t c = 0x80; c <= 0x10FFFF; c += 1009) {
+    if (c < 0xD800 || c > 0xDFFF) names.push_back(Utf8(c));
+  }
+  for (const std::string& name : names) {
+    VehicleParameters p;
+    p.name = name;
+    const std::string text = VehicleToYaml(p);
+    VehicleParameters back;
+    ASSERT_NO_THROW(back = ParseVehicle(text, "name.yaml")) << text.substr(0, text.find('\n'));
+    EXPECT_EQ(back.name, name) << text.substr(0, text.find('\n'));
+    EXPECT_EQ(VehicleToYaml(back), text);
+  }
+}
+
+TEST(VehicleYaml, NameThatIsNotUtf8IsRejected) {
+  const std::string good = VehicleToYaml(VehicleParameters{});
+  const size_t end = good.find('\n');
+  // A stray byte, a truncated sequence, an overlong NUL, a surrogate, beyond U+10FFFF.
+  for (const std::string bad :
+       {"a\xff" "b", "ab\xc3", "\xc0\x80", "\xed\xa0\x80", "\xf4\x90\x80\x80"}) {
+    const std::string text = "name: \"" + bad + "\"" + good.substr(end);
+    const std::string msg = ThrowMessage([&] { ParseVehicle(text, "v.yaml"); });
+    EXPECT_THAT(msg, HasSubstr("v.yaml:1: key name: expected UTF-8 text")) << bad;
+    VehicleParameters p;
+    p.name = bad;
+    EXPECT_THAT(ThrowMessage([&] { (void)VehicleToYaml(p); }), HasSubstr("not UTF-8")) << bad;
+  }
+}
+
+TEST(VehicleYaml, KeyThatIsASequenceIsRejected) {
+  const std::string good = VehicleToYaml(VehicleParameters{});
+  EXPECT_THAT(ThrowMessage([&] { ParseVehicle(good + "? [a, b]\n: 1\n", "v.yaml"); }),
+              HasSubstr("v.yaml:"));
+  EXPECT_THAT(ThrowMessage([&] { ParseVehicle(good + "? [a, b]\n: 1\n", "v.yaml"); }),
+              HasSubstr("unknown key in the top level: a sequence or mapping used as a key"));
+  std::string nested = good;
+  nested.insert(nested.find("  time_constant_s"), "  ? {k: v}\n  : 2\n");
+  EXPECT_THAT(ThrowMessage([&] { ParseVehicle(nested, "v.yaml"); }),
+              HasSubstr("unknown key in rotors: a sequence or mapping used as a key"));
 }
 
 TEST(Vehicle, ValidationNamesFieldAndRange) {
