@@ -3,9 +3,13 @@
 // contract: bad input is rejected with std::invalid_argument only, and an accepted file writes
 // back to one that reads again.
 //
-// The parsers belong to other modules (io, model, regions); these tests are DISABLED_ until their owners
-// fix the bugs (reported to the lead with the inputs). Run them with
-//   verification_parser_regression_test --gtest_also_run_disabled_tests
+// The parsers belong to other modules (io, model, regions), which fixed them: io turns nlohmann's
+// out_of_range and lcm-gen's length_error into std::invalid_argument and checks LCM length fields
+// before lcm-gen sizes anything; Crazyswarm CSV rows that could not write back are rejected
+// (naming the line and field); model::VehicleToYaml escapes the name. All tests here are live;
+// the owning modules' own tests (src/clutterfly/io/test, src/clutterfly/model/test) cover the
+// same fixes in more detail.
+#include <stdexcept>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -22,14 +26,20 @@ namespace {
 
 // fuzz_trajectory_json: a number too large for a double makes nlohmann::json throw
 // out_of_range (406), which escapes ParseTrajectoryJson instead of std::invalid_argument.
-TEST(ParserRegressionTest, DISABLED_TrajectoryJsonNumberOverflowIsInvalidArgument) {
+TEST(ParserRegressionTest, TrajectoryJsonNumberOverflowIsInvalidArgument) {
   const std::string text = R"({"trajectory": {"pieces": [{"duration_s": 1e3080}]}})";
-  EXPECT_THROW((void)io::ParseTrajectoryJson(text, "overflow.json"), std::invalid_argument);
+  try {
+    (void)io::ParseTrajectoryJson(text, "overflow.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("overflow.json: not valid JSON: number out of range"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("1e3080"));
+  }
 }
 
 // fuzz_lcm_trajectory: 23 bytes whose string length field is huge: lcm-gen's decode calls
 // std::string::assign with it and std::length_error escapes DecodeLcm.
-TEST(ParserRegressionTest, DISABLED_LcmTrajectoryHugeStringLengthIsInvalidArgument) {
+TEST(ParserRegressionTest, LcmTrajectoryHugeStringLengthIsInvalidArgument) {
   const std::string bytes("};\xaa""\x1e""\x0b""\xbe""AG\xff""%\x00""\x00""C\x00""\x00""\x00""\x00""\x00""\x00""\x00""\x00""\xec""]", 23);
   EXPECT_THROW((void)io::DecodeLcm<clutterfly_lcm::trajectory_t>(bytes, "fuzz.lcm"),
                std::invalid_argument);
@@ -37,7 +47,7 @@ TEST(ParserRegressionTest, DISABLED_LcmTrajectoryHugeStringLengthIsInvalidArgume
 
 // fuzz_vehicle_yaml: a plain scalar name with a backslash ("cr\zyflie") is accepted, but
 // VehicleToYaml writes it in double quotes without escaping, which does not parse back.
-TEST(ParserRegressionTest, DISABLED_VehicleYamlNameWithBackslashRoundTrips) {
+TEST(ParserRegressionTest, VehicleYamlNameWithBackslashRoundTrips) {
   std::string text = model::VehicleToYaml(model::ParseVehicle(
       model::VehicleToYaml(model::VehicleParameters{}), "default.yaml"));
   const std::string key = "name: ";
@@ -46,16 +56,25 @@ TEST(ParserRegressionTest, DISABLED_VehicleYamlNameWithBackslashRoundTrips) {
   const size_t end = text.find('\n', at);
   text.replace(at, end - at, "name: cr\\zyflie");
   const model::VehicleParameters params = model::ParseVehicle(text, "backslash.yaml");
-  EXPECT_NO_THROW((void)model::ParseVehicle(model::VehicleToYaml(params), "roundtrip.yaml"));
+  ASSERT_EQ(params.name, "cr\\zyflie");
+  model::VehicleParameters back;
+  ASSERT_NO_THROW(back = model::ParseVehicle(model::VehicleToYaml(params), "roundtrip.yaml"));
+  EXPECT_EQ(back.name, params.name);
+  EXPECT_EQ(model::VehicleToYaml(back), model::VehicleToYaml(params));
 }
 
-// fuzz_crazyswarm_csv: coefficients near the double range (x^0 = 1e308) are accepted, but the
-// trajectory formats back to text with "inf" that the parser then rejects: an accepted file
-// must write back to one that reads.
-TEST(ParserRegressionTest, DISABLED_CrazyswarmCsvHugeCoefficientsRoundTrip) {
+// fuzz_crazyswarm_csv: coefficients near the double range (x^0 = 1e308) were accepted, but the
+// trajectory formatted back to text with "inf" that the parser then rejected. An accepted file
+// must write back to one that reads, so the parser now rejects such a row, naming the line and
+// the field.
+TEST(ParserRegressionTest, CrazyswarmCsvHugeCoefficientsAreRejected) {
   const std::string text("duration,x^0,x^1,x^2,x^^2,yaw^3,yaw^4,yaw^5,yaw^6,yaw^7\n1,01e308,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,.5,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0*,0,0,0\n", 157);
-  const trajectory::PiecewisePolynomial t = io::ParseCrazyswarmCsv(text, "huge.csv");
-  EXPECT_NO_THROW((void)io::ParseCrazyswarmCsv(io::FormatCrazyswarmCsv(t), "roundtrip.csv"));
+  try {
+    (void)io::ParseCrazyswarmCsv(text, "huge.csv");
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("huge.csv line 2, field 2 (x^0)"));
+  }
 }
 
 // fuzz_regions_json: the same number overflow in a region set file escaped
