@@ -74,12 +74,13 @@ BENCHMARK(BM_Course)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MeasurePr
     ->UseRealTime()->Iterations(3);
 
 // The tight formulation's relaxation options on a course: range(1) = 0 plain (default),
-// 1 perspective cost per copy, 2 edge flows with junction copies, 3 both. Assignment only.
+// 1 perspective cost per copy, 2 edge flows with junction copies, 3 both; plus 4: the same
+// without warm starts. Assignment only.
 void BM_TightOptions(benchmark::State& state) {
   const std::string name = kCourses[state.range(0)];
   const int variant = static_cast<int>(state.range(1));
   static const char* const kVariant[] = {"plain", "perspective", "flows", "perspective+flows"};
-  state.SetLabel(name + "," + kVariant[variant]);
+  state.SetLabel(name + "," + kVariant[variant & 3] + ((variant & 4) != 0 ? ",cold" : ",warm"));
   const environment::Environment env = environment::LoadEnvironment(name);
   planning::PipelineOptions options;
   options.segmentation.num_threads = 1;
@@ -87,6 +88,7 @@ void BM_TightOptions(benchmark::State& state) {
   options.planner.time_limit = 60.0;
   options.planner.tight_perspective_cost = (variant & 1) != 0;
   options.planner.tight_junction_flows = (variant & 2) != 0;
+  options.planner.tight_warm_start = (variant & 4) == 0;
   planning::PipelineResult r = planning::PlanThroughEnvironment(env, options);
   options.regions = &r.regions;
   for (auto _ : state) {
@@ -96,7 +98,7 @@ void BM_TightOptions(benchmark::State& state) {
   if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
   StageCounters(state, r.plan);
 }
-BENCHMARK(BM_TightOptions)->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_TightOptions)->ArgsProduct({{0, 1, 2, 3}, {0, 4, 1, 5, 2, 6, 3, 7}})->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
 
 /** A field of `poles` random vertical poles in a 4 m x 4 m x 1 m box, segmented up to `regions`

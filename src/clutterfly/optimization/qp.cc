@@ -691,7 +691,11 @@ class AugmentedKkt {
     const double rhs_norm = InfNorm(rhs);
     for (int step = 0; step < refinement_steps; ++step) {
       Vec res = rhs - Multiply(v);
-      if (InfNorm(res) <= 1e-14 * std::max(1.0, rhs_norm)) break;
+      // 1e-10 relative is 100 times below the default feasibility tolerance; a stricter stop
+      // (it was 1e-14) was rarely met and cost 1.6 extra refinement steps per solve on
+      // average: 28 % of the QP work on the forest course (callgrind instruction counts,
+      // same branch-and-bound tree, same optimum).
+      if (InfNorm(res) <= 1e-10 * std::max(1.0, rhs_norm)) break;
       ldl_.Solve(res);
       v += res;
     }

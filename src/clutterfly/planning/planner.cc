@@ -122,6 +122,7 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
     ao.junction_flows = options.tight_junction_flows;
     ao.perspective_cost = options.tight_perspective_cost;
     ao.junction_derivatives = options.tight_junction_flows;
+    ao.warm_start = options.tight_warm_start;
     if (options.progress) {
       ao.progress = [&](const optimization::BranchAndBoundProgress& p) {
         options.progress(PlanProgress{"assignment", p});

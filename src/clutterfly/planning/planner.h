@@ -79,6 +79,8 @@ struct PlannerOptions {
   /** Tight mode: charge each region copy the perspective of its cost (rotated cones). Off by
   default for the same reason. */
   bool tight_perspective_cost{false};
+  /** Tight mode: start each node's interior point from its parent's solution. */
+  bool tight_warm_start{true};
   /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
   paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
   inside the region (conservative), which is the same program the tight mode solves at degree 3,
