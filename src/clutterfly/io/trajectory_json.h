@@ -98,10 +98,11 @@ top-level `basis` "bernstein") or `monomial_coefficients` (rows = ascending powe
 in seconds); when both are present they must agree. `source` names the file in messages.
 @throws std::invalid_argument naming `source` and the JSON path of the offending field with what
 was expected ("traj.json: trajectory.pieces[2].duration_s: expected a positive number, got -1"),
-or the line and column of a syntax error or of a number too large for a double ("1e3080"); for
-an integer field outside the range of int; for a piece that would not write back (its monomial
-coefficients in seconds overflow, e.g. a duration of 1e-310 s); also for a `format` other than
-"clutterfly.trajectory" or a newer `version`. */
+or the line and column of a syntax error, of a number too large for a double ("1e3080") or of
+arrays and objects nested deeper than 64 levels; for an integer field outside the range of int;
+for a piece that would not write back (its monomial coefficients in seconds overflow, e.g. a
+duration of 1e-310 s); also for a `format` other than "clutterfly.trajectory" or a newer
+`version`. */
 TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view source);
 
 /** Reads and parses `path`. @throws FileError; as ParseTrajectoryJson(). */

@@ -182,6 +182,25 @@ TEST(TrajectoryJsonTest, NumberBeyondADoubleIsRejectedWithItsPosition) {
               HasSubstr("version: expected an integer, got 1.2345678901234568e+29"));
 }
 
+TEST(TrajectoryJsonTest, DeepNestingIsRejectedBeforeItIsCopied) {
+  // nlohmann::json copies and writes values recursively: a million levels overflow the stack.
+  const std::string piece =
+      R"({"trajectory": {"pieces": [{"duration_s": 1, "control_points": [[0]]}]}, )";
+  const std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
+  EXPECT_THAT(ParseMessage(piece + "\"planner\": {\"a\": " + deep + "}}"),
+              HasSubstr("t.json: arrays and objects nested deeper than 64 levels at line 1, "
+                        "column 153"));
+  EXPECT_THAT(ParseMessage(piece + "\n\"environment\": " + deep + "}"),
+              HasSubstr("nested deeper than 64 levels at line 2, column 79"));
+  // Brackets in strings do not count, nor do escaped quotes end a string; 64 levels are fine
+  // (the planner object is level 2).
+  const std::string in_string = "\"\\\"" + std::string(100, '[') + "\"";
+  const std::string levels = std::string(62, '[') + std::string(62, ']');
+  const TrajectoryRecord r = ParseTrajectoryJson(
+      piece + "\"planner\": {\"s\": " + in_string + ", \"a\": " + levels + "}}", "ok.json");
+  EXPECT_EQ(r.planner["s"], "\"" + std::string(100, '['));
+}
+
 TEST(TrajectoryJsonTest, IntegersOutsideIntAreRejectedNotWrapped) {
   // get<int>() would read 4294967297 as 1 and 4294967296 as 0.
   EXPECT_THAT(ParseMessage(R"({"version": 4294967297, "trajectory": {}})"),
