@@ -3,12 +3,14 @@
 // contract: bad input is rejected with std::invalid_argument only, and an accepted file writes
 // back to one that reads again.
 //
-// The parsers belong to other modules (io, model, regions), which fixed them: io turns nlohmann's
-// out_of_range and lcm-gen's length_error into std::invalid_argument and checks LCM length fields
-// before lcm-gen sizes anything; Crazyswarm CSV rows that could not write back are rejected
-// (naming the line and field); model::VehicleToYaml escapes the name. All tests here are live;
-// the owning modules' own tests (src/clutterfly/io/test, src/clutterfly/model/test) cover the
-// same fixes in more detail.
+// The parsers belong to other modules (io, model, regions). io and model fixed theirs: io turns
+// nlohmann's out_of_range and lcm-gen's length_error into std::invalid_argument, checks LCM
+// length fields before lcm-gen sizes anything and bounds JSON nesting; Crazyswarm CSV rows that
+// could not write back are rejected (naming the line and field); model::VehicleToYaml escapes the
+// name. Their own tests (src/clutterfly/io/test, src/clutterfly/model/test) cover the same fixes
+// in more detail. A test stays DISABLED_ while its parser's owner has not fixed the bug (reported
+// to the lead with the input); run those with
+//   verification_parser_regression_test --gtest_also_run_disabled_tests
 #include <stdexcept>
 #include <string>
 
@@ -75,6 +77,31 @@ TEST(ParserRegressionTest, CrazyswarmCsvHugeCoefficientsAreRejected) {
   } catch (const std::invalid_argument& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("huge.csv line 2, field 2 (x^0)"));
   }
+}
+
+// Found by hand while preparing the fuzz runs: arrays nested 30 000 deep (a 60 KB input, within
+// the fuzzers' 64 KiB) overflowed the stack under AddressSanitizer, and 1 000 000 deep (2 MB)
+// does so in any build. nlohmann::json parses them without recursion but copies and writes them
+// recursively: ParseTrajectoryJson copied the planner statistics and quoted values in messages.
+TEST(ParserRegressionTest, TrajectoryJsonDeepNestingIsInvalidArgument) {
+  const std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
+  const std::string text =
+      R"({"trajectory": {"pieces": [{"duration_s": 1, "control_points": [[0]]}]}, "planner": )"
+      R"({"a": )" + deep + "}}";
+  EXPECT_THROW((void)io::ParseTrajectoryJson(text, "deep.json"), std::invalid_argument);
+  EXPECT_THROW((void)io::ParseTrajectoryJson(R"({"trajectory": )" + deep + "}", "deep.json"),
+               std::invalid_argument);
+}
+
+// The same input for a region set file: RegionSetFromJson quotes the offending value in its
+// message with json::dump(), which recurses as deep as the nesting and overflows the stack (the
+// test binary crashes, from 30 000 levels under AddressSanitizer). The parser belongs to the
+// regions module: DISABLED_ until its owner bounds the nesting (reported to the lead).
+TEST(ParserRegressionTest, DISABLED_RegionsJsonDeepNestingIsInvalidArgument) {
+  const std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
+  const std::string text =
+      R"({"format": "clutterfly-regions", "version": 1, "regions": )" + deep + "}";
+  EXPECT_THROW((void)regions::RegionSetFromJson(text, "deep.json"), std::invalid_argument);
 }
 
 // fuzz_regions_json: the same number overflow in a region set file escaped
