@@ -1,5 +1,6 @@
 // libFuzzer target: vehicle description YAML (model/vehicle_yaml.h); an accepted file must
-// write back to YAML that parses.
+// write back to YAML that parses to the same vehicle (the same name and numbers: VehicleToYaml
+// writes every field, numbers at full precision, so equal text means equal parameters).
 #include "clutterfly/model/vehicle_yaml.h"
 #include "fuzz_common.h"
 
@@ -8,6 +9,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text = fuzz::AsText(data, size);
   model::VehicleParameters params;
   if (!fuzz::ParsesOrRejects([&] { params = model::ParseVehicle(text, "fuzz.yaml"); })) return 0;
-  (void)model::ParseVehicle(model::VehicleToYaml(params), "fuzz-roundtrip.yaml");
+  const std::string written = model::VehicleToYaml(params);
+  const model::VehicleParameters back = model::ParseVehicle(written, "fuzz-roundtrip.yaml");
+  fuzz::Require(back.name == params.name, "vehicle YAML round trip keeps the name");
+  fuzz::Require(model::VehicleToYaml(back) == written, "vehicle YAML round trip keeps every field");
   return 0;
 }

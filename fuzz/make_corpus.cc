@@ -1,5 +1,6 @@
 // Writes the seed corpus of the binary and generated formats into fuzz/corpus/<target>/ (run by
 // scripts/fuzz.sh --make-corpus; the YAML and URDF seeds are the files in data/).
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -16,6 +17,7 @@ namespace {
 using clutterfly::trajectory::PiecewisePolynomial;
 
 void Write(const std::string& path, const std::string& bytes) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
   std::ofstream out(path, std::ios::binary);
   out << bytes;
   if (!out) throw std::runtime_error("cannot write " + path);
