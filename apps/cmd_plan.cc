@@ -1,6 +1,7 @@
 // `clutterfly plan`, `clutterfly demo` and `clutterfly bench`: the commands that run the planner.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -18,6 +19,7 @@
 #include "clutterfly/io/sampled_csv.h"
 #include "clutterfly/regions/region_set_io.h"
 #include "clutterfly/report/report_builder.h"
+#include "clutterfly/simulation/max_speed.h"
 #include "commands.h"
 #include "planning_glue.h"
 #include "workflow.h"
@@ -274,19 +276,39 @@ void AddDemoCommand(CLI::App& root, std::vector<Command>* commands) {
 
 void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
   auto* cmd = root.add_subcommand(
-      "bench", "Time the pipeline (regions, planning, certificate) on the built-in courses");
+      "bench",
+      "The paper's table on the built-in courses: regions, planning time by stage, proven gap, "
+      "duration and peak speed, closed-loop tracking error, clearance and maximum speed");
   struct Args {
     CommonFlags common;
     PlanFlags plan;
     std::vector<std::string> courses;
     int repeat{3};
+    bool no_fly{false};
+    bool no_maxspeed{false};
+    int runs{4};
+    double max_error{0.05};
+    unsigned seed{1};
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--course", a->courses, "Course or file to time (repeat; default: the four courses)")
       ->allow_extra_args(false);
-  cmd->add_option("--repeat", a->repeat, "Runs per course (the median is reported)")
+  cmd->add_option("--repeat", a->repeat, "Planning runs per course (the median time is reported)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--time-limit", a->plan.time_limit, "Planner time limit per run (s)")->capture_default_str();
+  cmd->add_option("--mode", a->plan.mode, "Formulation: 'tight' or 'paper'")
+      ->capture_default_str()->check(CLI::IsMember({"tight", "paper"}));
+  cmd->add_option("--speed", a->plan.speed, "Peak speed the plan is flown at (m/s; default 1)");
+  cmd->add_option("--threads", a->plan.threads, "Threads for growing regions (0: all cores)")->capture_default_str();
+  cmd->add_option("--tracking-margin", a->plan.tracking_margin,
+                  "Obstacles inflated by the radius plus this (m) for planning")->capture_default_str();
+  cmd->add_flag("--no-fly", a->no_fly, "Skip the closed-loop flights (and the maximum speed)");
+  cmd->add_flag("--no-maxspeed", a->no_maxspeed, "Skip the maximum-speed search");
+  cmd->add_option("--runs", a->runs, "Seeded closed-loop runs per course and per maxspeed candidate")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--max-error", a->max_error, "Tracking error bound of the maximum-speed search (m)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--sim-seed", a->seed, "Base seed of the closed-loop runs")->capture_default_str();
   AddCommonFlags(cmd, &a->common);
   commands->push_back({"bench", cmd, [a]() {
     std::vector<std::string> courses = a->courses;
@@ -295,53 +317,123 @@ void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
     }
     Progress progress(a->common.quiet);
     Progress silent(true);
+    const model::VehicleParameters vehicle = LoadVehicleFlag("");
     Json rows = Json::array();
-    if (!a->common.json) {
-      std::printf("%-9s %-11s %7s %9s %9s %9s %9s %6s %8s\n", "course", "status", "regions",
-                  "regions", "plan", "certify", "total", "pieces", "gap");
-    }
+    struct Row {
+      std::string course, status;
+      int obstacles{0}, regions{0}, pieces{0}, nodes{0};
+      double t_regions{0}, t_assign{0}, t_polish{0}, t_cert{0}, t_total{0}, gap{NAN};
+      double duration{NAN}, peak{NAN}, max_err{NAN}, rms_err{NAN}, clearance{NAN}, max_speed{NAN};
+    };
+    std::vector<Row> table;
     int worst = kSuccess;
+    std::string failures;
     for (const auto& course : courses) {
       const environment::Environment env = environment::LoadValidEnvironment(course);
-      progress.Stage(fmt::format("bench: {} ({} runs)", env.name, a->repeat));
+      progress.Stage(fmt::format("bench: {} ({} planning runs)", env.name, a->repeat));
       std::vector<PlanOutcome> runs;
       for (int r = 0; r < a->repeat; ++r) {
         runs.push_back(RunPlan(env, course, a->plan, silent));
         progress.Fraction(r + 1, a->repeat, fmt::format("run {}: {}", r + 1, Seconds(runs.back().total_seconds)));
       }
       progress.Finish();
-      auto median = [&runs](double PlanOutcome::*field) {
+      auto median = [&runs](auto get) {
         std::vector<double> v;
-        for (const auto& o : runs) v.push_back(o.*field);
+        for (const auto& o : runs) v.push_back(get(o));
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
       };
+      auto stat = [](const PlanOutcome& o, const char* key) {
+        return o.record.planner.contains(key) && o.record.planner[key].is_number()
+                   ? o.record.planner[key].get<double>() : std::nan("");
+      };
       const PlanOutcome& last = runs.back();
-      const double gap = last.record.planner.contains("gap") && last.record.planner["gap"].is_number()
-                             ? last.record.planner["gap"].get<double>() : std::nan("");
-      const int pieces = last.record.trajectory.empty() ? 0 : last.record.trajectory.num_pieces();
-      if (last.status != PlanOutcome::Status::kCertified) worst = ExitCodeOf(last.status);
-      if (a->common.json) {
-        rows.push_back({{"course", env.name}, {"status", ToString(last.status)}, {"runs", a->repeat},
-                        {"regions", last.regions.size()},
-                        {"median_s", {{"regions", median(&PlanOutcome::regions_seconds)},
-                                      {"plan", median(&PlanOutcome::plan_seconds)},
-                                      {"certificate", median(&PlanOutcome::certificate_seconds)},
-                                      {"total", median(&PlanOutcome::total_seconds)}}},
-                        {"pieces", pieces}, {"gap", std::isfinite(gap) ? Json(gap) : Json(nullptr)}});
+      Row row;
+      row.course = env.name;
+      row.status = ToString(last.status);
+      row.obstacles = static_cast<int>(env.obstacles.size());
+      row.regions = last.regions.size();
+      row.pieces = last.record.trajectory.empty() ? 0 : last.record.trajectory.num_pieces();
+      row.nodes = static_cast<int>(stat(last, "nodes"));
+      row.gap = stat(last, "gap");
+      row.t_regions = median([](const PlanOutcome& o) { return o.regions_seconds; });
+      row.t_assign = median([&](const PlanOutcome& o) { return stat(o, "time_assignment_s"); });
+      row.t_polish = median([&](const PlanOutcome& o) { return stat(o, "time_polish_s"); });
+      row.t_cert = median([](const PlanOutcome& o) { return o.certificate_seconds; });
+      row.t_total = median([](const PlanOutcome& o) { return o.total_seconds; });
+      if (last.status != PlanOutcome::Status::kCertified) {
+        worst = ExitCodeOf(last.status);
+        failures += fmt::format(" {}: {};", env.name, last.message);
       } else {
-        std::printf("%-9s %-11s %7d %9s %9s %9s %9s %6d %8s\n", env.name.c_str(),
-                    ToString(last.status), last.regions.size(),
-                    Seconds(median(&PlanOutcome::regions_seconds)).c_str(),
-                    Seconds(median(&PlanOutcome::plan_seconds)).c_str(),
-                    Seconds(median(&PlanOutcome::certificate_seconds)).c_str(),
-                    Seconds(median(&PlanOutcome::total_seconds)).c_str(), pieces,
-                    std::isfinite(gap) ? fmt::format("{:.2g} %", 100 * gap).c_str() : "-");
+        const auto& traj = last.record.trajectory;
+        row.duration = traj.total_duration();
+        row.peak = traj.PeakSpeed();
+        if (!a->no_fly) {
+          FlightFlags ff;
+          ff.runs = a->runs;
+          ff.seed = a->seed;
+          progress.Stage(fmt::format("bench: {}: {} closed-loop flights", env.name, a->runs));
+          const Flights flights = Fly(traj, &env, vehicle, ff, progress);
+          progress.Finish();
+          row.max_err = flights.worst_max_error;
+          row.rms_err = flights.worst_rms_error;
+          row.clearance = flights.min_clearance;
+          const std::string problem = FlightProblem(flights, ff);
+          if (!problem.empty()) {
+            if (worst == kSuccess) worst = kFlightFailed;
+            failures += fmt::format(" {}: {};", env.name, problem);
+          }
+          if (!a->no_maxspeed) {
+            progress.Stage(fmt::format("bench: {}: maximum speed ({} runs per candidate)", env.name, a->runs));
+            const simulation::ObstacleClearance clearance(env.obstacles, env.vehicle_radius);
+            simulation::MaxSpeedOptions mo;
+            mo.runs = a->runs;
+            mo.seed = a->seed;
+            mo.max_error = a->max_error;
+            mo.threads = a->plan.threads;
+            const auto ms = simulation::FindMaxSpeed(
+                traj, vehicle, mo, &clearance,
+                [&](int, double, int done, int total) { progress.Fraction(done, total, "runs"); });
+            progress.Finish();
+            if (ms.duration > 0.0) row.max_speed = ms.peak_speed;
+          }
+        }
+      }
+      auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+      rows.push_back({{"course", row.course}, {"status", row.status}, {"obstacles", row.obstacles},
+                      {"regions", row.regions}, {"pieces", row.pieces}, {"nodes", row.nodes},
+                      {"gap", num(row.gap)}, {"runs", a->repeat},
+                      {"median_s", {{"regions", row.t_regions}, {"assignment", num(row.t_assign)},
+                                    {"polish", num(row.t_polish)}, {"certificate", row.t_cert},
+                                    {"total", row.t_total}}},
+                      {"duration_s", num(row.duration)}, {"peak_speed_m_s", num(row.peak)},
+                      {"max_error_m", num(row.max_err)}, {"rms_error_m", num(row.rms_err)},
+                      {"min_clearance_m", num(row.clearance)}, {"max_speed_m_s", num(row.max_speed)}});
+      table.push_back(row);
+    }
+    if (a->common.json) {
+      PrintJson({{"repeat", a->repeat}, {"flight_runs", a->no_fly ? 0 : a->runs},
+                 {"max_error_m", a->max_error}, {"mode", a->plan.mode}, {"courses", rows}});
+    } else {
+      auto ms = [](double s) { return std::isfinite(s) ? fmt::format("{:.1f}", 1e3 * s) : std::string("-"); };
+      auto mm = [](double m) { return std::isfinite(m) ? fmt::format("{:.1f}", 1e3 * m) : std::string("-"); };
+      auto f2 = [](double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : std::string("-"); };
+      std::printf("| course | status | obstacles | regions | pieces | nodes | gap %% | regions ms | "
+                  "assignment ms | polish ms | certificate ms | total ms | duration s | peak m/s | "
+                  "max err mm | RMS err mm | clearance mm | max speed m/s |\n");
+      std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      for (const Row& r : table) {
+        std::printf("| %s | %s | %d | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n",
+                    r.course.c_str(), r.status.c_str(), r.obstacles, r.regions, r.pieces, r.nodes,
+                    std::isfinite(r.gap) ? fmt::format("{:.2g}", 100 * r.gap).c_str() : "-",
+                    ms(r.t_regions).c_str(), ms(r.t_assign).c_str(), ms(r.t_polish).c_str(),
+                    ms(r.t_cert).c_str(), ms(r.t_total).c_str(), f2(r.duration).c_str(),
+                    f2(r.peak).c_str(), mm(r.max_err).c_str(), mm(r.rms_err).c_str(),
+                    mm(r.clearance).c_str(), f2(r.max_speed).c_str());
       }
     }
-    if (a->common.json) PrintJson({{"repeat", a->repeat}, {"courses", rows}});
     if (worst != kSuccess) {
-      throw CommandError(worst, "not every course was planned and certified (see the table)");
+      throw CommandError(worst, "not every course was planned, certified and flown:" + failures);
     }
     return kSuccess;
   }});

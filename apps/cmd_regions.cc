@@ -1,6 +1,7 @@
 // `clutterfly regions`: IRIS free-space segmentation of an environment.
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -27,6 +28,7 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
     int max_regions{40};
     double coverage{0.8};
     int threads{0};
+    double tracking_margin{0.01};
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("ENV", a->spec, "Course name, YAML or URDF file")->required();
@@ -37,8 +39,15 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
       ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores); the result does not depend on it")
       ->capture_default_str();
+  cmd->add_option("--tracking-margin", a->tracking_margin,
+                  "Inflate the obstacles by the vehicle radius plus this (m); use the same value "
+                  "as 'plan --tracking-margin' (default there too)")
+      ->capture_default_str();
   AddCommonFlags(cmd, &a->common);
   commands->push_back({"regions", cmd, [a]() {
+    if (!(a->tracking_margin >= 0.0) || !std::isfinite(a->tracking_margin)) {
+      throw std::invalid_argument("--tracking-margin: expected a distance >= 0 in metres");
+    }
     Progress progress(a->common.quiet);
     const environment::Environment env = LoadEnvironmentWithFlags(a->spec, a->env);
     regions::SegmentationOptions o;
@@ -50,10 +59,12 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
                         fmt::format("{} regions, {:.0f} % covered{}", p.regions, 100 * p.coverage,
                                     p.connected ? ", connected" : ""));
     };
-    progress.Stage(fmt::format("growing IRIS regions in {} ({} obstacles inflated by {})", env.name,
-                               env.obstacles.size(), Metres(env.vehicle_radius)));
+    progress.Stage(fmt::format("growing IRIS regions in {} ({} obstacles inflated by {} + {} tracking margin)",
+                               env.name, env.obstacles.size(), Metres(env.vehicle_radius),
+                               Metres(a->tracking_margin)));
     const auto t0 = std::chrono::steady_clock::now();
-    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+    const auto inflated =
+        environment::InflateObstacles(env.obstacles, env.vehicle_radius + a->tracking_margin);
     const regions::RegionSet set =
         regions::SegmentFreeSpace(inflated, env.bounds, regions::SeedsOf(env), o);
     const double seconds = SecondsSince(t0);

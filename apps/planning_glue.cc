@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -45,6 +46,10 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   command->add_option("--coverage", flags->coverage, "Stop growing regions at this free-space coverage")
       ->capture_default_str();
   command->add_option("--threads", flags->threads, "Threads for growing regions (0: all cores)")->capture_default_str();
+  command->add_option("--tracking-margin", flags->tracking_margin,
+                      "Plan and certify against obstacles inflated by the vehicle radius plus this "
+                      "allowance for tracking error (m; 0: the radius alone, as in the paper)")
+      ->capture_default_str();
   command->add_option("--require-margin", flags->require_margin,
                       "Certificate: every piece keeps this distance (m) from the faces of its region, "
                       "beyond the inflation")
@@ -79,6 +84,9 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   if (!(flags.require_margin >= 0.0) || !std::isfinite(flags.require_margin)) {
     throw std::invalid_argument("--require-margin: expected a distance >= 0 in metres");
   }
+  if (!(flags.tracking_margin >= 0.0) || !std::isfinite(flags.tracking_margin)) {
+    throw std::invalid_argument("--tracking-margin: expected a distance >= 0 in metres");
+  }
   if (flags.mode != "tight" && flags.mode != "paper") {
     throw std::invalid_argument("--mode: '" + flags.mode + "', expected 'tight' or 'paper'");
   }
@@ -100,9 +108,11 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
     po.regions = &*loaded;
     progress.Stage(fmt::format("using {} regions from {}", loaded->size(), flags.regions_file));
   } else {
-    progress.Stage(fmt::format("growing IRIS regions ({} obstacles inflated by {})",
-                               env.obstacles.size(), Metres(env.vehicle_radius)));
+    progress.Stage(fmt::format("growing IRIS regions ({} obstacles inflated by {} + {} tracking margin)",
+                               env.obstacles.size(), Metres(env.vehicle_radius),
+                               Metres(flags.tracking_margin)));
   }
+  po.tracking_margin = flags.tracking_margin;
   po.segmentation.max_regions = flags.max_regions;
   po.segmentation.coverage_target = flags.coverage;
   po.segmentation.num_threads = flags.threads;
@@ -113,6 +123,9 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   };
   po.planner.formulation = flags.mode == "paper" ? planning::Formulation::kPaper : planning::Formulation::kTight;
   po.planner.num_pieces = flags.pieces;
+  // Cubic C2 pieces at rest at both ends have little freedom: the paper's mode needs more pieces
+  // per leg than the degree-5 tight mode to find a chain through the same regions.
+  if (po.planner.formulation == planning::Formulation::kPaper) po.planner.extra_pieces_per_leg = 3;
   po.planner.relative_gap = flags.gap;
   po.planner.time_limit = flags.time_limit;
   std::string stage;
@@ -130,7 +143,18 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
                                     std::isfinite(p.bnb.gap) ? fmt::format("{:.2g} %", 100 * p.bnb.gap) : "-"));
     }
   };
-  const planning::PipelineResult r = planning::PlanThroughEnvironment(env, po);
+  planning::PipelineResult r;
+  try {
+    r = planning::PlanThroughEnvironment(env, po);
+  } catch (const std::invalid_argument& e) {
+    if (flags.tracking_margin <= 0.0) throw;
+    // A start, goal or waypoint in the margin band is free at the radius but not at the radius
+    // plus the margin: say so, with the way out.
+    throw std::invalid_argument(fmt::format(
+        "{} (obstacles inflated by the vehicle radius plus a {} tracking margin; a smaller "
+        "--tracking-margin, or 0, plans closer to them)",
+        e.what(), Metres(flags.tracking_margin)));
+  }
   progress.Finish();
   const planning::PlanResult& plan = r.plan;
   const planning::PlanStatistics& st = plan.stats;
@@ -162,6 +186,7 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   stats["gap"] = st.gap;
   stats["polished"] = st.polished;
   if (!st.polish_message.empty()) stats["polish"] = st.polish_message;
+  stats["tracking_margin_m"] = flags.tracking_margin;
   stats["time_regions_s"] = out.regions_seconds;
   stats["time_assignment_s"] = st.assignment_seconds;
   stats["time_polish_s"] = st.polish_seconds;
@@ -186,6 +211,11 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
     case planning::PlanStatus::kInfeasible:
       out.status = PlanOutcome::Status::kInfeasible;
       out.message = "infeasible: " + plan.message;
+      if (flags.tracking_margin > 0.0) {
+        out.message += fmt::format(" (obstacles were inflated by the radius plus a {} tracking "
+                                   "margin; --tracking-margin 0 plans against the radius alone)",
+                                   Metres(flags.tracking_margin));
+      }
       break;
     case planning::PlanStatus::kTimeLimit:
       out.status = PlanOutcome::Status::kTimeLimit;

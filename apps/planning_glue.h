@@ -32,10 +32,13 @@ struct PlanFlags {
   region, beyond the inflation by the vehicle radius (0: touching the inflated obstacles'
   separating planes is allowed). */
   double require_margin{0.0};
+  /** Obstacles are inflated by the vehicle radius plus this (m) for planning and the
+  certificate: an allowance for tracking error (default 1 cm; 5 to 9 mm measured at 1 m/s). */
+  double tracking_margin{0.01};
 };
 
 /** Adds --duration/--speed, --pieces, --mode, --time-limit, --gap, --max-regions, --coverage,
---regions, --threads, --require-margin. */
+--regions, --threads, --require-margin, --tracking-margin. */
 void AddPlanFlags(CLI::App* command, PlanFlags* flags);
 
 /** What planning produced. */

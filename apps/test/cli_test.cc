@@ -189,6 +189,25 @@ TEST(CliTest, PlanOverridesMissionFromTheCommandLine) {
   EXPECT_EQ(nlohmann::json::parse(run.out)["status"], "certified");
 }
 
+// The certificate's margin over the radius-only inflation is at least the tracking margin: the
+// regions were grown, and the pieces certified, against obstacles inflated by radius + margin.
+TEST(CliTest, TrackingMarginKeepsThePlanFartherFromTheObstacles) {
+  TempDir dir;
+  const CliRun run = RunCli("plan poles11 --tracking-margin 0.02 --quiet --out " + dir.File("t.json"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto record = io::ReadTrajectoryJson(dir.File("t.json"));
+  EXPECT_NEAR(record.planner["tracking_margin_m"].get<double>(), 0.02, 1e-12);
+  // Flown without noise, the sphere of the vehicle's radius keeps clear of the true obstacles
+  // by most of the margin (tracking error at the default 1 m/s is below 1 cm).
+  const CliRun sim = RunCli("simulate " + dir.File("t.json") + " --ideal --json --quiet");
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  EXPECT_GT(nlohmann::json::parse(sim.out)["min_clearance_m"].get<double>(), 0.01);
+  const CliRun bad = RunCli("plan poles11 --tracking-margin -0.01 --quiet");
+  EXPECT_EQ(bad.exit_code, 2);
+  ExpectOneLineError(bad, "clutterfly plan: error: ");
+  EXPECT_THAT(bad.err, HasSubstr("--tracking-margin"));
+}
+
 TEST(CliTest, UnreachableGoalExitsThreeAndWritesNothing) {
   TempDir dir;
   const CliRun run = RunCli("plan " + WalledCourse(dir) + " --quiet --out " + dir.File("t.json"));

@@ -1,6 +1,9 @@
 #include "clutterfly/planning/pipeline.h"
 
 #include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace clutterfly::planning {
 
@@ -9,8 +12,13 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& environmen
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   PipelineResult out;
-  out.inflated_obstacles =
-      environment::InflateObstacles(environment.obstacles, environment.vehicle_radius);
+  if (!(options.tracking_margin >= 0.0) || !std::isfinite(options.tracking_margin)) {
+    throw std::invalid_argument("PlanThroughEnvironment: tracking_margin must be a finite "
+                                "distance >= 0 (metres), got " +
+                                std::to_string(options.tracking_margin));
+  }
+  out.inflated_obstacles = environment::InflateObstacles(
+      environment.obstacles, environment.vehicle_radius + options.tracking_margin);
   const auto t1 = Clock::now();
   out.inflation_seconds = std::chrono::duration<double>(t1 - t0).count();
   if (options.regions != nullptr) {

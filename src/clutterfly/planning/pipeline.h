@@ -18,6 +18,11 @@ namespace clutterfly::planning {
 struct PipelineOptions {
   regions::SegmentationOptions segmentation{};
   PlannerOptions planner{};
+  /** Tracking allowance (metres, >= 0): obstacles are inflated by the vehicle radius plus this
+  for the regions and the certificate, so a vehicle that tracks within it does not touch the
+  true obstacles (measured tracking error at 1 m/s on the courses: 5 to 9 mm). 0 is the paper's
+  inflation by the radius alone. */
+  double tracking_margin{0.0};
   /** If non-null, these regions are used instead of segmenting (e.g. loaded from a file). */
   const regions::RegionSet* regions{nullptr};
 };
@@ -33,7 +38,8 @@ struct PipelineResult {
 };
 
 /** Runs the pipeline on a validated environment (environment::ValidateEnvironment()).
-@throws std::invalid_argument from the stages on bad input (e.g. a seed inside an obstacle). */
+@throws std::invalid_argument from the stages on bad input (e.g. a seed inside an obstacle),
+or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
                                                     const PipelineOptions& options = {});
 
