@@ -158,6 +158,7 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   positive(o.infeasibility_tolerance, "infeasibility_tolerance");
   positive(o.inaccurate_tolerance, "inaccurate_tolerance");
   positive(o.regularization, "regularization");
+  positive(o.refinement_tolerance, "refinement_tolerance");
   if (o.equilibration_iterations < 0) {
     throw std::invalid_argument("QpOptions.equilibration_iterations is " +
                                 Str(o.equilibration_iterations) + "; expected >= 0");
@@ -682,7 +683,7 @@ class AugmentedKkt {
 
   /** Solves the unregularized system for [x; y; z] given [rx; ry; rz]. */
   void Solve(const Vec& rx, const Vec& ry, const Vec& rz, Vec& x, Vec& y, Vec& z,
-             int refinement_steps) const {
+             int refinement_steps, double refinement_tolerance) const {
     const int dim = f_.n + f_.me + f_.mi;
     Vec rhs(dim);
     rhs << rx, ry, rz;
@@ -691,11 +692,7 @@ class AugmentedKkt {
     const double rhs_norm = InfNorm(rhs);
     for (int step = 0; step < refinement_steps; ++step) {
       Vec res = rhs - Multiply(v);
-      // 1e-10 relative is 100 times below the default feasibility tolerance; a stricter stop
-      // (it was 1e-14) was rarely met and cost 1.6 extra refinement steps per solve on
-      // average: 28 % of the QP work on the forest course (callgrind instruction counts,
-      // same branch-and-bound tree, same optimum).
-      if (InfNorm(res) <= 1e-10 * std::max(1.0, rhs_norm)) break;
+      if (InfNorm(res) <= refinement_tolerance * std::max(1.0, rhs_norm)) break;
       ldl_.Solve(res);
       v += res;
     }
@@ -829,7 +826,8 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       return finish_user(QpStatus::kNumericalError, "KKT factorization failed at the initial point");
     }
     // [P Ae' Gi'; Ae 0 0; Gi 0 -I] [x; y; z] = [-q; be; h]: then s = h - Gi x = -z.
-    kkt.Solve(-f.q, f.be, f.h, x, y, z, options.refinement_steps);
+    kkt.Solve(-f.q, f.be, f.h, x, y, z, options.refinement_steps,
+              options.refinement_tolerance);
     s = -z;
     cone.ShiftToInterior(s);
     cone.ShiftToInterior(z);
@@ -953,7 +951,8 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     const Vec& lambda = cone.lambda();
     // Constant part (the direction per unit change of tau).
     Vec dz2;
-    kkt.Solve(-f.q, f.be, f.h, dx2, dy2, dz2, options.refinement_steps);
+    kkt.Solve(-f.q, f.be, f.h, dx2, dy2, dz2, options.refinement_steps,
+              options.refinement_tolerance);
     const Vec w = f.q + 2.0 * Px / tau;
     const double denom =
         w.dot(dx2) + f.be.dot(dy2) + f.h.dot(dz2) - xPx / (tau * tau) - kappa / tau;
@@ -966,7 +965,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       cone.ApplyW(qc, wq);
       Vec dz1;
       kkt.Solve(-eta * r_x, -eta * r_e, -eta * r_i + wq, dx1, dy1, dz1,
-                options.refinement_steps);
+                options.refinement_steps, options.refinement_tolerance);
       dtau = (-eta * r_tau + xi_tau / tau - w.dot(dx1) - f.be.dot(dy1) - f.h.dot(dz1)) / denom;
       dx = dx1 + dtau * dx2;
       dy = dy1 + dtau * dy2;

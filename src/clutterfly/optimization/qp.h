@@ -87,6 +87,10 @@ struct QpOptions {
   double regularization{1e-8};
   /** Iterative refinement steps per KKT solve (>= 0). */
   int refinement_steps{3};
+  /** Refinement stops once the residual is below this times max(1, |rhs|) (> 0). 1e-10 is
+  100 times below the feasibility tolerance and saved 28 % of the QP work on the forest course
+  against 1e-14, which was rarely met; a caller that retries a failed solve can ask for more. */
+  double refinement_tolerance{1e-10};
   /** Fraction of the step to the boundary that is taken, in (0, 1). */
   double step_fraction{0.99};
 };

@@ -153,6 +153,7 @@ QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& optio
     optimization::QpOptions careful = options;
     careful.step_fraction = std::min(options.step_fraction, 0.9);
     careful.refinement_steps = std::max(options.refinement_steps, 10);
+    careful.refinement_tolerance = std::min(options.refinement_tolerance, 1e-14);
     careful.max_iterations = 3 * options.max_iterations;
     r = optimization::SolveQp(qp, careful);
     stats->qp_iterations += r.iterations;
