@@ -409,6 +409,12 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
   } else if (!st.polished && !st.polish_message.empty()) {
     r.note = st.polish_message;
   }
+  if (res.plan.status == planning::PlanStatus::kFeasible && !r.hit_time_limit) {
+    // Neither the time nor the node limit: the branch-and-bound ended with relaxations that
+    // failed, whose parents' bounds it keeps (optimization/branch_and_bound.h).
+    r.note = "gap left by failed relaxations (no limit reached)" +
+             (r.note.empty() ? std::string() : "; " + r.note);
+  }
   // Wall-clock boundaries of the stages, relative to the start of the call. The planner's
   // stages are consecutive and end with the call; what precedes the assignment is the layout.
   const double total = whole.first;
@@ -428,6 +434,12 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
   r.wall[kTotal] = total;
   r.cpu[kTotal] = whole.second;
   for (double& c : r.cpu) c = std::max(0.0, c);
+  // The pipeline runs on one thread here (checked: the call's CPU time does not exceed its wall
+  // time), so no stage can use more CPU than wall time; the sampled record can say so for
+  // stages shorter than its 1 ms step.
+  if (whole.second <= whole.first) {
+    for (int k = 0; k < kNumStages; ++k) r.cpu[k] = std::min(r.cpu[k], r.wall[k]);
+  }
   return r;
 }
 
@@ -467,9 +479,14 @@ std::vector<Group> GroupRuns(const std::vector<Run>& runs, const std::string& sw
   return groups;
 }
 
+// Median over the runs that reached the stage (a run that stopped earlier did not run it: its
+// zero would pull the median down); the total is over all runs.
 double GroupStageMedian(const Group& g, int stage, bool cpu) {
   std::vector<double> v;
-  for (const Run* r : g.runs) v.push_back(cpu ? r->cpu[stage] : r->wall[stage]);
+  for (const Run* r : g.runs) {
+    if (stage != kTotal && !(r->wall[stage] > 0)) continue;
+    v.push_back(cpu ? r->cpu[stage] : r->wall[stage]);
+  }
   return Median(v);
 }
 
@@ -741,6 +758,100 @@ void WriteExponents(std::ostream& md, const std::vector<Run>& runs, const StudyO
   }
 }
 
+// What happened in a run, in words (for the findings).
+std::string Outcome(const Run& r) {
+  if (r.hit_time_limit) return r.certified ? "certified at the time limit" : "time limit";
+  if (r.status == "feasible") return "certified, gap left by failed relaxations";
+  if (r.certified) return "certified";
+  if (r.note.find("route NOT connected") != std::string::npos) {
+    return "regions do not connect start and goal";
+  }
+  if (r.status == "infeasible" && r.note.find("no assignment") != std::string::npos) {
+    return "no assignment with the layout's pieces";
+  }
+  if (r.status == "numerical error") return "relaxations failed (numerical error)";
+  return r.status;
+}
+
+void WriteFindings(std::ostream& md, const std::vector<Run>& runs, const std::string& sweep,
+                   const std::vector<std::string>& growths, const StudyOptions& o) {
+  const std::vector<Group> groups = GroupRuns(runs, sweep);
+  const bool obs = sweep == "obstacles";
+  for (const std::string& growth : growths) {
+    for (const std::string& kind : o.kinds) {
+      std::map<std::string, int> outcomes;
+      int total = 0, certified = 0;
+      int all_certified_up_to = -1;
+      bool broken = false;
+      std::string dominant, failures;
+      struct Span {
+        int first, last, stage;
+      };
+      std::vector<Span> spans;
+      for (const Group& g : groups) {
+        if (g.kind != kind || g.growth != growth) continue;
+        int ok = 0;
+        std::map<std::string, int> here;
+        for (const Run* r : g.runs) {
+          ++total;
+          ++outcomes[Outcome(*r)];
+          if (r->certified) {
+            ++certified;
+            ++ok;
+          } else {
+            ++here[Outcome(*r)];
+          }
+        }
+        if (ok == static_cast<int>(g.runs.size()) && !broken) all_certified_up_to = g.x;
+        if (ok < static_cast<int>(g.runs.size())) {
+          broken = true;
+          std::string h;
+          for (const auto& [k, v] : here) h += (h.empty() ? "" : ", ") + std::to_string(v) + " " + k;
+          failures += (failures.empty() ? "" : "; ") + std::to_string(g.x) + ": " + h;
+        }
+        int best = -1;
+        double best_t = -1;
+        for (int st : kStageOrder) {
+          if (st == kTotal) continue;
+          const double t = GroupStageMedian(g, st, true);
+          if (std::isfinite(t) && t > best_t) {
+            best_t = t;
+            best = st;
+          }
+        }
+        if (best >= 0) {
+          if (!spans.empty() && spans.back().stage == best) {
+            spans.back().last = g.x;
+          } else {
+            spans.push_back({g.x, g.x, best});
+          }
+        }
+      }
+      for (const Span& sp : spans) {
+        dominant += (dominant.empty() ? "" : ", ") + std::to_string(sp.first) +
+                    (sp.last != sp.first ? "-" + std::to_string(sp.last) : "") + ": " +
+                    kStages[sp.stage];
+      }
+      if (total == 0) continue;
+      md << "* **" << kind << (obs ? ", " + growth : "") << "**: " << certified << " of " << total
+         << " runs certified (";
+      bool first = true;
+      for (const auto& [k, v] : outcomes) {
+        md << (first ? "" : ", ") << v << " " << k;
+        first = false;
+      }
+      md << "). ";
+      if (all_certified_up_to >= 0) {
+        md << "Every run certified up to " << all_certified_up_to
+           << (obs ? " obstacles" : " regions") << ". ";
+      }
+      if (!failures.empty()) md << "Runs without a trajectory, by " << (obs ? "size" : "budget") << ": " << failures << ". ";
+      md << "Costliest stage (median CPU) by " << (obs ? "size" : "budget") << ": " << dominant
+         << ".\n";
+    }
+  }
+}
+
 void WriteFile(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::create_directories(path.parent_path());
   const std::filesystem::path tmp = path.string() + ".tmp";
@@ -901,8 +1012,12 @@ int main(int argc, char** argv) {
         "own) and wall time. The pipeline reports each stage's wall time; the stage's CPU time is "
         "read at the same wall-clock boundaries from a record of the process CPU time taken every "
         "millisecond. `layout` is the part of `PlanTrajectory` before the assignment (region "
-        "graph, piece layout), timed as the remainder. The tables give CPU time unless they say "
-        "wall.\n";
+        "graph, piece layout), timed as the remainder. Every call ran on one thread (its CPU "
+        "time never exceeded its wall time), so a stage's CPU time is capped at its wall time; "
+        "below about 1 ms (inflation and layout at small sizes) the CPU split is uncertain by "
+        "up to the 1 ms step of the record, the wall times are exact. The tables give CPU time "
+        "unless they say wall; the median of a stage is over the runs that reached it (a run that "
+        "stopped earlier has no time for it), the median total over all runs.\n";
   md << "* Statuses are the planner's (`optimal`, `feasible`, `infeasible`, `time limit`, "
         "`certificate failed`, `numerical error`); \"at the time limit\" marks runs whose "
         "assignment used the whole limit. No run is dropped: failures keep their times (in the "
@@ -914,11 +1029,15 @@ int main(int argc, char** argv) {
     md << "\nFitted exponents (least-squares slope of log median CPU time against log obstacles; "
           "1 = linear):\n\n";
     WriteExponents(md, runs, o);
+    md << "\nFindings (computed from the runs):\n\n";
+    WriteFindings(md, runs, "obstacles", o.growths, o);
     md << '\n';
   }
   if (o.region_sweep) {
     md << "## Time per stage against the region budget (median CPU over seeds)\n\n";
     WriteSummary(md, runs, "regions");
+    md << "\nFindings (computed from the runs):\n\n";
+    WriteFindings(md, runs, "regions", {"isotropic"}, o);
     md << '\n';
   }
   md << "## Every run\n\n";
