@@ -79,8 +79,11 @@ struct PlannerOptions {
   /** Tight mode: charge each region copy the perspective of its cost (rotated cones). Off by
   default for the same reason. */
   bool tight_perspective_cost{false};
-  /** Tight mode: start each node's interior point from its parent's solution. */
-  bool tight_warm_start{true};
+  /** Tight mode: start each node's interior point from its parent's solution. Off by default:
+  warm-started nodes took more interior-point iterations than cold ones (22 against 13 at the
+  forest's first child), and forest plus strings cost 3.5 % more instructions with them
+  (callgrind, 2026-12-16). */
+  bool tight_warm_start{false};
   /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
   paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
   inside the region (conservative), which is the same program the tight mode solves at degree 3,
