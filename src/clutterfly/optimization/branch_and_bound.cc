@@ -36,6 +36,8 @@ struct Node {
   int depth{0};
   BinaryFixings fixings;
   std::shared_ptr<const Relaxation> relaxation;
+  /** The node's own relaxation failed: `relaxation` is its parent's, a stand-in. */
+  bool stand_in{false};
 };
 
 struct NodeOrder {
@@ -161,6 +163,17 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     if (relaxation->status == Relaxation::Status::kInfeasible) return;
     if (relaxation->status == Relaxation::Status::kFailed) {
       ++result.failed_nodes;
+      bool any_free = false;
+      for (signed char f : fixings) any_free = any_free || f < 0;
+      if (parent != nullptr && any_free) {
+        // Keep the subtree: the parent's relaxation is a valid (looser) bound for it, and its
+        // children are smaller problems that usually solve.
+        auto stand_in = std::make_shared<Relaxation>(*parent);
+        stand_in->status = Relaxation::Status::kSolved;
+        open.push(Node{next_id++, depth, std::move(fixings), std::move(stand_in), true});
+        return;
+      }
+      ++result.dropped_nodes;
       failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
       return;
     }
@@ -181,7 +194,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
       offer(std::move(inc));
       return;
     }
-    open.push(Node{next_id++, depth, std::move(fixings), std::move(relaxation)});
+    open.push(Node{next_id++, depth, std::move(fixings), std::move(relaxation), false});
   };
 
   evaluate(BinaryFixings(nb, -1), 0, nullptr);
@@ -197,7 +210,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     Node node = open.top();
     open.pop();
     const Relaxation& rel = *node.relaxation;
-    if (problem.heuristic &&
+    if (problem.heuristic && !node.stand_in &&
         (branched == 0 ||
          (options.heuristic_period > 0 && branched % options.heuristic_period == 0))) {
       if (std::optional<Incumbent> h = problem.heuristic(node.fixings, rel)) offer(std::move(*h));
@@ -208,9 +221,11 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
       continue;
     }
     std::vector<BinaryFixings> children;
-    if (problem.branch) {
+    if (problem.branch && !node.stand_in) {
       children = problem.branch(node.fixings, rel);
     } else {
+      // Most fractional free binary (of the stand-in's relaxation for a failed node: the
+      // caller's rule may choose a binary this node already fixes).
       int best = -1;
       double best_frac = -1.0;
       for (int i = 0; i < nb; ++i) {
@@ -265,7 +280,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     result.status = S::kTimeLimit;
   } else if (stopped_by_nodes) {
     result.status = S::kNodeLimit;
-  } else if (result.failed_nodes > 0) {
+  } else if (result.dropped_nodes > 0) {
     result.status = S::kNumericalError;
   } else {
     result.status = S::kInfeasible;

@@ -26,7 +26,10 @@ struct Relaxation {
   enum class Status {
     kSolved,      ///< `bound` is a valid lower bound on every completion of the node
     kInfeasible,  ///< the node has no feasible completion (pruned)
-    kFailed,      ///< the solve failed; the node is dropped and the result says so
+    kFailed,      ///< the solve failed: the node keeps its parent's bound and is branched
+                  ///< on its free binaries (most fractional in the parent's relaxation), so
+                  ///< its subtree is still explored; a failed node with every binary fixed
+                  ///< (or the root) is dropped and the result says so
   };
   Status status{Status::kFailed};
   /** Lower bound on the objective of the node's subtree (the relaxation's optimum). */
@@ -106,9 +109,12 @@ struct BranchAndBoundResult {
   double lower_bound{0.0};
   double gap{0.0};
   int nodes_explored{0};
-  /** Relaxations that failed (their subtrees were dropped; the bound is then not proven over
-  them, and the status is at best kFeasible). */
+  /** Relaxations that failed. Each was branched through with its parent's bound; only a
+  failed leaf (every binary fixed) or root is dropped, and then the bound is not proven over it
+  and the status is at best kFeasible. */
   int failed_nodes{0};
+  /** Failed relaxations that could not be branched through (dropped). */
+  int dropped_nodes{0};
   double seconds{0.0};
 };
 std::string ToString(BranchAndBoundResult::Status status);

@@ -227,23 +227,63 @@ TEST(BranchAndBoundTest, NodeLimitGivesFeasibleWithGapOrNodeLimit) {
   EXPECT_GE(full.incumbent->objective, r1.lower_bound - 1e-9);
 }
 
-TEST(BranchAndBoundTest, FailedRelaxationsKeepTheBoundHonest) {
+// A failed interior node is branched through with its parent's bound: the tree still proves
+// the brute-force optimum.
+TEST(BranchAndBoundTest, FailedRelaxationsAreBranchedThrough) {
+  std::mt19937 rng(15);
+  for (int trial = 0; trial < 4; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+    std::vector<signed char> best_b;
+    const double truth = BruteForce(ip, &best_b);
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    auto inner = bnb.relax;
+    bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
+      Relaxation r = inner(fix, parent);
+      int fixed = 0;
+      for (signed char f : fix) fixed += f >= 0;
+      if (fixed == 1 || fixed == 3) r.status = Relaxation::Status::kFailed;  // whole levels fail
+      return r;
+    };
+    BranchAndBoundOptions o;
+    o.relative_gap = 0.0;
+    o.absolute_gap = 1e-9;
+    const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+    EXPECT_GT(r.failed_nodes, 0) << trial;
+    EXPECT_EQ(r.dropped_nodes, 0) << trial;
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << trial;
+    EXPECT_NEAR(r.incumbent->objective, truth, 1e-6 * (1 + std::abs(truth))) << trial;
+  }
+}
+
+// A failed leaf (every binary fixed) cannot be branched: it is dropped, its parent's bound stays
+// in the global lower bound, and a result worse than the true optimum is never called optimal.
+TEST(BranchAndBoundTest, FailedLeavesKeepTheBoundHonest) {
   std::mt19937 rng(15);
   const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+  std::vector<signed char> best_b;
+  const double truth = BruteForce(ip, &best_b);
   BranchAndBoundProblem bnb = ip.AsBnb();
   auto inner = bnb.relax;
-  int calls = 0;
   bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
     Relaxation r = inner(fix, parent);
-    if (++calls == 2) r.status = Relaxation::Status::kFailed;  // the first child fails
+    int fixed = 0;
+    for (signed char f : fix) fixed += f >= 0;
+    if (fixed >= 4) r.status = Relaxation::Status::kFailed;  // deep nodes and leaves fail
     return r;
   };
   BranchAndBoundOptions o;
   o.relative_gap = 0.0;
+  o.absolute_gap = 1e-9;
   const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
-  EXPECT_EQ(r.failed_nodes, 1);
+  ASSERT_GT(r.dropped_nodes, 0);
+  EXPECT_LE(r.lower_bound, truth + 1e-9);
   if (r.incumbent) {
-    EXPECT_NE(r.status, BranchAndBoundResult::Status::kOptimal);
+    EXPECT_GT(r.incumbent->objective, truth - 1e-9);
+    if (r.incumbent->objective > truth + 1e-6) {
+      EXPECT_NE(r.status, BranchAndBoundResult::Status::kOptimal);
+    }
+  } else {
+    EXPECT_EQ(r.status, BranchAndBoundResult::Status::kNumericalError);
   }
 }
 
