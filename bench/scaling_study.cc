@@ -490,6 +490,15 @@ double GroupStageMedian(const Group& g, int stage, bool cpu) {
   return Median(v);
 }
 
+// Median total over the runs that returned a certified trajectory (NaN if none did).
+double GroupCertifiedTotal(const Group& g, bool cpu) {
+  std::vector<double> v;
+  for (const Run* r : g.runs) {
+    if (r->certified) v.push_back(cpu ? r->cpu[kTotal] : r->wall[kTotal]);
+  }
+  return Median(v);
+}
+
 std::string StatusCounts(const Group& g) {
   std::map<std::string, int> counts;
   int limit = 0;
@@ -646,13 +655,17 @@ std::string PlotSweep(const std::vector<Run>& runs, const std::string& sweep,
       panel.y_label = "CPU seconds (median over seeds)";
       for (int stage : kStageOrder) {
         bench::SvgSeries s;
-        s.label = kStages[stage];
+        s.label = stage == kTotal ? "total (certified)" : kStages[stage];
         s.key = kStages[stage];
         s.color = StageColor(stage);
         if (stage == kTotal) s.dash = "6,3";
         for (const Group& g : groups) {
           if (g.kind != kind || g.growth != growth) continue;
-          s.points.push_back({static_cast<double>(g.x), GroupStageMedian(g, stage, true)});
+          // The total line: runs that returned a certified trajectory (over all runs, fast
+          // failures would put it under the stages).
+          s.points.push_back({static_cast<double>(g.x), stage == kTotal
+                                                            ? GroupCertifiedTotal(g, true)
+                                                            : GroupStageMedian(g, stage, true)});
           bool failed = false;
           for (const Run* r : g.runs) failed = failed || r->hit_time_limit || !r->certified;
           s.hollow.push_back(failed);
@@ -680,9 +693,10 @@ void WriteSummary(std::ostream& md, const std::vector<Run>& runs, const std::str
   md << "| field | " << (obs ? "growth | obstacles | obstacle box [m]" : "region budget")
      << " | runs | status | regions | pieces | binaries | nodes | worst gap |";
   for (int s : kStageOrder) md << ' ' << kStages[s] << " |";
-  md << " total wall |\n|---|" << (obs ? "---|---:|---:|" : "---:|") << "---:|---|---:|---:|---:|---:|---:|";
+  md << " total wall | total, certified runs | total wall, certified runs |\n|---|"
+     << (obs ? "---|---:|---:|" : "---:|") << "---:|---|---:|---:|---:|---:|---:|";
   for (size_t s = 0; s < kStageOrder.size(); ++s) md << "---:|";
-  md << "---:|\n";
+  md << "---:|---:|---:|\n";
   for (const Group& g : groups) {
     double worst_gap = std::numeric_limits<double>::quiet_NaN();
     for (const Run* r : g.runs) {
@@ -703,7 +717,9 @@ void WriteSummary(std::ostream& md, const std::vector<Run>& runs, const std::str
        << Fmt(GroupIntMedian(g, &Run::nodes), "%g") << " | "
        << (std::isfinite(worst_gap) ? Fmt(100 * worst_gap, "%.2f %%") : "-") << " |";
     for (int s : kStageOrder) md << ' ' << Seconds(GroupStageMedian(g, s, true)) << " |";
-    md << ' ' << Seconds(GroupStageMedian(g, kTotal, false)) << " |\n";
+    md << ' ' << Seconds(GroupStageMedian(g, kTotal, false)) << " | "
+       << Seconds(GroupCertifiedTotal(g, true)) << " | " << Seconds(GroupCertifiedTotal(g, false))
+       << " |\n";
   }
 }
 
@@ -1017,7 +1033,8 @@ int main(int argc, char** argv) {
         "below about 1 ms (inflation and layout at small sizes) the CPU split is uncertain by "
         "up to the 1 ms step of the record, the wall times are exact. The tables give CPU time "
         "unless they say wall; the median of a stage is over the runs that reached it (a run that "
-        "stopped earlier has no time for it), the median total over all runs.\n";
+        "stopped earlier has no time for it), the median total over all runs and, in its own "
+        "columns and in the plots, over the runs that returned a certified trajectory.\n";
   md << "* Statuses are the planner's (`optimal`, `feasible`, `infeasible`, `time limit`, "
         "`certificate failed`, `numerical error`); \"at the time limit\" marks runs whose "
         "assignment used the whole limit. No run is dropped: failures keep their times (in the "
