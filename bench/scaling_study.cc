@@ -275,6 +275,8 @@ class CpuSampler {
 const std::vector<std::string> kStages = {"inflation", "layout", "segmentation", "assignment",
                                           "polish", "certificate", "total"};
 constexpr int kNumStages = 7;
+// Stages shorter than this (wall seconds) are not split by the CPU record (see RunOne()).
+constexpr double kShortStage = 2e-3;
 enum StageIndex { kInflation, kLayout, kSegmentation, kAssignment, kPolish, kCertificate, kTotal };
 // Plot/table order (pipeline order).
 const std::vector<int> kStageOrder = {kInflation, kSegmentation, kLayout, kAssignment, kPolish,
@@ -439,6 +441,12 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
   // stages shorter than its 1 ms step.
   if (whole.second <= whole.first) {
     for (int k = 0; k < kNumStages; ++k) r.cpu[k] = std::min(r.cpu[k], r.wall[k]);
+  }
+  // Under two steps of the record the interpolated split is mostly noise: such a stage gets its
+  // wall time times the CPU share of the whole call.
+  const double share = whole.first > 0 ? std::min(1.0, whole.second / whole.first) : 1.0;
+  for (int k = 0; k < kTotal; ++k) {
+    if (r.wall[k] < kShortStage) r.cpu[k] = r.wall[k] * share;
   }
   return r;
 }
@@ -1030,8 +1038,9 @@ int main(int argc, char** argv) {
         "millisecond. `layout` is the part of `PlanTrajectory` before the assignment (region "
         "graph, piece layout), timed as the remainder. Every call ran on one thread (its CPU "
         "time never exceeded its wall time), so a stage's CPU time is capped at its wall time; "
-        "below about 1 ms (inflation and layout at small sizes) the CPU split is uncertain by "
-        "up to the 1 ms step of the record, the wall times are exact. The tables give CPU time "
+        "a stage shorter than 2 ms (inflation and layout at small sizes) is not split by the "
+        "record (its 1 ms step would make that noise) but gets its wall time times the CPU share "
+        "of the whole call. The wall times are exact. The tables give CPU time "
         "unless they say wall; the median of a stage is over the runs that reached it (a run that "
         "stopped earlier has no time for it), the median total over all runs and, in its own "
         "columns and in the plots, over the runs that returned a certified trajectory.\n";
