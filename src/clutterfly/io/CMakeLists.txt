@@ -28,7 +28,7 @@ clutterfly_add_module(io
     sampled_csv.cc
     text_fields.cc
     trajectory_json.cc
-  DEPS clutterfly::trajectory clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
+  DEPS clutterfly::environment clutterfly::trajectory clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
 add_dependencies(clutterfly_io clutterfly_lcm_types)
 
 clutterfly_add_test(io_test

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "clutterfly/environment/text.h"
 #include "clutterfly/io/atomic_file.h"
 #include "clutterfly/io/text_fields.h"
 
@@ -194,47 +195,8 @@ std::string DescribeParseFailure(std::string_view text, const Json::exception& e
 }
 
 // Deepest nesting of arrays and objects accepted. A trajectory file needs 5 levels (regions[i].A
-// rows) and planner statistics a few more; nlohmann::json copies and writes values recursively,
-// so a file nested 30 000 levels deep would overflow the stack when it is copied, written back
-// or quoted in a message.
+// rows) and planner statistics a few more (environment::CheckJsonNesting says why a bound).
 constexpr int kMaxNesting = 64;
-
-// Throws std::invalid_argument naming `file` and the line and column of the bracket at which
-// `text` nests arrays and objects deeper than kMaxNesting. Brackets inside strings do not count;
-// other errors are left to the parser.
-void CheckNesting(std::string_view text, const std::string& file) {
-  int depth = 0;
-  bool in_string = false;
-  std::size_t line = 1;
-  std::size_t line_start = 0;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (c == '\n') {
-      ++line;
-      line_start = i + 1;
-    }
-    if (in_string) {
-      if (c == '\\') {
-        ++i;  // an escape: the next character cannot end the string
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-    } else if (c == '[' || c == '{') {
-      if (++depth > kMaxNesting) {
-        throw std::invalid_argument(file + ": arrays and objects nested deeper than " +
-                                    std::to_string(kMaxNesting) + " levels at line " +
-                                    std::to_string(line) + ", column " +
-                                    std::to_string(i - line_start + 1));
-      }
-    } else if (c == ']' || c == '}') {
-      --depth;
-    }
-  }
-}
 
 // Whether control points converted from monomial coefficients are the given control points.
 bool MonomialFormAgrees(const Eigen::MatrixXd& from_monomial, const Eigen::MatrixXd& bernstein,
@@ -367,7 +329,7 @@ void WriteTrajectoryJson(const std::string& path, const TrajectoryRecord& record
 
 TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view source) {
   const std::string file(source);
-  CheckNesting(text, file);
+  environment::CheckJsonNesting(text, file, kMaxNesting);
   Json root;
   try {
     root = Json::parse(text.begin(), text.end());

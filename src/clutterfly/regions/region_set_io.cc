@@ -1,5 +1,7 @@
 #include "clutterfly/regions/region_set_io.h"
 
+#include "clutterfly/environment/text.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -176,6 +178,9 @@ void SaveRegionSet(const std::string& path, const RegionSet& set) {
 }
 
 RegionSet RegionSetFromJson(const std::string& text, const std::string& source) {
+  // Before parsing: messages quote values with json::dump(), which recurses as deep as the
+  // nesting (a million brackets overflowed the stack).
+  environment::CheckJsonNesting(text, source);
   json j;
   try {
     j = json::parse(text);

@@ -93,11 +93,11 @@ TEST(ParserRegressionTest, TrajectoryJsonDeepNestingIsInvalidArgument) {
                std::invalid_argument);
 }
 
-// The same input for a region set file: RegionSetFromJson quotes the offending value in its
-// message with json::dump(), which recurses as deep as the nesting and overflows the stack (the
-// test binary crashes, from 30 000 levels under AddressSanitizer). The parser belongs to the
-// regions module: DISABLED_ until its owner bounds the nesting (reported to the lead).
-TEST(ParserRegressionTest, DISABLED_RegionsJsonDeepNestingIsInvalidArgument) {
+// The same input for a region set file: RegionSetFromJson quoted the offending value in its
+// message with json::dump(), which recursed as deep as the nesting and overflowed the stack (the
+// test binary crashed, from 30 000 levels under AddressSanitizer). Fixed: the nesting is checked
+// before parsing (environment::CheckJsonNesting, shared with io's trajectory reader).
+TEST(ParserRegressionTest, RegionsJsonDeepNestingIsInvalidArgument) {
   const std::string deep = std::string(1000000, '[') + std::string(1000000, ']');
   const std::string text =
       R"({"format": "clutterfly-regions", "version": 1, "regions": )" + deep + "}";
@@ -119,6 +119,25 @@ TEST(ParserRegressionTest, RegionsJsonNumberOverflowIsInvalidArgument) {
       " \"overlaps\": [{\"a\": 0,: [[1,0,0],[-1,0, [0.5,0.5,9.5], \"depth\": 0.1e308",
       574);
   EXPECT_THROW((void)regions::RegionSetFromJson(text, "overflow.json"), std::invalid_argument);
+}
+
+// fuzz_regions_json, on the rerun after the fixes above (within a minute): the second box's
+// +y face turned into a second -y face, so the region is unbounded. The file is accepted up to
+// regions::RegionSet's constructor, whose HPolytope::BoundingBox() throws std::logic_error ("the
+// polytope is unbounded"), which escapes RegionSetFromJson. The parser belongs to the regions
+// module: DISABLED_ until its owner rejects unbounded regions with std::invalid_argument
+// (reported to the lead).
+TEST(ParserRegressionTest, DISABLED_RegionsJsonUnboundedRegionIsInvalidArgument) {
+  // The input libFuzzer wrote.
+  const std::string text(
+      "{\"format\": \"clutterfly-regions\", \"version\": 1, \"min_overlap_depth\": 1e-4,\n"
+      " \"regions\": [\n"
+      "  {\"A\": [[1,0,0],[-1,0,0],[0,1,0],[0,-1,0],[0,0,1],[0,0,-1]], \"b\": [0.6,0,1,0,1,0],\n"
+      "   \"ellipsoid\": {\"C\": [[0.25,0,0],[0,0.25,0],[0,0,0.25]], \"d\": [0.3,0.5,0.5]}, \"seed\": [0.3,0.5,0.5], \"seed_kind\": \"start\"},\n"
+      "  {\"A\": [[1,0,0],[-1,0,0],[0,-1,0],[0,-1,0],[0,0,1],[0,0,-1]], \"b\": [1,-0.4,1,0,1,0],\n"
+      "   \"ellipsoid\": {\"C\": [[0.25,0,0],[0,0.25,0],[0,0,0.25]], \"d\": [0.7,0.5,0.5]}, \"seed\": [0.7,0.5,0.5], \"seed_kind\": \"auto\"}],\n"
+      " \"overlaps\": [{\"a\": 0, \"b\": 1, \"point\": [0.5,0.5,0.5], \"depth\": 0.1}]}\n");
+  EXPECT_THROW((void)regions::RegionSetFromJson(text, "unbounded.json"), std::invalid_argument);
 }
 
 }  // namespace
