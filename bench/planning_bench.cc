@@ -51,6 +51,20 @@ bool Certified(const planning::PlanResult& plan) {
          plan.certificate.certified;
 }
 
+/** The mission of `env` through `regions`, certified against `inflated`. */
+planning::PlanningProblem ProblemOf(const environment::Environment& env,
+                                    const std::vector<environment::Obstacle>& inflated,
+                                    const regions::RegionSet& regions) {
+  planning::PlanningProblem problem;
+  problem.start = env.start;
+  problem.goal = env.goal;
+  problem.waypoints = env.waypoints;
+  problem.regions = &regions;
+  problem.inflated_obstacles = inflated;
+  problem.bounds = env.bounds;
+  return problem;
+}
+
 // The whole pipeline on a course, as `clutterfly plan --course <name>` runs it (one thread).
 void BM_Course(benchmark::State& state) {
   const std::string name = kCourses[state.range(0)];
@@ -141,12 +155,7 @@ const Field& RandomField(int max_regions) {
 // Assignment, polish and certificate on a random field with `range(0)` regions at most.
 void BM_RandomField(benchmark::State& state) {
   const Field& f = RandomField(static_cast<int>(state.range(0)));
-  planning::PlanningProblem problem;
-  problem.start = f.env.start;
-  problem.goal = f.env.goal;
-  problem.regions = &f.regions;
-  problem.inflated_obstacles = f.inflated;
-  problem.bounds = f.env.bounds;
+  const planning::PlanningProblem problem = ProblemOf(f.env, f.inflated, f.regions);
   planning::PlannerOptions o;
   o.time_limit = 60.0;
   planning::PlanResult r;
@@ -196,12 +205,7 @@ void BM_Formulation(benchmark::State& state) {
   const Mode mode = static_cast<Mode>(state.range(1));
   const Instance& in = CourseInstance(course);
   state.SetLabel(course + "," + kModeNames[mode]);
-  planning::PlanningProblem problem;
-  problem.start = in.env.start;
-  problem.goal = in.env.goal;
-  problem.regions = &in.regions;
-  problem.inflated_obstacles = in.inflated;
-  problem.bounds = in.env.bounds;
+  const planning::PlanningProblem problem = ProblemOf(in.env, in.inflated, in.regions);
   planning::PlannerOptions o;
   o.time_limit = 120.0;
   o.polish = false;

@@ -227,6 +227,20 @@ TEST(BranchAndBoundTest, NodeLimitGivesFeasibleWithGapOrNodeLimit) {
   EXPECT_GE(full.incumbent->objective, r1.lower_bound - 1e-9);
 }
 
+/** The problem's relaxation, reported failed wherever `fails(number of fixed binaries)`. */
+template <typename Predicate>
+BranchAndBoundProblem FailingAtDepth(const IndicatorProblem& ip, Predicate fails) {
+  BranchAndBoundProblem bnb = ip.AsBnb();
+  bnb.relax = [inner = bnb.relax, fails](const BinaryFixings& fix, const Relaxation* parent) {
+    Relaxation r = inner(fix, parent);
+    int fixed = 0;
+    for (signed char f : fix) fixed += f >= 0;
+    if (fails(fixed)) r.status = Relaxation::Status::kFailed;
+    return r;
+  };
+  return bnb;
+}
+
 // A failed interior node is branched through with its parent's bound: the tree still proves
 // the brute-force optimum.
 TEST(BranchAndBoundTest, FailedRelaxationsAreBranchedThrough) {
@@ -235,15 +249,9 @@ TEST(BranchAndBoundTest, FailedRelaxationsAreBranchedThrough) {
     const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
     std::vector<signed char> best_b;
     const double truth = BruteForce(ip, &best_b);
-    BranchAndBoundProblem bnb = ip.AsBnb();
-    auto inner = bnb.relax;
-    bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
-      Relaxation r = inner(fix, parent);
-      int fixed = 0;
-      for (signed char f : fix) fixed += f >= 0;
-      if (fixed == 1 || fixed == 3) r.status = Relaxation::Status::kFailed;  // whole levels fail
-      return r;
-    };
+    // Whole levels of the tree fail.
+    const BranchAndBoundProblem bnb =
+        FailingAtDepth(ip, [](int fixed) { return fixed == 1 || fixed == 3; });
     BranchAndBoundOptions o;
     o.relative_gap = 0.0;
     o.absolute_gap = 1e-9;
@@ -262,15 +270,8 @@ TEST(BranchAndBoundTest, FailedLeavesKeepTheBoundHonest) {
   const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
   std::vector<signed char> best_b;
   const double truth = BruteForce(ip, &best_b);
-  BranchAndBoundProblem bnb = ip.AsBnb();
-  auto inner = bnb.relax;
-  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
-    Relaxation r = inner(fix, parent);
-    int fixed = 0;
-    for (signed char f : fix) fixed += f >= 0;
-    if (fixed >= 4) r.status = Relaxation::Status::kFailed;  // deep nodes and leaves fail
-    return r;
-  };
+  // Deep nodes and leaves fail.
+  const BranchAndBoundProblem bnb = FailingAtDepth(ip, [](int fixed) { return fixed >= 4; });
   BranchAndBoundOptions o;
   o.relative_gap = 0.0;
   o.absolute_gap = 1e-9;
