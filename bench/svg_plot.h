@@ -87,10 +87,10 @@ inline std::string DecadeLabel(int e) {
 // the document.
 inline std::string RenderLogLogSvg(const std::string& title, const std::vector<SvgPanel>& panels,
                                    int columns = 2, double y_floor = 0.0,
-                                   const std::string& footnote = "", int panel_width = 560,
+                                   const std::string& footnote = "", int panel_width = 600,
                                    int panel_height = 360) {
   using namespace svg_detail;
-  const int top = 40, margin_left = 70, margin_right = 130, margin_top = 30, margin_bottom = 50;
+  const int top = 40, margin_left = 70, margin_right = 160, margin_top = 30, margin_bottom = 50;
   const int plot_w = panel_width - margin_left - margin_right;
   const int plot_h = panel_height - margin_top - margin_bottom;
   const int n = static_cast<int>(std::max<size_t>(1, panels.size()));
