@@ -771,7 +771,8 @@ void WriteExponents(std::ostream& md, const std::vector<Run>& runs, const StudyO
           std::vector<std::pair<double, double>> pts;
           for (const Group& g : groups) {
             if (g.kind == kind && g.growth == growth) {
-              pts.push_back({static_cast<double>(g.x), GroupStageMedian(g, s, true)});
+              pts.push_back({static_cast<double>(g.x), s == kTotal ? GroupCertifiedTotal(g, true)
+                                                                   : GroupStageMedian(g, s, true)});
             }
           }
           md << ' ' << Fmt(LogLogSlope(pts, lo, hi), "%.2f") << " |";
@@ -1053,7 +1054,7 @@ int main(int argc, char** argv) {
     md << "## Time per stage against the number of obstacles (median CPU over seeds)\n\n";
     WriteSummary(md, runs, "obstacles");
     md << "\nFitted exponents (least-squares slope of log median CPU time against log obstacles; "
-          "1 = linear):\n\n";
+          "1 = linear; total: the runs that returned a certified trajectory, as in the plots):\n\n";
     WriteExponents(md, runs, o);
     md << "\nFindings (computed from the runs):\n\n";
     WriteFindings(md, runs, "obstacles", o.growths, o);
