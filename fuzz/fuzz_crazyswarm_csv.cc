@@ -1,5 +1,6 @@
 // libFuzzer target: Crazyswarm trajectory CSV (io/crazyswarm_csv.h). An accepted file must
-// format back and parse again.
+// format back and parse again, and so must that file (the parser's bounds on what it accepts are
+// meant to hold for what the writer writes from an accepted file).
 #include "clutterfly/io/crazyswarm_csv.h"
 #include <algorithm>
 
@@ -15,5 +16,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // A one-row file is written as two halves (Crazyswarm cannot load one row).
   fuzz::Require(back.num_pieces() == std::max(2, traj.num_pieces()),
                 "Crazyswarm CSV round trip keeps the pieces");
+  const trajectory::PiecewisePolynomial again =
+      io::ParseCrazyswarmCsv(io::FormatCrazyswarmCsv(back), "fuzz-roundtrip2.csv");
+  fuzz::Require(again.num_pieces() == back.num_pieces(),
+                "Crazyswarm CSV second round trip keeps the pieces");
   return 0;
 }
