@@ -425,7 +425,7 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
     if (!WritesBack(bernstein ? *bernstein : from_monomial, duration)) {
       r.Fail(path + ".duration_s",
              "a duration for which the piece's monomial coefficients in seconds (control points "
-             "over powers of the duration, written beside them) are finite",
+             "over powers of the duration, written beside them) are finite and convert back",
              &p["duration_s"]);
     }
     if (degree < 0) degree = static_cast<int>((bernstein ? *bernstein : from_monomial).rows()) - 1;
