@@ -252,6 +252,14 @@ RegionSet RegionSetFromJson(const std::string& text, const std::string& source) 
     const Eigen::Vector3d d = Vector(e["d"], source, p + ".ellipsoid.d");
     Region region;
     region.polytope = geometry::HPolytope(Am, bm);
+    // RegionSet needs every region's bounding box (HPolytope throws std::logic_error for an
+    // empty or unbounded one, found by fuzz_regions_json): reject them here, by name.
+    if (region.polytope.IsEmpty()) {
+      Fail(source, p + ".A", "faces that enclose a non-empty region", "an empty polytope");
+    }
+    if (!region.polytope.IsBounded()) {
+      Fail(source, p + ".A", "faces that enclose a bounded region", "an unbounded polytope");
+    }
     try {
       region.ellipsoid = geometry::Ellipsoid(Cm, d);
     } catch (const std::invalid_argument& err) {

@@ -124,10 +124,9 @@ TEST(ParserRegressionTest, RegionsJsonNumberOverflowIsInvalidArgument) {
 // fuzz_regions_json, on the rerun after the fixes above (within a minute): the second box's
 // +y face turned into a second -y face, so the region is unbounded. The file is accepted up to
 // regions::RegionSet's constructor, whose HPolytope::BoundingBox() throws std::logic_error ("the
-// polytope is unbounded"), which escapes RegionSetFromJson. The parser belongs to the regions
-// module: DISABLED_ until its owner rejects unbounded regions with std::invalid_argument
-// (reported to the lead).
-TEST(ParserRegressionTest, DISABLED_RegionsJsonUnboundedRegionIsInvalidArgument) {
+// polytope is unbounded"), which escaped RegionSetFromJson. Fixed: the reader rejects empty and
+// unbounded regions with std::invalid_argument naming the region.
+TEST(ParserRegressionTest, RegionsJsonUnboundedRegionIsInvalidArgument) {
   // The input libFuzzer wrote.
   const std::string text(
       "{\"format\": \"clutterfly-regions\", \"version\": 1, \"min_overlap_depth\": 1e-4,\n"
