@@ -53,6 +53,7 @@ struct StudyOptions {
   int big_seeds{-1};  // seeds at or above `big_from` obstacles; -1: same as seeds
   int big_from{500};
   double time_limit{20.0};
+  int extra_pieces{-1};  // PlannerOptions::extra_pieces_per_leg; -1: the planner's default
   std::vector<int> obstacle_counts{5, 10, 20, 50, 100, 200, 500, 1000};
   std::vector<int> region_budgets{5, 10, 20, 50, 100};
   int region_sweep_obstacles{100};
@@ -81,6 +82,7 @@ struct StudyOptions {
   std::fprintf(code == 0 ? stdout : stderr,
                "usage: scaling_study [--quick] [--out-dir DIR] [--svg-dir DIR] [--seeds N]\n"
                "                     [--big-seeds N] [--big-from N] [--time-limit S]\n"
+               "                     [--extra-pieces N]\n"
                "                     [--obstacles 5,10,...] [--regions 5,10,...]\n"
                "                     [--region-sweep-obstacles N] [--kinds forest,strings]\n"
                "                     [--no-obstacle-sweep] [--no-region-sweep]\n"
@@ -134,6 +136,7 @@ StudyOptions ParseOptions(int argc, char** argv) {
       else if (a == "--big-seeds") o.big_seeds = std::stoi(next());
       else if (a == "--big-from") o.big_from = std::stoi(next());
       else if (a == "--time-limit") o.time_limit = std::stod(next());
+      else if (a == "--extra-pieces") o.extra_pieces = std::stoi(next());
       else if (a == "--obstacles") o.obstacle_counts = ParseInts(next());
       else if (a == "--regions") o.region_budgets = ParseInts(next());
       else if (a == "--region-sweep-obstacles") o.region_sweep_obstacles = std::stoi(next());
@@ -361,6 +364,7 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
           ? std::max(o.repair_regions, static_cast<int>(std::ceil(o.repair_fraction * budget)))
           : o.repair_regions;
   po.planner.time_limit = o.time_limit;
+  if (o.extra_pieces >= 0) po.planner.extra_pieces_per_leg = o.extra_pieces;
   try {
     environment::ValidateEnvironment(env);
   } catch (const std::invalid_argument& e) {
@@ -1012,7 +1016,10 @@ int main(int argc, char** argv) {
         "options except `time_limit = "
      << Fmt(o.time_limit, "%g")
      << " s` (wall clock, assignment branch-and-bound only; the polish and the certificate have "
-        "no limit). Segmentation: `num_threads = 1`, `random_seed` = the field's seed, `"
+        "no limit)"
+     << (o.extra_pieces >= 0 ? " and `extra_pieces_per_leg = " + std::to_string(o.extra_pieces) + "`"
+                             : std::string())
+     << ". Segmentation: `num_threads = 1`, `random_seed` = the field's seed, `"
         "coverage_target = "
      << Fmt(o.coverage_target, "%g") << "`, `max_regions = max(" << o.max_regions;
   if (o.regions_per_metre > 0) {
