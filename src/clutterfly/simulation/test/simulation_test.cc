@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -246,10 +247,13 @@ TEST(Simulator, FigureEightAtOneMetrePerSecondWithin2cmRms) {
   ExpectTrackedWithin2cmRms(eight.ScaledToPeakSpeed(1.0), "figure eight");
 }
 
+// The real Crazyswarm file from shared/ (the fresh-clone CI keeps shared/ beside the checkout;
+// a clone elsewhere skips, as io's reader test does).
 TEST(Simulator, CrazyswarmFigureEightFileWithin2cmRms) {
-  const PiecewisePolynomial eight = testing::ReadCrazyswarmCsv(
-      std::string(CLUTTERFLY_SOURCE_DIR) + "/../shared/data/crazyswarm/figure8.csv",
-      Eigen::Vector3d(0, 0, 1));
+  const std::string path =
+      std::string(CLUTTERFLY_SOURCE_DIR) + "/../shared/data/crazyswarm/figure8.csv";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  const PiecewisePolynomial eight = testing::ReadCrazyswarmCsv(path, Eigen::Vector3d(0, 0, 1));
   ASSERT_EQ(eight.num_pieces(), 10);
   ExpectTrackedWithin2cmRms(eight.ScaledToPeakSpeed(1.0), "crazyswarm figure8.csv");
 }
