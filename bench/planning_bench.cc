@@ -65,6 +65,19 @@ planning::PlanningProblem ProblemOf(const environment::Environment& env,
   return problem;
 }
 
+/** Times PlanTrajectory(problem, o) and sets the stage counters; an error unless certified. */
+planning::PlanResult TimePlan(benchmark::State& state, const planning::PlanningProblem& problem,
+                              const planning::PlannerOptions& o) {
+  planning::PlanResult r;
+  for (auto _ : state) {
+    r = planning::PlanTrajectory(problem, o);
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r)) state.SkipWithError(r.message.c_str());
+  StageCounters(state, r);
+  return r;
+}
+
 // The whole pipeline on a course, as `clutterfly plan --course <name>` runs it (one thread).
 void BM_Course(benchmark::State& state) {
   const std::string name = kCourses[state.range(0)];
@@ -158,13 +171,7 @@ void BM_RandomField(benchmark::State& state) {
   const planning::PlanningProblem problem = ProblemOf(f.env, f.inflated, f.regions);
   planning::PlannerOptions o;
   o.time_limit = 60.0;
-  planning::PlanResult r;
-  for (auto _ : state) {
-    r = planning::PlanTrajectory(problem, o);
-    benchmark::DoNotOptimize(r);
-  }
-  if (!Certified(r)) state.SkipWithError(r.message.c_str());
-  StageCounters(state, r);
+  const planning::PlanResult r = TimePlan(state, problem, o);
   state.counters["regions_ms"] = 1e3 * f.segmentation_seconds;
 }
 BENCHMARK(BM_RandomField)->Arg(10)->Arg(25)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond)
@@ -245,13 +252,7 @@ void BM_Formulation(benchmark::State& state) {
     return;
 #endif
   }
-  planning::PlanResult r;
-  for (auto _ : state) {
-    r = planning::PlanTrajectory(problem, o);
-    benchmark::DoNotOptimize(r);
-  }
-  if (!Certified(r)) state.SkipWithError(r.message.c_str());
-  StageCounters(state, r);
+  const planning::PlanResult r = TimePlan(state, problem, o);
   state.counters["cost"] = r.stats.assignment_cost;
 }
 // Forest and strings; degree-3 modes need extra pieces (see planner.h), so 3 per leg for all.
