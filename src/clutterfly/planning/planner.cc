@@ -70,7 +70,9 @@ std::string ToString(PlanStatus status) {
   return "unknown";
 }
 
-PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& options) {
+namespace {
+
+PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& options) {
   if (problem.regions == nullptr) {
     throw std::invalid_argument("PlanTrajectory: problem.regions is null; expected a RegionSet");
   }
@@ -285,6 +287,37 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
   result.status = proven_optimal ? PlanStatus::kOptimal : PlanStatus::kFeasible;
   result.message = ToString(result.status) + " (" + ToString(options.formulation) + "), " +
                    std::to_string(layout.num_pieces) + " pieces, " + report.summary;
+  return result;
+}
+
+}  // namespace
+
+PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& options) {
+  PlanResult result = PlanWithLayout(problem, options);
+  if (options.num_pieces != 0 || options.extra_piece_retries <= 0) return result;
+  // With the piece count chosen automatically, "no assignment" may only mean too few pieces for
+  // the chain to bend through the regions (seen in the scaling study: four fields with 4 pieces
+  // planned optimally with 2 more per leg). Try more before calling it infeasible; a disconnected
+  // region graph is final at once.
+  PlannerOptions more = options;
+  double assignment_seconds = result.stats.assignment_seconds;
+  std::string tried = std::to_string(result.stats.num_pieces);
+  for (int retry = 0; retry < options.extra_piece_retries; ++retry) {
+    if (result.status != PlanStatus::kInfeasible ||
+        result.disconnection != Disconnection::kNone) {
+      break;
+    }
+    more.extra_pieces_per_leg += 1;
+    result = PlanWithLayout(problem, more);
+    assignment_seconds += result.stats.assignment_seconds;
+    tried += ", " + std::to_string(result.stats.num_pieces);
+    result.stats.piece_retries = retry + 1;
+  }
+  result.stats.assignment_seconds = assignment_seconds;
+  if (result.status == PlanStatus::kInfeasible && result.disconnection == Disconnection::kNone &&
+      result.stats.piece_retries > 0) {
+    result.message += " (tried " + tried + " pieces)";
+  }
   return result;
 }
 

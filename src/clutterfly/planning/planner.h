@@ -63,6 +63,10 @@ struct PlannerOptions {
   int num_pieces{0};
   /** Pieces added to every leg's shortest region path when num_pieces == 0. */
   int extra_pieces_per_leg{1};
+  /** With num_pieces == 0: if no assignment exists (the region graph being connected), plan
+  again with one more piece per leg, up to this many times, before reporting kInfeasible. Each
+  try has the full time_limit; stats.assignment_seconds sums them. */
+  int extra_piece_retries{2};
   /** Branch-and-bound stopping gap (relative). */
   double relative_gap{1e-2};
   /** Seconds for the assignment; must be positive. */
@@ -122,6 +126,8 @@ struct PlanStatistics {
   double assignment_cost{0.0};
   double polish_cost{0.0};
   std::string polish_message;
+  /** Times the plan was retried with one more piece per leg (extra_piece_retries). */
+  int piece_retries{0};
 };
 
 struct PlanResult {
