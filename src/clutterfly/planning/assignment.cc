@@ -129,15 +129,20 @@ uint64_t Key(VarKind kind, int piece, int r, int r2, int local) {
          static_cast<uint64_t>(local);
 }
 
-/** A node's QP and where its variables are. */
+/** What SolveRobustly() spent: interior-point iterations and retries. */
+struct SolveCounts {
+  long qp_iterations{0};
+  int warm_start_retries{0};
+  int careful_retries{0};
+};
+
 /** SolveQp with two retries: from the default start if a warm start failed (a warm start from
 the parent can steer the interior point badly), then with shorter steps and more refinement if
 the solve failed numerically (seen on a 100-region field: "no progress" at iteration 20; the
 careful solve took 21 iterations to the optimum and closed the 77 % gap the failed node had left
-open). Counts the iterations and retries in `stats`. */
-template <typename Stats>
+open). Adds the iterations and retries to `stats`. */
 QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& options,
-                       const optimization::QpWarmStart& warm, Stats* stats) {
+                       const optimization::QpWarmStart& warm, SolveCounts* stats) {
   QpResult r = optimization::SolveQp(qp, options, warm);
   stats->qp_iterations += r.iterations;
   auto failed = [](const QpResult& x) {
@@ -162,6 +167,7 @@ QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& optio
   return r;
 }
 
+/** A node's QP and where its variables are. */
 struct NodeProgram {
   std::vector<std::vector<int>> cand;
   std::vector<int> agg;
@@ -665,11 +671,7 @@ FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
   std::vector<std::vector<int>> cand(N);
   for (int j = 0; j < N; ++j) cand[j] = {assignment[j]};
   const NodeProgram np = form.Build(cand);
-  struct {
-    long qp_iterations{0};
-    int warm_start_retries{0};
-    int careful_retries{0};
-  } stats;
+  SolveCounts stats;
   const QpResult r = SolveRobustly(np.qp, options.qp, optimization::QpWarmStart{}, &stats);
   out.status = r.status == QpStatus::kOptimalInaccurate ? QpStatus::kOptimal : r.status;
   out.qp_iterations = static_cast<int>(stats.qp_iterations);
@@ -704,7 +706,11 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       const auto& pp = std::any_cast<const std::shared_ptr<NodePayload>&>(parent->payload);
       warm.x = WarmStartFrom(np, pp->solution);
     }
-    const QpResult r = SolveRobustly(np.qp, options.qp, warm, &out);
+    SolveCounts counts;
+    const QpResult r = SolveRobustly(np.qp, options.qp, warm, &counts);
+    out.qp_iterations += counts.qp_iterations;
+    out.warm_start_retries += counts.warm_start_retries;
+    out.careful_retries += counts.careful_retries;
     if (r.status == QpStatus::kPrimalInfeasible) {
       rel.status = Relaxation::Status::kInfeasible;
       return rel;
