@@ -4,10 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 
 namespace clutterfly::planning {
@@ -185,6 +187,9 @@ struct NodePayload {
   std::vector<std::pair<uint64_t, double>> duals_unused;
   std::vector<Eigen::MatrixXd> control_points;
   double cost{0.0};
+  /** Per piece and candidate (as in `cand`): the mean control point of the copy's piece,
+  X_{jr} / y_{jr}, where y_{jr} > 0 (NaN elsewhere, and for pieces with one candidate). */
+  std::vector<std::vector<Eigen::Vector3d>> copy_centroids;
 };
 
 class Formulation {
@@ -516,6 +521,36 @@ class Formulation {
     return y;
   }
 
+  /** The mean control point of every copy, divided by its weight (see NodePayload). */
+  std::vector<std::vector<Eigen::Vector3d>> CopyCentroids(const NodeProgram& np,
+                                                          const Eigen::VectorXd& x) const {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::vector<std::vector<Eigen::Vector3d>> c(N_);
+    for (int j = 0; j < N_; ++j) {
+      c[j].assign(np.cand[j].size(), Eigen::Vector3d::Constant(nan));
+      if (np.cand[j].size() < 2) continue;
+      for (size_t a = 0; a < np.cand[j].size(); ++a) {
+        const double y = x[np.weight[j][a]];
+        if (!(y > kActiveWeight)) continue;
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (int i = 0; i <= d_; ++i)
+          for (int dim = 0; dim < 3; ++dim) sum[dim] += x[np.copy[j][a] + i * 3 + dim];
+        c[j][a] = sum / ((d_ + 1) * y);
+      }
+    }
+    return c;
+  }
+
+  /** A point that stands for region r where the relaxation gives a piece no weight in it. */
+  const Eigen::Vector3d& RegionCenter(int r) const {
+    if (center_.empty()) center_.assign(p_.regions.size(), std::nullopt);
+    if (!center_[r]) center_[r] = p_.regions[r].ChebyshevBall().center;
+    return *center_[r];
+  }
+
+  /** Weights below this count as zero when reading copies. */
+  static constexpr double kActiveWeight = 1e-6;
+
   int N() const { return N_; }
   int d() const { return d_; }
   const AssignmentProblem& problem() const { return p_; }
@@ -533,7 +568,119 @@ class Formulation {
   std::vector<std::vector<int>> pair_index_;
   std::vector<int> pair_piece_;
   std::vector<int> pair_region_;
+  mutable std::vector<std::optional<Eigen::Vector3d>> center_;
 };
+
+/** Where the relaxation splits piece j between regions that lie apart, it averages pieces on
+different sides of an obstacle: the most informative branching. Picks the piece whose copies are
+most spread out (weighted variance of their mean control points) and splits its candidates in
+two groups along the principal axis of that scatter, where the weighted between-group variance
+(Ward's criterion) is largest. Candidates without weight join the group whose mean is nearer
+to their region's Chebyshev centre. Returns the piece (-1 if no piece is split between distinct
+places) and one group (a mask over cand[piece]); the other is the complement. */
+std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
+                                               const std::vector<std::vector<int>>& cand,
+                                               const Eigen::VectorXd& weights,
+                                               const std::vector<std::vector<Eigen::Vector3d>>& centroid) {
+  constexpr double kMinSpread = 1e-8;  // m^2
+  int best_piece = -1;
+  double best_spread = kMinSpread;
+  for (int j = 0; j < form.N(); ++j) {
+    if (cand[j].size() < 2) continue;
+    double w = 0.0;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t a = 0; a < cand[j].size(); ++a) {
+      if (!centroid[j][a].allFinite()) continue;
+      const double y = weights[form.PairOf(j, cand[j][a])];
+      w += y;
+      mean += y * centroid[j][a];
+    }
+    if (!(w > 0.0)) continue;
+    mean /= w;
+    double spread = 0.0;
+    for (size_t a = 0; a < cand[j].size(); ++a) {
+      if (!centroid[j][a].allFinite()) continue;
+      spread += weights[form.PairOf(j, cand[j][a])] * (centroid[j][a] - mean).squaredNorm();
+    }
+    if (spread > best_spread) {
+      best_spread = spread;
+      best_piece = j;
+    }
+  }
+  if (best_piece < 0) return {-1, {}};
+  const int j = best_piece;
+  const int m = static_cast<int>(cand[j].size());
+  std::vector<int> active;
+  for (int a = 0; a < m; ++a) {
+    if (centroid[j][a].allFinite()) active.push_back(a);
+  }
+  const int k = static_cast<int>(active.size());
+  auto weight_of = [&](int b) { return weights[form.PairOf(j, cand[j][active[b]])]; };
+  auto point_of = [&](int b) -> const Eigen::Vector3d& { return centroid[j][active[b]]; };
+  auto means = [&](const std::vector<bool>& split, Eigen::Vector3d* c1, Eigen::Vector3d* c2,
+                   double* w1, double* w2) {
+    Eigen::Vector3d s1 = Eigen::Vector3d::Zero(), s2 = Eigen::Vector3d::Zero();
+    *w1 = *w2 = 0.0;
+    for (int b = 0; b < k; ++b) {
+      (split[b] ? s1 : s2) += weight_of(b) * point_of(b);
+      (split[b] ? *w1 : *w2) += weight_of(b);
+    }
+    if (*w1 > 0.0) *c1 = s1 / *w1;
+    if (*w2 > 0.0) *c2 = s2 / *w2;
+  };
+  // Order the copies along the principal axis of their weighted scatter and take the split
+  // of that order with the largest between-group variance (Ward's criterion).
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  for (int b = 0; b < k; ++b) {
+    mean += weight_of(b) * point_of(b);
+    total += weight_of(b);
+  }
+  mean /= total;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (int b = 0; b < k; ++b) {
+    scatter += weight_of(b) * (point_of(b) - mean) * (point_of(b) - mean).transpose();
+  }
+  const Eigen::Vector3d axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter)
+                                   .eigenvectors()
+                                   .col(2);
+  std::vector<int> order(k);
+  for (int b = 0; b < k; ++b) order[b] = b;
+  std::stable_sort(order.begin(), order.end(), [&](int a1, int a2) {
+    return axis.dot(point_of(a1)) < axis.dot(point_of(a2));
+  });
+  int best_split = 1;
+  double best = -1.0;
+  Eigen::Vector3d prefix = Eigen::Vector3d::Zero();
+  double prefix_w = 0.0;
+  for (int i = 1; i < k; ++i) {
+    prefix += weight_of(order[i - 1]) * point_of(order[i - 1]);
+    prefix_w += weight_of(order[i - 1]);
+    const double rest_w = total - prefix_w;
+    if (!(prefix_w > 0.0) || !(rest_w > 0.0)) continue;
+    const Eigen::Vector3d m1 = prefix / prefix_w;
+    const Eigen::Vector3d m2 = (total * mean - prefix) / rest_w;
+    const double v = prefix_w * rest_w / total * (m1 - m2).squaredNorm();
+    if (v > best) {
+      best = v;
+      best_split = i;
+    }
+  }
+  std::vector<bool> in_first(k, false);
+  for (int i = 0; i < best_split; ++i) in_first[order[i]] = true;
+  Eigen::Vector3d c1 = Eigen::Vector3d::Zero(), c2 = Eigen::Vector3d::Zero();
+  double w1 = 0.0, w2 = 0.0;
+  means(in_first, &c1, &c2, &w1, &w2);
+  if (!(w1 > 0.0) || !(w2 > 0.0)) return {-1, {}};
+  std::vector<bool> group(m, false);
+  for (int b = 0; b < k; ++b) group[active[b]] = in_first[b];
+  for (int a = 0; a < m; ++a) {
+    if (centroid[j][a].allFinite()) continue;
+    const Eigen::Vector3d& c = form.RegionCenter(cand[j][a]);
+    group[a] = (c - c1).squaredNorm() <= (c - c2).squaredNorm();
+  }
+  return {j, group};
+}
 
 void Validate(const AssignmentProblem& p, const char* who) {
   const int R = static_cast<int>(p.regions.size());
@@ -726,6 +873,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     payload->cand = np.cand;
     payload->solution = KeyedSolution(np, r.x);
     payload->control_points = form.ControlPoints(np, r.x);
+    payload->copy_centroids = form.CopyCentroids(np, r.x);
     payload->cost = r.objective;
     rel.payload = payload;
     return rel;
@@ -754,6 +902,19 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     }
     std::vector<BinaryFixings> children;
     if (best_piece < 0) return children;
+    if (options.branching == AssignmentBranching::kSpread) {
+      const auto [piece, group] = SpreadBranch(form, pl->cand, rel.binaries, pl->copy_centroids);
+      if (piece >= 0) {
+        BinaryFixings first = fix, second = fix;
+        for (size_t a = 0; a < pl->cand[piece].size(); ++a) {
+          const int pr = form.PairOf(piece, pl->cand[piece][a]);
+          (group[a] ? second : first)[pr] = 0;
+        }
+        children.push_back(std::move(first));
+        children.push_back(std::move(second));
+        return children;
+      }
+    }
     const int pair = form.PairOf(best_piece, best_region);
     BinaryFixings one = fix, zero = fix;
     one[pair] = 1;

@@ -45,6 +45,17 @@ struct AssignmentProblem {
   std::vector<std::vector<int>> candidates;
 };
 
+/** How a node of the branch-and-bound is split. */
+enum class AssignmentBranching {
+  /** Split the piece whose region copies lie farthest apart (the relaxation averaging pieces on
+  either side of an obstacle) into two groups of candidate regions, far from each other; falls
+  back to kMostAmbiguous where no piece is split between distinct places. Forest course: 3
+  nodes, not 13 (bench/results/planning.md). */
+  kSpread,
+  /** Fix the most ambiguous piece's most likely region, or forbid it. */
+  kMostAmbiguous,
+};
+
 struct AssignmentOptions {
   /** Distance (metres) every control point keeps from every face of its region. */
   double margin{1e-6};
@@ -65,6 +76,7 @@ struct AssignmentOptions {
   /** Junction copies carry the differences of orders 0..continuity_order, not only the
   position, so each flow path of copies is continuous on its own. */
   bool junction_derivatives{false};
+  AssignmentBranching branching{AssignmentBranching::kSpread};
   /** Warm-start each child's QP from its parent's solution. */
   bool warm_start{true};
   /** Settings of every relaxation QP; node QPs use these tolerances. */

@@ -100,10 +100,12 @@ TEST(BernsteinCostMatrixTest, MatchesIntegralOfMonomialDerivative) {
   }
 }
 
-TEST(AssignmentTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
+class BranchingTest : public ::testing::TestWithParam<AssignmentBranching> {};
+
+TEST_P(BranchingTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
   std::mt19937 rng(7);
   int compared = 0;
-  for (int trial = 0; trial < 8; ++trial) {
+  for (int trial = 0; trial < 12; ++trial) {
     const testing::BoxWorld w = testing::RandomMaze(rng, 2 + trial % 2, 3, 0.75);
     const AssignmentProblem p = FromWorld(w, 1, 5);
     std::vector<int> chain;
@@ -111,6 +113,7 @@ TEST(AssignmentTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
     const double brute = BruteForce(p, &chain, &count);
     AssignmentOptions o;
     o.relative_gap = 1e-7;
+    o.branching = GetParam();
     const AssignmentResult r = SolveAssignment(p, o);
     SCOPED_TRACE("trial " + std::to_string(trial) + ", " + std::to_string(count) + " chains");
     if (!std::isfinite(brute)) {
@@ -127,8 +130,17 @@ TEST(AssignmentTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
     EXPECT_LE(r.root_bound, brute * (1 + 1e-8));
     ++compared;
   }
-  EXPECT_GE(compared, 6);
+  EXPECT_GE(compared, 9);
 }
+
+INSTANTIATE_TEST_SUITE_P(Rules, BranchingTest,
+                         ::testing::Values(AssignmentBranching::kSpread,
+                                           AssignmentBranching::kMostAmbiguous),
+                         [](const ::testing::TestParamInfo<AssignmentBranching>& info) {
+                           return info.param == AssignmentBranching::kSpread
+                                      ? std::string("Spread")
+                                      : std::string("MostAmbiguous");
+                         });
 
 TEST(AssignmentTest, SolutionIsContainedContinuousAndMeetsBoundaryConditions) {
   std::mt19937 rng(8);
