@@ -678,27 +678,30 @@ class AugmentedKkt {
     }
     for (int i = 0; i < f_.n; ++i) values[diag_[i]] += r;
     for (int i = f_.n; i < zoff + f_.mi; ++i) values[diag_[i]] -= r;
+    reg_ = r;
     return ldl_.Factorize(K_, signs_, kDynamicEpsilon, kDynamicDelta) >= 0;
   }
 
   /** Solves the unregularized system for [x; y; z] given [rx; ry; rz]. */
   void Solve(const Vec& rx, const Vec& ry, const Vec& rz, Vec& x, Vec& y, Vec& z,
              int refinement_steps, double refinement_tolerance) const {
-    const int dim = f_.n + f_.me + f_.mi;
-    Vec rhs(dim);
-    rhs << rx, ry, rz;
-    Vec v = rhs;
-    ldl_.Solve(v);
-    const double rhs_norm = InfNorm(rhs);
+    const int n = f_.n, me = f_.me, mi = f_.mi;
+    rhs_.resize(n + me + mi);
+    rhs_.head(n) = rx;
+    rhs_.segment(n, me) = ry;
+    rhs_.tail(mi) = rz;
+    v_ = rhs_;
+    ldl_.Solve(v_);
+    const double rhs_norm = InfNorm(rhs_);
     for (int step = 0; step < refinement_steps; ++step) {
-      Vec res = rhs - Multiply(v);
-      if (InfNorm(res) <= refinement_tolerance * std::max(1.0, rhs_norm)) break;
-      ldl_.Solve(res);
-      v += res;
+      Residual();
+      if (InfNorm(res_) <= refinement_tolerance * std::max(1.0, rhs_norm)) break;
+      ldl_.Solve(res_);
+      v_ += res_;
     }
-    x = v.head(f_.n);
-    y = v.segment(f_.n, f_.me);
-    z = v.tail(f_.mi);
+    x = v_.head(n);
+    y = v_.segment(n, me);
+    z = v_.tail(mi);
   }
 
  private:
@@ -712,18 +715,22 @@ class AugmentedKkt {
     return static_cast<int>(it - K_.innerIndexPtr());
   }
 
-  /** The unregularized matrix times v. */
-  Vec Multiply(const Vec& v) const {
-    const Vec vx = v.head(f_.n);
-    const Vec vy = v.segment(f_.n, f_.me);
-    const Vec vz = v.tail(f_.mi);
-    Vec out(v.size());
-    out.head(f_.n) = f_.P * vx + f_.Ae.transpose() * vy + f_.Gi.transpose() * vz;
-    out.segment(f_.n, f_.me) = f_.Ae * vx;
-    Vec hz;
-    cone_.ApplyH(vz, hz);
-    out.tail(f_.mi) = f_.Gi * vx - hz;
-    return out;
+  /** res_ = rhs_ - K0 v_, with K0 the unregularized matrix: the assembled K_ (symmetric, both
+  triangles stored) less its static regularization. One pass over K_'s columns. */
+  void Residual() const {
+    const int dim = static_cast<int>(v_.size());
+    res_ = rhs_;
+    const int* outer = K_.outerIndexPtr();
+    const int* inner = K_.innerIndexPtr();
+    const double* values = K_.valuePtr();
+    const double* v = v_.data();
+    double* r = res_.data();
+    for (int col = 0; col < dim; ++col) {
+      const double vc = v[col];
+      for (int p = outer[col]; p < outer[col + 1]; ++p) r[inner[p]] -= values[p] * vc;
+    }
+    for (int i = 0; i < f_.n; ++i) r[i] += reg_ * v[i];
+    for (int i = f_.n; i < dim; ++i) r[i] -= reg_ * v[i];
   }
 
   const StandardForm& f_;
@@ -734,6 +741,8 @@ class AugmentedKkt {
   std::vector<std::vector<int>> soc_index_;
   Eigen::VectorXi signs_;
   QuasiDefiniteLdl ldl_;
+  double reg_{0.0};
+  mutable Vec rhs_, v_, res_;
 };
 
 }  // namespace
