@@ -125,7 +125,9 @@ class Segmenter {
     DrawSamples();
   }
 
-  int size() const { return static_cast<int>(regions_.size()); }
+  /** Regions held, less those superseded by a later region that contains them. */
+  int size() const { return held() - num_superseded_; }
+  int held() const { return static_cast<int>(regions_.size()); }
   double coverage() const {
     return samples_.empty() ? 1.0 : static_cast<double>(num_covered_) / samples_.size();
   }
@@ -135,9 +137,22 @@ class Segmenter {
     return GrowAll(obstacles_, bounds_, seeds, options_.iris, threads_);
   }
 
-  void Add(std::vector<Region> grown) {
+  /** Adds the grown regions. With `drop_contained` (every stage after the explicit seeds), a
+  region that lies inside one already held (to 1 um) is left out, and a held region past the
+  first `protect` that lies inside the new one is superseded (left out of the result; the graph
+  keeps its links, which the container has too): seeds of one batch are chosen before any of
+  them is grown, so two can grow the same region (the forest course, 2.5-D, grew three pairs of
+  equal prisms from seeds stacked in z). */
+  enum class Stage { kExplicit, kRepair, kHeuristic };
+  void Add(std::vector<Region> grown, Stage stage, int protect) {
+    const bool drop_contained = stage != Stage::kExplicit;
     for (Region& r : grown) {
-      const int id = size();
+      if (drop_contained && ContainedInHeld(r.polytope)) {
+        ++num_dropped_;
+        continue;
+      }
+      if (drop_contained) SupersedeInside(r.polytope, protect);
+      const int id = held();
       parent_.push_back(id);
       boxes_.push_back(r.polytope.BoundingBox());
       for (int k = 0; k < id; ++k) {
@@ -157,6 +172,65 @@ class Segmenter {
         region_clearance_[s] = std::min(region_clearance_[s], v);
       }
       regions_.push_back(std::move(r));
+      superseded_.push_back(0);
+      stage_.push_back(stage);
+    }
+  }
+
+  /** Whether p lies inside a held region up to kContainmentTolerance (every vertex of p within
+  the region's faces). */
+  bool ContainedInHeld(const geometry::HPolytope& p) const {
+    const Eigen::AlignedBox3d box = p.BoundingBox();
+    Eigen::Matrix3Xd vertices;
+    bool have_vertices = false;
+    for (int k = 0; k < held(); ++k) {
+      if (superseded_[k]) continue;
+      const Eigen::AlignedBox3d& held = boxes_[k];
+      if (!(held.min().array() <= box.min().array() + kContainmentTolerance).all() ||
+          !(held.max().array() >= box.max().array() - kContainmentTolerance).all()) {
+        continue;
+      }
+      if (!have_vertices) {
+        try {
+          vertices = p.ToVPolytope().vertices();
+        } catch (const std::exception&) {
+          return false;  // degenerate: keep it, the overlap test decides its use
+        }
+        have_vertices = true;
+      }
+      bool inside = true;
+      for (Eigen::Index v = 0; v < vertices.cols() && inside; ++v) {
+        inside = regions_[k].polytope.MaxViolation(vertices.col(v)) <= kContainmentTolerance;
+      }
+      if (inside) return true;
+    }
+    return false;
+  }
+
+  /** Marks the held regions k >= protect that lie inside p superseded. */
+  void SupersedeInside(const geometry::HPolytope& p, int protect) {
+    const Eigen::AlignedBox3d box = p.BoundingBox();
+    for (int k = protect; k < held(); ++k) {
+      if (superseded_[k]) continue;
+      const Eigen::AlignedBox3d& inner = boxes_[k];
+      if (!(box.min().array() <= inner.min().array() + kContainmentTolerance).all() ||
+          !(box.max().array() >= inner.max().array() - kContainmentTolerance).all()) {
+        continue;
+      }
+      Eigen::Matrix3Xd vertices;
+      try {
+        vertices = regions_[k].polytope.ToVPolytope().vertices();
+      } catch (const std::exception&) {
+        continue;
+      }
+      bool inside = true;
+      for (Eigen::Index v = 0; v < vertices.cols() && inside; ++v) {
+        inside = p.MaxViolation(vertices.col(v)) <= kContainmentTolerance;
+      }
+      if (inside) {
+        superseded_[k] = 1;
+        ++num_superseded_;
+      }
     }
   }
 
@@ -195,7 +269,7 @@ class Segmenter {
   // Roots of the components whose regions contain x with the given margin (metres), ascending.
   std::vector<int> ComponentsHolding(const Vector3d& x, double margin) {
     std::vector<int> out;
-    for (int k = 0; k < size(); ++k) {
+    for (int k = 0; k < held(); ++k) {
       if (regions_[k].polytope.MaxViolation(x) <= -margin) out.push_back(Find(k));
     }
     std::sort(out.begin(), out.end());
@@ -276,7 +350,23 @@ class Segmenter {
     return radius_;
   }
 
-  RegionSet TakeRegionSet() { return RegionSet(std::move(regions_), options_.min_overlap_depth); }
+  /** Grown regions left out: inside a held one, or superseded by a later one. */
+  int left_out() const { return num_dropped_ + num_superseded_; }
+
+  /** Regions kept from a stage. */
+  int Kept(Stage stage) const {
+    int n = 0;
+    for (int k = 0; k < held(); ++k) n += !superseded_[k] && stage_[k] == stage;
+    return n;
+  }
+
+  RegionSet TakeRegionSet() {
+    std::vector<Region> kept;
+    for (int k = 0; k < held(); ++k) {
+      if (!superseded_[k]) kept.push_back(std::move(regions_[k]));
+    }
+    return RegionSet(std::move(kept), options_.min_overlap_depth);
+  }
 
  private:
   void DrawSamples() {
@@ -375,6 +465,11 @@ class Segmenter {
   const SegmentationOptions& options_;
   int threads_{1};
   std::vector<Region> regions_;
+  std::vector<char> superseded_;
+  std::vector<Stage> stage_;
+  int num_superseded_{0};
+  int num_dropped_{0};
+  static constexpr double kContainmentTolerance = 1e-6;  // metres
   std::vector<Eigen::AlignedBox3d> boxes_;
   std::vector<int> parent_;
   std::vector<Vector3d> samples_;
@@ -469,7 +564,7 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
   };
 
   // Stage 1: explicit seeds.
-  seg.Add(seg.Grow(seeds));
+  seg.Add(seg.Grow(seeds), Segmenter::Stage::kExplicit, 0);
   result.explicit_regions = seg.size();
   report(SegmentationStage::kExplicitSeeds);
 
@@ -479,8 +574,9 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
       const std::vector<Seed> batch =
           seg.HeuristicSeeds(std::min(options.seeds_per_round, cap - seg.size()));
       if (batch.empty()) return;
-      seg.Add(seg.Grow(batch));
-      result.heuristic_regions += static_cast<int>(batch.size());
+      const int before = seg.size();
+      seg.Add(seg.Grow(batch), Segmenter::Stage::kHeuristic, result.explicit_regions);
+      if (seg.size() <= before) return;  // no progress (not seen)
       report(SegmentationStage::kCoverage);
     }
   };
@@ -499,10 +595,11 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
     std::vector<char> have_path(route.size(), 0);
     std::vector<Vector3d> tried;
     const double margin = 2.0 * options.min_overlap_depth;
+    int repair_seeds = 0;  // the budget counts seeds grown, kept or not
     while (!connected() && seg.size() < options.max_regions &&
-           result.repair_regions < options.max_repair_regions) {
+           repair_seeds < options.max_repair_regions) {
       const int want = std::min({options.seeds_per_round, options.max_regions - seg.size(),
-                                 options.max_repair_regions - result.repair_regions});
+                                 options.max_repair_regions - repair_seeds});
       std::vector<Seed> batch;
       auto propose = [&](const Vector3d& x) {
         for (const Vector3d& t : tried) {
@@ -552,8 +649,8 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
       }
       if (batch.empty()) break;
       for (const Seed& b : batch) tried.push_back(b.point);
-      seg.Add(seg.Grow(batch));
-      result.repair_regions += static_cast<int>(batch.size());
+      seg.Add(seg.Grow(batch), Segmenter::Stage::kRepair, result.explicit_regions);
+      repair_seeds += static_cast<int>(batch.size());
       report(SegmentationStage::kConnectingRoute);
     }
   }
@@ -564,6 +661,9 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
   result.coverage = seg.coverage();
   result.route_connected = connected();
   report(SegmentationStage::kDone);
+  result.repair_regions = seg.Kept(Segmenter::Stage::kRepair);
+  result.heuristic_regions = seg.Kept(Segmenter::Stage::kHeuristic);
+  result.contained_regions = seg.left_out();
   result.regions = seg.TakeRegionSet();
   return result;
 }

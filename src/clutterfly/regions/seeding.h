@@ -102,10 +102,14 @@ struct SegmentationResult {
   int free_samples{0};
   /** Consecutive route points are connected in the intersection graph (true without a route). */
   bool route_connected{false};
-  /** Regions grown per stage. */
+  /** Regions kept per stage (explicit_regions + repair_regions + heuristic_regions ==
+  regions.size()). */
   int explicit_regions{0};
   int repair_regions{0};
   int heuristic_regions{0};
+  /** Heuristic and repair regions left out because they lay inside another region (two seeds
+  of one batch growing the same region, or a later region swallowing an earlier one). */
+  int contained_regions{0};
 };
 
 /** Grows regions in `bounds` around the INFLATED `obstacles` (see the file comment for the

@@ -62,9 +62,23 @@ void ExpectSegmentationValid(const SegmentationResult& r,
     EXPECT_LE(set.region(o.b).polytope.MaxViolation(o.point), -o.depth + 1e-9) << what;
   }
   EXPECT_EQ(set.size(), r.explicit_regions + r.repair_regions + r.heuristic_regions);
+  // No grown region (past the explicit seeds' own) lies inside another: it would only add
+  // binaries to the planner. Checked on the vertices of each.
+  for (int i = r.explicit_regions; i < set.size(); ++i) {
+    const Eigen::Matrix3Xd v = set.region(i).polytope.ToVPolytope().vertices();
+    for (int j = 0; j < set.size(); ++j) {
+      if (j == i) continue;
+      double worst = -1e9;
+      for (Eigen::Index k = 0; k < v.cols(); ++k) {
+        worst = std::max(worst, set.region(j).polytope.MaxViolation(v.col(k)));
+      }
+      EXPECT_GT(worst, 1e-6) << what << ": region " << i << " lies inside region " << j;
+    }
+  }
 }
 
 TEST(SegmentFreeSpaceTest, CoursesAreSafeConnectedAndCovered) {
+  int contained = 0;
   for (const std::string course : {"forest", "walls", "poles11", "strings"}) {
     const environment::Environment env = environment::LoadEnvironment(course);
     const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
@@ -79,7 +93,11 @@ TEST(SegmentFreeSpaceTest, CoursesAreSafeConnectedAndCovered) {
     EXPECT_TRUE(Reachable(r.regions, 0)[1]) << course;
     EXPECT_TRUE(r.coverage >= options.coverage_target || r.regions.size() == options.max_regions)
         << course << ": coverage " << r.coverage;
+    contained += r.contained_regions;
   }
+  // The forest's poles span the whole height: seeds of one batch stacked in z grow the same
+  // prism, and the copies are left out.
+  EXPECT_GE(contained, 1);
 }
 
 TEST(SegmentFreeSpaceTest, RouteConnectionStageJoinsStartAndGoal) {
