@@ -226,6 +226,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     for (int r : assignment) piece_regions.push_back(polytopes[r]);
     sos::PolishOptions so;
     so.margin = options.margin;
+    so.hint = assigned_points;
     const sos::PolishResult polished =
         sos::SolveSosPolish(MakeSpec(problem, layout, options.polish_degree), piece_regions, so);
     result.stats.polish_seconds = Since(t1);

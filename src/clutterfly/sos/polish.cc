@@ -53,9 +53,29 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
 
   std::vector<std::vector<char>> in_sdp(static_cast<size_t>(N));
   const bool all_faces = !options.lazy_faces || !chain.CostStrictlyConvexOnEqualities();
+  const bool use_hint = !all_faces && !options.hint.empty();
+  if (use_hint && static_cast<int>(options.hint.size()) != N) {
+    throw std::invalid_argument("SolveSosPolish: options.hint has " +
+                                std::to_string(options.hint.size()) +
+                                " pieces; expected 0 or spec.num_pieces = " + std::to_string(N));
+  }
   for (int j = 0; j < N; ++j) {
     in_sdp[j].assign(static_cast<size_t>(regions[j].num_faces()), all_faces ? 1 : 0);
     result.faces_total += regions[j].num_faces();
+    if (!use_hint) continue;
+    const Eigen::MatrixXd& h = options.hint[j];
+    if (h.cols() != 3 || h.rows() < 1 || !h.allFinite()) {
+      throw std::invalid_argument("SolveSosPolish: options.hint[" + std::to_string(j) +
+                                  "] is " + std::to_string(h.rows()) + "x" +
+                                  std::to_string(h.cols()) +
+                                  "; expected finite (degree+1) x 3 control points");
+    }
+    for (int l = 0; l < regions[j].num_faces(); ++l) {
+      if (FaceSlack(h, regions[j].A().row(l).transpose(), regions[j].b()(l)) <
+          options.margin + options.hint_slack) {
+        in_sdp[j][l] = 1;
+      }
+    }
   }
   SdpOptions sdp_options;
   sdp_options.relative_gap = options.relative_gap;

@@ -26,6 +26,15 @@ struct PolishOptions {
   the last one is feasible for it); faces never added are certified by the exact check rather
   than by a Gram matrix. false: every face in one SDP. */
   bool lazy_faces{true};
+  /** Lazy faces: a chain expected to lie close to the answer (for example the assignment's,
+  (d+1) x 3 Bernstein control points per piece of any degree; empty for none). Faces whose
+  exact slack along it is below hint_slack start in the SDP, which saves the first rounds
+  (the first round is otherwise the unconstrained chain). The answer does not depend on it. */
+  std::vector<Eigen::MatrixXd> hint;
+  /** Metres; see hint. 2 cm: on the four courses the first SDP then already held every face
+  the answer needs (one round, 6 to 12 faces, against 2 or 3 rounds and 15 to 49 faces without
+  a hint; bench/results/sos.md). */
+  double hint_slack{0.02};
   /** SDP solver: the native sparse interior-point method (default; 10 to 40 times faster than
   CSDP here, falls back on CSDP if it fails) or CSDP itself (the reference). */
   SdpSolver solver{SdpSolver::kNative};

@@ -139,6 +139,62 @@ TEST_P(PolishSolverTest, ActiveContainmentMatchesActiveSetKkt) {
   }
 }
 
+TEST_P(PolishSolverTest, HintChangesTheRoundsNotTheAnswer) {
+  for (int degree : {3, 5}) {
+    Corridor c = MakeCorridor(degree);
+    PolishOptions o;
+    o.solver = GetParam();
+    const PolishResult plain = SolveSosPolish(c.spec, c.regions, o);
+    ASSERT_EQ(plain.status, SolveStatus::kOptimal) << plain.message;
+    // Hints: the answer itself (one round), a straight chain far from it (its faces are not
+    // the active ones) and the answer raised to degree + 2 (a hint of another degree).
+    std::vector<std::vector<Eigen::MatrixXd>> hints;
+    hints.push_back(plain.control_points);
+    std::vector<Eigen::MatrixXd> straight;
+    const int N = c.spec.num_pieces;
+    for (int j = 0; j < N; ++j) {
+      Eigen::MatrixXd p(degree + 1, 3);
+      for (int i = 0; i <= degree; ++i) {
+        const double s = (j + static_cast<double>(i) / degree) / N;
+        p.row(i) << 2.0 * s, 1.0 * s, 0.0;
+      }
+      straight.push_back(p);
+    }
+    hints.push_back(straight);
+    std::vector<Eigen::MatrixXd> raised;
+    for (const Eigen::MatrixXd& p : plain.control_points) {
+      Eigen::MatrixXd q = p;
+      for (int e = 0; e < 2; ++e) {  // degree elevation: q_i = i/(m+1) q_{i-1} + (1 - i/(m+1)) q_i
+        const int m = static_cast<int>(q.rows()) - 1;
+        Eigen::MatrixXd up(m + 2, 3);
+        up.row(0) = q.row(0);
+        up.row(m + 1) = q.row(m);
+        for (int i = 1; i <= m; ++i) {
+          const double t = static_cast<double>(i) / (m + 1);
+          up.row(i) = t * q.row(i - 1) + (1.0 - t) * q.row(i);
+        }
+        q = up;
+      }
+      raised.push_back(q);
+    }
+    hints.push_back(raised);
+    for (size_t h = 0; h < hints.size(); ++h) {
+      o.hint = hints[h];
+      const PolishResult r = SolveSosPolish(c.spec, c.regions, o);
+      ASSERT_EQ(r.status, SolveStatus::kOptimal) << "hint " << h << ": " << r.message;
+      EXPECT_NEAR(r.cost, plain.cost, 1e-6 * plain.cost) << "degree " << degree << " hint " << h;
+      EXPECT_LT(MaxDifference(r.control_points, plain.control_points), 1e-4) << "hint " << h;
+      EXPECT_GE(r.min_face_slack, 0.9 * o.margin);  // CSDP: 0.986 margin on one hint
+      if (h != 1) {
+        EXPECT_EQ(r.sdp_solves, 1) << "degree " << degree << " hint " << h;
+      }
+    }
+    EXPECT_GT(plain.sdp_solves, 1);
+    o.hint = std::vector<Eigen::MatrixXd>(2, plain.control_points[0]);
+    EXPECT_THROW((void)SolveSosPolish(c.spec, c.regions, o), std::invalid_argument);
+  }
+}
+
 TEST(PolishTest, SameProgramSolvedByDsdp) {
 #ifndef CLUTTERFLY_HAVE_DSDP
   GTEST_SKIP() << "DSDP (libdsdp-dev) not found at configure time";
