@@ -187,6 +187,8 @@ struct NodePayload {
   std::vector<std::pair<uint64_t, double>> duals_unused;
   std::vector<Eigen::MatrixXd> control_points;
   double cost{0.0};
+  /** control_points solve the fixed-assignment QP of the chain (a heuristic's incumbent). */
+  bool fixed_solution{false};
   /** Per piece and candidate (as in `cand`): the mean control point of the copy's piece,
   X_{jr} / y_{jr}, where y_{jr} > 0 (NaN elsewhere, and for pieces with one candidate). */
   std::vector<std::vector<Eigen::Vector3d>> copy_centroids;
@@ -977,6 +979,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     auto payload = std::make_shared<NodePayload>();
     payload->control_points = f.control_points;
     payload->cost = f.cost;
+    payload->fixed_solution = true;
     inc.payload = payload;
     return inc;
   };
@@ -1006,17 +1009,21 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     for (int k = 0; k < form.num_pairs(); ++k) {
       if (r.incumbent->binaries[k] == 1) out.assignment[form.pair_piece(k)] = form.pair_region(k);
     }
-    // Re-solve the chosen chain on its own: the returned trajectory then does not carry the
-    // tiny weights of other copies that a relaxation leaves behind.
-    const FixedAssignmentResult f = SolveFixedAssignment(problem, out.assignment, options);
-    out.qp_iterations += f.qp_iterations;
-    if (f.status == QpStatus::kOptimal) {
-      out.control_points = f.control_points;
-      out.cost = f.cost;
-    } else {
-      const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(r.incumbent->payload);
+    // An incumbent from a relaxation is re-solved on its own chain: the returned trajectory
+    // then does not carry the tiny weights of other copies that a relaxation leaves behind.
+    // A heuristic's incumbent already is that solution.
+    const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(r.incumbent->payload);
+    FixedAssignmentResult f;
+    if (!pl->fixed_solution) {
+      f = SolveFixedAssignment(problem, out.assignment, options);
+      out.qp_iterations += f.qp_iterations;
+    }
+    if (pl->fixed_solution || f.status != QpStatus::kOptimal) {
       out.control_points = pl->control_points;
       out.cost = form.Cost(out.control_points);
+    } else {
+      out.control_points = f.control_points;
+      out.cost = f.cost;
     }
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
