@@ -298,6 +298,8 @@ void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
   cmd->add_option("--time-limit", a->plan.time_limit, "Planner time limit per run (s)")->capture_default_str();
   cmd->add_option("--mode", a->plan.mode, "Formulation: 'tight' or 'paper'")
       ->capture_default_str()->check(CLI::IsMember({"tight", "paper"}));
+  cmd->add_option("--branching", a->plan.branching, "Tight mode's branching: 'spread' or 'most-ambiguous'")
+      ->capture_default_str()->check(CLI::IsMember({"spread", "most-ambiguous"}));
   cmd->add_option("--speed", a->plan.speed, "Peak speed the plan is flown at (m/s; default 1)");
   cmd->add_option("--threads", a->plan.threads, "Threads for growing regions (0: all cores)")->capture_default_str();
   cmd->add_option("--tracking-margin", a->plan.tracking_margin,

@@ -39,6 +39,12 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
                       "paper's big-M SOS MISOCP, degree 3)")
       ->capture_default_str()
       ->check(CLI::IsMember({"tight", "paper"}));
+  command->add_option("--branching", flags->branching,
+                      "Tight mode: split the piece whose region copies lie farthest apart into two "
+                      "groups ('spread'), or fix/forbid the most ambiguous piece's likeliest region "
+                      "('most-ambiguous')")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"spread", "most-ambiguous"}));
   command->add_option("--time-limit", flags->time_limit, "Branch-and-bound time limit (s)")->capture_default_str();
   command->add_option("--gap", flags->gap, "Stop at this relative optimality gap")->capture_default_str();
   command->add_option("--regions", flags->regions_file, "Reuse regions saved by 'clutterfly regions -o'");
@@ -90,6 +96,10 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   if (flags.mode != "tight" && flags.mode != "paper") {
     throw std::invalid_argument("--mode: '" + flags.mode + "', expected 'tight' or 'paper'");
   }
+  if (flags.branching != "spread" && flags.branching != "most-ambiguous") {
+    throw std::invalid_argument("--branching: '" + flags.branching +
+                                "', expected 'spread' or 'most-ambiguous'");
+  }
   PlanOutcome out;
   io::EnvironmentReference ref;
   ref.source = source;
@@ -123,6 +133,8 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   };
   po.planner.formulation = flags.mode == "paper" ? planning::Formulation::kPaper : planning::Formulation::kTight;
   po.planner.num_pieces = flags.pieces;
+  po.planner.tight_branching = flags.branching == "spread" ? planning::AssignmentBranching::kSpread
+                                                           : planning::AssignmentBranching::kMostAmbiguous;
   // Cubic C2 pieces at rest at both ends have little freedom: the paper's mode needs more pieces
   // per leg than the degree-5 tight mode to find a chain through the same regions.
   if (po.planner.formulation == planning::Formulation::kPaper) po.planner.extra_pieces_per_leg = 3;

@@ -22,6 +22,8 @@ struct PlanFlags {
   std::optional<double> speed;
   int pieces{0};
   std::string mode{"tight"};
+  /** Tight mode's branching rule: "spread" or "most-ambiguous" (planning::AssignmentBranching). */
+  std::string branching{"spread"};
   double time_limit{10.0};
   double gap{0.01};
   int max_regions{40};
@@ -37,7 +39,7 @@ struct PlanFlags {
   double tracking_margin{0.01};
 };
 
-/** Adds --duration/--speed, --pieces, --mode, --time-limit, --gap, --max-regions, --coverage,
+/** Adds --duration/--speed, --pieces, --mode, --branching, --time-limit, --gap, --max-regions, --coverage,
 --regions, --threads, --require-margin, --tracking-margin. */
 void AddPlanFlags(CLI::App* command, PlanFlags* flags);
 

@@ -165,17 +165,46 @@ const Field& RandomField(int max_regions) {
   return *slot;
 }
 
-// Assignment, polish and certificate on a random field with `range(0)` regions at most.
+// Assignment, polish and certificate on a random field with `range(0)` regions at most;
+// range(1): 0 spread branching (default), 1 most-ambiguous branching.
 void BM_RandomField(benchmark::State& state) {
   const Field& f = RandomField(static_cast<int>(state.range(0)));
   const planning::PlanningProblem problem = ProblemOf(f.env, f.inflated, f.regions);
   planning::PlannerOptions o;
   o.time_limit = 60.0;
+  o.tight_branching = state.range(1) == 0 ? planning::AssignmentBranching::kSpread
+                                          : planning::AssignmentBranching::kMostAmbiguous;
+  state.SetLabel(state.range(1) == 0 ? "spread" : "most-ambiguous");
   const planning::PlanResult r = TimePlan(state, problem, o);
   state.counters["regions_ms"] = 1e3 * f.segmentation_seconds;
+  state.counters["num_regions"] = static_cast<double>(f.regions.size());
 }
-BENCHMARK(BM_RandomField)->Arg(10)->Arg(25)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond)
-    ->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
+BENCHMARK(BM_RandomField)->ArgsProduct({{10, 25, 50, 100}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
+
+// The branching rules on a course (regions grown once; assignment, polish and certificate
+// timed): range(0) course, range(1) 0 spread (default), 1 most ambiguous.
+void BM_Branching(benchmark::State& state) {
+  const std::string name = kCourses[state.range(0)];
+  const bool spread = state.range(1) == 0;
+  state.SetLabel(name + (spread ? ",spread" : ",most-ambiguous"));
+  const environment::Environment env = environment::LoadEnvironment(name);
+  planning::PipelineOptions options;
+  options.segmentation.num_threads = 1;
+  options.planner.time_limit = 30.0;
+  options.planner.tight_branching =
+      spread ? planning::AssignmentBranching::kSpread : planning::AssignmentBranching::kMostAmbiguous;
+  planning::PipelineResult r = planning::PlanThroughEnvironment(env, options);
+  options.regions = &r.regions;
+  for (auto _ : state) {
+    r.plan = planning::PlanThroughEnvironment(env, options).plan;
+    benchmark::DoNotOptimize(r);
+  }
+  if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
+  StageCounters(state, r.plan);
+}
+BENCHMARK(BM_Branching)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()->UseRealTime()->Iterations(3);
 
 /** The instance every formulation solves: a course's regions, grown once, and its start and
 goal. */

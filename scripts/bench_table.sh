@@ -18,7 +18,7 @@ table="$("$cli" bench --quiet "$@")"
   echo "# The paper's table on the four courses"
   echo
   echo "Command: \`scripts/bench_table.sh $*\` (runs \`clutterfly bench --quiet $*\`)."
-  echo "Machine: $(nproc)-core $(. /etc/os-release && echo "$PRETTY_NAME") VM, $(uname -m), load average before the run $load; $(date -u +%Y-%m-%d)."
+  echo "Machine: $(nproc --all)-core $(. /etc/os-release && echo "$PRETTY_NAME") VM, $(uname -m), load average before the run $load; $(date -u +%Y-%m-%d)."
   echo
   echo "Times are medians of the planning runs, wall clock, in milliseconds. Tracking error and"
   echo "clearance are the worst over the seeded closed-loop flights at the planned timing (peak"

@@ -91,6 +91,7 @@ TEST(CliTest, BadInputExitsTwoWithOneLine) {
         std::string("env show strings --radius -1"), std::string("env show nosuchcourse"),
         std::string("env show /nonexistent/file.yaml"), std::string("env show strings --start 0.5,0.5"),
         std::string("env show strings --start nan,0.5,0.5"),
+        std::string("plan forest --branching nope"),
         std::string("simulate /nonexistent/t.json"), std::string("export /nonexistent/t.csv --csv x.csv"),
         std::string("nosuchcommand")}) {
     const CliRun run = RunCli(args);

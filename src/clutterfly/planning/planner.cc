@@ -125,6 +125,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     ao.perspective_cost = options.tight_perspective_cost;
     ao.junction_derivatives = options.tight_junction_flows;
     ao.warm_start = options.tight_warm_start;
+    ao.branching = options.tight_branching;
     if (options.progress) {
       ao.progress = [&](const optimization::BranchAndBoundProgress& p) {
         options.progress(PlanProgress{"assignment", p});

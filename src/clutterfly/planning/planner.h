@@ -13,6 +13,7 @@ uses), polished with the assignment fixed, and certified. */
 
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/optimization/branch_and_bound.h"
+#include "clutterfly/planning/assignment.h"
 #include "clutterfly/planning/safety_certificate.h"
 #include "clutterfly/planning/region_graph.h"
 #include "clutterfly/regions/region_set.h"
@@ -88,6 +89,9 @@ struct PlannerOptions {
   forest's first child), and forest plus strings cost 3.5 % more instructions with them
   (callgrind, 2026-12-16). */
   bool tight_warm_start{false};
+  /** Tight mode: how nodes are split (see AssignmentBranching). kSpread explored 3 to 5 nodes
+  on the courses where kMostAmbiguous explored 5 to 13 (bench/results/planning.md). */
+  AssignmentBranching tight_branching{AssignmentBranching::kSpread};
   /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
   paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
   inside the region (conservative), which is the same program the tight mode solves at degree 3,
