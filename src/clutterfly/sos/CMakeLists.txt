@@ -23,6 +23,11 @@ clutterfly_add_test(sos_test
     test/interval_sos_test.cc
     test/chain_basis_test.cc
   DEPS clutterfly::sos)
+if(TARGET sos_test)
+  # Recorded SDPs the tests replay (test/data/README.md).
+  target_compile_definitions(sos_test PRIVATE
+    CLUTTERFLY_SOS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
+endif()
 
 # DSDP (Debian libdsdp-dev, Argonne licence) as an independent SDP solver, tests only.
 find_path(DSDP_INCLUDE_DIR dsdp/dsdp5.h)

@@ -310,6 +310,8 @@ void SolveReducedNative(const ReducedSdp& reduced, const SdpOptions& options, Ei
   int iter = 0;
   // Best iterate by CSDP's measure max(gap / tol, pinf / tol, dinf / tol).
   double best_measure = kInf;
+  double progress_reference = kInf;
+  int since_progress = 0;
   Eigen::VectorXd best_x = x;
   double best_pobj = 0.0, best_dobj = 0.0, best_pinf = kInf, best_dinf = kInf, best_gap = kInf;
   compute_residuals();
@@ -372,6 +374,18 @@ void SolveReducedNative(const ReducedSdp& reduced, const SdpOptions& options, Ei
     if (x.size() > 0 && x.cwiseAbs().maxCoeff() > 1e12) {
       solution->status = SdpStatus::kUnbounded;
       solution->message = "native: iterates diverge (unbounded or ill-posed)";
+      break;
+    }
+    // No progress: the measure has not fallen by 10 % in kPatience iterations (seen: one side's
+    // steps blocked at 0 with the other at 1, the dual residual stuck at 5e-8 for 80 iterations
+    // until the limit). The best iterate is returned below.
+    constexpr int kPatience = 8;
+    if (measure < 0.9 * progress_reference) {
+      progress_reference = measure;
+      since_progress = 0;
+    } else if (++since_progress >= kPatience) {
+      solution->status = SdpStatus::kNumericalError;
+      solution->message = "native: no progress in " + std::to_string(kPatience) + " iterations";
       break;
     }
     if (iter == options.max_iterations) break;

@@ -1,3 +1,4 @@
+#include "clutterfly/sos/native_sdp.h"
 #include "clutterfly/sos/sdp.h"
 
 #include <cstdio>
@@ -393,6 +394,57 @@ TEST(SdpTest, NativeFallsBackOnCsdp) {
   const SdpSolution without = p.Solve(o);
   EXPECT_EQ(without.status, SdpStatus::kIterationLimit);
   EXPECT_EQ(without.csdp_return_code, -1);
+}
+
+/** Reads a reduced SDP written as: "k blocks has_lp c0", the block sizes, the k objective
+coefficients, the constant entries (count, then "block row col value" lines) and for each
+variable its entries (count, then lines). */
+ReducedSdp ReadReducedSdp(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  ReducedSdp r;
+  size_t blocks = 0;
+  int lp = 0;
+  in >> r.num_variables >> blocks >> lp >> r.objective_constant;
+  r.has_lp_block = lp != 0;
+  r.block_sizes.resize(blocks);
+  for (int& b : r.block_sizes) in >> b;
+  r.objective.resize(r.num_variables);
+  for (int i = 0; i < r.num_variables; ++i) in >> r.objective(i);
+  auto entries = [&](std::vector<ReducedSdp::Entry>* out) {
+    size_t n = 0;
+    in >> n;
+    out->resize(n);
+    for (ReducedSdp::Entry& e : *out) in >> e.block >> e.row >> e.col >> e.value;
+  };
+  entries(&r.constant);
+  r.coefficients.resize(r.num_variables);
+  for (auto& c : r.coefficients) entries(&c);
+  if (!in) throw std::runtime_error("truncated " + path);
+  return r;
+}
+
+TEST(SdpTest, NativeStopsWhenItMakesNoProgress) {
+  // A polish SDP of the strings course (the 7 pieces of its assignment, 17 faces: the faces
+  // within 5 cm of the assignment's chain) on which the native solver reached the optimum to
+  // a gap of 1e-10 by iteration 24, then had its primal steps blocked at 0 with the dual
+  // residual stuck at 5.4e-8 (tolerance 1e-8) until the 100-iteration limit. It must stop
+  // after a few iterations without progress and return its best iterate, which CSDP confirms.
+  const ReducedSdp r = ReadReducedSdp(std::string(CLUTTERFLY_SOS_TEST_DATA) + "/stalling_polish_sdp.txt");
+  ASSERT_EQ(r.num_variables, 127);
+  SdpOptions o;
+  Eigen::VectorXd x;
+  SdpSolution native;
+  SolveReducedNative(r, o, &x, &native);
+  EXPECT_LT(native.iterations, 50) << native.message;
+  ASSERT_TRUE(native.status == SdpStatus::kOptimal || native.status == SdpStatus::kReducedAccuracy)
+      << native.message;
+  Eigen::VectorXd xc;
+  SdpSolution csdp;
+  SolveReducedWithCsdp(r, o, &xc, &csdp);
+  ASSERT_TRUE(csdp.status == SdpStatus::kOptimal || csdp.status == SdpStatus::kReducedAccuracy)
+      << csdp.message;
+  EXPECT_NEAR(native.objective, csdp.objective, 1e-6 * std::abs(csdp.objective));
 }
 
 TEST(SdpTest, StatusNames) {
