@@ -27,6 +27,17 @@ constexpr int kRoadmapNeighbors = 10;
 constexpr double kRoadmapRadiusFactor = 2.0;
 // A roadmap query gives up after checking this many edges.
 constexpr int kMaxEdgeChecks = 200000;
+// Roadmap edge cost: length x (1 + kClearanceWeight max(0, 1 - c / (kClearanceReference r))),
+// c the smaller obstacle clearance (lower bound) of its two samples, r the roadmap radius. The
+// path keeps away from obstacles where that costs little, so the seeds along it grow wide
+// regions instead of slivers against an obstacle or in a gap too narrow for two regions to
+// overlap in. The cost is at least the length, so the straight-line A* heuristic stays exact.
+constexpr double kClearanceWeight = 2.0;
+constexpr double kClearanceReference = 0.5;
+// Where a step of the route walk joins two components and its end point was tried already (its
+// region did not reach back), the next seed is the first untried point of the step at these
+// fractions of it: halving down to an eighth of a step.
+constexpr std::array<double, 7> kBridgeFractions{0.5, 0.75, 0.25, 0.875, 0.625, 0.375, 0.125};
 
 std::string Vec(const Vector3d& v) {
   char buf[96];
@@ -318,8 +329,14 @@ class Segmenter {
     std::vector<char> closed(n + 2, 0);
     best[src] = 0;
     closed[src] = 1;
+    // Edge cost: length, more near obstacles (kClearanceWeight); the end points count as clear
+    // (they hold explicit seeds' regions).
+    const double c_ref = kClearanceReference * radius_;
+    auto clearance = [&](int v) { return v < n ? obstacle_clearance_[v] : kInf; };
     auto relax = [&](int u, double gu, int v) {
-      const double g = gu + (position(u) - position(v)).norm();
+      const double c = std::min(clearance(u), clearance(v));
+      const double penalty = 1.0 + kClearanceWeight * std::max(0.0, 1.0 - c / c_ref);
+      const double g = gu + (position(u) - position(v)).norm() * penalty;
       if (closed[v] || g >= best[v]) return;
       best[v] = g;
       open.push({g + (position(v) - q).norm(), g, v, u});
@@ -601,15 +618,17 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
       const int want = std::min({options.seeds_per_round, options.max_regions - seg.size(),
                                  options.max_repair_regions - repair_seeds});
       std::vector<Seed> batch;
+      // Adds x to the batch unless it was tried before, is in the batch or lies in an obstacle.
       auto propose = [&](const Vector3d& x) {
         for (const Vector3d& t : tried) {
-          if ((t - x).norm() <= 1e-9) return;
+          if ((t - x).norm() <= 1e-9) return false;
         }
         for (const Seed& b : batch) {
-          if ((b.point - x).norm() <= 1e-9) return;
+          if ((b.point - x).norm() <= 1e-9) return false;
         }
-        if (set.ObstacleContaining(x) >= 0) return;
+        if (set.ObstacleContaining(x) >= 0) return false;
         batch.push_back(Seed{x, "auto"});
+        return true;
       };
       for (size_t k = 0; k + 1 < route.size() && static_cast<int>(batch.size()) < want; ++k) {
         if (seg.Find(route[k]) == seg.Find(route[k + 1])) continue;
@@ -623,10 +642,16 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
         // Walk the path in steps of a quarter roadmap radius. A point is covered by the
         // components of the regions that hold it with margin 2 min_overlap_depth (two regions
         // holding the same point so overlap deeply enough to be neighbours). Seeds: the first
-        // point of every uncovered stretch, and the point after every step between points
-        // covered by no common component.
+        // untried point of every uncovered stretch, and for every step between points covered
+        // by no common component its end point or, once that was tried (its region did not
+        // reach back across the step), the first untried of kBridgeFractions along the step.
+        // A tried point never blocks its stretch or step: a seed whose region misses its own
+        // point by the margin (seeds close to an obstacle) or does not reach back used to end
+        // the stage with most of its budget left.
         const double step = 0.25 * seg.roadmap_radius();
         std::vector<int> previous{seg.Find(route[k])};
+        Vector3d previous_point = p;
+        bool pending = false;
         for (size_t i = 0; i + 1 < path.size() && static_cast<int>(batch.size()) < want; ++i) {
           const double length = (path[i + 1] - path[i]).norm();
           const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
@@ -639,11 +664,18 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
               shared = shared || std::find(previous.begin(), previous.end(), c) != previous.end();
             }
             if (here.empty()) {
-              if (!previous.empty()) propose(x);  // first point of an uncovered stretch
+              if (!previous.empty() || pending) pending = !propose(x);
             } else if (!shared && !previous.empty()) {
-              propose(x);  // a step between components
+              bool ok = propose(x);
+              for (size_t c = 0; c < kBridgeFractions.size() && !ok; ++c) {
+                ok = propose(previous_point + (x - previous_point) * kBridgeFractions[c]);
+              }
+              pending = false;
+            } else {
+              pending = false;
             }
             previous = std::move(here);
+            previous_point = x;
           }
         }
       }

@@ -1,6 +1,7 @@
 // Tests of SegmentFreeSpace(): safety and connectivity on the four built-in courses and random
 // forests, the route-connection stage, the coverage estimate against an independent sample,
 // thread-count invariance, the progress callback, the region cap and every documented error.
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -145,6 +146,36 @@ TEST(SegmentFreeSpaceTest, RandomForestsAreSafe) {
     const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
     ExpectSegmentationValid(r, inflated, env.bounds, "forest " + std::to_string(seed));
     EXPECT_LE(r.regions.size(), options.max_regions);
+  }
+}
+
+TEST(SegmentFreeSpaceTest, RouteConnectionCrossesALongForest) {
+  // 500 poles in 7.07 x 7.07 x 1 m (the scaling study's isotropic forest): a 7.7 m route past
+  // about 7 gaps between poles per metre. A coverage target this low leaves the whole route to
+  // the connection stage. Its walk used to stop with most of its budget left (seeds 1 and 3: 23
+  // and 20 of 80 repair seeds, not connected): a seed whose region missed its own point by the
+  // overlap margin, or did not reach back across its step, blocked that stretch for good.
+  for (unsigned seed : {1u, 3u}) {
+    environment::RandomForestOptions forest;
+    forest.num_poles = 500;
+    forest.region = Eigen::AlignedBox3d(Vector3d::Zero(), Vector3d(std::sqrt(50.0), std::sqrt(50.0), 1.0));
+    forest.seed = seed;
+    const environment::Environment env = environment::GenerateRandomForest(forest);
+    const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius);
+    SegmentationOptions options;
+    options.coverage_target = 0.01;
+    options.max_regions = 80;
+    options.max_repair_regions = 80;
+    options.samples = 5425;  // 100 per m^3 of the bounds
+    options.random_seed = seed;
+    const SegmentationResult r = SegmentFreeSpaceWithReport(env, options);
+    const std::string what = "500-pole forest " + std::to_string(seed);
+    ExpectSegmentationValid(r, inflated, env.bounds, what);
+    EXPECT_TRUE(r.route_connected) << what;
+    ASSERT_GE(r.regions.size(), 2);
+    EXPECT_TRUE(Reachable(r.regions, 0)[1]) << what << ": goal not reachable from start";
+    EXPECT_GT(r.repair_regions, 0) << what << ": the connection stage did not run";
+    EXPECT_LT(r.regions.size(), options.max_regions) << what << ": needed the whole budget";
   }
 }
 
