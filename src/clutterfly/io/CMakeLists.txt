@@ -30,6 +30,13 @@ clutterfly_add_module(io
     trajectory_json.cc
   DEPS clutterfly::environment clutterfly::trajectory clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
 add_dependencies(clutterfly_io clutterfly_lcm_types)
+# lcm-gen's coders (lcm_coretypes.h, inlined into every translation unit that encodes or decodes
+# a message) write and read doubles through int64_t pointers, which breaks C++'s strict aliasing
+# rule: at -O2 and above GCC 12 decoded `vehicle_state_t s{}; s.decode(...)` as all zeros (the
+# stores through int64_t* were assumed not to touch the zero-initialised doubles;
+# FlightExportTest.SimulatedFlightLogReadsBackWithLcm). Every target that includes the generated
+# headers through io is compiled without that assumption.
+target_compile_options(clutterfly_io PUBLIC -fno-strict-aliasing)
 
 clutterfly_add_test(io_test
   SOURCES

@@ -88,7 +88,9 @@ TEST(FlightExportTest, FlatStatesHoverNeedsWeightInThrust) {
   const int ax = s.Column("ax [m/s^2]");
   const int pitch = s.Column("pitch [rad]");
   for (int i = 0; i < s.num_samples(); ++i) {
-    if (s.values(i, ax) > 0.5) EXPECT_GT(s.values(i, pitch), 0.0);
+    if (s.values(i, ax) > 0.5) {
+      EXPECT_GT(s.values(i, pitch), 0.0);
+    }
   }
 }
 
@@ -142,7 +144,7 @@ TEST(FlightExportTest, SimulatedFlightLogReadsBackWithLcm) {
   double max_gap = 0.0;
   while (const lcm::LogEvent* e = file.readNextEvent()) {
     if (e->channel != kLcmStateChannel) continue;
-    clutterfly_lcm::vehicle_state_t s;
+    clutterfly_lcm::vehicle_state_t s{};
     ASSERT_GE(s.decode(e->data, 0, e->datalen), 0);
     const auto& sample = result.log.samples.at(states);
     EXPECT_EQ(s.position[0], sample.truth.position.x());
