@@ -982,6 +982,16 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       // ds from the linearized cone-row equation Gi dx + ds - h dtau = -eta r_i (equal to
       // -W q - W^2 dz in exact arithmetic, without its cancellation when W is extreme).
       ds = -eta * r_i - f.Gi * dx + f.h * dtau;
+      // On orthant rows with s_i < z_i (active bounds) that form carries the absolute error
+      // of Gi dx, which is large against a tiny s_i: it can point s_i out of the orthant while
+      // the complementarity row asks it to grow, and then every step stalls at the boundary
+      // (seen on 100-obstacle string fields: s_i = 2e-8, ds_i = -5e-8 from the row against
+      // +5e-7 from complementarity; the step shrank 100-fold per iteration to "no progress").
+      // There the complementarity row z_i ds_i + s_i dz_i = -xi_i is accurate: dz's error is
+      // damped by s_i / z_i < 1. Inactive rows (s_i >= z_i) keep the cone-row form.
+      for (int i = 0; i < mo; ++i) {
+        if (s[i] < z[i]) ds[i] = -(xi[i] + s[i] * dz[i]) / z[i];
+      }
       dkappa = -(xi_tau + kappa * dtau) / tau;
     };
     auto max_step = [&]() {

@@ -1,10 +1,12 @@
 #include "clutterfly/optimization/qp.h"
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -60,6 +62,69 @@ void ExpectKkt(const QpProblem& p, const QpResult& r, double tol) {
     grad += p.G.transpose() * r.z;
   }
   EXPECT_LE(grad.cwiseAbs().maxCoeff(), tol * std::max(1.0, p.q.cwiseAbs().maxCoeff()));
+}
+
+/** Reads a QP stored by value index (the format described at the top of the files under
+optimization/test/qp_*.txt); throws if the file is missing or malformed. */
+QpProblem ReadQpFixture(const std::string& name) {
+  const std::string path =
+      std::string(CLUTTERFLY_SOURCE_DIR) + "/src/clutterfly/optimization/test/" + name;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::string line;
+  while (in.peek() == '#') std::getline(in, line);
+  auto expect = [&](const std::string& key) {
+    std::string word;
+    in >> word;
+    if (word != key) throw std::runtime_error(path + ": expected " + key + ", got " + word);
+  };
+  expect("values");
+  int k = 0;
+  in >> k;
+  std::vector<double> values(k);
+  for (double& v : values) {
+    std::string word;
+    in >> word;
+    v = std::stod(word);  // also reads inf and -inf
+  }
+  auto value = [&]() {
+    int i = -1;
+    in >> i;
+    if (!in || i < 0 || i >= k) throw std::runtime_error(path + ": bad value index");
+    return values[i];
+  };
+  auto matrix = [&](const std::string& key) {
+    expect(key);
+    int rows = 0, cols = 0, nnz = 0;
+    in >> rows >> cols >> nnz;
+    std::vector<Eigen::Triplet<double>> t;
+    for (int e = 0; e < nnz; ++e) {
+      int i = 0, j = 0;
+      in >> i >> j;
+      t.emplace_back(i, j, value());
+    }
+    SparseMatrix M(rows, cols);
+    M.setFromTriplets(t.begin(), t.end());
+    return M;
+  };
+  auto vector = [&](const std::string& key) {
+    expect(key);
+    int n = 0;
+    in >> n;
+    VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = value();
+    return v;
+  };
+  QpProblem p;
+  p.P = matrix("P");
+  p.q = vector("q");
+  p.A = matrix("A");
+  p.b = vector("b");
+  p.G = matrix("G");
+  p.l = vector("l");
+  p.u = vector("u");
+  if (!in) throw std::runtime_error(path + ": truncated");
+  return p;
 }
 
 TEST(QpTest, EqualityConstrainedMatchesDirectKktSolve) {
@@ -251,6 +316,80 @@ TEST(QpTest, PrimalInfeasibleEqualities) {
   ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << r.message;
   EXPECT_LE((p.A.transpose() * r.infeasibility_y).cwiseAbs().maxCoeff(), 1e-7);
   EXPECT_LT(p.b.dot(r.infeasibility_y), -1e-3);
+}
+
+// Relaxations from a 100-obstacle string field whose active bounds reach s ~ 1e-8 with data
+// spanning 1e-14 .. 3e5: computing ds there from the cone row let its rounding error point s
+// out of the orthant, and the steps shrank 100-fold per iteration to "no progress".
+TEST(QpTest, StringFieldRelaxationSatisfiesKktFromScratch) {
+  const QpProblem p = ReadQpFixture("qp_string_field_node.txt");
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.message;
+  const VectorXd& x = r.x;
+  double bound = std::max(1.0, p.b.cwiseAbs().maxCoeff());
+  for (int i = 0; i < p.l.size(); ++i) {
+    if (std::isfinite(p.l[i])) bound = std::max(bound, std::abs(p.l[i]));
+    if (std::isfinite(p.u[i])) bound = std::max(bound, std::abs(p.u[i]));
+  }
+  EXPECT_LE((p.A * x - p.b).cwiseAbs().maxCoeff(), 1e-7 * bound);
+  const VectorXd gx = p.G * x;
+  double support = 0.0;  // sup over l <= w <= u of z'w
+  for (int i = 0; i < gx.size(); ++i) {
+    EXPECT_GE(gx[i], p.l[i] - 1e-7 * bound) << "row " << i;
+    EXPECT_LE(gx[i], p.u[i] + 1e-7 * bound) << "row " << i;
+    if (r.z[i] > 0) {
+      ASSERT_TRUE(std::isfinite(p.u[i])) << "row " << i;
+      support += p.u[i] * r.z[i];
+    }
+    if (r.z[i] < 0) {
+      ASSERT_TRUE(std::isfinite(p.l[i])) << "row " << i;
+      support += p.l[i] * r.z[i];
+    }
+  }
+  const VectorXd Px = p.P * x;
+  const VectorXd Aty = p.A.transpose() * r.y;
+  const VectorXd Gtz = p.G.transpose() * r.z;
+  const double scale = std::max({1.0, p.q.cwiseAbs().maxCoeff(), Px.cwiseAbs().maxCoeff(),
+                                 Aty.cwiseAbs().maxCoeff(), Gtz.cwiseAbs().maxCoeff()});
+  EXPECT_LE((Px + p.q + Aty + Gtz).cwiseAbs().maxCoeff(), 1e-7 * scale);
+  // Weak duality closes: the Lagrangian dual value at (y, z) equals the primal objective.
+  const double primal = 0.5 * x.dot(Px) + p.q.dot(x);
+  const double dual = -0.5 * x.dot(Px) - p.b.dot(r.y) - support;
+  EXPECT_NEAR(primal, dual, 1e-7 * std::max(1.0, std::abs(primal)));
+  EXPECT_NEAR(primal, r.objective, 1e-9 * std::max(1.0, std::abs(primal)));
+}
+
+TEST(QpTest, InfeasibleStringFieldRelaxationGivesFarkasCertificate) {
+  const QpProblem p = ReadQpFixture("qp_string_field_infeasible.txt");
+  const QpResult r = SolveQp(p);
+  ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << r.message;
+  const VectorXd& y = r.infeasibility_y;
+  const VectorXd& z = r.infeasibility_z;
+  // b'y + u'max(z, 0) - l'max(-z, 0) < 0 with A'y + G'z = 0 proves that no x exists.
+  double support = p.b.dot(y);
+  double terms = p.b.cwiseProduct(y).cwiseAbs().sum();
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] > 0) {
+      ASSERT_TRUE(std::isfinite(p.u[i])) << "row " << i;
+      support += p.u[i] * z[i];
+      terms += std::abs(p.u[i] * z[i]);
+    }
+    if (z[i] < 0) {
+      ASSERT_TRUE(std::isfinite(p.l[i])) << "row " << i;
+      support += p.l[i] * z[i];
+      terms += std::abs(p.l[i] * z[i]);
+    }
+  }
+  EXPECT_LT(support, -1e-3 * terms);
+  // A feasible x would satisfy (A'y + G'z)'x <= support < 0, so ||x||_inf >= -support /
+  // ||A'y + G'z||_1: require that to be 1000 times the largest bound of the problem.
+  const VectorXd residual = p.A.transpose() * y + p.G.transpose() * z;
+  double reach = 1.0;
+  for (int i = 0; i < p.l.size(); ++i) {
+    if (std::isfinite(p.l[i])) reach = std::max(reach, std::abs(p.l[i]));
+    if (std::isfinite(p.u[i])) reach = std::max(reach, std::abs(p.u[i]));
+  }
+  EXPECT_LE(residual.cwiseAbs().sum() * reach, 1e-3 * -support);
 }
 
 TEST(QpTest, UnboundedLpAndQpGiveDirection) {
