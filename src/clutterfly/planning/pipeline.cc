@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -24,8 +26,11 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& environmen
   if (options.regions != nullptr) {
     out.regions = *options.regions;
   } else {
-    out.regions = regions::SegmentFreeSpace(out.inflated_obstacles, environment.bounds,
-                                            regions::SeedsOf(environment), options.segmentation);
+    out.segmentation = regions::SegmentFreeSpaceWithReport(
+        out.inflated_obstacles, environment.bounds, regions::SeedsOf(environment),
+        options.segmentation);
+    out.regions = std::move(out.segmentation.regions);
+    out.segmentation.regions = regions::RegionSet();
   }
   out.segmentation_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
   PlanningProblem problem;
@@ -36,6 +41,16 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& environmen
   problem.inflated_obstacles = out.inflated_obstacles;
   problem.bounds = environment.bounds;
   out.plan = PlanTrajectory(problem, options.planner);
+  if (options.regions == nullptr && out.plan.status == PlanStatus::kInfeasible &&
+      !out.segmentation.route_connected) {
+    char note[200];
+    std::snprintf(note, sizeof(note),
+                  " (the segmentation did not connect the route: %d of at most %d regions, "
+                  "%.0f %% of free space covered; more regions or samples may connect it)",
+                  out.regions.size(), options.segmentation.max_regions,
+                  100.0 * out.segmentation.coverage);
+    out.plan.message += note;
+  }
   out.total_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return out;
 }

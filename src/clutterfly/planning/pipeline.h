@@ -30,6 +30,9 @@ struct PipelineOptions {
 struct PipelineResult {
   std::vector<environment::Obstacle> inflated_obstacles;
   regions::RegionSet regions;
+  /** The segmentation's report (coverage, regions per stage, whether it connected the route),
+  its `regions` moved into `regions` above; default (all zero) when regions were given. */
+  regions::SegmentationResult segmentation;
   PlanResult plan;
   double inflation_seconds{0.0};
   double segmentation_seconds{0.0};
@@ -37,7 +40,10 @@ struct PipelineResult {
   double total_seconds{0.0};
 };
 
-/** Runs the pipeline on a validated environment (environment::ValidateEnvironment()).
+/** Runs the pipeline on a validated environment (environment::ValidateEnvironment()). When the
+plan is infeasible and the segmentation did not connect the route, the plan's message says so,
+with the regions grown against the cap and the coverage, since more regions (or samples) are
+then the remedy, not more pieces.
 @throws std::invalid_argument from the stages on bad input (e.g. a seed inside an obstacle),
 or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,

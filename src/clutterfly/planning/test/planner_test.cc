@@ -42,6 +42,28 @@ TEST(PipelineTest, CoursesArePlannedAndCertified) {
   }
 }
 
+TEST(PipelineTest, RegionsThatDoNotConnectTheRouteAreNamedInTheMessage) {
+  // Two regions only (the start's and the goal's) on a course where they do not overlap, no
+  // route connection: infeasible, and the message points at the segmentation.
+  const environment::Environment env = environment::LoadEnvironment("walls");
+  PipelineOptions o;
+  o.segmentation.max_regions = 2;
+  o.segmentation.connect_route = false;
+  const PipelineResult r = PlanThroughEnvironment(env, o);
+  ASSERT_EQ(r.plan.status, PlanStatus::kInfeasible) << r.plan.message;
+  EXPECT_FALSE(r.segmentation.route_connected);
+  EXPECT_EQ(r.segmentation.explicit_regions, 2);
+  EXPECT_NE(r.plan.message.find("did not connect the route: 2 of at most 2 regions"),
+            std::string::npos)
+      << r.plan.message;
+  // With the course's default segmentation the report says the route is connected.
+  const PipelineResult ok = PlanThroughEnvironment(env);
+  EXPECT_TRUE(ok.segmentation.route_connected);
+  EXPECT_EQ(ok.segmentation.explicit_regions + ok.segmentation.repair_regions +
+                ok.segmentation.heuristic_regions,
+            ok.regions.size());
+}
+
 TEST(CertificateTest, RejectsATrajectoryPushedOneMillimetreThroughAFace) {
   // One region, the unit box; a straight piece along x at y = 0.5 stays inside. Push one
   // interior control point 1 mm past the face y <= 1.
