@@ -25,6 +25,11 @@ while [ $# -gt 0 ]; do
 done
 seconds="${1:-60}"
 if [ $# -gt 0 ]; then shift; fi
+# libFuzzer reads -max_total_time=0 as "no limit": a 0 (or a typo) would fuzz forever.
+if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
+  echo "fuzz.sh: SECONDS is '$seconds'; expected a whole number of seconds >= 1" >&2
+  exit 2
+fi
 
 # -O1 as libFuzzer recommends (fast to build, fast enough to run); build type "Fuzz" adds nothing.
 flags="-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
