@@ -33,7 +33,7 @@ struct PolishOptions {
   std::vector<Eigen::MatrixXd> hint;
   /** Metres; see hint. 2 cm: on the four courses the first SDP then already held every face
   the answer needs (one round, 6 to 12 faces, against 2 or 3 rounds and 15 to 49 faces without
-  a hint; bench/results/sos.md). */
+  a hint; bench/results/planning.md). */
   double hint_slack{0.02};
   /** SDP solver: the native sparse interior-point method (default; 10 to 40 times faster than
   CSDP here, falls back on CSDP if it fails) or CSDP itself (the reference). */
