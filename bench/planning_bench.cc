@@ -100,22 +100,11 @@ void BM_Course(benchmark::State& state) {
 BENCHMARK(BM_Course)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
     ->UseRealTime()->Iterations(3);
 
-// The tight formulation's relaxation options on a course: range(1) = 0 plain (default),
-// 1 perspective cost per copy, 2 edge flows with junction copies, 3 both; plus 4: the same
-// without warm starts. Assignment only.
-void BM_TightOptions(benchmark::State& state) {
-  const std::string name = kCourses[state.range(0)];
-  const int variant = static_cast<int>(state.range(1));
-  static const char* const kVariant[] = {"plain", "perspective", "flows", "perspective+flows"};
-  state.SetLabel(name + "," + kVariant[variant & 3] + ((variant & 4) != 0 ? ",cold" : ",warm"));
+/** Grows the course's regions once with `options`, then times the planning through them
+(everything after the segmentation) and sets the stage counters; an error unless certified. */
+void TimeWithRegionsGrownOnce(benchmark::State& state, const std::string& name,
+                              planning::PipelineOptions options) {
   const environment::Environment env = environment::LoadEnvironment(name);
-  planning::PipelineOptions options;
-  options.segmentation.num_threads = 1;
-  options.planner.polish = false;
-  options.planner.time_limit = 60.0;
-  options.planner.tight_perspective_cost = (variant & 1) != 0;
-  options.planner.tight_junction_flows = (variant & 2) != 0;
-  options.planner.tight_warm_start = (variant & 4) == 0;
   planning::PipelineResult r = planning::PlanThroughEnvironment(env, options);
   options.regions = &r.regions;
   for (auto _ : state) {
@@ -124,6 +113,24 @@ void BM_TightOptions(benchmark::State& state) {
   }
   if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
   StageCounters(state, r.plan);
+}
+
+// The tight formulation's relaxation options on a course: range(1) = 0 plain (default),
+// 1 perspective cost per copy, 2 edge flows with junction copies, 3 both; plus 4: the same
+// without warm starts. Assignment only.
+void BM_TightOptions(benchmark::State& state) {
+  const std::string name = kCourses[state.range(0)];
+  const int variant = static_cast<int>(state.range(1));
+  static const char* const kVariant[] = {"plain", "perspective", "flows", "perspective+flows"};
+  state.SetLabel(name + "," + kVariant[variant & 3] + ((variant & 4) != 0 ? ",cold" : ",warm"));
+  planning::PipelineOptions options;
+  options.segmentation.num_threads = 1;
+  options.planner.polish = false;
+  options.planner.time_limit = 60.0;
+  options.planner.tight_perspective_cost = (variant & 1) != 0;
+  options.planner.tight_junction_flows = (variant & 2) != 0;
+  options.planner.tight_warm_start = (variant & 4) == 0;
+  TimeWithRegionsGrownOnce(state, name, options);
 }
 BENCHMARK(BM_TightOptions)->ArgsProduct({{0, 1, 2, 3}, {0, 4, 1, 5, 2, 6, 3, 7}})->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()->UseRealTime()->Iterations(1);
@@ -188,20 +195,12 @@ void BM_Branching(benchmark::State& state) {
   const std::string name = kCourses[state.range(0)];
   const bool spread = state.range(1) == 0;
   state.SetLabel(name + (spread ? ",spread" : ",most-ambiguous"));
-  const environment::Environment env = environment::LoadEnvironment(name);
   planning::PipelineOptions options;
   options.segmentation.num_threads = 1;
   options.planner.time_limit = 30.0;
   options.planner.tight_branching =
       spread ? planning::AssignmentBranching::kSpread : planning::AssignmentBranching::kMostAmbiguous;
-  planning::PipelineResult r = planning::PlanThroughEnvironment(env, options);
-  options.regions = &r.regions;
-  for (auto _ : state) {
-    r.plan = planning::PlanThroughEnvironment(env, options).plan;
-    benchmark::DoNotOptimize(r);
-  }
-  if (!Certified(r.plan)) state.SkipWithError((name + ": " + r.plan.message).c_str());
-  StageCounters(state, r.plan);
+  TimeWithRegionsGrownOnce(state, name, options);
 }
 BENCHMARK(BM_Branching)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()->UseRealTime()->Iterations(3);
