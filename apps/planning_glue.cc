@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -51,7 +52,9 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   command->add_option("--max-regions", flags->max_regions, "Most IRIS regions to grow")->capture_default_str();
   command->add_option("--coverage", flags->coverage, "Stop growing regions at this free-space coverage")
       ->capture_default_str();
-  command->add_option("--threads", flags->threads, "Threads for growing regions (0: all cores)")->capture_default_str();
+  command->add_option("--threads", flags->threads,
+                      "Threads for growing regions and for the branch-and-bound (0: all cores)")
+      ->capture_default_str();
   command->add_option("--tracking-margin", flags->tracking_margin,
                       "Plan and certify against obstacles inflated by the vehicle radius plus this "
                       "allowance for tracking error (m; 0: the radius alone, as in the paper)")
@@ -133,6 +136,11 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   };
   po.planner.formulation = flags.mode == "paper" ? planning::Formulation::kPaper : planning::Formulation::kTight;
   po.planner.num_pieces = flags.pieces;
+  // The branch-and-bound solves two children at a time: more threads than 2 do not help.
+  po.planner.threads =
+      std::clamp(flags.threads > 0 ? flags.threads
+                                   : static_cast<int>(std::thread::hardware_concurrency()),
+                 1, 2);
   po.planner.tight_branching = flags.branching == "spread" ? planning::AssignmentBranching::kSpread
                                                            : planning::AssignmentBranching::kMostAmbiguous;
   // Cubic C2 pieces at rest at both ends have little freedom: the paper's mode needs more pieces

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <queue>
+#include <exception>
 #include <stdexcept>
+#include <thread>
 
 namespace clutterfly::optimization {
 
@@ -78,6 +80,10 @@ void ValidateOptions(const BranchAndBoundProblem& p, const BranchAndBoundOptions
                                 std::to_string(o.integrality_tolerance) +
                                 "; expected a number in [0, 0.5)");
   }
+  if (o.num_threads < 1) {
+    throw std::invalid_argument("BranchAndBoundOptions.num_threads is " +
+                                std::to_string(o.num_threads) + "; expected >= 1");
+  }
   if (o.heuristic_period < 0) {
     throw std::invalid_argument("BranchAndBoundOptions.heuristic_period is " +
                                 std::to_string(o.heuristic_period) + "; expected >= 0");
@@ -145,20 +151,23 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     return true;
   };
 
-  // Solves a node's relaxation and files it: pruned, incumbent, failed or open.
-  auto evaluate = [&](BinaryFixings fixings, int depth, const Relaxation* parent) {
+  // Whether a node may still be solved; if not, its parent's bound stays in the global bound.
+  auto admit = [&](const Relaxation* parent, int planned) {
     if (elapsed() >= options.time_limit) {
       stopped_by_time = true;
-      // The unexplored node keeps its parent's bound in the global lower bound.
       failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
-      return;
+      return false;
     }
-    if (result.nodes_explored >= options.max_nodes) {
+    if (result.nodes_explored + planned >= options.max_nodes) {
       stopped_by_nodes = true;
       failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
-      return;
+      return false;
     }
-    auto relaxation = std::make_shared<Relaxation>(problem.relax(fixings, parent));
+    return true;
+  };
+  // Files a solved relaxation: pruned, incumbent, failed or open.
+  auto file = [&](BinaryFixings fixings, int depth, const Relaxation* parent,
+                  std::shared_ptr<Relaxation> relaxation) {
     ++result.nodes_explored;
     if (relaxation->status == Relaxation::Status::kInfeasible) return;
     if (relaxation->status == Relaxation::Status::kFailed) {
@@ -197,7 +206,11 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     open.push(Node{next_id++, depth, std::move(fixings), std::move(relaxation), false});
   };
 
-  evaluate(BinaryFixings(nb, -1), 0, nullptr);
+  if (admit(nullptr, 0)) {
+    BinaryFixings root(nb, -1);
+    auto relaxation = std::make_shared<Relaxation>(problem.relax(root, nullptr));
+    file(std::move(root), 0, nullptr, std::move(relaxation));
+  }
   report();
   int branched = 0;
   while (!open.empty()) {
@@ -262,8 +275,37 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
         throw std::invalid_argument(
             "SolveBranchAndBound: a branching rule returned a child that fixes no new binary");
       }
-      evaluate(child, node.depth + 1, &rel);
     }
+    // Solve the admitted children (at most num_threads at a time), then file them in order.
+    std::vector<size_t> admitted;
+    for (size_t c = 0; c < children.size(); ++c) {
+      if (admit(&rel, static_cast<int>(admitted.size()))) admitted.push_back(c);
+    }
+    std::vector<std::shared_ptr<Relaxation>> solved(children.size());
+    for (size_t first = 0; first < admitted.size(); first += options.num_threads) {
+      const size_t last = std::min(admitted.size(), first + options.num_threads);
+      std::vector<std::thread> workers;
+      std::vector<std::exception_ptr> errors(last - first);
+      for (size_t k = first + 1; k < last; ++k) {
+        workers.emplace_back([&, k] {
+          try {
+            solved[admitted[k]] = std::make_shared<Relaxation>(problem.relax(children[admitted[k]], &rel));
+          } catch (...) {
+            errors[k - first] = std::current_exception();
+          }
+        });
+      }
+      try {
+        solved[admitted[first]] = std::make_shared<Relaxation>(problem.relax(children[admitted[first]], &rel));
+      } catch (...) {
+        errors[0] = std::current_exception();
+      }
+      for (std::thread& w : workers) w.join();
+      for (const std::exception_ptr& e : errors) {
+        if (e) std::rethrow_exception(e);
+      }
+    }
+    for (size_t c : admitted) file(children[c], node.depth + 1, &rel, std::move(solved[c]));
     report();
   }
 

@@ -5,7 +5,8 @@ relaxation of a node (binaries fixed to 0 or 1, the others relaxed to [0, 1]), a
 primal heuristic and a branching rule; the search is anytime (incumbent, lower bound and gap are
 reported through a callback), honours a time limit, a node limit and a relative gap, hands each
 child the parent's relaxation (for warm starts) and is deterministic: ties are broken by node
-creation order and no threads are used. Knows nothing of quadrotors. */
+creation order, and with num_threads > 1 only the children of one node are solved at the same
+time, then filed in order. Knows nothing of quadrotors. */
 
 #include <any>
 #include <functional>
@@ -90,6 +91,10 @@ struct BranchAndBoundOptions {
   double integrality_tolerance{1e-6};
   /** Call the heuristic on every k-th branched node (1 = all, 0 = root only). */
   int heuristic_period{1};
+  /** Threads that solve the children of a branched node at the same time (>= 1; the
+  relaxation callback must then be safe to call concurrently). The children are filed in
+  order whatever thread solved them, so the search and its result do not depend on this. */
+  int num_threads{1};
   std::function<void(const BranchAndBoundProgress&)> progress;
 };
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -734,6 +735,10 @@ void ValidateOptions(const AssignmentOptions& o, const char* who) {
     throw std::invalid_argument(std::string(who) + ": options.margin is " +
                                 std::to_string(o.margin) + "; expected a finite number >= 0");
   }
+  if (o.num_threads < 1) {
+    throw std::invalid_argument(std::string(who) + ": options.num_threads is " +
+                                std::to_string(o.num_threads) + "; expected >= 1");
+  }
 }
 
 std::vector<std::pair<uint64_t, double>> KeyedSolution(const NodeProgram& np,
@@ -840,6 +845,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   const int N = form.N();
   AssignmentResult out;
 
+  std::mutex counts_mutex;
   optimization::BranchAndBoundProblem bnb;
   bnb.num_binaries = form.num_pairs();
   bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
@@ -857,9 +863,13 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     }
     SolveCounts counts;
     const QpResult r = SolveRobustly(np.qp, options.qp, warm, &counts);
-    out.qp_iterations += counts.qp_iterations;
-    out.warm_start_retries += counts.warm_start_retries;
-    out.careful_retries += counts.careful_retries;
+    {
+      // Children may be solved on several threads (options.num_threads).
+      const std::lock_guard<std::mutex> lock(counts_mutex);
+      out.qp_iterations += counts.qp_iterations;
+      out.warm_start_retries += counts.warm_start_retries;
+      out.careful_retries += counts.careful_retries;
+    }
     if (r.status == QpStatus::kPrimalInfeasible) {
       rel.status = Relaxation::Status::kInfeasible;
       return rel;
@@ -988,6 +998,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   bo.relative_gap = options.relative_gap;
   bo.time_limit = options.time_limit;
   bo.max_nodes = options.max_nodes;
+  bo.num_threads = options.num_threads;
   bo.progress = options.progress;
   bool root_seen = false;
   auto inner_progress = bo.progress;

@@ -77,6 +77,9 @@ struct AssignmentOptions {
   position, so each flow path of copies is continuous on its own. */
   bool junction_derivatives{false};
   AssignmentBranching branching{AssignmentBranching::kSpread};
+  /** Threads solving the two children of a branched node at once (>= 1). The search and its
+  result do not depend on it (children are filed in order). */
+  int num_threads{1};
   /** Warm-start each child's QP from its parent's solution. */
   bool warm_start{true};
   /** Settings of every relaxation QP; node QPs use these tolerances. */

@@ -126,6 +126,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     ao.junction_derivatives = options.tight_junction_flows;
     ao.warm_start = options.tight_warm_start;
     ao.branching = options.tight_branching;
+    ao.num_threads = options.threads;
     if (options.progress) {
       ao.progress = [&](const optimization::BranchAndBoundProgress& p) {
         options.progress(PlanProgress{"assignment", p});

@@ -92,6 +92,9 @@ struct PlannerOptions {
   /** Tight mode: how nodes are split (see AssignmentBranching). kSpread explored 3 to 5 nodes
   on the courses where kMostAmbiguous explored 5 to 13 (bench/results/planning.md). */
   AssignmentBranching tight_branching{AssignmentBranching::kSpread};
+  /** Tight mode: threads solving the two children of a branched node at once (>= 1; 2 is the
+  most that helps). The result does not depend on it; it changes the wall time only. */
+  int threads{1};
   /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
   paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
   inside the region (conservative), which is the same program the tight mode solves at degree 3,

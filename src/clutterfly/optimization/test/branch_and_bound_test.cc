@@ -178,6 +178,22 @@ TEST(BranchAndBoundTest, ProgressIsMonotoneAndDeterministic) {
   EXPECT_EQ(r1.nodes_explored, r2.nodes_explored);
   EXPECT_EQ(r1.incumbent->binaries, r2.incumbent->binaries);
   EXPECT_EQ(r1.incumbent->objective, r2.incumbent->objective);
+  // Children solved on two and three threads are filed in order: the same search, the same
+  // progress reports.
+  for (int threads : {2, 3}) {
+    std::vector<BranchAndBoundProgress> threaded;
+    o.num_threads = threads;
+    o.progress = [&](const BranchAndBoundProgress& p) { threaded.push_back(p); };
+    const BranchAndBoundResult rt = SolveBranchAndBound(ip.AsBnb(), o);
+    EXPECT_EQ(rt.nodes_explored, r1.nodes_explored) << threads;
+    EXPECT_EQ(rt.incumbent->binaries, r1.incumbent->binaries) << threads;
+    EXPECT_EQ(rt.incumbent->objective, r1.incumbent->objective) << threads;
+    ASSERT_EQ(threaded.size(), log.size()) << threads;
+    for (size_t i = 0; i < log.size(); ++i) {
+      EXPECT_EQ(threaded[i].lower_bound, log[i].lower_bound);
+      EXPECT_EQ(threaded[i].open_nodes, log[i].open_nodes);
+    }
+  }
 }
 
 TEST(BranchAndBoundTest, InfeasibleProblemIsReportedInfeasible) {
@@ -322,6 +338,9 @@ TEST(BranchAndBoundTest, ThrowsOnBadInput) {
   o = {};
   o.heuristic_period = -2;
   expect_throw(p, o, "BranchAndBoundOptions.heuristic_period is -2; expected >= 0");
+  o = {};
+  o.num_threads = 0;
+  expect_throw(p, o, "BranchAndBoundOptions.num_threads is 0; expected >= 1");
   o = {};
   p.relax = [](const BinaryFixings&, const Relaxation*) {
     Relaxation r;

@@ -128,6 +128,13 @@ TEST_P(BranchingTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {
     EXPECT_LE(r.lower_bound, r.cost * (1 + 1e-9));
     EXPECT_GE(r.lower_bound, brute * (1 - 1e-6));
     EXPECT_LE(r.root_bound, brute * (1 + 1e-8));
+    // Two threads solve the children at once and file them in order: the same search.
+    o.num_threads = 2;
+    const AssignmentResult two = SolveAssignment(p, o);
+    EXPECT_EQ(two.assignment, r.assignment);
+    EXPECT_EQ(two.nodes, r.nodes);
+    EXPECT_EQ(two.cost, r.cost);
+    EXPECT_EQ(two.qp_iterations, r.qp_iterations);
     ++compared;
   }
   EXPECT_GE(compared, 9);
