@@ -161,6 +161,7 @@ Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_ab
   const double margin = ctx->options->margin;
   SdpOptions sdp_options;
   sdp_options.relative_gap = ctx->options->node_relative_gap;
+  sdp_options.max_iterations = ctx->options->node_max_iterations;
   sdp_options.solver = ctx->options->solver;
   Relaxation out;
   for (int attempt = 0;;) {
@@ -280,6 +281,10 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
   }
   if (!std::isfinite(options.big_m)) {
     throw std::invalid_argument("SolvePaperMisocp: options.big_m must be finite");
+  }
+  if (options.node_max_iterations < 1) {
+    throw std::invalid_argument("SolvePaperMisocp: options.node_max_iterations must be >= 1, got " +
+                                std::to_string(options.node_max_iterations));
   }
   if (!(options.node_relative_gap > 0.0)) {
     throw std::invalid_argument("SolvePaperMisocp: options.node_relative_gap must be positive");
@@ -504,6 +509,22 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
     if (rel.kind == Relaxation::kFailed) {
       ++result.failed_nodes;
       result.message = "a node's SDP failed: " + rel.message;
+      // Branch through it: its children are smaller SDPs that usually solve, and the node's
+      // own bound (its parent's) stays valid for them. A leaf is dropped.
+      int piece = -1;
+      for (int j = 0; j < N && piece < 0; ++j) {
+        if (node.allowed[j].size() > 1) piece = j;
+      }
+      if (piece < 0) {
+        ++result.dropped_nodes;
+      } else {
+        for (int r : node.allowed[piece]) {
+          Node child = node;
+          child.allowed[piece] = {r};
+          child.depth = node.depth + 1;
+          queue.push(std::move(child));
+        }
+      }
       report();
       continue;
     }
@@ -613,16 +634,16 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
     result.lower_bound = std::min(lb, incumbent);
     result.relative_gap = (incumbent - result.lower_bound) / std::max(std::abs(incumbent), 1e-12);
     const bool closed = result.relative_gap <= options.relative_gap;
-    if (closed && result.failed_nodes == 0) {
+    if (closed && result.dropped_nodes == 0) {
       result.status = SolveStatus::kOptimal;
       result.message = "optimal within the relative gap";
     } else {
       result.status = SolveStatus::kFeasible;
       if (timed_out) {
         result.message = "time limit reached with an incumbent";
-      } else if (result.failed_nodes > 0) {
-        result.message = std::to_string(result.failed_nodes) +
-                         " node(s) failed numerically; optimality not proven (" + result.message + ")";
+      } else if (result.dropped_nodes > 0) {
+        result.message = std::to_string(result.dropped_nodes) +
+                         " leaf node(s) failed numerically; optimality not proven (" + result.message + ")";
       }
     }
   } else {
@@ -630,10 +651,10 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
     if (timed_out) {
       result.status = SolveStatus::kTimeLimit;
       result.message = "time limit reached without a feasible assignment";
-    } else if (result.failed_nodes > 0) {
+    } else if (result.dropped_nodes > 0) {
       result.status = SolveStatus::kNumericalError;
-      result.message = "no feasible assignment found and " + std::to_string(result.failed_nodes) +
-                       " node(s) failed numerically (" + result.message + ")";
+      result.message = "no feasible assignment found and " + std::to_string(result.dropped_nodes) +
+                       " leaf node(s) failed numerically (" + result.message + ")";
     } else {
       result.status = SolveStatus::kInfeasible;
       result.message = "infeasible: every assignment was excluded";

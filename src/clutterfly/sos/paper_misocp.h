@@ -65,6 +65,9 @@ struct PaperMisocpOptions {
   bool use_region_graph{true};
   /** Relative duality gap of each node's SDP (CSDP objtol). */
   double node_relative_gap{1e-7};
+  /** Interior-point iteration limit of each node's SDP (>= 1; the phase-one solve that tells
+  infeasible nodes from failed ones keeps the default). */
+  int node_max_iterations{100};
   /** SDP solver of every node: the native sparse interior-point method (default, falls back on
   CSDP if it fails) or CSDP (the reference). */
   SdpSolver solver{SdpSolver::kNative};
@@ -84,8 +87,12 @@ struct PaperMisocpResult {
   std::string message;
   /** CSDP solves over all nodes (lazy face rounds included). */
   int sdp_solves{0};
-  /** Nodes dropped because CSDP failed on them twice (none: the answer is proven). */
+  /** Nodes whose SDP failed twice. Each is branched through (one child per allowed region of
+  its first undecided piece, under the node's own bound), so its subtree is still searched. */
   int failed_nodes{0};
+  /** Failed nodes with every piece decided, which cannot be branched through and are dropped
+  (none: the answer is proven). */
+  int dropped_nodes{0};
   /** The big-M used (metres). */
   double big_m_used{0.0};
 };

@@ -251,6 +251,30 @@ TEST(PaperMisocpTest, ProgressReportsMonotoneIncumbent) {
   EXPECT_DOUBLE_EQ(last, r.cost);
 }
 
+TEST(PaperMisocpTest, FailedNodesAreBranchedThroughAndOnlyLeavesDropped) {
+  // Two iterations per node SDP: every node fails (the phase one, with its own limit, shows it
+  // is not infeasible). Failed nodes are branched through, one child per allowed region of the
+  // first undecided piece, so the search reaches the leaves; only those are dropped, and without
+  // an incumbent the answer is a numerical error, not "infeasible".
+  std::mt19937 rng(20);
+  const Instance in = RandomInstance(3, 3, rng);
+  PaperMisocpOptions o;
+  o.node_max_iterations = 2;
+  o.solver = SdpSolver::kNative;
+  const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
+  EXPECT_EQ(r.status, SolveStatus::kNumericalError) << r.message;
+  EXPECT_GT(r.nodes_explored, 1);
+  EXPECT_EQ(r.failed_nodes, r.nodes_explored);
+  EXPECT_GE(r.dropped_nodes, 1);
+  EXPECT_LT(r.dropped_nodes, r.failed_nodes);
+  EXPECT_THAT(r.message, HasSubstr("leaf node(s) failed numerically"));
+  // With the default limit the same instance is solved, nothing fails.
+  o.node_max_iterations = 100;
+  const PaperMisocpResult ok = SolvePaperMisocp(in.spec, in.regions, o);
+  EXPECT_EQ(ok.failed_nodes, 0);
+  EXPECT_EQ(ok.dropped_nodes, 0);
+}
+
 TEST(PaperMisocpTest, ThrowsOnBadInput) {
   const Instance in = Disconnected();
   auto expect_throw = [&](const ChainSpec& s, const std::vector<geometry::HPolytope>& regions,
@@ -272,6 +296,9 @@ TEST(PaperMisocpTest, ThrowsOnBadInput) {
   o = PaperMisocpOptions();
   o.relative_gap = -1.0;
   expect_throw(in.spec, in.regions, o, "options.relative_gap must be >= 0");
+  o = PaperMisocpOptions();
+  o.node_max_iterations = 0;
+  expect_throw(in.spec, in.regions, o, "options.node_max_iterations must be >= 1");
   o = PaperMisocpOptions();
   o.margin = -1.0;
   expect_throw(in.spec, in.regions, o, "options.margin must be >= 0");
