@@ -8,6 +8,7 @@
 #include <exception>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <random>
 #include <stdexcept>
@@ -192,28 +193,12 @@ class Segmenter {
   the region's faces). */
   bool ContainedInHeld(const geometry::HPolytope& p) const {
     const Eigen::AlignedBox3d box = p.BoundingBox();
-    Eigen::Matrix3Xd vertices;
-    bool have_vertices = false;
+    std::optional<Eigen::Matrix3Xd> vertices;
     for (int k = 0; k < held(); ++k) {
-      if (superseded_[k]) continue;
-      const Eigen::AlignedBox3d& held = boxes_[k];
-      if (!(held.min().array() <= box.min().array() + kContainmentTolerance).all() ||
-          !(held.max().array() >= box.max().array() - kContainmentTolerance).all()) {
-        continue;
-      }
-      if (!have_vertices) {
-        try {
-          vertices = p.ToVPolytope().vertices();
-        } catch (const std::exception&) {
-          return false;  // degenerate: keep it, the overlap test decides its use
-        }
-        have_vertices = true;
-      }
-      bool inside = true;
-      for (Eigen::Index v = 0; v < vertices.cols() && inside; ++v) {
-        inside = regions_[k].polytope.MaxViolation(vertices.col(v)) <= kContainmentTolerance;
-      }
-      if (inside) return true;
+      if (superseded_[k] || !BoxWithin(box, boxes_[k])) continue;
+      if (!vertices) vertices = VerticesOf(p);
+      if (vertices->cols() == 0) return false;  // degenerate: keep it, the overlap test decides
+      if (AllInside(*vertices, regions_[k].polytope)) return true;
     }
     return false;
   }
@@ -222,27 +207,36 @@ class Segmenter {
   void SupersedeInside(const geometry::HPolytope& p, int protect) {
     const Eigen::AlignedBox3d box = p.BoundingBox();
     for (int k = protect; k < held(); ++k) {
-      if (superseded_[k]) continue;
-      const Eigen::AlignedBox3d& inner = boxes_[k];
-      if (!(box.min().array() <= inner.min().array() + kContainmentTolerance).all() ||
-          !(box.max().array() >= inner.max().array() - kContainmentTolerance).all()) {
-        continue;
-      }
-      Eigen::Matrix3Xd vertices;
-      try {
-        vertices = regions_[k].polytope.ToVPolytope().vertices();
-      } catch (const std::exception&) {
-        continue;
-      }
-      bool inside = true;
-      for (Eigen::Index v = 0; v < vertices.cols() && inside; ++v) {
-        inside = p.MaxViolation(vertices.col(v)) <= kContainmentTolerance;
-      }
-      if (inside) {
+      if (superseded_[k] || !BoxWithin(boxes_[k], box)) continue;
+      const Eigen::Matrix3Xd vertices = VerticesOf(regions_[k].polytope);
+      if (vertices.cols() > 0 && AllInside(vertices, p)) {
         superseded_[k] = 1;
         ++num_superseded_;
       }
     }
+  }
+
+  /** inner lies within outer, up to kContainmentTolerance. */
+  static bool BoxWithin(const Eigen::AlignedBox3d& inner, const Eigen::AlignedBox3d& outer) {
+    return (outer.min().array() <= inner.min().array() + kContainmentTolerance).all() &&
+           (outer.max().array() >= inner.max().array() - kContainmentTolerance).all();
+  }
+
+  /** The vertices of p (qhull); none if p is degenerate. */
+  static Eigen::Matrix3Xd VerticesOf(const geometry::HPolytope& p) {
+    try {
+      return p.ToVPolytope().vertices();
+    } catch (const std::exception&) {
+      return Eigen::Matrix3Xd(3, 0);
+    }
+  }
+
+  /** Every vertex lies within the faces of outer, up to kContainmentTolerance. */
+  static bool AllInside(const Eigen::Matrix3Xd& vertices, const geometry::HPolytope& outer) {
+    for (Eigen::Index v = 0; v < vertices.cols(); ++v) {
+      if (outer.MaxViolation(vertices.col(v)) > kContainmentTolerance) return false;
+    }
+    return true;
   }
 
   int Find(int i) {
