@@ -620,17 +620,6 @@ std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
   const int k = static_cast<int>(active.size());
   auto weight_of = [&](int b) { return weights[form.PairOf(j, cand[j][active[b]])]; };
   auto point_of = [&](int b) -> const Eigen::Vector3d& { return centroid[j][active[b]]; };
-  auto means = [&](const std::vector<bool>& split, Eigen::Vector3d* c1, Eigen::Vector3d* c2,
-                   double* w1, double* w2) {
-    Eigen::Vector3d s1 = Eigen::Vector3d::Zero(), s2 = Eigen::Vector3d::Zero();
-    *w1 = *w2 = 0.0;
-    for (int b = 0; b < k; ++b) {
-      (split[b] ? s1 : s2) += weight_of(b) * point_of(b);
-      (split[b] ? *w1 : *w2) += weight_of(b);
-    }
-    if (*w1 > 0.0) *c1 = s1 / *w1;
-    if (*w2 > 0.0) *c2 = s2 / *w2;
-  };
   // Order the copies along the principal axis of their weighted scatter and take the split
   // of that order with the largest between-group variance (Ward's criterion).
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -652,8 +641,9 @@ std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
   std::stable_sort(order.begin(), order.end(), [&](int a1, int a2) {
     return axis.dot(point_of(a1)) < axis.dot(point_of(a2));
   });
-  int best_split = 1;
+  int best_split = -1;
   double best = -1.0;
+  Eigen::Vector3d c1 = Eigen::Vector3d::Zero(), c2 = Eigen::Vector3d::Zero();  // group means
   Eigen::Vector3d prefix = Eigen::Vector3d::Zero();
   double prefix_w = 0.0;
   for (int i = 1; i < k; ++i) {
@@ -667,16 +657,13 @@ std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
     if (v > best) {
       best = v;
       best_split = i;
+      c1 = m1;
+      c2 = m2;
     }
   }
-  std::vector<bool> in_first(k, false);
-  for (int i = 0; i < best_split; ++i) in_first[order[i]] = true;
-  Eigen::Vector3d c1 = Eigen::Vector3d::Zero(), c2 = Eigen::Vector3d::Zero();
-  double w1 = 0.0, w2 = 0.0;
-  means(in_first, &c1, &c2, &w1, &w2);
-  if (!(w1 > 0.0) || !(w2 > 0.0)) return {-1, {}};
+  if (best_split < 0) return {-1, {}};
   std::vector<bool> group(m, false);
-  for (int b = 0; b < k; ++b) group[active[b]] = in_first[b];
+  for (int i = 0; i < best_split; ++i) group[active[order[i]]] = true;
   for (int a = 0; a < m; ++a) {
     if (centroid[j][a].allFinite()) continue;
     const Eigen::Vector3d& c = form.RegionCenter(cand[j][a]);
