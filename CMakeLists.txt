@@ -29,9 +29,8 @@ set(CLUTTERFLY_MODULES
   environment     # obstacles, YAML/URDF loaders, built-in courses, random fields
   regions         # IRIS: separating hyperplanes + maximum-volume inscribed ellipsoid, seeding
   trajectory      # piecewise polynomials in Bernstein form
-  optimization    # QP interior point, generic branch-and-bound (knows nothing of quadrotors)
-  sos             # sum-of-squares programs through CSDP
-  planning        # mixed-integer assignment of pieces to regions, polish, certificate
+  optimization    # solvers: QP/SOCP, SDP (CSDP and native back ends), branch-and-bound
+  planning        # formulations (assignment, paper MISOCP, SOS polish), planner, certificate
   verification    # exact collision checks written apart from the planner (tests, bench, metrics)
   model           # Crazyflie parameters, rigid-body dynamics, motors, battery
   flatness        # flat outputs -> full state and inputs

@@ -286,15 +286,8 @@ void AddExportCommand(CLI::App& root, std::vector<Command>* commands) {
     std::vector<std::pair<std::string, std::string>> files;
     if (!a->csv.empty()) files.emplace_back(a->csv, io::FormatCrazyswarmCsv(traj));
     if (!a->poly4d.empty()) {
-      if (a->poly4d_split && traj.num_pieces() > io::kPoly4dMaxPieces) {
-        const std::filesystem::path p(a->poly4d);
-        int part = 1;
-        for (int first = 0; first < traj.num_pieces(); first += io::kPoly4dMaxPieces, ++part) {
-          const int count = std::min(io::kPoly4dMaxPieces, traj.num_pieces() - first);
-          const std::filesystem::path name =
-              p.parent_path() / (p.stem().string() + ".part" + std::to_string(part) + p.extension().string());
-          files.emplace_back(name.string(), io::EncodePoly4d(io::SlicePieces(traj, first, count)));
-        }
+      if (a->poly4d_split) {
+        for (auto& f : io::EncodePoly4dParts(traj, a->poly4d)) files.push_back(std::move(f));
       } else {
         files.emplace_back(a->poly4d, io::EncodePoly4d(traj));
       }

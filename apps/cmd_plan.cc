@@ -31,7 +31,7 @@ using Json = nlohmann::ordered_json;
 
 Json OutcomeJson(const PlanOutcome& o) {
   Json j;
-  j["status"] = ToString(o.status);
+  j["status"] = o.certified() ? "certified" : planning::ToString(o.status);
   j["message"] = o.message.empty() ? Json(nullptr) : Json(o.message);
   j["regions"] = o.regions.size();
   j["timing_s"] = {{"regions", o.regions_seconds}, {"plan", o.plan_seconds},
@@ -55,7 +55,7 @@ Json OutcomeJson(const PlanOutcome& o) {
 }
 
 void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
-  std::printf("%s: %s\n", env.name.c_str(), ToString(o.status));
+  std::printf("%s: %s\n", env.name.c_str(), o.certified() ? "certified" : planning::ToString(o.status).c_str());
   if (!o.message.empty()) std::printf("  %s\n", o.message.c_str());
   std::printf("  regions         %d in %s\n", o.regions.size(), Seconds(o.regions_seconds).c_str());
   const auto& t = o.record.trajectory;
@@ -63,11 +63,10 @@ void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
     std::printf("  trajectory      %d pieces of degree %d, %.2f s, peak speed %.2f m/s\n",
                 t.num_pieces(), t.degree(), t.total_duration(), t.PeakSpeed());
   }
-  std::printf("  planning        %s", Seconds(o.plan_seconds).c_str());
-  const auto& s = o.record.planner;
-  if (s.contains("status") && s["status"].is_string()) std::printf(", %s", s["status"].get<std::string>().c_str());
-  if (s.contains("gap") && s["gap"].is_number()) std::printf(", proven gap %.2g %%", 100 * s["gap"].get<double>());
-  if (s.contains("nodes") && s["nodes"].is_number()) std::printf(", %d nodes", s["nodes"].get<int>());
+  std::printf("  planning        %s, %s", Seconds(o.plan_seconds).c_str(), planning::ToString(o.status).c_str());
+  if (o.stats.assignment.nodes > 0) {
+    std::printf(", assignment gap %.2g %%, %d nodes", 100 * o.stats.assignment.gap, o.stats.assignment.nodes);
+  }
   std::printf("\n");
   if (o.record.certificate) {
     const auto& c = *o.record.certificate;
@@ -77,25 +76,6 @@ void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
                 Seconds(o.certificate_seconds).c_str());
   }
   std::printf("  total           %s\n", Seconds(o.total_seconds).c_str());
-}
-
-// The poly4d file(s) of a trajectory: one file up to 31 pieces, else parts.
-std::vector<std::pair<std::string, std::string>> Poly4dFiles(const trajectory::PiecewisePolynomial& t,
-                                                             const std::string& path) {
-  std::vector<std::pair<std::string, std::string>> files;
-  if (t.num_pieces() <= io::kPoly4dMaxPieces) {
-    files.emplace_back(path, io::EncodePoly4d(t));
-    return files;
-  }
-  const std::filesystem::path p(path);
-  int part = 1;
-  for (int first = 0; first < t.num_pieces(); first += io::kPoly4dMaxPieces, ++part) {
-    const int count = std::min(io::kPoly4dMaxPieces, t.num_pieces() - first);
-    files.emplace_back(
-        (p.parent_path() / (p.stem().string() + ".part" + std::to_string(part) + p.extension().string())).string(),
-        io::EncodePoly4d(io::SlicePieces(t, first, count)));
-  }
-  return files;
 }
 
 }  // namespace
@@ -131,13 +111,13 @@ void AddPlanCommand(CLI::App& root, std::vector<Command>* commands) {
     if (!a->report.empty()) (void)ReportAssetsOrThrow();  // fail before the long work
     const PlanOutcome o = RunPlan(env, a->spec, a->plan, progress);
     std::vector<std::string> written;
-    if (o.status == PlanOutcome::Status::kCertified) {
+    if (o.certified()) {
       // Encode everything first: a bad value (degree above 7 for the CSV, ...) writes nothing.
       std::vector<std::pair<std::string, std::string>> files;
       if (!a->out.empty()) files.emplace_back(a->out, io::FormatTrajectoryJson(o.record));
       if (!a->csv.empty()) files.emplace_back(a->csv, io::FormatCrazyswarmCsv(o.record.trajectory));
       if (!a->poly4d.empty()) {
-        for (auto& f : Poly4dFiles(o.record.trajectory, a->poly4d)) files.push_back(std::move(f));
+        for (auto& f : io::EncodePoly4dParts(o.record.trajectory, a->poly4d)) files.push_back(std::move(f));
       }
       if (!a->regions_out.empty()) files.emplace_back(a->regions_out, regions::RegionSetToJson(o.regions));
       for (const auto& [path, bytes] : files) {
@@ -162,11 +142,11 @@ void AddPlanCommand(CLI::App& root, std::vector<Command>* commands) {
     } else {
       PrintOutcome(o, env);
       for (const auto& w : written) std::printf("  wrote %s\n", w.c_str());
-      if (written.empty() && o.status == PlanOutcome::Status::kCertified) {
+      if (written.empty() && o.certified()) {
         std::printf("  (nothing written: give --out traj.json and/or --csv traj.csv)\n");
       }
     }
-    if (o.status != PlanOutcome::Status::kCertified) throw CommandError(ExitCodeOf(o.status), o.message);
+    if (!o.certified()) throw CommandError(ExitCodeOf(o.status), o.message);
     return kSuccess;
   }});
 }
@@ -201,7 +181,7 @@ void AddDemoCommand(CLI::App& root, std::vector<Command>* commands) {
     progress.Stage(fmt::format("demo: {} ({} obstacles, vehicle radius {})", env.name,
                                env.obstacles.size(), Metres(env.vehicle_radius)));
     const PlanOutcome o = RunPlan(env, a->course, a->plan, progress);
-    if (o.status != PlanOutcome::Status::kCertified) throw CommandError(ExitCodeOf(o.status), o.message);
+    if (!o.certified()) throw CommandError(ExitCodeOf(o.status), o.message);
     const auto& traj = o.record.trajectory;
     const model::VehicleParameters vehicle;
     const Flights flights = Fly(traj, &env, vehicle, a->flight, progress);
@@ -216,7 +196,7 @@ void AddDemoCommand(CLI::App& root, std::vector<Command>* commands) {
     files.emplace_back(path("trajectory.json"), io::FormatTrajectoryJson(o.record));
     if (traj.degree() <= 7) {
       files.emplace_back(path("trajectory.csv"), io::FormatCrazyswarmCsv(traj));
-      for (auto& f : Poly4dFiles(traj, path("trajectory.poly4d"))) files.push_back(std::move(f));
+      for (auto& f : io::EncodePoly4dParts(traj, path("trajectory.poly4d"))) files.push_back(std::move(f));
     }
     files.emplace_back(path("regions.json"), regions::RegionSetToJson(o.regions));
     files.emplace_back(path("planned_states.csv"),
@@ -345,25 +325,21 @@ void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
       };
-      auto stat = [](const PlanOutcome& o, const char* key) {
-        return o.record.planner.contains(key) && o.record.planner[key].is_number()
-                   ? o.record.planner[key].get<double>() : std::nan("");
-      };
       const PlanOutcome& last = runs.back();
       Row row;
       row.course = env.name;
-      row.status = ToString(last.status);
+      row.status = last.certified() ? "certified" : planning::ToString(last.status);
       row.obstacles = static_cast<int>(env.obstacles.size());
       row.regions = last.regions.size();
       row.pieces = last.record.trajectory.empty() ? 0 : last.record.trajectory.num_pieces();
-      row.nodes = static_cast<int>(stat(last, "nodes"));
-      row.gap = stat(last, "gap");
+      row.nodes = last.stats.assignment.nodes;
+      row.gap = last.stats.assignment.gap;
       row.t_regions = median([](const PlanOutcome& o) { return o.regions_seconds; });
-      row.t_assign = median([&](const PlanOutcome& o) { return stat(o, "time_assignment_s"); });
-      row.t_polish = median([&](const PlanOutcome& o) { return stat(o, "time_polish_s"); });
+      row.t_assign = median([](const PlanOutcome& o) { return o.stats.assignment.seconds; });
+      row.t_polish = median([](const PlanOutcome& o) { return o.stats.polish.seconds; });
       row.t_cert = median([](const PlanOutcome& o) { return o.certificate_seconds; });
       row.t_total = median([](const PlanOutcome& o) { return o.total_seconds; });
-      if (last.status != PlanOutcome::Status::kCertified) {
+      if (!last.certified()) {
         worst = ExitCodeOf(last.status);
         failures += fmt::format(" {}: {};", env.name, last.message);
       } else {

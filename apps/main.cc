@@ -39,6 +39,23 @@ int main(int argc, char** argv) {
 #ifdef CLUTTERFLY_HAVE_PLANNER
   AddBenchCommand(app, &commands);
 #endif
+  // An unknown command is bad input, whatever follows it ("clutterfly NOSUCH --help" would
+  // otherwise print the main help and exit 0).
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    bool known = false;
+    std::string names;
+    for (const Command& c : commands) {
+      const std::string first = c.name.substr(0, c.name.find(' '));  // "env show" -> "env"
+      if (first == name) known = true;
+      if (names.find(first) == std::string::npos) names += (names.empty() ? "" : ", ") + first;
+    }
+    if (!known) {
+      std::fprintf(stderr, "clutterfly: error: unknown command '%s'; expected one of %s (see 'clutterfly --help')\n",
+                   OneLine(name).c_str(), names.c_str());
+      return kBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

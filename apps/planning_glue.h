@@ -12,6 +12,7 @@ progress, and the outcome as a trajectory-file record plus a status that maps to
 #include "cli.h"
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/planning/planner.h"
 #include "clutterfly/regions/region_set.h"
 
 namespace clutterfly::cli {
@@ -45,14 +46,19 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags);
 
 /** What planning produced. */
 struct PlanOutcome {
-  enum class Status { kCertified, kInfeasible, kTimeLimit, kCertificateFailed };
-  Status status{Status::kInfeasible};
+  /** The planner's status (certified exactly when optimal or feasible). */
+  planning::PlanStatus status{planning::PlanStatus::kInfeasible};
+  bool certified() const {
+    return status == planning::PlanStatus::kOptimal || status == planning::PlanStatus::kFeasible;
+  }
   /** Why it is not certified (one line; empty when certified). */
   std::string message;
   /** Trajectory (retimed as the flags ask), regions, certificate, planner statistics, and the
   environment reference; the trajectory is empty when there is none. */
   io::TrajectoryRecord record;
   regions::RegionSet regions;
+  /** The planner's statistics, typed. */
+  planning::PlanStatistics stats;
   /** Wall-clock seconds per stage and in total. */
   double regions_seconds{0.0};
   double plan_seconds{0.0};
@@ -61,14 +67,13 @@ struct PlanOutcome {
 };
 
 /** Runs the pipeline on a validated environment. `source` is what the user named (course or
-file), recorded in the trajectory file. @throws std::invalid_argument on bad flags. */
+file), recorded in the trajectory file. @throws std::invalid_argument on bad flags;
+std::runtime_error when the solvers fail without a solution (an internal error). */
 PlanOutcome RunPlan(const environment::Environment& env, const std::string& source,
                     const PlanFlags& flags, Progress& progress);
 
-/** The exit code of a plan status. */
-int ExitCodeOf(PlanOutcome::Status status);
-
-/** "certified", "infeasible", "time_limit", "certificate_failed". */
-const char* ToString(PlanOutcome::Status status);
+/** The exit code of a plan status (docs/cli.md): 0 optimal or feasible, 3 infeasible, 4 time
+limit, 5 certificate failed, 1 numerical error (a solver failure is a bug to report). */
+int ExitCodeOf(planning::PlanStatus status);
 
 }  // namespace clutterfly::cli

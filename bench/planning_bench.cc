@@ -22,7 +22,7 @@
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/regions/seeding.h"
 #ifdef CLUTTERFLY_PLANNING_BENCH_BONMIN
-#include "../src/clutterfly/sos/test/bonmin_oracle.h"
+#include "../src/clutterfly/planning/test/bonmin_oracle.h"
 #endif
 
 namespace {
@@ -34,13 +34,13 @@ const char* const kCourses[] = {"forest", "walls", "poles11", "strings"};
 void StageCounters(benchmark::State& state, const planning::PlanResult& plan) {
   state.counters["regions"] = plan.stats.num_regions;
   state.counters["pieces"] = plan.stats.num_pieces;
-  state.counters["binaries"] = plan.stats.binaries;
-  state.counters["nodes"] = plan.stats.nodes;
-  state.counters["gap_pct"] = 100.0 * plan.stats.gap;
-  state.counters["root_bound"] = plan.stats.root_bound;
+  state.counters["binaries"] = plan.stats.assignment.binaries;
+  state.counters["nodes"] = plan.stats.assignment.nodes;
+  state.counters["gap_pct"] = 100.0 * plan.stats.assignment.gap;
+  state.counters["root_bound"] = plan.stats.assignment.root_bound;
   state.counters["cost"] = plan.stats.cost;
-  state.counters["assign_ms"] = 1e3 * plan.stats.assignment_seconds;
-  state.counters["polish_ms"] = 1e3 * plan.stats.polish_seconds;
+  state.counters["assign_ms"] = 1e3 * plan.stats.assignment.seconds;
+  state.counters["polish_ms"] = 1e3 * plan.stats.polish.seconds;
   state.counters["cert_ms"] = 1e3 * plan.stats.certificate_seconds;
   state.counters["certified"] = plan.certificate.certified ? 1 : 0;
 }
@@ -247,30 +247,30 @@ void BM_Formulation(benchmark::State& state) {
   o.extra_pieces_per_leg = static_cast<int>(state.range(2));
   o.assignment_degree = mode == kTight5 ? 5 : 3;
   if (mode == kPaperSos || mode == kPaperBernstein) o.formulation = planning::Formulation::kPaper;
-  if (mode == kPaperBernstein) o.paper_containment = sos::MisocpContainment::kBernstein;
+  if (mode == kPaperBernstein) o.paper_containment = planning::MisocpContainment::kBernstein;
   if (mode == kBonminOa || mode == kBonminHyb) {
 #ifdef CLUTTERFLY_PLANNING_BENCH_BONMIN
     // The same pieces and regions as the paper's program; Bonmin gets the plain big-M model
     // (every piece may use every region), the M our solver uses, and 120 s.
     o.formulation = planning::Formulation::kPaper;
-    o.paper_containment = sos::MisocpContainment::kBernstein;
+    o.paper_containment = planning::MisocpContainment::kBernstein;
     const planning::PlanResult ours = planning::PlanTrajectory(problem, o);
-    sos::testing::BonminInstance bi;
+    planning::testing::BonminInstance bi;
     bi.num_pieces = ours.stats.num_pieces;
     bi.start = problem.start;
     bi.goal = problem.goal;
     for (const auto& r : in.regions.regions()) bi.regions.push_back(r.polytope);
     bi.big_m = 2.0 * in.env.bounds.sizes().norm();
     bi.margin = o.margin;
-    sos::testing::BonminResult br;
+    planning::testing::BonminResult br;
     for (auto _ : state) {
-      br = sos::testing::SolveWithBonmin(bi, mode == kBonminOa ? "B-OA" : "B-Hyb", 120.0);
+      br = planning::testing::SolveWithBonmin(bi, mode == kBonminOa ? "B-OA" : "B-Hyb", 120.0);
       benchmark::DoNotOptimize(br);
     }
     state.counters["pieces"] = bi.num_pieces;
     state.counters["binaries"] = static_cast<double>(bi.num_pieces * bi.regions.size());
     state.counters["cost"] = br.solved ? br.cost : std::nan("");
-    state.counters["ours_cost"] = ours.stats.assignment_cost;
+    state.counters["ours_cost"] = ours.stats.assignment.cost;
     state.counters["solved"] = br.solved ? 1 : 0;
     // Kept as a row (not an error) so that the time Bonmin spent shows in the table.
     if (!br.solved) state.SetLabel(course + "," + kModeNames[mode] + ",UNSOLVED:" + br.status);
@@ -281,7 +281,7 @@ void BM_Formulation(benchmark::State& state) {
 #endif
   }
   const planning::PlanResult r = TimePlan(state, problem, o);
-  state.counters["cost"] = r.stats.assignment_cost;
+  state.counters["cost"] = r.stats.assignment.cost;
 }
 // Forest and strings; degree-3 modes need extra pieces (see planner.h), so 3 per leg for all.
 BENCHMARK(BM_Formulation)

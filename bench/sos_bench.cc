@@ -9,16 +9,17 @@
 
 #include <benchmark/benchmark.h>
 
-#include "clutterfly/sos/paper_misocp.h"
-#include "clutterfly/sos/polish.h"
+#include "clutterfly/planning/paper_misocp.h"
+#include "clutterfly/planning/polish.h"
 #ifdef CLUTTERFLY_SOS_BENCH_BONMIN
-#include "../src/clutterfly/sos/test/bonmin_oracle.h"
+#include "../src/clutterfly/planning/test/bonmin_oracle.h"
 #endif
 
 namespace {
 
 using clutterfly::geometry::HPolytope;
-using namespace clutterfly::sos;
+using namespace clutterfly::planning;
+using namespace clutterfly::optimization;
 
 HPolytope Box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   return HPolytope::FromBox(Eigen::AlignedBox3d(lo, hi));
@@ -169,16 +170,16 @@ void RunBonmin(benchmark::State& state, const Forest& f, const std::string& algo
   PaperMisocpOptions o;
   o.containment = MisocpContainment::kBernstein;
   const PaperMisocpResult ref = SolvePaperMisocp(f.spec, f.regions, o);
-  clutterfly::sos::testing::BonminInstance in;
+  clutterfly::planning::testing::BonminInstance in;
   in.num_pieces = f.spec.num_pieces;
   in.start = f.spec.constraints.front().position;
   in.goal = f.spec.constraints.back().position;
   in.regions = f.regions;
   in.big_m = ref.big_m_used;
   in.margin = o.margin;
-  clutterfly::sos::testing::BonminResult r;
+  clutterfly::planning::testing::BonminResult r;
   for (auto _ : state) {
-    r = clutterfly::sos::testing::SolveWithBonmin(in, algorithm, 300.0);
+    r = clutterfly::planning::testing::SolveWithBonmin(in, algorithm, 300.0);
     benchmark::DoNotOptimize(r);
   }
   if (!r.solved) state.SkipWithError(("bonmin: " + r.status).c_str());

@@ -28,7 +28,8 @@ clutterfly_add_module(io
     sampled_csv.cc
     text_fields.cc
     trajectory_json.cc
-  DEPS clutterfly::environment clutterfly::trajectory clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
+    plan_record.cc
+  DEPS clutterfly::environment clutterfly::trajectory clutterfly::planning clutterfly::flatness clutterfly::simulation nlohmann_json::nlohmann_json fmt::fmt PkgConfig::LCM)
 add_dependencies(clutterfly_io clutterfly_lcm_types)
 # lcm-gen's coders (lcm_coretypes.h, inlined into every translation unit that encodes or decodes
 # a message) write and read doubles through int64_t pointers, which breaks C++'s strict aliasing

@@ -1,7 +1,9 @@
 #include "clutterfly/io/poly4d.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
@@ -112,6 +114,25 @@ trajectory::PiecewisePolynomial DecodePoly4d(std::string_view bytes, std::string
 
 trajectory::PiecewisePolynomial ReadPoly4d(const std::string& path) {
   return DecodePoly4d(ReadFile(path), path);
+}
+
+std::vector<std::pair<std::string, std::string>> EncodePoly4dParts(
+    const trajectory::PiecewisePolynomial& trajectory, const std::string& path,
+    const Poly4dOptions& options) {
+  std::vector<std::pair<std::string, std::string>> files;
+  if (trajectory.num_pieces() <= options.max_pieces) {
+    files.emplace_back(path, EncodePoly4d(trajectory, options));
+    return files;
+  }
+  const std::filesystem::path p(path);
+  int part = 1;
+  for (int first = 0; first < trajectory.num_pieces(); first += options.max_pieces, ++part) {
+    const int count = std::min(options.max_pieces, trajectory.num_pieces() - first);
+    const std::filesystem::path name =
+        p.parent_path() / (p.stem().string() + ".part" + std::to_string(part) + p.extension().string());
+    files.emplace_back(name.string(), EncodePoly4d(SlicePieces(trajectory, first, count), options));
+  }
+  return files;
 }
 
 }  // namespace clutterfly::io

@@ -9,6 +9,8 @@ at once. Layout documented in docs/poly4d.md. */
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
@@ -33,6 +35,15 @@ pieces (the message gives the count and suggests splitting: `clutterfly export -
 or SlicePieces()). */
 std::string EncodePoly4d(const trajectory::PiecewisePolynomial& trajectory,
                          const Poly4dOptions& options = {});
+
+/** One poly4d file, or (above options.max_pieces pieces) consecutive parts of at most
+options.max_pieces pieces each, named "<stem>.part<k><extension>" (k from 1) beside `path`:
+(path, bytes) for each, in order, nothing written. A part ends where the next begins, at the
+trajectory's state there (moving, unless the trajectory stops at that breakpoint).
+@throws as EncodePoly4d(). */
+std::vector<std::pair<std::string, std::string>> EncodePoly4dParts(
+    const trajectory::PiecewisePolynomial& trajectory, const std::string& path,
+    const Poly4dOptions& options = {});
 
 /** EncodePoly4d() written atomically. @throws as EncodePoly4d() (nothing is written); FileError. */
 void WritePoly4d(const std::string& path, const trajectory::PiecewisePolynomial& trajectory,

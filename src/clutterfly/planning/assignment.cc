@@ -198,7 +198,7 @@ struct NodePayload {
 class Formulation {
  public:
   Formulation(const AssignmentProblem& p, const AssignmentOptions& o) : p_(p), o_(o) {
-    const sos::ChainSpec& s = p.spec;
+    const planning::ChainSpec& s = p.spec;
     N_ = s.num_pieces;
     d_ = s.degree;
     Q_ = BernsteinCostMatrix(d_, s.cost_derivative);
@@ -375,7 +375,7 @@ class Formulation {
     // Breakpoint constraints: on the aggregate of a piece with one candidate region, and on
     // every copy of a piece with several (scaled by its weight: the perspective of an equality),
     // which ties each copy to the start, goal and waypoints.
-    for (const sos::BreakpointConstraint& c : p_.spec.constraints) {
+    for (const planning::BreakpointConstraint& c : p_.spec.constraints) {
       const bool outer = c.breakpoint == 0 || c.breakpoint == N_;
       std::vector<std::pair<int, bool>> sides;  // (piece, constraint at its end)
       if (c.breakpoint > 0) sides.emplace_back(c.breakpoint - 1, true);
@@ -674,7 +674,7 @@ std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
 
 void Validate(const AssignmentProblem& p, const char* who) {
   const int R = static_cast<int>(p.regions.size());
-  const sos::ChainSpec& s = p.spec;
+  const planning::ChainSpec& s = p.spec;
   auto fail = [&](const std::string& m) { throw std::invalid_argument(std::string(who) + ": " + m); };
   if (s.num_pieces < 1) fail("spec.num_pieces is " + std::to_string(s.num_pieces) + "; expected >= 1");
   if (s.degree < 1 || s.degree > 15) {

@@ -30,15 +30,15 @@ Graphs of Convex Sets; the relaxation is then a conic QP for our own solver
 #include "clutterfly/optimization/branch_and_bound.h"
 #include "clutterfly/optimization/qp.h"
 #include "clutterfly/planning/region_graph.h"
-#include "clutterfly/sos/polynomial_program.h"
+#include "clutterfly/planning/chain_spec.h"
 
 namespace clutterfly::planning {
 
 /** Data of the assignment problem. */
 struct AssignmentProblem {
   /** Chain: pieces, degree, continuity, cost derivative, breakpoint constraints (velocities
-  and accelerations at the first and last breakpoint default to zero, as in sos::ChainSpec). */
-  sos::ChainSpec spec;
+  and accelerations at the first and last breakpoint default to zero, as in planning::ChainSpec). */
+  planning::ChainSpec spec;
   std::vector<geometry::HPolytope> regions;
   RegionGraph graph;
   /** candidates[j]: regions piece j may use (sorted); must have spec.num_pieces entries. */

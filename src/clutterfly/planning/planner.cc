@@ -1,15 +1,16 @@
 #include "clutterfly/planning/planner.h"
 
-#include "clutterfly/planning/certificate.h"
-
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include "clutterfly/planning/assignment.h"
-#include "clutterfly/sos/paper_misocp.h"
-#include "clutterfly/sos/polish.h"
+#include "clutterfly/planning/certificate.h"
+#include "clutterfly/planning/paper_misocp.h"
+#include "clutterfly/planning/polish.h"
 
 namespace clutterfly::planning {
 namespace {
@@ -20,23 +21,23 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-sos::ChainSpec MakeSpec(const PlanningProblem& problem, const PieceLayout& layout, int degree) {
-  sos::ChainSpec spec;
+planning::ChainSpec MakeSpec(const PlanningProblem& problem, const PieceLayout& layout, int degree) {
+  planning::ChainSpec spec;
   spec.num_pieces = layout.num_pieces;
   spec.degree = degree;
   spec.continuity_order = degree - 1;
   spec.cost_derivative = std::min(degree, 4);
-  sos::BreakpointConstraint start;
+  planning::BreakpointConstraint start;
   start.breakpoint = 0;
   start.position = problem.start;
   spec.constraints.push_back(start);
   for (size_t i = 0; i < problem.waypoints.size(); ++i) {
-    sos::BreakpointConstraint w;
+    planning::BreakpointConstraint w;
     w.breakpoint = layout.waypoint_breakpoints.at(i);
     w.position = problem.waypoints[i];
     spec.constraints.push_back(w);
   }
-  sos::BreakpointConstraint goal;
+  planning::BreakpointConstraint goal;
   goal.breakpoint = layout.num_pieces;
   goal.position = problem.goal;
   spec.constraints.push_back(goal);
@@ -52,23 +53,39 @@ trajectory::PiecewisePolynomial UnitPieces(const std::vector<Eigen::MatrixXd>& c
 
 std::string ToString(Formulation f) { return f == Formulation::kTight ? "tight" : "paper"; }
 
-std::string ToString(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kOptimal:
-      return "optimal";
-    case PlanStatus::kFeasible:
-      return "feasible";
-    case PlanStatus::kInfeasible:
-      return "infeasible";
-    case PlanStatus::kTimeLimit:
-      return "time limit";
-    case PlanStatus::kCertificateFailed:
-      return "certificate failed";
-    case PlanStatus::kNumericalError:
-      return "numerical error";
+namespace {
+
+struct StatusEntry {
+  PlanStatus status;
+  const char* name;
+  const char* description;
+};
+
+// The one table of plan statuses: name (files, JSON, progress) and meaning (messages, --help).
+constexpr StatusEntry kStatusTable[] = {
+    {PlanStatus::kOptimal, "optimal", "certified; the assignment's gap is closed to the requested gap"},
+    {PlanStatus::kFeasible, "feasible",
+     "certified; a limit stopped the assignment search with its gap open"},
+    {PlanStatus::kInfeasible, "infeasible",
+     "no assignment of pieces to regions reaches the goal through the regions"},
+    {PlanStatus::kTimeLimit, "time_limit", "the time limit passed without a certified trajectory"},
+    {PlanStatus::kCertificateFailed, "certificate_failed",
+     "the optimizers' trajectory failed the independent certificate; none is returned"},
+    {PlanStatus::kNumericalError, "numerical_error", "the solvers failed without a solution"},
+};
+
+const StatusEntry& EntryOf(PlanStatus status) {
+  for (const StatusEntry& e : kStatusTable) {
+    if (e.status == status) return e;
   }
-  return "unknown";
+  throw std::logic_error("planning: a PlanStatus without an entry in the status table");
 }
+
+}  // namespace
+
+std::string ToString(PlanStatus status) { return EntryOf(status).name; }
+
+const char* Describe(PlanStatus status) { return EntryOf(status).description; }
 
 namespace {
 
@@ -96,7 +113,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
   result.stats.num_regions = set.size();
   const PieceLayout layout =
       LayOutPieces(polytopes, graph, problem.start, problem.waypoints, problem.goal,
-                   options.point_margin, options.num_pieces, options.extra_pieces_per_leg);
+                   options.point_margin, options.num_pieces, *options.extra_pieces_per_leg);
   if (layout.disconnection != Disconnection::kNone) {
     result.status = PlanStatus::kInfeasible;
     result.disconnection = layout.disconnection;
@@ -104,7 +121,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     return result;
   }
   result.stats.num_pieces = layout.num_pieces;
-  for (const auto& c : layout.candidates) result.stats.binaries += static_cast<int>(c.size());
+  for (const auto& c : layout.candidates) result.stats.assignment.binaries += static_cast<int>(c.size());
 
   // 1. Assignment.
   const auto t0 = Clock::now();
@@ -133,11 +150,11 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
       };
     }
     const AssignmentResult ar = SolveAssignment(ap, ao);
-    result.stats.nodes = ar.nodes;
-    result.stats.lower_bound = ar.lower_bound;
-    result.stats.gap = ar.gap;
-    result.stats.root_bound = ar.root_bound;
-    result.stats.assignment_cost = ar.cost;
+    result.stats.assignment.nodes = ar.nodes;
+    result.stats.assignment.lower_bound = ar.lower_bound;
+    result.stats.assignment.gap = ar.gap;
+    result.stats.assignment.root_bound = ar.root_bound;
+    result.stats.assignment.cost = ar.cost;
     using S = optimization::BranchAndBoundResult::Status;
     switch (ar.status) {
       case S::kOptimal:
@@ -164,15 +181,15 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     assignment = ar.assignment;
     assigned_points = ar.control_points;
   } else {
-    sos::ChainSpec spec = MakeSpec(problem, layout, 3);
-    sos::PaperMisocpOptions po;
+    planning::ChainSpec spec = MakeSpec(problem, layout, 3);
+    planning::PaperMisocpOptions po;
     po.relative_gap = options.relative_gap;
     po.time_limit = options.time_limit;
     po.allowed_regions = layout.candidates;
     po.containment = options.paper_containment;
     po.margin = options.margin;
     if (options.progress) {
-      po.progress = [&](const sos::PaperMisocpProgress& p) {
+      po.progress = [&](const planning::PaperMisocpProgress& p) {
         optimization::BranchAndBoundProgress b;
         b.nodes_explored = p.nodes_explored;
         b.incumbent = p.incumbent;
@@ -184,26 +201,26 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
         options.progress(PlanProgress{"assignment", b});
       };
     }
-    const sos::PaperMisocpResult pr = sos::SolvePaperMisocp(spec, polytopes, po);
-    result.stats.nodes = pr.nodes_explored;
-    result.stats.lower_bound = pr.lower_bound;
-    result.stats.gap = pr.relative_gap;
-    result.stats.assignment_cost = pr.cost;
+    const planning::PaperMisocpResult pr = planning::SolvePaperMisocp(spec, polytopes, po);
+    result.stats.assignment.nodes = pr.nodes_explored;
+    result.stats.assignment.lower_bound = pr.lower_bound;
+    result.stats.assignment.gap = pr.relative_gap;
+    result.stats.assignment.cost = pr.cost;
     switch (pr.status) {
-      case sos::SolveStatus::kOptimal:
+      case planning::SolveStatus::kOptimal:
         proven_optimal = true;
         break;
-      case sos::SolveStatus::kFeasible:
+      case planning::SolveStatus::kFeasible:
         break;
-      case sos::SolveStatus::kInfeasible:
+      case planning::SolveStatus::kInfeasible:
         result.status = PlanStatus::kInfeasible;
         result.message = "paper MISOCP: no assignment satisfies the constraints";
         break;
-      case sos::SolveStatus::kTimeLimit:
+      case planning::SolveStatus::kTimeLimit:
         result.status = PlanStatus::kTimeLimit;
         result.message = "paper MISOCP: time limit without a feasible trajectory";
         break;
-      case sos::SolveStatus::kNumericalError:
+      case planning::SolveStatus::kNumericalError:
         result.status = PlanStatus::kNumericalError;
         result.message = "paper MISOCP: " + pr.message;
         break;
@@ -211,7 +228,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     assignment = pr.assignment;
     assigned_points = pr.control_points;
   }
-  result.stats.assignment_seconds = Since(t0);
+  result.stats.assignment.seconds = Since(t0);
   if (assignment.empty() || assigned_points.empty()) {
     if (result.message.empty()) {
       result.status = PlanStatus::kNumericalError;
@@ -226,25 +243,25 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     const auto t1 = Clock::now();
     std::vector<geometry::HPolytope> piece_regions;
     for (int r : assignment) piece_regions.push_back(polytopes[r]);
-    sos::PolishOptions so;
+    planning::PolishOptions so;
     so.margin = options.margin;
     so.hint = assigned_points;
-    const sos::PolishResult polished =
-        sos::SolveSosPolish(MakeSpec(problem, layout, options.polish_degree), piece_regions, so);
-    result.stats.polish_seconds = Since(t1);
+    const planning::PolishResult polished =
+        planning::SolveSosPolish(MakeSpec(problem, layout, options.polish_degree), piece_regions, so);
+    result.stats.polish.seconds = Since(t1);
     // kFeasible means the SDP stopped at reduced accuracy with containment verified; the
     // certificate below checks the chain exactly either way, so both are worth keeping.
-    const bool usable = polished.status == sos::SolveStatus::kOptimal ||
-                        polished.status == sos::SolveStatus::kFeasible;
+    const bool usable = polished.status == planning::SolveStatus::kOptimal ||
+                        polished.status == planning::SolveStatus::kFeasible;
     if (usable && !polished.control_points.empty()) {
       candidate = polished.control_points;
-      result.stats.polished = true;
-      result.stats.polish_cost = polished.cost;
-      if (polished.status == sos::SolveStatus::kFeasible) {
-        result.stats.polish_message = "SOS polish reached reduced accuracy: " + polished.message;
+      result.stats.polish.polished = true;
+      result.stats.polish.cost = polished.cost;
+      if (polished.status == planning::SolveStatus::kFeasible) {
+        result.stats.polish.message = "SOS polish reached reduced accuracy: " + polished.message;
       }
     } else {
-      result.stats.polish_message = "SOS polish " + sos::ToString(polished.status) + ": " +
+      result.stats.polish.message = "SOS polish " + planning::ToString(polished.status) + ": " +
                                     polished.message +
                                     "; keeping the assignment's trajectory";
     }
@@ -252,29 +269,22 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
 
   // 3. Certificate (independent of both optimizers). Never return what fails it.
   const auto t2 = Clock::now();
+  CertificateOptions co;
+  co.margin = options.certificate_margin;
   trajectory::PiecewisePolynomial traj = UnitPieces(candidate);
-  SafetyReport report = CertifyTrajectory(traj, assignment, polytopes,
-                                               problem.inflated_obstacles, problem.bounds);
-  if (!report.certified && result.stats.polished) {
+  CertificateReport report = CertifyTrajectory(traj, assignment, polytopes,
+                                               problem.inflated_obstacles, problem.bounds, co);
+  if (!report.certified && result.stats.polish.polished) {
     // The polished chain failed; the assignment's own chain may still pass.
     trajectory::PiecewisePolynomial fallback = UnitPieces(assigned_points);
-    SafetyReport second = CertifyTrajectory(fallback, assignment, polytopes,
-                                                 problem.inflated_obstacles, problem.bounds);
-    result.stats.polish_message = "polished trajectory failed the certificate (" +
+    CertificateReport second = CertifyTrajectory(fallback, assignment, polytopes,
+                                                 problem.inflated_obstacles, problem.bounds, co);
+    result.stats.polish.message = "polished trajectory failed the certificate (" +
                                   report.summary + "); kept the assignment's trajectory";
-    result.stats.polished = false;
+    result.stats.polish.polished = false;
     if (second.certified) {
       traj = fallback;
       report = second;
-    }
-  }
-  // Second, independent containment proof (Bernstein bound with de Casteljau subdivision and a
-  // rounding allowance, planning/certificate.h): both must pass.
-  if (report.certified) {
-    const CertificateReport containment = CertifyContainment(traj, assignment, polytopes);
-    if (!containment.valid) {
-      report.certified = false;
-      report.summary = "containment subdivision check failed: " + containment.message;
     }
   }
   result.stats.certificate_seconds = Since(t2);
@@ -286,7 +296,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     return result;
   }
   result.trajectory = traj;
-  result.stats.cost = result.stats.polished ? result.stats.polish_cost : result.stats.assignment_cost;
+  result.stats.cost = result.stats.polish.polished ? result.stats.polish.cost : result.stats.assignment.cost;
   result.status = proven_optimal ? PlanStatus::kOptimal : PlanStatus::kFeasible;
   result.message = ToString(result.status) + " (" + ToString(options.formulation) + "), " +
                    std::to_string(layout.num_pieces) + " pieces, " + report.summary;
@@ -295,7 +305,29 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
 
 }  // namespace
 
-PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& options) {
+namespace {
+
+PlannerOptions ResolveDefaults(const PlannerOptions& options) {
+  PlannerOptions o = options;
+  if (!o.extra_pieces_per_leg) o.extra_pieces_per_leg = o.formulation == Formulation::kPaper ? 3 : 1;
+  if (o.threads < 0) {
+    throw std::invalid_argument("PlanTrajectory: threads is " + std::to_string(o.threads) +
+                                "; expected 0 (the machine's cores) or a positive count");
+  }
+  if (o.threads == 0) o.threads = static_cast<int>(std::thread::hardware_concurrency());
+  // The branch-and-bound solves the children of one node at a time; spread branching makes two.
+  o.threads = std::clamp(o.threads, 1, 2);
+  if (!(o.certificate_margin >= 0.0) || !std::isfinite(o.certificate_margin)) {
+    throw std::invalid_argument("PlanTrajectory: certificate_margin must be a finite distance >= 0 "
+                                "(metres), got " + std::to_string(o.certificate_margin));
+  }
+  return o;
+}
+
+}  // namespace
+
+PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& requested) {
+  const PlannerOptions options = ResolveDefaults(requested);
   PlanResult result = PlanWithLayout(problem, options);
   if (options.num_pieces != 0 || options.extra_piece_retries <= 0) return result;
   // With the piece count chosen automatically, "no assignment" may only mean too few pieces for
@@ -303,22 +335,22 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
   // planned optimally with 2 more per leg). Try more before calling it infeasible; a disconnected
   // region graph is final at once.
   PlannerOptions more = options;
-  double assignment_seconds = result.stats.assignment_seconds;
+  double assignment_seconds = result.stats.assignment.seconds;
   std::string tried = std::to_string(result.stats.num_pieces);
   for (int retry = 0; retry < options.extra_piece_retries; ++retry) {
     if (result.status != PlanStatus::kInfeasible ||
         result.disconnection != Disconnection::kNone) {
       break;
     }
-    more.extra_pieces_per_leg += 1;
+    more.extra_pieces_per_leg = *more.extra_pieces_per_leg + 1;
     result = PlanWithLayout(problem, more);
-    assignment_seconds += result.stats.assignment_seconds;
+    assignment_seconds += result.stats.assignment.seconds;
     tried += ", " + std::to_string(result.stats.num_pieces);
-    result.stats.piece_retries = retry + 1;
+    result.stats.assignment.piece_retries = retry + 1;
   }
-  result.stats.assignment_seconds = assignment_seconds;
+  result.stats.assignment.seconds = assignment_seconds;
   if (result.status == PlanStatus::kInfeasible && result.disconnection == Disconnection::kNone &&
-      result.stats.piece_retries > 0) {
+      result.stats.assignment.piece_retries > 0) {
     result.message += " (tried " + tried + " pieces)";
   }
   return result;

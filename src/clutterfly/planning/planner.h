@@ -5,6 +5,7 @@ obstacle-free regions, solved as a mixed-integer program (which region each poly
 uses), polished with the assignment fixed, and certified. */
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,10 +15,10 @@ uses), polished with the assignment fixed, and certified. */
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/optimization/branch_and_bound.h"
 #include "clutterfly/planning/assignment.h"
-#include "clutterfly/planning/safety_certificate.h"
+#include "clutterfly/planning/certificate.h"
 #include "clutterfly/planning/region_graph.h"
 #include "clutterfly/regions/region_set.h"
-#include "clutterfly/sos/paper_misocp.h"
+#include "clutterfly/planning/paper_misocp.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::planning {
@@ -29,7 +30,7 @@ enum class Formulation {
   by our own best-first branch-and-bound over our own interior-point QP/SOCP. */
   kTight,
   /** The paper's: degree-3 pieces, big-M sum-of-squares containment (MISOCP), branch-and-bound
-  over CSDP relaxations (sos::SolvePaperMisocp). */
+  over CSDP relaxations (planning::SolvePaperMisocp). */
   kPaper,
 };
 std::string ToString(Formulation f);
@@ -62,8 +63,10 @@ struct PlannerOptions {
   bool polish{true};
   /** Total pieces; 0 chooses them from the region graph (shortest path per leg + extra). */
   int num_pieces{0};
-  /** Pieces added to every leg's shortest region path when num_pieces == 0. */
-  int extra_pieces_per_leg{1};
+  /** Pieces added to every leg's shortest region path when num_pieces == 0 (>= 0); unset: 1
+  in tight mode, 3 in paper mode (cubic C2 pieces at rest at both ends bend little, so the
+  paper's mode needs more pieces per leg to find a chain through the same regions). */
+  std::optional<int> extra_pieces_per_leg;
   /** With num_pieces == 0: if no assignment exists (the region graph being connected), plan
   again with one more piece per leg, up to this many times, before reporting kInfeasible. Each
   try has the full time_limit; stats.assignment_seconds sums them. */
@@ -76,30 +79,31 @@ struct PlannerOptions {
   margin of the SOS polish. */
   double margin{1e-6};
   /** Tight mode: add the edge flows and junction copies of the intersection graph to the
-  relaxation (tighter bounds, larger QPs). Off by default: on the four courses the plain
-  perspective containment already closes the gap at the root or within a few nodes, and the
-  flows made the relaxation QPs 10 to 60 times slower (measured 2026-12-13, strings: 9.7 s vs
-  0.15 s for the assignment, both proven optimal). */
+  relaxation (tighter bounds, larger QPs). Off by default: the plain perspective containment
+  closes the gap on the courses at the root or within a few nodes, and the flows make every
+  relaxation QP an order of magnitude slower (BENCHMARKS.md, planning). */
   bool tight_junction_flows{false};
   /** Tight mode: charge each region copy the perspective of its cost (rotated cones). Off by
   default for the same reason. */
   bool tight_perspective_cost{false};
   /** Tight mode: start each node's interior point from its parent's solution. Off by default:
-  warm-started nodes took more interior-point iterations than cold ones (22 against 13 at the
-  forest's first child), and forest plus strings cost 3.5 % more instructions with them
-  (callgrind, 2026-12-16). */
+  a warm-started interior point needs more iterations than a cold one on these QPs
+  (BENCHMARKS.md, planning). */
   bool tight_warm_start{false};
-  /** Tight mode: how nodes are split (see AssignmentBranching). kSpread explored 3 to 5 nodes
-  on the courses where kMostAmbiguous explored 5 to 13 (bench/results/planning.md). */
+  /** Tight mode: how nodes are split (see AssignmentBranching). */
   AssignmentBranching tight_branching{AssignmentBranching::kSpread};
-  /** Tight mode: threads solving the two children of a branched node at once (>= 1; 2 is the
-  most that helps). The result does not depend on it; it changes the wall time only. */
+  /** Threads solving the children of a branched node at once (>= 0; 0: the machine's cores).
+  Capped at 2, the children a node has under spread branching. The result does not depend on
+  it; it changes the wall time only. */
   int threads{1};
   /** Paper mode: the containment of each cubic piece in its region. kSumOfSquares is the
   paper's equation (14) (exact for a cubic on [0, 1]); kBernstein asks the control points to lie
   inside the region (conservative), which is the same program the tight mode solves at degree 3,
   so the two must agree on the optimum (tested). */
-  sos::MisocpContainment paper_containment{sos::MisocpContainment::kSumOfSquares};
+  planning::MisocpContainment paper_containment{planning::MisocpContainment::kSumOfSquares};
+  /** Distance (metres, >= 0) the certificate demands between every piece and every face of its
+  region (CertificateOptions::margin); the optimizers keep `margin` only. */
+  double certificate_margin{0.0};
   /** The start/goal/waypoints must lie this far (metres) inside a region to count as in it. */
   double point_margin{1e-6};
   std::function<void(const PlanProgress&)> progress;
@@ -113,28 +117,50 @@ enum class PlanStatus {
   kCertificateFailed,  ///< the optimizer's answer did not pass the certificate: no trajectory
   kNumericalError,     ///< solver failure without a solution
 };
+/** Machine-readable name, as written in files and JSON: "optimal", "feasible", "infeasible",
+"time_limit", "certificate_failed", "numerical_error". */
 std::string ToString(PlanStatus status);
+/** What the status means, one line for people. */
+const char* Describe(PlanStatus status);
+
+/** The mixed-integer program that assigns pieces to regions (its own objective: the cost of
+degree-`assignment_degree` pieces under Bernstein or SOS containment). */
+struct AssignmentStatistics {
+  /** Region choices (binaries) over all pieces. */
+  int binaries{0};
+  int nodes{0};
+  /** Objective of the best assignment found (the incumbent). */
+  double cost{0.0};
+  /** Proven lower bound of this program's optimum, and the bound of its root relaxation. */
+  double lower_bound{0.0};
+  double root_bound{0.0};
+  /** (cost - lower_bound) / |cost|. */
+  double gap{0.0};
+  /** Wall time, all piece-count retries included. */
+  double seconds{0.0};
+  /** Times the plan was retried with one more piece per leg (extra_piece_retries). */
+  int piece_retries{0};
+};
+
+/** The fixed-assignment polish (a convex SOS program of degree `polish_degree`; its optimum is
+not bounded by the assignment's lower bound, the two programs differ). */
+struct PolishStatistics {
+  /** True when the returned trajectory is the polished one. */
+  bool polished{false};
+  double cost{0.0};
+  double seconds{0.0};
+  /** Why the polish was not kept, or reduced accuracy; empty otherwise. */
+  std::string message;
+};
 
 struct PlanStatistics {
   int num_regions{0};
   int num_pieces{0};
-  int binaries{0};
-  double assignment_seconds{0.0};
-  double polish_seconds{0.0};
+  AssignmentStatistics assignment;
+  PolishStatistics polish;
   double certificate_seconds{0.0};
-  int nodes{0};
+  /** Cost of the returned trajectory: polish.cost when polished, else assignment.cost. */
   double cost{0.0};
-  double lower_bound{0.0};
-  double gap{0.0};
-  double root_bound{0.0};
-  bool polished{false};
-  /** Cost of the assignment's own trajectory and of the polished one (same units when the
-  degrees agree). */
-  double assignment_cost{0.0};
-  double polish_cost{0.0};
-  std::string polish_message;
-  /** Times the plan was retried with one more piece per leg (extra_piece_retries). */
-  int piece_retries{0};
 };
 
 struct PlanResult {
@@ -145,7 +171,7 @@ struct PlanResult {
   trajectory::PiecewisePolynomial trajectory;
   /** Region index of each piece. */
   std::vector<int> piece_regions;
-  SafetyReport certificate;
+  CertificateReport certificate;
   PlanStatistics stats;
   /** For kInfeasible from the graph: which part is disconnected. */
   Disconnection disconnection{Disconnection::kNone};

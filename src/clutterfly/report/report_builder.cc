@@ -204,7 +204,10 @@ ReportData BuildReport(const ReportInputs& in) {
   if (const Json* t = stat("time_total_s"); t != nullptr && t->is_number()) {
     std::string detail;
     if (const Json* st = stat("status"); st != nullptr && st->is_string()) detail = st->get<std::string>();
-    if (const Json* gap = stat("gap"); gap != nullptr && gap->is_number()) {
+    // "assignment_gap" since the statistics are labelled by program; "gap" in older files.
+    const Json* gap = stat("assignment_gap");
+    if (gap == nullptr) gap = stat("gap");
+    if (gap != nullptr && gap->is_number()) {
       detail += fmt::format("{}proven gap {:.2g} %", detail.empty() ? "" : ", ", 100 * gap->get<double>());
     }
     d.key_numbers.push_back({"Planning time", Seconds(t->get<double>()), detail, "neutral"});

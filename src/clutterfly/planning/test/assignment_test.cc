@@ -19,14 +19,14 @@ using optimization::BranchAndBoundResult;
 using optimization::QpStatus;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-sos::ChainSpec RestToRest(int pieces, int degree, const Eigen::Vector3d& a,
+planning::ChainSpec RestToRest(int pieces, int degree, const Eigen::Vector3d& a,
                           const Eigen::Vector3d& b) {
-  sos::ChainSpec s;
+  planning::ChainSpec s;
   s.num_pieces = pieces;
   s.degree = degree;
   s.continuity_order = degree - 1;
   s.cost_derivative = std::min(degree, 4);
-  sos::BreakpointConstraint c0, c1;
+  planning::BreakpointConstraint c0, c1;
   c0.breakpoint = 0;
   c0.position = a;
   c1.breakpoint = pieces;

@@ -1,11 +1,14 @@
 #include "clutterfly/planning/certificate.h"
 
+#include <algorithm>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "clutterfly/environment/environment.h"
 #include "clutterfly/planning/assignment.h"
 #include "clutterfly/planning/test/box_world.h"
 
@@ -19,7 +22,7 @@ AssignmentProblem MazeProblem(const testing::BoxWorld& w) {
   p.spec.degree = 5;
   p.spec.continuity_order = 4;
   p.spec.cost_derivative = 4;
-  sos::BreakpointConstraint c0, c1;
+  planning::BreakpointConstraint c0, c1;
   c0.breakpoint = 0;
   c0.position = w.start;
   c1.breakpoint = layout.num_pieces;
@@ -31,6 +34,26 @@ AssignmentProblem MazeProblem(const testing::BoxWorld& w) {
   return p;
 }
 
+const Eigen::AlignedBox3d kWide(Eigen::Vector3d::Constant(-10), Eigen::Vector3d::Constant(10));
+
+/** Smallest b - a.p(s) over the faces of `region` on a dense grid of s: an upper bound on the
+true minimum, independent of the certificate's subdivision. */
+double SampledMinSlack(const trajectory::PiecewisePolynomial& t, int piece,
+                       const geometry::HPolytope& region, int* face = nullptr) {
+  constexpr int kSamples = 20001;
+  double lo = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kSamples; ++k) {
+    const Eigen::Vector3d x = t.EvaluatePiece(piece, k / (kSamples - 1.0)).head<3>();
+    const Eigen::VectorXd slack = region.b() - region.A() * x;
+    int f = 0;
+    if (slack.minCoeff(&f) < lo) {
+      lo = slack[f];
+      if (face != nullptr) *face = f;
+    }
+  }
+  return lo;
+}
+
 TEST(CertificateTest, AcceptsPlannedTrajectoriesAndRejectsOnePushedOneMillimetreOut) {
   std::mt19937 rng(31);
   for (int trial = 0; trial < 3; ++trial) {
@@ -40,22 +63,36 @@ TEST(CertificateTest, AcceptsPlannedTrajectoriesAndRejectsOnePushedOneMillimetre
     ASSERT_FALSE(r.control_points.empty());
     const trajectory::PiecewisePolynomial traj(std::vector<double>(p.spec.num_pieces, 1.0),
                                                r.control_points);
-    const CertificateReport ok = CertifyContainment(traj, r.assignment, p.regions);
-    EXPECT_TRUE(ok.valid) << ok.message;
-    // Push the piece closest to a face 1 mm through that face (along its normal).
+    const CertificateReport ok = CertifyTrajectory(traj, r.assignment, p.regions, {}, kWide);
+    EXPECT_TRUE(ok.certified) << ok.summary;
+    // The proven slack is a lower bound of the sampled one, the exact one lies between.
+    double sampled = std::numeric_limits<double>::infinity();
     int piece = 0;
-    for (const auto& pc : ok.pieces)
-      if (pc.min_margin < ok.pieces[piece].min_margin) piece = pc.piece;
-    const int face = ok.pieces[piece].face;
-    const Eigen::Vector3d n = p.regions[r.assignment[piece]].A().row(face).transpose();
+    for (int j = 0; j < traj.num_pieces(); ++j) {
+      const double m = SampledMinSlack(traj, j, p.regions[r.assignment[j]]);
+      if (m < sampled) {
+        sampled = m;
+        piece = j;
+      }
+    }
+    EXPECT_LE(ok.proven_min_face_slack, ok.min_face_slack + 1e-12);
+    EXPECT_LE(ok.min_face_slack, sampled + 1e-12);
+    EXPECT_NEAR(ok.min_face_slack, sampled, 1e-6);
+    // Push the piece closest to a face 1 mm through that face (along its normal).
+    const geometry::HPolytope& region = p.regions[r.assignment[piece]];
+    int face = 0;
+    const double best = SampledMinSlack(traj, piece, region, &face);
+    const Eigen::Vector3d n = region.A().row(face).transpose();
     std::vector<Eigen::MatrixXd> cps = r.control_points;
-    const double push = ok.pieces[piece].min_margin + 1e-3;
+    const double push = best + 1e-3;
     for (int i = 0; i < cps[piece].rows(); ++i) cps[piece].row(i) += push * n.transpose();
     const trajectory::PiecewisePolynomial bad(std::vector<double>(p.spec.num_pieces, 1.0), cps);
-    const CertificateReport rej = CertifyContainment(bad, r.assignment, p.regions);
-    EXPECT_FALSE(rej.valid);
-    EXPECT_FALSE(rej.pieces[piece].certified);
-    EXPECT_LT(rej.pieces[piece].min_margin, -0.9e-3);
+    const CertificateReport rej = CertifyTrajectory(bad, r.assignment, p.regions, {}, kWide);
+    EXPECT_FALSE(rej.certified);
+    ASSERT_FALSE(rej.violations.empty());
+    EXPECT_EQ(rej.violations[0].kind, CertificateViolation::Kind::kPieceFace);
+    EXPECT_EQ(rej.violations[0].piece, piece);
+    EXPECT_LT(rej.min_face_slack, -0.9e-3);
   }
 }
 
@@ -67,9 +104,64 @@ TEST(CertificateTest, CurveInsideWithControlPointsOutsideNeedsSubdivision) {
   Eigen::MatrixXd P(4, 3);
   P << 0, 0, 0, 0.3, 0.4, 0, 0.6, 0.4, 0, 0.9, 0, 0;
   const trajectory::PiecewisePolynomial t({1.0}, {P});
-  const CertificateReport rep = CertifyContainment(t, {0}, {box});
-  EXPECT_TRUE(rep.valid) << rep.message;
-  EXPECT_NEAR(rep.min_margin, 0.35 - 0.3, 1e-3);
+  const CertificateReport rep = CertifyTrajectory(t, {0}, {box}, {}, kWide);
+  EXPECT_TRUE(rep.certified) << rep.summary;
+  EXPECT_NEAR(rep.min_face_slack, 0.35 - 0.3, 1e-12);
+  EXPECT_NEAR(rep.proven_min_face_slack, 0.35 - 0.3, 1e-3);
+  EXPECT_LE(rep.proven_min_face_slack, rep.min_face_slack);
+  // The margin is an option: 4 cm is proven, 6 cm is refuted with the worst point at s = 1/2.
+  CertificateOptions four;
+  four.margin = 0.04;
+  EXPECT_TRUE(CertifyTrajectory(t, {0}, {box}, {}, kWide, four).certified);
+  CertificateOptions six;
+  six.margin = 0.06;
+  const CertificateReport no = CertifyTrajectory(t, {0}, {box}, {}, kWide, six);
+  EXPECT_FALSE(no.certified);
+  ASSERT_EQ(no.violations.size(), 1u);
+  EXPECT_NEAR(no.violations[0].s, 0.5, 1e-9);
+  EXPECT_NEAR(no.violations[0].amount, 0.01, 1e-9);
+  EXPECT_NE(no.summary.find("required margin 0.06 m"), std::string::npos) << no.summary;
+}
+
+TEST(CertificateTest, RejectsATrajectoryPushedOneMillimetreThroughAFace) {
+  // One region, the unit box; a straight piece along x at y = 0.5 stays inside. Push one
+  // interior control point 1 mm past the face y <= 1.
+  const geometry::HPolytope box = geometry::HPolytope::FromBox(
+      Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()));
+  Eigen::MatrixXd P(6, 3);
+  for (int i = 0; i < 6; ++i) P.row(i) = Eigen::Vector3d(0.1 + 0.16 * i, 0.5, 0.5).transpose();
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(2));
+  const trajectory::PiecewisePolynomial inside({1.0}, {P});
+  EXPECT_TRUE(CertifyTrajectory(inside, {0}, {box}, {}, bounds).certified);
+  // Peak of the bump at s = 1/2 reaches y = 1 + 1 mm exactly: Bernstein basis values at 1/2
+  // for i = 2, 3 of degree 5 are 10/32 each, so raising both by h lifts the peak by 20h/32.
+  Eigen::MatrixXd Q = P;
+  const double h = (0.5 + 1e-3) * 32.0 / 20.0;
+  Q(2, 1) += h;
+  Q(3, 1) += h;
+  const trajectory::PiecewisePolynomial pushed({1.0}, {Q});
+  EXPECT_NEAR(pushed.Position(0.5).y(), 1.0 + 1e-3, 1e-12);
+  const CertificateReport report = CertifyTrajectory(pushed, {0}, {box}, {}, bounds);
+  EXPECT_FALSE(report.certified);
+  ASSERT_FALSE(report.violations.empty());
+  EXPECT_EQ(report.violations[0].kind, CertificateViolation::Kind::kPieceFace);
+  EXPECT_NEAR(report.violations[0].amount, 1e-3, 1e-9);
+  EXPECT_NEAR(report.violations[0].s, 0.5, 1e-6);
+  // A region that meets an inflated obstacle is rejected too.
+  const environment::Obstacle cube = environment::MakeObstacle(
+      "cube", (Eigen::Matrix3Xd(3, 8) << 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.4, 0.6,
+               0.6, 0.4, 0.4, 0.6, 0.6, 0.9, 0.9, 0.9, 0.9, 1.1, 1.1, 1.1, 1.1)
+                  .finished());
+  const CertificateReport overlap = CertifyTrajectory(inside, {0}, {box}, {cube}, bounds);
+  EXPECT_FALSE(overlap.certified);
+  EXPECT_EQ(overlap.violations[0].kind, CertificateViolation::Kind::kRegionObstacle);
+  EXPECT_EQ(overlap.violations[0].obstacle, "cube");
+  // A region that leaves the bounds as well.
+  const Eigen::AlignedBox3d small(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.9, 1, 1));
+  const CertificateReport out = CertifyTrajectory(inside, {0}, {box}, {}, small);
+  EXPECT_FALSE(out.certified);
+  EXPECT_EQ(out.violations[0].kind, CertificateViolation::Kind::kRegionBounds);
+  EXPECT_NEAR(out.violations[0].amount, 0.1, 1e-12);
 }
 
 TEST(CertificateTest, ThrowsOnBadInput) {
@@ -77,26 +169,27 @@ TEST(CertificateTest, ThrowsOnBadInput) {
       Eigen::AlignedBox3d(Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1)));
   const trajectory::PiecewisePolynomial t({1.0}, {Eigen::MatrixXd::Zero(4, 3)});
   try {
-    (void)CertifyContainment(t, {0, 0}, {box});
+    (void)CertifyTrajectory(t, {0, 0}, {box}, {}, kWide);
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("region_of_piece has 2 entries; expected 1"),
-              std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("expected one region per piece (1), got 2"),
+              std::string::npos) << e.what();
   }
   try {
-    (void)CertifyContainment(t, {3}, {box});
+    (void)CertifyTrajectory(t, {3}, {box}, {}, kWide);
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("region_of_piece[0] is 3; expected 0..0"),
-              std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("piece 0 uses region 3; expected an index in [0, 1)"),
+              std::string::npos) << e.what();
   }
   CertificateOptions o;
   o.margin = -1;
   try {
-    (void)CertifyContainment(t, {0}, {box}, o);
+    (void)CertifyTrajectory(t, {0}, {box}, {}, kWide, o);
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("options.margin must be >= 0"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("options.margin must be a finite distance >= 0"),
+              std::string::npos) << e.what();
   }
 }
 

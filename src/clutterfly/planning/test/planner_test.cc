@@ -1,7 +1,6 @@
 // End-to-end tests of the planner: the pipeline on the four courses (every returned piece passes
 // the certificate, and an independent dense sampling finds no point inside an inflated
-// obstacle), the certificate's rejection of a trajectory pushed 1 mm through a face, and an
-// unreachable goal reported as infeasible with the disconnected part named, and the tight and
+// obstacle), an unreachable goal reported as infeasible with the disconnected part named, and the tight and
 // paper formulations agreeing on the optimum of the same program.
 #include <random>
 #include <string>
@@ -9,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/environment/loaders.h"
-#include "clutterfly/planning/safety_certificate.h"
+#include "clutterfly/planning/certificate.h"
 #include "clutterfly/planning/pipeline.h"
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/planning/test/box_world.h"
@@ -64,41 +63,6 @@ TEST(PipelineTest, RegionsThatDoNotConnectTheRouteAreNamedInTheMessage) {
             ok.regions.size());
 }
 
-TEST(CertificateTest, RejectsATrajectoryPushedOneMillimetreThroughAFace) {
-  // One region, the unit box; a straight piece along x at y = 0.5 stays inside. Push one
-  // interior control point 1 mm past the face y <= 1.
-  const geometry::HPolytope box = geometry::HPolytope::FromBox(
-      Eigen::AlignedBox3d(Vector3d::Zero(), Vector3d::Ones()));
-  Eigen::MatrixXd P(6, 3);
-  for (int i = 0; i < 6; ++i) P.row(i) = Vector3d(0.1 + 0.16 * i, 0.5, 0.5).transpose();
-  const Eigen::AlignedBox3d bounds(Vector3d::Constant(-1), Vector3d::Constant(2));
-  const trajectory::PiecewisePolynomial inside({1.0}, {P});
-  EXPECT_TRUE(CertifyTrajectory(inside, {0}, {box}, {}, bounds).certified);
-  // Peak of the bump at s = 1/2 reaches y = 1 + 1 mm exactly: Bernstein basis values at 1/2
-  // for i = 2, 3 of degree 5 are 10/32 each, so raising both by h lifts the peak by 20h/32.
-  Eigen::MatrixXd Q = P;
-  const double h = (0.5 + 1e-3) * 32.0 / 20.0;
-  Q(2, 1) += h;
-  Q(3, 1) += h;
-  const trajectory::PiecewisePolynomial pushed({1.0}, {Q});
-  EXPECT_NEAR(pushed.Position(0.5).y(), 1.0 + 1e-3, 1e-12);
-  const SafetyReport report = CertifyTrajectory(pushed, {0}, {box}, {}, bounds);
-  EXPECT_FALSE(report.certified);
-  ASSERT_FALSE(report.violations.empty());
-  EXPECT_EQ(report.violations[0].kind, "piece-face");
-  EXPECT_NEAR(report.violations[0].amount, 1e-3, 1e-9);
-  EXPECT_NEAR(report.violations[0].s, 0.5, 1e-6);
-  // A region that meets an inflated obstacle is rejected too.
-  const environment::Obstacle cube = environment::MakeObstacle(
-      "cube", (Eigen::Matrix3Xd(3, 8) << 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.6, 0.4, 0.4, 0.6,
-               0.6, 0.4, 0.4, 0.6, 0.6, 0.9, 0.9, 0.9, 0.9, 1.1, 1.1, 1.1, 1.1)
-                  .finished());
-  const SafetyReport overlap = CertifyTrajectory(inside, {0}, {box}, {cube}, bounds);
-  EXPECT_FALSE(overlap.certified);
-  EXPECT_EQ(overlap.violations[0].kind, "region-obstacle");
-  EXPECT_EQ(overlap.violations[0].obstacle, "cube");
-}
-
 TEST(PlannerTest, UnreachableGoalIsInfeasibleNotATimeOut) {
   // Two disjoint boxes: the start in one, the goal in the other.
   std::vector<regions::Region> rs(2);
@@ -134,8 +98,7 @@ TEST(PlannerTest, PaperModeAgreesOnTheForestCourse) {
   paper.regions = &a.regions;
   paper.planner.formulation = Formulation::kPaper;
   paper.planner.time_limit = 60.0;
-  // Cubic pieces with C2 continuity and rest-to-rest ends need more pieces than degree 5.
-  paper.planner.extra_pieces_per_leg = 3;
+  // Paper mode's own default of three extra pieces per leg (cubic C2 pieces need them).
   const PipelineResult b = PlanThroughEnvironment(env, paper);
   ASSERT_TRUE(b.plan.status == PlanStatus::kOptimal || b.plan.status == PlanStatus::kFeasible)
       << b.plan.message;
@@ -148,7 +111,6 @@ TEST(PlannerTest, PaperModeAgreesOnTheForestCourse) {
 // for a cubic, a superset of the Bernstein condition, so its optimum can only be lower or equal.
 TEST(PlannerTest, TightAndPaperModesAgreeOnTheOptimum) {
   std::mt19937 rng(7);
-  int compared = 0;
   for (int instance = 0; instance < 6; ++instance) {
     const testing::BoxWorld w = testing::RandomMaze(rng, 3, 3 + instance % 2, 0.7);
     std::vector<regions::Region> rs;
@@ -175,22 +137,20 @@ TEST(PlannerTest, TightAndPaperModesAgreeOnTheOptimum) {
     o.assignment_degree = 3;
     const PlanResult tight = PlanTrajectory(problem, o);
     o.formulation = Formulation::kPaper;
-    o.paper_containment = sos::MisocpContainment::kBernstein;
+    o.paper_containment = planning::MisocpContainment::kBernstein;
     const PlanResult bernstein = PlanTrajectory(problem, o);
-    o.paper_containment = sos::MisocpContainment::kSumOfSquares;
+    o.paper_containment = planning::MisocpContainment::kSumOfSquares;
     const PlanResult sos_paper = PlanTrajectory(problem, o);
     ASSERT_EQ(tight.status, PlanStatus::kOptimal) << "instance " << instance << ": " << tight.message;
     ASSERT_EQ(bernstein.status, PlanStatus::kOptimal) << "instance " << instance << ": "
                                                       << bernstein.message;
     ASSERT_EQ(sos_paper.status, PlanStatus::kOptimal) << "instance " << instance << ": "
                                                       << sos_paper.message;
-    const double c = tight.stats.assignment_cost;
+    const double c = tight.stats.assignment.cost;
     ASSERT_GT(c, 0.0) << "instance " << instance;
-    EXPECT_NEAR(bernstein.stats.assignment_cost, c, 1e-4 * c + 1e-9) << "instance " << instance;
-    EXPECT_LE(sos_paper.stats.assignment_cost, c * (1 + 1e-4) + 1e-9) << "instance " << instance;
-    ++compared;
+    EXPECT_NEAR(bernstein.stats.assignment.cost, c, 1e-4 * c + 1e-9) << "instance " << instance;
+    EXPECT_LE(sos_paper.stats.assignment.cost, c * (1 + 1e-4) + 1e-9) << "instance " << instance;
   }
-  EXPECT_EQ(compared, 6);
 }
 
 }  // namespace

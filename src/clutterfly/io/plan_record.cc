@@ -1,0 +1,79 @@
+#include "clutterfly/io/plan_record.h"
+
+#include <limits>
+#include <utility>
+
+namespace clutterfly::io {
+
+nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& result,
+                                             const PlanRecordContext& context) {
+  const planning::PlanResult& plan = result.plan;
+  const planning::PlanStatistics& st = plan.stats;
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  j["status"] = planning::ToString(plan.status);
+  j["formulation"] = planning::ToString(context.formulation);
+  j["regions"] = st.num_regions;
+  j["pieces"] = st.num_pieces;
+  j["trajectory_cost"] = st.cost;
+  j["assignment_binaries"] = st.assignment.binaries;
+  j["assignment_nodes"] = st.assignment.nodes;
+  j["assignment_cost"] = st.assignment.cost;
+  j["assignment_lower_bound"] = st.assignment.lower_bound;
+  j["assignment_root_bound"] = st.assignment.root_bound;
+  j["assignment_gap"] = st.assignment.gap;
+  j["polished"] = st.polish.polished;
+  if (st.polish.polished) j["polish_cost"] = st.polish.cost;
+  if (!st.polish.message.empty()) j["polish"] = st.polish.message;
+  j["tracking_margin_m"] = context.tracking_margin;
+  j["required_margin_m"] = context.certificate_margin;
+  j["time_regions_s"] = result.inflation_seconds + result.segmentation_seconds;
+  j["time_assignment_s"] = st.assignment.seconds;
+  j["time_polish_s"] = st.polish.seconds;
+  j["time_certificate_s"] = st.certificate_seconds;
+  j["time_total_s"] = result.total_seconds;
+  if (!context.regions_file.empty()) j["regions_file"] = context.regions_file;
+  return j;
+}
+
+TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,
+                              const environment::Environment& environment,
+                              const PlanRecordContext& context) {
+  TrajectoryRecord record;
+  EnvironmentReference ref;
+  ref.source = context.source;
+  ref.name = environment.name;
+  ref.vehicle_radius = environment.vehicle_radius;
+  ref.start = environment.start;
+  ref.goal = environment.goal;
+  ref.waypoints = environment.waypoints;
+  ref.bounds = environment.bounds;
+  record.environment = std::move(ref);
+  for (const regions::Region& reg : result.regions.regions()) {
+    RegionRecord rec;
+    rec.A = reg.polytope.A();
+    rec.b = reg.polytope.b();
+    rec.C = reg.ellipsoid.C();
+    rec.d = reg.ellipsoid.d();
+    rec.seed = reg.seed;
+    rec.seed_kind = reg.seed_kind;
+    record.regions.push_back(std::move(rec));
+  }
+  record.planner = PlannerStatisticsJson(result, context);
+  const planning::PlanResult& plan = result.plan;
+  const planning::CertificateReport& c = plan.certificate;
+  CertificateRecord cert;
+  const bool checked = c.pieces_checked > 0;
+  cert.status = c.certified ? "certified" : (checked ? "failed" : "not_checked");
+  cert.min_margin = checked ? c.min_face_slack : std::numeric_limits<double>::quiet_NaN();
+  cert.pieces_checked = c.pieces_checked;
+  cert.faces_checked = c.faces_checked;
+  cert.message = c.summary;
+  record.certificate = std::move(cert);
+  if (c.certified && !plan.trajectory.empty()) {
+    record.trajectory = plan.trajectory;
+    record.piece_regions = plan.piece_regions;
+  }
+  return record;
+}
+
+}  // namespace clutterfly::io

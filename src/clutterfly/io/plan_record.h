@@ -1,0 +1,45 @@
+#pragma once
+/** @file
+The trajectory-file record of a planning run (docs/trajectory_json.md): the environment it was
+planned in, the regions, the certificate and the planner's statistics, each statistic labelled
+with the program it belongs to (assignment, polish) so that costs and bounds of different
+programs are never read against each other. The one place where planner statistics become
+JSON. */
+
+#include <string>
+
+#include "clutterfly/environment/environment.h"
+#include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/planning/pipeline.h"
+
+namespace clutterfly::io {
+
+/** What the record needs beyond the pipeline's result. */
+struct PlanRecordContext {
+  /** What the user named: a course or a file (EnvironmentReference::source). */
+  std::string source;
+  /** The formulation and margins the planner ran with. */
+  planning::Formulation formulation{planning::Formulation::kTight};
+  double tracking_margin{0.0};
+  double certificate_margin{0.0};
+  /** Regions file the plan reused, if any. */
+  std::string regions_file;
+};
+
+/** The planner-statistics object of a trajectory file: "status", "formulation", "regions",
+"pieces", "trajectory_cost"; "assignment_binaries", "assignment_nodes", "assignment_cost",
+"assignment_lower_bound", "assignment_root_bound", "assignment_gap"; "polished", "polish_cost",
+"polish" (why not polished, when not); "tracking_margin_m", "required_margin_m"; and the wall
+times "time_regions_s", "time_assignment_s", "time_polish_s", "time_certificate_s",
+"time_total_s". */
+[[nodiscard]] nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& result,
+                                                           const PlanRecordContext& context);
+
+/** The record of `result`: environment reference, regions, certificate record, statistics, and
+(only when the plan is certified) the pieces and piece regions, with the planner's unit-time
+trajectory as it is (the caller retimes it). */
+[[nodiscard]] TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,
+                                            const environment::Environment& environment,
+                                            const PlanRecordContext& context);
+
+}  // namespace clutterfly::io

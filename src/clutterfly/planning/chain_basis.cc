@@ -1,0 +1,138 @@
+#include "clutterfly/planning/chain_basis.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+namespace clutterfly::planning {
+
+namespace {
+
+double Choose(int n, int k) {
+  if (k < 0 || k > n) return 0.0;
+  double r = 1.0;
+  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
+  return r;
+}
+
+double FallingFactorial(int n, int k) {
+  double r = 1.0;
+  for (int i = 0; i < k; ++i) r *= (n - i);
+  return r;
+}
+
+/** Matrix D ((n-order+1) x (n+1)) mapping Bernstein control points to those of the order-th
+derivative: D_i = n!/(n-order)! sum_l (-1)^(order-l) C(order,l) P_{i+l}. */
+Eigen::MatrixXd BernsteinDerivativeMatrix(int n, int order) {
+  const int rows = n - order + 1;
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(rows, n + 1);
+  const double f = FallingFactorial(n, order);
+  for (int i = 0; i < rows; ++i) {
+    for (int l = 0; l <= order; ++l) {
+      D(i, i + l) = f * Choose(order, l) * (((order - l) % 2) ? -1.0 : 1.0);
+    }
+  }
+  return D;
+}
+
+}  // namespace
+
+Eigen::MatrixXd BernsteinGramMatrix(int n) {
+  if (n < 0) throw std::invalid_argument("BernsteinGramMatrix: n must be >= 0, got " + std::to_string(n));
+  Eigen::MatrixXd M(n + 1, n + 1);
+  for (int a = 0; a <= n; ++a) {
+    for (int b = 0; b <= n; ++b) {
+      M(a, b) = Choose(n, a) * Choose(n, b) / (Choose(2 * n, a + b) * (2 * n + 1));
+    }
+  }
+  return M;
+}
+
+Eigen::MatrixXd DerivativeCostFactor(int degree, int order) {
+  if (degree < 0 || order < 0) {
+    throw std::invalid_argument("DerivativeCostFactor: degree and order must be >= 0, got " +
+                                std::to_string(degree) + " and " + std::to_string(order));
+  }
+  if (order > degree) return Eigen::MatrixXd::Zero(0, degree + 1);
+  const int n = degree - order;
+  const Eigen::MatrixXd D = BernsteinDerivativeMatrix(degree, order);
+  const Eigen::LLT<Eigen::MatrixXd> llt(BernsteinGramMatrix(n));
+  // M = L L'  =>  P'D'MDP = ||L' D P||^2.
+  return llt.matrixU() * D;
+}
+
+Eigen::RowVectorXd BernsteinDerivativeRow(int degree, int order, bool at_end) {
+  Eigen::RowVectorXd w = Eigen::RowVectorXd::Zero(degree + 1);
+  if (order > degree) return w;
+  const double f = FallingFactorial(degree, order);
+  const int base = at_end ? degree - order : 0;
+  for (int l = 0; l <= order; ++l) {
+    w(base + l) = f * Choose(order, l) * (((order - l) % 2) ? -1.0 : 1.0);
+  }
+  return w;
+}
+
+ChainBasis::ChainBasis(int num_pieces, int degree, int continuity_order)
+    : num_pieces_(num_pieces), degree_(degree), continuity_order_(continuity_order) {
+  if (num_pieces < 1) {
+    throw std::invalid_argument("ChainBasis: num_pieces must be >= 1, got " + std::to_string(num_pieces));
+  }
+  if (degree < 1) {
+    throw std::invalid_argument("ChainBasis: degree must be >= 1, got " + std::to_string(degree));
+  }
+  if (continuity_order < 0 || continuity_order > degree - 1) {
+    throw std::invalid_argument("ChainBasis: continuity_order must be in [0, degree-1] = [0, " +
+                                std::to_string(degree - 1) + "], got " +
+                                std::to_string(continuity_order));
+  }
+  const int d = degree;
+  const int mu = d - continuity_order;  // interior knot multiplicity
+  num_coefficients_ = (d + 1) + (num_pieces - 1) * mu;
+  std::vector<double> knots;
+  for (int i = 0; i <= d; ++i) knots.push_back(0.0);
+  for (int j = 1; j < num_pieces; ++j) {
+    for (int i = 0; i < mu; ++i) knots.push_back(j);
+  }
+  for (int i = 0; i <= d; ++i) knots.push_back(num_pieces);
+  // Rows: current control points as combinations of the original coefficients.
+  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(num_coefficients_, num_coefficients_);
+  for (int j = 1; j < num_pieces; ++j) {
+    for (int ins = 0; ins < d - mu; ++ins) {
+      const double u = j;
+      // Span k: the last index with knots[k] <= u.
+      int k = 0;
+      while (k + 1 < static_cast<int>(knots.size()) && knots[k + 1] <= u) ++k;
+      const int rows = static_cast<int>(P.rows());
+      Eigen::MatrixXd Q(rows + 1, P.cols());
+      for (int i = 0; i <= rows; ++i) {
+        if (i <= k - d) {
+          Q.row(i) = P.row(i);
+        } else if (i >= k + 1) {
+          Q.row(i) = P.row(i - 1);
+        } else {
+          const double alpha = (u - knots[i]) / (knots[i + d] - knots[i]);
+          Q.row(i) = alpha * P.row(i) + (1.0 - alpha) * P.row(i - 1);
+        }
+      }
+      knots.insert(knots.begin() + k + 1, u);
+      P = std::move(Q);
+    }
+  }
+  // Now every interior knot has multiplicity d: piece j's Bezier points are rows jd..jd+d.
+  piece_maps_.resize(num_pieces);
+  for (int j = 0; j < num_pieces; ++j) {
+    const int first = first_coefficient(j);
+    piece_maps_[j] = P.block(j * d, first, d + 1, d + 1);
+    // Locality: nothing outside the window (exact zeros by construction of the insertion).
+    const double outside = (P.block(j * d, 0, d + 1, P.cols()).cwiseAbs().sum() -
+                            piece_maps_[j].cwiseAbs().sum());
+    if (std::abs(outside) > 1e-9) {
+      throw std::logic_error("ChainBasis: internal error, piece " + std::to_string(j) +
+                             " depends on coefficients outside its window");
+    }
+  }
+}
+
+}  // namespace clutterfly::planning

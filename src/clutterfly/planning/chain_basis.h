@@ -1,0 +1,54 @@
+#pragma once
+/** @file
+Parametrization of a chain of N polynomial pieces of degree d on unit intervals with
+continuity of derivatives 0..r at the breakpoints, by clamped B-spline coefficients (knots 0 and
+N of multiplicity d+1, interior knots 1..N-1 of multiplicity d-r). Every continuity condition
+then holds by construction, the basis is local (piece j depends on d+1 consecutive
+coefficients) and uniformly well conditioned, and the Bernstein control points of each piece
+follow by knot insertion (Boehm) up to multiplicity d. Also the Bernstein cost matrices. */
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace clutterfly::planning {
+
+/** Gram matrix of the Bernstein basis of degree n on [0, 1]:
+M_ab = integral_0^1 B_{a,n} B_{b,n} ds = C(n,a) C(n,b) / (C(2n, a+b) (2n+1)).
+@throws std::invalid_argument if n < 0. */
+Eigen::MatrixXd BernsteinGramMatrix(int n);
+
+/** Matrix R with integral_0^1 (p^(order)(s))^2 ds = ||R P||^2 for the Bernstein control points P
+(size degree+1) of a scalar polynomial; R has max(0, degree-order+1) rows.
+@throws std::invalid_argument if degree < 0 or order < 0. */
+Eigen::MatrixXd DerivativeCostFactor(int degree, int order);
+
+/** Row w (size degree+1) with p^(order)(s0) = w P, for s0 = 0 (at_end false) or s0 = 1. */
+Eigen::RowVectorXd BernsteinDerivativeRow(int degree, int order, bool at_end);
+
+/** See the file comment. */
+class ChainBasis {
+ public:
+  /** @throws std::invalid_argument unless num_pieces >= 1, degree >= 1 and
+  0 <= continuity_order <= degree - 1. */
+  ChainBasis(int num_pieces, int degree, int continuity_order);
+
+  int num_pieces() const { return num_pieces_; }
+  int degree() const { return degree_; }
+  int continuity_order() const { return continuity_order_; }
+  /** Number of B-spline coefficients per output: (d+1) + (N-1)(d-r). */
+  int num_coefficients() const { return num_coefficients_; }
+  /** Piece j depends on coefficients first_coefficient(j) .. first_coefficient(j) + d. */
+  int first_coefficient(int piece) const { return piece * (degree_ - continuity_order_); }
+  /** (d+1) x (d+1): Bernstein control points of piece j = piece_map(j) * local coefficients. */
+  const Eigen::MatrixXd& piece_map(int piece) const { return piece_maps_.at(piece); }
+
+ private:
+  int num_pieces_;
+  int degree_;
+  int continuity_order_;
+  int num_coefficients_;
+  std::vector<Eigen::MatrixXd> piece_maps_;
+};
+
+}  // namespace clutterfly::planning

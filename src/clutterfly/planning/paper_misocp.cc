@@ -1,0 +1,667 @@
+#include "clutterfly/planning/paper_misocp.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+#include "clutterfly/planning/chain_program.h"
+#include "clutterfly/planning/interval_sos.h"
+#include "clutterfly/optimization/sdp.h"
+
+namespace clutterfly::planning {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/** Allowed regions per piece at a node. */
+using Allowed = std::vector<std::vector<int>>;
+
+struct Context {
+  const ChainSpec* spec;
+  const std::vector<geometry::HPolytope>* regions;
+  const PaperMisocpOptions* options;
+  ChainProgram* chain;
+  const IntervalSosBasis* basis;
+  double big_m{0.0};
+  double cost_scale{1.0};
+  std::vector<std::vector<char>> adjacent;  // region intersection graph (if used)
+  Clock::time_point deadline;
+  /** Face pool: pool[j][r][l] = 1 once face l of region r was found violated by piece j. */
+  std::vector<std::vector<std::vector<char>>> pool;
+  int sdp_solves{0};
+};
+
+struct Relaxation {
+  enum Kind { kSolved, kInfeasible, kFailed, kPruned, kTimeout } kind{kFailed};
+  double bound{0.0};
+  std::vector<Eigen::MatrixXd> points;
+  /** h[j][i]: value of H for region allowed[j][i] (1 for a fixed piece). */
+  std::vector<std::vector<double>> h;
+  std::string message;
+};
+
+/** Slack of "piece in region r" for one face: exact minimum (SOS) or smallest Bernstein
+coefficient, plus the big-M relaxation term. */
+double Slack(const Context& ctx, const Eigen::MatrixXd& points, int r, int l, double relax) {
+  const auto& reg = (*ctx.regions)[r];
+  const Eigen::Vector3d a = reg.A().row(l).transpose();
+  const double b = reg.b()(l) + relax;
+  if (ctx.options->containment == MisocpContainment::kSumOfSquares) return FaceSlack(points, a, b);
+  return (Eigen::VectorXd::Constant(points.rows(), b) - points * a).minCoeff();
+}
+
+/** Arc consistency along the chain with the region graph; false if some piece has no region. */
+bool Propagate(const Context& ctx, Allowed* allowed) {
+  if (ctx.adjacent.empty()) return true;
+  const int N = static_cast<int>(allowed->size());
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int j = 0; j < N; ++j) {
+      std::vector<int>& s = (*allowed)[j];
+      const size_t before = s.size();
+      s.erase(std::remove_if(s.begin(), s.end(),
+                             [&](int r) {
+                               auto supported = [&](int k) {
+                                 for (int q : (*allowed)[k]) {
+                                   if (ctx.adjacent[r][q]) return true;
+                                 }
+                                 return false;
+                               };
+                               return (j > 0 && !supported(j - 1)) ||
+                                      (j + 1 < N && !supported(j + 1));
+                             }),
+              s.end());
+      if (s.empty()) return false;
+      if (s.size() != before) changed = true;
+    }
+  }
+  return true;
+}
+
+/** The SDP of a node: chain (with cost, or without cost and with a common slack v added to
+every face for phase one), H variables for pieces with a choice, pooled faces. */
+struct NodeProblem {
+  optimization::SdpProblem problem;
+  std::vector<int> h_first;
+  int slack{-1};
+};
+
+void BuildNodeProblem(Context* ctx, const Allowed& allowed, bool phase_one, NodeProblem* out) {
+  const int N = ctx->spec->num_pieces;
+  const bool sos = ctx->options->containment == MisocpContainment::kSumOfSquares;
+  optimization::SdpProblem& problem = out->problem;
+  ctx->chain->AddTo(&problem, ctx->cost_scale, !phase_one);
+  if (phase_one) {
+    out->slack = problem.AddVariables(1);
+    problem.AddObjective(out->slack, 1.0);
+  }
+  // H variables for pieces that still have a choice; sum_r H_rj = 1, H >= 0.
+  out->h_first.assign(static_cast<size_t>(N), -1);
+  for (int j = 0; j < N; ++j) {
+    const int n = static_cast<int>(allowed[j].size());
+    if (n < 2) continue;
+    out->h_first[j] = problem.AddVariables(n);
+    optimization::AffineExpr sum(-1.0);
+    for (int i = 0; i < n; ++i) {
+      sum.Add(out->h_first[j] + i, 1.0);
+      problem.AddNonnegative(optimization::AffineExpr::Variable(out->h_first[j] + i));
+    }
+    problem.AddEquality(sum);
+  }
+  for (int j = 0; j < N; ++j) {
+    for (size_t i = 0; i < allowed[j].size(); ++i) {
+      const int r = allowed[j][i];
+      const auto& reg = (*ctx->regions)[r];
+      for (int l = 0; l < reg.num_faces(); ++l) {
+        if (!ctx->pool[j][r][l]) continue;
+        std::vector<optimization::AffineExpr> q = ctx->chain->FaceCoefficients(
+            j, reg.A().row(l).transpose(), reg.b()(l) - ctx->options->margin);
+        for (optimization::AffineExpr& e : q) {
+          if (out->h_first[j] >= 0) {
+            e.constant += ctx->big_m;
+            e.Add(out->h_first[j] + static_cast<int>(i), -ctx->big_m);
+          }
+          if (phase_one) e.Add(out->slack, 1.0);
+        }
+        if (sos) {
+          AddIntervalNonnegativity(&problem, *ctx->basis, q);
+        } else {
+          for (const optimization::AffineExpr& e : q) problem.AddNonnegative(e);
+        }
+      }
+    }
+  }
+}
+
+/** Phase one after a failed solve: the smallest common face slack v that makes the node
+feasible. This SDP always has an interior, so CSDP settles it reliably; v > 1e-7 m proves the
+node infeasible. */
+bool ProvedInfeasibleByPhaseOne(Context* ctx, const Allowed& allowed) {
+  NodeProblem np;
+  BuildNodeProblem(ctx, allowed, true, &np);
+  optimization::SdpOptions o;
+  o.relative_gap = 1e-9;
+  o.solver = ctx->options->solver;
+  const optimization::SdpSolution sol = np.problem.Solve(o);
+  ++ctx->sdp_solves;
+  if (sol.status != optimization::SdpStatus::kOptimal && sol.status != optimization::SdpStatus::kReducedAccuracy) return false;
+  return std::min(sol.objective, sol.dual_bound) > 1e-7;
+}
+
+Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_above) {
+  const int N = ctx->spec->num_pieces;
+  const double margin = ctx->options->margin;
+  optimization::SdpOptions sdp_options;
+  sdp_options.relative_gap = ctx->options->node_relative_gap;
+  sdp_options.max_iterations = ctx->options->node_max_iterations;
+  sdp_options.solver = ctx->options->solver;
+  Relaxation out;
+  for (int attempt = 0;;) {
+    if (Clock::now() >= ctx->deadline) {
+      out.kind = Relaxation::kTimeout;
+      return out;
+    }
+    NodeProblem np;
+    BuildNodeProblem(ctx, allowed, false, &np);
+    const std::vector<int>& h_first = np.h_first;
+    optimization::SdpOptions o = sdp_options;
+    if (attempt > 0) {
+      o.perturb_objective = false;
+      o.relative_gap = std::max(1e-6, sdp_options.relative_gap);
+      o.feasibility_tolerance = 1e-7;
+    }
+    const optimization::SdpSolution sol = np.problem.Solve(o);
+    ++ctx->sdp_solves;
+    if (sol.status == optimization::SdpStatus::kInfeasible) {
+      out.kind = Relaxation::kInfeasible;
+      return out;
+    }
+    if (sol.status != optimization::SdpStatus::kOptimal && sol.status != optimization::SdpStatus::kReducedAccuracy) {
+      if (ProvedInfeasibleByPhaseOne(ctx, allowed)) {
+        out.kind = Relaxation::kInfeasible;
+        return out;
+      }
+      if (attempt == 0) {
+        attempt = 1;
+        continue;
+      }
+      out.kind = Relaxation::kFailed;
+      out.message = sol.message;
+      return out;
+    }
+    double bound = sol.objective;
+    if (std::abs(sol.dual_bound - sol.objective) <= 1e-4 * std::max(1.0, std::abs(sol.objective))) {
+      bound = std::min(bound, sol.dual_bound);
+    }
+    bound *= ctx->cost_scale;
+    out.bound = bound;
+    if (bound >= prune_above) {
+      // A subset of the faces already bounds the node: no need to add the others.
+      out.kind = Relaxation::kPruned;
+      return out;
+    }
+    out.points = ctx->chain->ControlPoints(sol.y);
+    out.h.assign(static_cast<size_t>(N), {});
+    for (int j = 0; j < N; ++j) {
+      out.h[j].assign(allowed[j].size(), 1.0);
+      if (h_first[j] < 0) continue;
+      for (size_t i = 0; i < allowed[j].size(); ++i) {
+        out.h[j][i] = std::clamp(sol.y(h_first[j] + static_cast<int>(i)), 0.0, 1.0);
+      }
+    }
+    bool added = false;
+    const double threshold = 0.999 * margin - 1e-12;
+    for (int j = 0; j < N; ++j) {
+      for (size_t i = 0; i < allowed[j].size(); ++i) {
+        const int r = allowed[j][i];
+        const double relax = h_first[j] >= 0 ? ctx->big_m * (1.0 - out.h[j][i]) : 0.0;
+        const auto& reg = (*ctx->regions)[r];
+        for (int l = 0; l < reg.num_faces(); ++l) {
+          if (ctx->pool[j][r][l]) continue;
+          if (Slack(*ctx, out.points[j], r, l, relax) < threshold) {
+            ctx->pool[j][r][l] = 1;
+            added = true;
+          }
+        }
+      }
+    }
+    if (!added) {
+      out.kind = Relaxation::kSolved;
+      return out;
+    }
+  }
+}
+
+struct Node {
+  Allowed allowed;
+  double bound{0.0};
+  int depth{0};
+};
+
+struct NodeOrder {
+  bool operator()(const Node& a, const Node& b) const {
+    if (a.bound != b.bound) return a.bound > b.bound;  // smallest bound first
+    return a.depth < b.depth;                          // then deepest
+  }
+};
+
+}  // namespace
+
+PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
+                                   const std::vector<geometry::HPolytope>& regions,
+                                   const PaperMisocpOptions& options) {
+  const auto start = Clock::now();
+  if (spec.degree != 3) {
+    throw std::invalid_argument("SolvePaperMisocp: spec.degree must be 3 (the paper's cubic "
+                                "pieces), got " + std::to_string(spec.degree));
+  }
+  ChainProgram chain(spec, "SolvePaperMisocp");
+  const int N = spec.num_pieces;
+  const int R = static_cast<int>(regions.size());
+  if (R == 0) throw std::invalid_argument("SolvePaperMisocp: regions must not be empty");
+  if (!(options.time_limit > 0.0)) {
+    throw std::invalid_argument("SolvePaperMisocp: options.time_limit must be positive, got " +
+                                std::to_string(options.time_limit));
+  }
+  if (!(options.relative_gap >= 0.0) || !std::isfinite(options.relative_gap)) {
+    throw std::invalid_argument("SolvePaperMisocp: options.relative_gap must be >= 0, got " +
+                                std::to_string(options.relative_gap));
+  }
+  if (!(options.margin >= 0.0) || !std::isfinite(options.margin)) {
+    throw std::invalid_argument("SolvePaperMisocp: options.margin must be >= 0 and finite, got " +
+                                std::to_string(options.margin));
+  }
+  if (!std::isfinite(options.big_m)) {
+    throw std::invalid_argument("SolvePaperMisocp: options.big_m must be finite");
+  }
+  if (options.node_max_iterations < 1) {
+    throw std::invalid_argument("SolvePaperMisocp: options.node_max_iterations must be >= 1, got " +
+                                std::to_string(options.node_max_iterations));
+  }
+  if (!(options.node_relative_gap > 0.0)) {
+    throw std::invalid_argument("SolvePaperMisocp: options.node_relative_gap must be positive");
+  }
+  if (!options.allowed_regions.empty() && static_cast<int>(options.allowed_regions.size()) != N) {
+    throw std::invalid_argument("SolvePaperMisocp: options.allowed_regions must be empty or have "
+                                "spec.num_pieces = " + std::to_string(N) + " entries, got " +
+                                std::to_string(options.allowed_regions.size()));
+  }
+  Allowed allowed(static_cast<size_t>(N));
+  for (int j = 0; j < N; ++j) {
+    const bool all = options.allowed_regions.empty() || options.allowed_regions[j].empty();
+    if (all) {
+      for (int r = 0; r < R; ++r) allowed[j].push_back(r);
+      continue;
+    }
+    std::set<int> seen;
+    for (int r : options.allowed_regions[j]) {
+      if (r < 0 || r >= R) {
+        throw std::invalid_argument("SolvePaperMisocp: options.allowed_regions[" +
+                                    std::to_string(j) + "] has region " + std::to_string(r) +
+                                    ", expected an index in [0, " + std::to_string(R) + ")");
+      }
+      if (!seen.insert(r).second) {
+        throw std::invalid_argument("SolvePaperMisocp: options.allowed_regions[" +
+                                    std::to_string(j) + "] lists region " + std::to_string(r) +
+                                    " twice");
+      }
+      allowed[j].push_back(r);
+    }
+  }
+  // Big-M from the bounding box of every region a piece may use.
+  double big_m = options.big_m;
+  if (big_m <= 0.0) {
+    std::vector<char> used(static_cast<size_t>(R), 0);
+    for (const auto& s : allowed) {
+      for (int r : s) used[r] = 1;
+    }
+    Eigen::AlignedBox3d box;
+    box.setEmpty();
+    for (int r = 0; r < R; ++r) {
+      if (!used[r] || regions[r].IsEmpty()) continue;
+      if (!regions[r].IsBounded()) {
+        throw std::invalid_argument("SolvePaperMisocp: region " + std::to_string(r) +
+                                    " is unbounded; set options.big_m > 0");
+      }
+      box.extend(regions[r].BoundingBox());
+    }
+    for (const BreakpointConstraint& c : spec.constraints) box.extend(c.position);
+    big_m = 0.0;
+    if (!box.isEmpty()) {
+      const Eigen::Vector3d center = box.center();
+      const Eigen::Vector3d half = 0.5 * box.sizes();
+      for (int r = 0; r < R; ++r) {
+        if (!used[r]) continue;
+        for (int l = 0; l < regions[r].num_faces(); ++l) {
+          const Eigen::Vector3d a = regions[r].A().row(l).transpose();
+          big_m = std::max(big_m, a.dot(center) + a.cwiseAbs().dot(half) - regions[r].b()(l));
+        }
+      }
+    }
+    big_m = 1.01 * (big_m + options.margin) + 1e-3;
+  }
+
+  PaperMisocpResult result;
+  result.big_m_used = big_m;
+  auto elapsed = [&]() { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  auto finish = [&]() {
+    result.solve_seconds = elapsed();
+    return result;
+  };
+
+  IntervalSosBasis basis(3);
+  Context ctx;
+  ctx.spec = &spec;
+  ctx.regions = &regions;
+  ctx.options = &options;
+  ctx.chain = &chain;
+  ctx.basis = &basis;
+  ctx.big_m = big_m;
+  ctx.deadline = start + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(options.time_limit));
+  ctx.pool.resize(static_cast<size_t>(N));
+  const bool seed_all = !chain.CostStrictlyConvexOnEqualities();
+  for (int j = 0; j < N; ++j) {
+    ctx.pool[j].resize(static_cast<size_t>(R));
+    for (int r = 0; r < R; ++r) {
+      ctx.pool[j][r].assign(static_cast<size_t>(regions[r].num_faces()), seed_all ? 1 : 0);
+    }
+  }
+
+  // Presolve with the region graph.
+  if (options.use_region_graph) {
+    std::vector<char> empty(static_cast<size_t>(R));
+    for (int r = 0; r < R; ++r) empty[r] = regions[r].IsEmpty();
+    ctx.adjacent.assign(static_cast<size_t>(R), std::vector<char>(static_cast<size_t>(R), 0));
+    for (int r = 0; r < R; ++r) {
+      for (int q = r; q < R; ++q) {
+        const bool adj = !empty[r] && !empty[q] && (r == q || regions[r].Intersects(regions[q], -1e-9));
+        ctx.adjacent[r][q] = ctx.adjacent[q][r] = adj;
+      }
+    }
+    for (int j = 0; j < N; ++j) {
+      auto& s = allowed[j];
+      s.erase(std::remove_if(s.begin(), s.end(), [&](int r) { return empty[r]; }), s.end());
+    }
+    for (const BreakpointConstraint& c : spec.constraints) {
+      for (int j : {c.breakpoint - 1, c.breakpoint}) {
+        if (j < 0 || j >= N) continue;
+        auto& s = allowed[j];
+        s.erase(std::remove_if(s.begin(), s.end(),
+                               [&](int r) { return !regions[r].Contains(c.position, 1e-9); }),
+                s.end());
+        if (s.empty()) {
+          result.status = SolveStatus::kInfeasible;
+          result.message = "infeasible: the position of breakpoint " +
+                           std::to_string(c.breakpoint) + " lies in no region allowed for piece " +
+                           std::to_string(j);
+          return finish();
+        }
+      }
+    }
+    if (!Propagate(ctx, &allowed)) {
+      result.status = SolveStatus::kInfeasible;
+      result.message = "infeasible: no chain of intersecting regions links the constrained "
+                       "breakpoints with " + std::to_string(N) + " pieces";
+      return finish();
+    }
+  } else {
+    for (int j = 0; j < N; ++j) {
+      if (allowed[j].empty()) {
+        result.status = SolveStatus::kInfeasible;
+        result.message = "infeasible: piece " + std::to_string(j) + " has no region";
+        return finish();
+      }
+    }
+  }
+
+  // Cost scale from the chain without containment (keeps the SDP objective O(1)).
+  {
+    optimization::SdpProblem p;
+    chain.AddTo(&p);
+    optimization::SdpOptions so;
+    so.solver = options.solver;
+    const optimization::SdpSolution s = p.Solve(so);
+    ++ctx.sdp_solves;
+    if (s.status == optimization::SdpStatus::kInfeasible) {
+      result.status = SolveStatus::kInfeasible;
+      result.message = "infeasible: the breakpoint constraints admit no chain of this degree";
+      return finish();
+    }
+    if ((s.status == optimization::SdpStatus::kOptimal || s.status == optimization::SdpStatus::kReducedAccuracy) &&
+        s.objective > 1e-9) {
+      ctx.cost_scale = s.objective;
+    }
+  }
+
+  double incumbent = kInf;
+  std::priority_queue<Node, std::vector<Node>, NodeOrder> queue;
+  queue.push(Node{allowed, 0.0, 0});
+  std::vector<Node> dive;  // depth-first stack used until the first incumbent
+  int nodes = 0;
+  bool timed_out = false;
+  double last_bound = 0.0;
+  double pruned_bound = kInf;  // smallest bound among nodes pruned against an incumbent
+  auto lower_bound = [&]() {
+    double lb = std::min(incumbent, pruned_bound);
+    if (!queue.empty()) lb = std::min(lb, queue.top().bound);
+    for (const Node& n : dive) lb = std::min(lb, n.bound);
+    return lb;
+  };
+  auto gap_closed = [&]() {
+    if (!std::isfinite(incumbent)) return false;
+    const double lb = lower_bound();
+    return incumbent - lb <= options.relative_gap * std::max(std::abs(incumbent), 1e-12);
+  };
+  auto report = [&]() {
+    if (!options.progress) return;
+    PaperMisocpProgress p;
+    p.nodes_explored = nodes;
+    p.incumbent = incumbent;
+    p.lower_bound = std::min(lower_bound(), incumbent);
+    if (!std::isfinite(p.lower_bound)) p.lower_bound = last_bound;
+    p.elapsed_seconds = elapsed();
+    options.progress(p);
+  };
+
+  while (!queue.empty() || !dive.empty()) {
+    if (gap_closed()) break;
+    if (Clock::now() >= ctx.deadline) {
+      timed_out = true;
+      break;
+    }
+    Node node;
+    if (!dive.empty()) {
+      node = std::move(dive.back());
+      dive.pop_back();
+    } else {
+      node = queue.top();
+      queue.pop();
+    }
+    const double prune_above =
+        std::isfinite(incumbent)
+            ? incumbent - options.relative_gap * std::max(std::abs(incumbent), 1e-12) * 0.5
+            : kInf;
+    if (node.bound >= prune_above) {
+      pruned_bound = std::min(pruned_bound, node.bound);
+      continue;
+    }
+    ++nodes;
+    if (!Propagate(ctx, &node.allowed)) {
+      report();
+      continue;
+    }
+    const Relaxation rel = SolveRelaxation(&ctx, node.allowed, prune_above);
+    if (rel.kind == Relaxation::kTimeout) {
+      // Unsolved: keep it in the bound.
+      queue.push(node);
+      timed_out = true;
+      break;
+    }
+    if (rel.kind == Relaxation::kFailed) {
+      ++result.failed_nodes;
+      result.message = "a node's SDP failed: " + rel.message;
+      // Branch through it: its children are smaller SDPs that usually solve, and the node's
+      // own bound (its parent's) stays valid for them. A leaf is dropped.
+      int piece = -1;
+      for (int j = 0; j < N && piece < 0; ++j) {
+        if (node.allowed[j].size() > 1) piece = j;
+      }
+      if (piece < 0) {
+        ++result.dropped_nodes;
+      } else {
+        for (int r : node.allowed[piece]) {
+          Node child = node;
+          child.allowed[piece] = {r};
+          child.depth = node.depth + 1;
+          queue.push(std::move(child));
+        }
+      }
+      report();
+      continue;
+    }
+    if (rel.kind == Relaxation::kPruned) {
+      pruned_bound = std::min(pruned_bound, std::max(node.bound, rel.bound));
+      report();
+      continue;
+    }
+    if (rel.kind == Relaxation::kInfeasible) {
+      report();
+      continue;
+    }
+    last_bound = std::max(node.bound, rel.bound);
+    // Integral? Fixed pieces are; others need some H within 1e-6 of 1 and the piece inside
+    // that region without the big-M term.
+    std::vector<int> assignment(static_cast<size_t>(N), -1);
+    bool integral = true;
+    for (int j = 0; j < N && integral; ++j) {
+      const auto& h = rel.h[j];
+      const size_t best = std::max_element(h.begin(), h.end()) - h.begin();
+      const int r = node.allowed[j][best];
+      if (node.allowed[j].size() > 1) {
+        if (h[best] < 1.0 - 1e-6) {
+          integral = false;
+          break;
+        }
+        for (int l = 0; l < regions[r].num_faces(); ++l) {
+          if (Slack(ctx, rel.points[j], r, l, 0.0) < 0.0) {
+            integral = false;
+            break;
+          }
+        }
+      }
+      assignment[j] = r;
+    }
+    if (integral) {
+      const double cost = chain.Cost(rel.points);
+      if (cost < incumbent) {
+        incumbent = cost;
+        result.assignment = assignment;
+        result.control_points = rel.points;
+        result.cost = cost;
+      }
+      // First incumbent found: best-first from now on.
+      for (Node& n : dive) queue.push(std::move(n));
+      dive.clear();
+      report();
+      continue;
+    }
+    // Branch.
+    const double child_bound = std::max(node.bound, rel.bound);
+    std::vector<std::pair<double, Node>> children;  // (preference, child)
+    if (options.branching == MisocpBranching::kMostFractional) {
+      int bj = -1, bi = -1;
+      double best = -1.0;
+      for (int j = 0; j < N; ++j) {
+        if (node.allowed[j].size() < 2) continue;
+        for (size_t i = 0; i < rel.h[j].size(); ++i) {
+          const double f = std::min(rel.h[j][i], 1.0 - rel.h[j][i]);
+          if (f > best) {
+            best = f;
+            bj = j;
+            bi = static_cast<int>(i);
+          }
+        }
+      }
+      Node one{node.allowed, child_bound, node.depth + 1};
+      one.allowed[bj] = {node.allowed[bj][bi]};
+      Node zero{node.allowed, child_bound, node.depth + 1};
+      zero.allowed[bj].erase(zero.allowed[bj].begin() + bi);
+      const double h = rel.h[bj][bi];
+      children.emplace_back(h, std::move(one));
+      children.emplace_back(1.0 - h, std::move(zero));
+    } else {
+      int bj = -1;
+      double worst = 2.0;
+      for (int j = 0; j < N; ++j) {
+        if (node.allowed[j].size() < 2) continue;
+        const double m = *std::max_element(rel.h[j].begin(), rel.h[j].end());
+        if (m < worst) {
+          worst = m;
+          bj = j;
+        }
+      }
+      for (size_t i = 0; i < node.allowed[bj].size(); ++i) {
+        Node child{node.allowed, child_bound, node.depth + 1};
+        child.allowed[bj] = {node.allowed[bj][i]};
+        children.emplace_back(rel.h[bj][i], std::move(child));
+      }
+    }
+    std::sort(children.begin(), children.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (!std::isfinite(incumbent)) {
+      // Dive: the preferred child is processed next, the others wait in the best-first queue.
+      for (size_t c = 0; c + 1 < children.size(); ++c) queue.push(std::move(children[c].second));
+      dive.push_back(std::move(children.back().second));
+    } else {
+      for (auto& c : children) queue.push(std::move(c.second));
+    }
+    report();
+  }
+
+  result.nodes_explored = nodes;
+  result.sdp_solves = ctx.sdp_solves;
+  const double lb = lower_bound();
+  if (std::isfinite(incumbent)) {
+    result.lower_bound = std::min(lb, incumbent);
+    result.relative_gap = (incumbent - result.lower_bound) / std::max(std::abs(incumbent), 1e-12);
+    const bool closed = result.relative_gap <= options.relative_gap;
+    if (closed && result.dropped_nodes == 0) {
+      result.status = SolveStatus::kOptimal;
+      result.message = "optimal within the relative gap";
+    } else {
+      result.status = SolveStatus::kFeasible;
+      if (timed_out) {
+        result.message = "time limit reached with an incumbent";
+      } else if (result.dropped_nodes > 0) {
+        result.message = std::to_string(result.dropped_nodes) +
+                         " leaf node(s) failed numerically; optimality not proven (" + result.message + ")";
+      }
+    }
+  } else {
+    result.lower_bound = std::isfinite(lb) ? lb : last_bound;
+    if (timed_out) {
+      result.status = SolveStatus::kTimeLimit;
+      result.message = "time limit reached without a feasible assignment";
+    } else if (result.dropped_nodes > 0) {
+      result.status = SolveStatus::kNumericalError;
+      result.message = "no feasible assignment found and " + std::to_string(result.dropped_nodes) +
+                       " leaf node(s) failed numerically (" + result.message + ")";
+    } else {
+      result.status = SolveStatus::kInfeasible;
+      result.message = "infeasible: every assignment was excluded";
+    }
+  }
+  report();
+  return finish();
+}
+
+}  // namespace clutterfly::planning
