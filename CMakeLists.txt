@@ -21,6 +21,8 @@ include(cmake/ClutterflyTargets.cmake)
 
 if(CLUTTERFLY_BUILD_TESTS)
   enable_testing()
+  # Helpers shared by the tests (clutterfly::testing), linked into each by clutterfly_add_test().
+  add_subdirectory(src/clutterfly/testing)
 endif()
 
 # Modules, in dependency order (each only uses the ones above it).

@@ -1,6 +1,7 @@
 # Helpers that give every module the same shape:
 #   clutterfly_add_module(NAME SOURCES ... [DEPS ...])      -> library clutterfly_<NAME>
-#   clutterfly_add_test(NAME SOURCES ... [DEPS ...] [LONG]) -> GoogleTest binary, registered with ctest
+#   clutterfly_add_test(NAME SOURCES ... [DEPS ...] [LONG]) -> GoogleTest binary linked with
+#       clutterfly::testing (src/clutterfly/testing/test_utils.h), registered with ctest
 #   clutterfly_add_benchmark(NAME SOURCES ... [DEPS ...] [SMOKE_FILTER regex])
 #       -> Google Benchmark binary; also registered with ctest as a quick smoke run of the
 #          benchmarks that match SMOKE_FILTER (default: names containing "Smoke").
@@ -28,7 +29,8 @@ function(clutterfly_add_test NAME)
   add_executable(${NAME} ${ARG_SOURCES})
   target_compile_features(${NAME} PRIVATE cxx_std_20)
   target_compile_options(${NAME} PRIVATE ${CLUTTERFLY_WARNINGS})
-  target_link_libraries(${NAME} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_link_libraries(${NAME} PRIVATE ${ARG_DEPS} clutterfly::testing
+    GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${NAME} PRIVATE
     CLUTTERFLY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLUTTERFLY_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -17,31 +17,16 @@
 #include "clutterfly/model/rigid_body.h"
 #include "clutterfly/model/rotation.h"
 #include "clutterfly/model/vehicle.h"
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::control {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::RandomMatrix;
+using clutterfly::testing::ThrowMessage;
 using trajectory::PiecewisePolynomial;
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
-
-Eigen::MatrixXd RandomMatrix(std::mt19937& rng, int rows, int cols, double scale = 1.0) {
-  std::normal_distribution<double> g(0.0, scale);
-  Eigen::MatrixXd M(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) M(i, j) = g(rng);
-  return M;
-}
 
 PiecewisePolynomial Hover(const Eigen::Vector3d& p, double yaw, double duration) {
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(6, 4);

@@ -12,23 +12,15 @@
 #include "clutterfly/model/rigid_body.h"
 #include "clutterfly/model/rotation.h"
 #include "clutterfly/model/vehicle.h"
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::flatness {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::ThrowMessage;
 using trajectory::PiecewisePolynomial;
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
 
 // A smooth, moderately aggressive 4-output trajectory: one degree-7 piece of 2 s with seeded
 // coefficients on top of a hover at 1 m.

@@ -15,26 +15,18 @@
 #include "clutterfly/model/rotation.h"
 #include "clutterfly/model/vehicle.h"
 #include "clutterfly/model/vehicle_yaml.h"
+#include "clutterfly/testing/crazyflie.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::model {
 namespace {
 
 using ::testing::HasSubstr;
-
-const std::string kCrazyflie = std::string(CLUTTERFLY_DATA_DIR) + "/vehicles/crazyflie.yaml";
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using clutterfly::testing::kCrazyflieYaml;
+using clutterfly::testing::ThrowMessage;
 
 TEST(VehicleYaml, ReferenceFileMatchesDefaults) {
-  const VehicleParameters file = LoadVehicle(kCrazyflie);
+  const VehicleParameters file = LoadVehicle(kCrazyflieYaml);
   const VehicleParameters def;
   EXPECT_EQ(file.name, def.name);
   EXPECT_DOUBLE_EQ(file.mass, def.mass);
