@@ -1,6 +1,5 @@
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <stdexcept>
 #include <string>
 
@@ -13,21 +12,14 @@
 #include "clutterfly/sysid/flight_data.h"
 #include "clutterfly/sysid/lcm_log_import.h"
 #include "clutterfly/sysid/test/synthetic_flight.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::sysid {
 namespace {
 
 using ::testing::HasSubstr;
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using clutterfly::testing::TempDirectory;
+using clutterfly::testing::ThrowMessage;
 
 const char* kHeader = "t,px,py,pz,qw,qx,qy,qz,gx,gy,gz,w2_1,w2_2,w2_3,w2_4\n";
 
@@ -281,10 +273,10 @@ TEST(LcmLogImport, ReadsPosesAndTelemetryByMessageTime) {
     }
     events.push_back({receive += 10, "OTHER", "xyz"});  // ignored
   }
-  const std::string path = (std::filesystem::temp_directory_path() / "sysid_import_test.lcm").string();
+  const TempDirectory dir;
+  const std::string path = dir.File("sysid_import_test.lcm");
   io::WriteLcmLog(path, events);
   const FlightData back = ReadFlightDataFromLcmLog(path);
-  std::filesystem::remove(path);
   ASSERT_EQ(back.samples.size(), d.samples.size());
   for (size_t i = 0; i < d.samples.size(); ++i) {
     EXPECT_NEAR(back.samples[i].t, d.samples[i].t, 1e-6);
@@ -300,7 +292,8 @@ TEST(LcmLogImport, ReadsPosesAndTelemetryByMessageTime) {
 }
 
 TEST(LcmLogImport, Errors) {
-  const std::string path = (std::filesystem::temp_directory_path() / "sysid_import_bad.lcm").string();
+  const TempDirectory dir;
+  const std::string path = dir.File("sysid_import_bad.lcm");
   io::WriteLcmLog(path, {{1, "SOMETHING", "abc"}});
   EXPECT_THAT(ThrowMessage([&] { ReadFlightDataFromLcmLog(path); }),
               HasSubstr("no message on CLUTTERFLY_MOCAP or CLUTTERFLY_TELEMETRY (channels in the "
@@ -313,7 +306,6 @@ TEST(LcmLogImport, Errors) {
   io::WriteLcmLog(path, {{1, kLcmTelemetryChannel, io::EncodeLcm(m)}});
   EXPECT_THAT(ThrowMessage([&] { ReadFlightDataFromLcmLog(path); }),
               HasSubstr("command_kind = 7: expected 0 (none), 1 (squared speed) or 2 (duty)"));
-  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -12,10 +12,10 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/control/tvlqr.h"
-#include "clutterfly/model/vehicle_yaml.h"
 #include "clutterfly/simulation/simulator.h"
 #include "clutterfly/sysid/simulation_import.h"
 #include "clutterfly/sysid/sysid.h"
+#include "clutterfly/testing/crazyflie.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::sysid {
@@ -96,8 +96,7 @@ trajectory::PiecewisePolynomial Manoeuvre(double total) {
 }
 
 TEST(SimulatorSysid, IdentifiesAMismatchedPlantFromTheSimulatorsLog) {
-  const model::VehicleParameters nominal =
-      model::LoadVehicle(std::string(CLUTTERFLY_DATA_DIR) + "/vehicles/crazyflie.yaml");
+  const model::VehicleParameters nominal = clutterfly::testing::LoadCrazyflie();
   const control::TvlqrController controller =
       control::TvlqrController::Synthesize(Manoeuvre(8.0), nominal);
   simulation::SimulationOptions sim = simulation::SimulationOptions::Ideal();

@@ -10,21 +10,13 @@
 #include "clutterfly/model/rigid_body.h"
 #include "clutterfly/model/vehicle.h"
 #include "clutterfly/sysid/step_one.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::sysid {
 namespace {
 
 using ::testing::HasSubstr;
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using clutterfly::testing::ThrowMessage;
 
 std::vector<ThrustStandSample> ScaleReadings(double kf, double offset, double noise,
                                              std::mt19937& rng) {

@@ -7,16 +7,15 @@
 
 #include <gtest/gtest.h>
 
-#include "clutterfly/model/vehicle_yaml.h"
 #include "clutterfly/sysid/sysid.h"
 #include "clutterfly/sysid/test/synthetic_flight.h"
+#include "clutterfly/testing/crazyflie.h"
 
 namespace clutterfly::sysid {
 namespace {
 
 TEST(SysidLong, StandardErrorsAreCalibrated) {
-  const model::VehicleParameters start =
-      model::LoadVehicle(std::string(CLUTTERFLY_DATA_DIR) + "/vehicles/crazyflie.yaml");
+  const model::VehicleParameters start = clutterfly::testing::LoadCrazyflie();
   model::VehicleParameters truth = start;
   truth.rotor.kf *= 1.2;
   truth.rotor.km *= 0.8;

@@ -16,23 +16,15 @@
 #include "clutterfly/sysid/sysid.h"
 #include "clutterfly/sysid/sysid_report.h"
 #include "clutterfly/sysid/test/synthetic_flight.h"
+#include "clutterfly/testing/crazyflie.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::sysid {
 namespace {
 
 using ::testing::HasSubstr;
-
-const std::string kCrazyflie = std::string(CLUTTERFLY_DATA_DIR) + "/vehicles/crazyflie.yaml";
-
-template <typename F>
-std::string ThrowMessage(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using clutterfly::testing::LoadCrazyflie;
+using clutterfly::testing::ThrowMessage;
 
 // The true vehicle: every fitted parameter 20 % away from the starting (file) value, signs mixed.
 model::VehicleParameters PerturbedTruth(const model::VehicleParameters& start) {
@@ -63,7 +55,7 @@ void PrintEstimates(const SysidResult& r, const model::VehicleParameters& truth)
 }
 
 TEST(Prediction, MatchesModelPlantIntegration) {
-  const model::VehicleParameters p = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters p = LoadCrazyflie();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   model::QuadrotorState x = model::HoverState(p, Eigen::Vector3d(0.1, -0.2, 1.0), 0.3);
@@ -109,7 +101,7 @@ TEST(Prediction, MatchesModelPlantIntegration) {
 }
 
 TEST(Sysid, RecoversParametersPerturbedTwentyPercent) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   const model::VehicleParameters truth = PerturbedTruth(start);
   testing::SyntheticFlightOptions fo;
   const FlightData log = testing::SimulateExcitingFlight(truth, fo);
@@ -162,14 +154,14 @@ const FlightData& BaseLog() {
     testing::SyntheticFlightOptions fo;
     fo.duration = 6.0;
     fo.seed = 21;
-    return testing::SimulateExcitingFlight(PerturbedTruth(model::LoadVehicle(kCrazyflie)), fo);
+    return testing::SimulateExcitingFlight(PerturbedTruth(LoadCrazyflie()), fo);
   }();
   return log;
 }
 
 TEST(Sysid, ThrustCoefficientAnchorFitsTheMass) {
   // Anchor on k_f (say, from the thrust stand) and fit the mass of a heavier marker set.
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   model::VehicleParameters truth = PerturbedTruth(start);
   truth.rotor.kf = start.rotor.kf;
   truth.mass = 1.2 * start.mass;
@@ -191,7 +183,7 @@ TEST(Sysid, ThrustCoefficientAnchorFitsTheMass) {
 
 TEST(Sysid, MissingSamplesFlagTheFitWhichStaysRight) {
   // Lost telemetry: 3 % of the command samples at random and a 0.3 s radio drop-out.
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   FlightData log = BaseLog();
   std::mt19937 rng(8);
   std::bernoulli_distribution lose(0.03);
@@ -216,7 +208,7 @@ TEST(Sysid, MissingSamplesFlagTheFitWhichStaysRight) {
 }
 
 TEST(Sysid, StuckGyroIsLeftOutAndFlagged) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   FlightData log = BaseLog();
   for (FlightSample& s : log.samples) {
     if (s.gyro && s.t > 1.0 && s.t < 2.5) (*s.gyro)(0) = 0.5;
@@ -229,7 +221,7 @@ TEST(Sysid, StuckGyroIsLeftOutAndFlagged) {
 }
 
 TEST(Sysid, SensorStuckThroughoutRejectsTheLog) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   FlightData log = BaseLog();
   for (FlightSample& s : log.samples) {
     if (s.gyro) (*s.gyro)(2) = 0.0;
@@ -241,7 +233,7 @@ TEST(Sysid, SensorStuckThroughoutRejectsTheLog) {
 }
 
 TEST(Sysid, HoverAloneIsFlaggedAsPoorlyExcited) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   testing::SyntheticFlightOptions fo;
   fo.duration = 3.0;
   fo.excitation = 0.0;  // hover: the attitude loop only fights noise
@@ -257,7 +249,7 @@ TEST(Sysid, HoverAloneIsFlaggedAsPoorlyExcited) {
 }
 
 TEST(Sysid, TwoLogsWithTheirOwnGyroBias) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   const model::VehicleParameters truth = PerturbedTruth(start);
   testing::SyntheticFlightOptions a, b;
   a.duration = b.duration = 3.0;
@@ -276,7 +268,7 @@ TEST(Sysid, TwoLogsWithTheirOwnGyroBias) {
 }
 
 TEST(Sysid, OutputsReadBack) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   testing::SyntheticFlightOptions fo;
   fo.duration = 1.5;
   const FlightData log = testing::SimulateExcitingFlight(PerturbedTruth(start), fo);
@@ -303,7 +295,7 @@ TEST(Sysid, OutputsReadBack) {
 }
 
 TEST(Sysid, CallerErrors) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   testing::SyntheticFlightOptions fo;
   fo.duration = 0.3;
   const std::vector<FlightData> logs = {testing::SimulateExcitingFlight(start, fo)};
@@ -352,7 +344,7 @@ TEST(Sysid, CallerErrors) {
 }
 
 TEST(Sysid, TooShortALogIsRejected) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   testing::SyntheticFlightOptions fo;
   fo.duration = 0.1;  // shorter than the motor warm-up
   const SysidResult r = RunSysid({testing::SimulateExcitingFlight(start, fo)}, start);
@@ -361,7 +353,7 @@ TEST(Sysid, TooShortALogIsRejected) {
 }
 
 TEST(Sysid, ReportsProgress) {
-  const model::VehicleParameters start = model::LoadVehicle(kCrazyflie);
+  const model::VehicleParameters start = LoadCrazyflie();
   testing::SyntheticFlightOptions fo;
   fo.duration = 1.0;
   SysidOptions o;
