@@ -10,26 +10,18 @@
 
 #include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/regions/iris.h"
+#include "clutterfly/testing/test_utils.h"
 #include "test/test_scenes.h"
 
 namespace clutterfly::regions {
 namespace {
 
 using Eigen::Vector3d;
+using clutterfly::testing::ExpectThrowsWith;
 using testing::Cube;
 using testing::ExpectSafe;
 
 const Eigen::AlignedBox3d kBounds(Vector3d::Zero(), Vector3d::Constant(10.0));
-
-template <typename F>
-void ExpectThrowsWith(F&& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected std::invalid_argument containing '" << text << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
 
 TEST(InflateRegionTest, RandomScenesAreSafe) {
   std::mt19937 rng(7);

@@ -13,6 +13,7 @@
 #include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/regions/mvie.h"
+#include "clutterfly/testing/test_utils.h"
 #include "test/dsdp_mvie.h"
 
 namespace clutterfly::regions {
@@ -22,6 +23,7 @@ using Eigen::Matrix3d;
 using Eigen::MatrixX3d;
 using Eigen::Vector3d;
 using Eigen::VectorXd;
+using clutterfly::testing::ExpectThrowsWith;
 
 // Agreement asked of the two solvers: 1e-6 in relative volume. DSDP is run to a gap of 1e-10
 // on its objective (det C)^(1/3), and SolveMvie() to a log-det gap of 1e-8 (the default).
@@ -327,16 +329,6 @@ TEST(SolveMvieTest, StatusesForEmptyFlatAndUnboundedPolytopes) {
   EXPECT_STREQ(ToString(MvieStatus::kEmpty), "empty");
   EXPECT_STREQ(ToString(MvieStatus::kUnbounded), "unbounded");
   EXPECT_STREQ(ToString(MvieStatus::kNumericalFailure), "numerical failure");
-}
-
-template <typename F>
-void ExpectThrowsWith(F&& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected std::invalid_argument containing '" << text << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
 }
 
 TEST(SolveMvieTest, ErrorsNameTheProblem) {

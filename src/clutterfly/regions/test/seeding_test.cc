@@ -13,22 +13,14 @@
 #include "clutterfly/environment/random_fields.h"
 #include "clutterfly/regions/region_set_io.h"
 #include "clutterfly/regions/seeding.h"
+#include "clutterfly/testing/test_utils.h"
 #include "test/test_scenes.h"
 
 namespace clutterfly::regions {
 namespace {
 
 using Eigen::Vector3d;
-
-template <typename F>
-void ExpectThrowsWith(F&& f, const std::string& text) {
-  try {
-    f();
-    ADD_FAILURE() << "expected std::invalid_argument containing '" << text << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-  }
-}
+using clutterfly::testing::ExpectThrowsWith;
 
 // Breadth-first search over RegionSet::neighbors(): the regions reachable from `from`.
 std::vector<char> Reachable(const RegionSet& set, int from) {
