@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/geometry/vpolytope.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::baseline {
 namespace {
@@ -11,11 +12,8 @@ namespace {
 using ::testing::HasSubstr;
 
 environment::Environment OnePole() {
-  Eigen::Matrix3Xd p(3, 8);
-  for (int i = 0; i < 8; ++i) {
-    p.col(i) << ((i & 1) ? 0.55 : 0.45), ((i & 2) ? 0.55 : 0.45), ((i & 4) ? 1.0 : 0.0);
-  }
-  const geometry::VPolytope v(p);
+  const geometry::VPolytope v(clutterfly::testing::BoxPoints(Eigen::Vector3d(0.45, 0.45, 0.0),
+                                                            Eigen::Vector3d(0.55, 0.55, 1.0)));
   environment::Environment env;
   env.name = "one_pole";
   env.bounds = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());

@@ -7,6 +7,7 @@
 
 #include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/geometry/hpolytope.h"
+#include "clutterfly/testing/test_utils.h"
 
 namespace clutterfly::baseline {
 namespace {
@@ -14,11 +15,7 @@ namespace {
 using ::testing::HasSubstr;
 
 environment::Obstacle Box(const std::string& name, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Eigen::Matrix3Xd p(3, 8);
-  for (int i = 0; i < 8; ++i) {
-    p.col(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()), ((i & 4) ? hi.z() : lo.z());
-  }
-  const geometry::VPolytope v(p);
+  const geometry::VPolytope v(clutterfly::testing::BoxPoints(lo, hi));
   return environment::Obstacle{name, v, v.ToHPolytope()};
 }
 

@@ -10,21 +10,15 @@
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/geometry/vpolytope.h"
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/verification/sampled_check.h"
 
 namespace clutterfly::verification {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::BoxPoints;
 using trajectory::PiecewisePolynomial;
-
-Eigen::Matrix3Xd BoxPoints(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Eigen::Matrix3Xd p(3, 8);
-  for (int i = 0; i < 8; ++i) {
-    p.col(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()), ((i & 4) ? hi.z() : lo.z());
-  }
-  return p;
-}
 
 PiecewisePolynomial Segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double duration,
                             int degree) {

@@ -10,20 +10,14 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/geometry/closest_point.h"
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/verification/sampled_check.h"
 
 namespace clutterfly::verification {
 namespace {
 
 using ::testing::HasSubstr;
-
-Eigen::Matrix3Xd BoxPoints(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Eigen::Matrix3Xd p(3, 8);
-  for (int i = 0; i < 8; ++i) {
-    p.col(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()), ((i & 4) ? hi.z() : lo.z());
-  }
-  return p;
-}
+using clutterfly::testing::BoxPoints;
 
 // Distance between axis-aligned boxes: the norm of the per-axis gaps (independent formula).
 double BoxBoxDistance(const Eigen::Vector3d& alo, const Eigen::Vector3d& ahi,

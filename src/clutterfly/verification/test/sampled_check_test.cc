@@ -6,21 +6,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/verification/clearance.h"
 
 namespace clutterfly::verification {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::BoxPoints;
 using trajectory::PiecewisePolynomial;
-
-Eigen::Matrix3Xd BoxPoints(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Eigen::Matrix3Xd p(3, 8);
-  for (int i = 0; i < 8; ++i) {
-    p.col(i) << ((i & 1) ? hi.x() : lo.x()), ((i & 2) ? hi.y() : lo.y()), ((i & 4) ? hi.z() : lo.z());
-  }
-  return p;
-}
 
 void ExpectValidHull(const Eigen::Matrix3Xd& points, const internal::HullFaces& hull) {
   // Euler: V - E + F = 2, each edge shared by exactly two faces, in opposite directions.
