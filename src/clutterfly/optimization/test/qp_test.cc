@@ -11,22 +11,17 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
+
 namespace clutterfly::optimization {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
+using clutterfly::testing::RandomMatrix;
 
 SparseMatrix Sparse(const MatrixXd& M) { return M.sparseView(); }
-
-MatrixXd RandomMatrix(std::mt19937& rng, int rows, int cols) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  MatrixXd M(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) M(i, j) = N(rng);
-  return M;
-}
 
 VectorXd RandomVector(std::mt19937& rng, int n) { return RandomMatrix(rng, n, 1); }
 
