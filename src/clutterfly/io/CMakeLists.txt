@@ -47,7 +47,6 @@ clutterfly_add_test(io_test
     test/poly4d_test.cc
     test/sampled_csv_test.cc
     test/trajectory_json_test.cc
-    test/random_trajectory.cc
   DEPS clutterfly::io)
 
 clutterfly_add_benchmark(io_bench

@@ -6,6 +6,7 @@
 #include "clutterfly/io/crazyswarm_csv.h"
 #include "clutterfly/io/poly4d.h"
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
@@ -13,11 +14,11 @@ namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 
 TEST(AtomicFileTest, WritesAndReplaces) {
-  ScratchDir dir;
+  TempDirectory dir;
   const std::string path = dir.File("a.txt");
   WriteFileAtomically(path, "first");
   EXPECT_EQ(ReadFile(path), "first");
@@ -27,7 +28,7 @@ TEST(AtomicFileTest, WritesAndReplaces) {
 }
 
 TEST(AtomicFileTest, MissingFolderIsAFileErrorAndWritesNothing) {
-  ScratchDir dir;
+  TempDirectory dir;
   const std::string path = dir.File("no-such-folder/a.txt");
   try {
     WriteFileAtomically(path, "x");
@@ -40,7 +41,7 @@ TEST(AtomicFileTest, MissingFolderIsAFileErrorAndWritesNothing) {
 }
 
 TEST(AtomicFileTest, PathNamingAFolderIsRejected) {
-  ScratchDir dir;
+  TempDirectory dir;
   EXPECT_THROW(WriteFileAtomically(dir.path() + "/", "x"), FileError);
   try {
     WriteFileAtomically(dir.path(), "x");  // rename onto an existing folder fails
@@ -52,7 +53,7 @@ TEST(AtomicFileTest, PathNamingAFolderIsRejected) {
 }
 
 TEST(AtomicFileTest, ThrowingWriterLeavesOldFileAndNoTemporary) {
-  ScratchDir dir;
+  TempDirectory dir;
   const std::string path = dir.File("log.bin");
   WriteFileAtomically(path, "old");
   std::string temp_seen;
@@ -71,7 +72,7 @@ TEST(AtomicFileTest, ThrowingWriterLeavesOldFileAndNoTemporary) {
 }
 
 TEST(AtomicFileTest, ReadFileErrorsNameThePath) {
-  ScratchDir dir;
+  TempDirectory dir;
   try {
     (void)ReadFile(dir.File("missing.json"));
     FAIL();
@@ -89,7 +90,7 @@ TEST(AtomicFileTest, ReadFileErrorsNameThePath) {
 // Every writer validates before touching the disk: a failing write leaves neither a new file
 // nor a changed old one.
 TEST(AtomicFileTest, FailingExportsLeaveNoPartialFile) {
-  ScratchDir dir;
+  TempDirectory dir;
   const auto degree9 = RandomTrajectory(3, 9, 4, 1);
   EXPECT_THROW(WriteCrazyswarmCsv(dir.File("t.csv"), degree9), std::invalid_argument);
   EXPECT_THROW(WritePoly4d(dir.File("t.bin"), RandomTrajectory(40, 5, 4, 2)), std::invalid_argument);

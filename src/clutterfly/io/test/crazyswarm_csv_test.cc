@@ -13,14 +13,15 @@
 #include "clutterfly/io/atomic_file.h"
 #include "clutterfly/io/text_fields.h"
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 using trajectory::PiecewisePolynomial;
 
 // A CSV loaded the way Crazyswarm's uav_trajectory.py does it (loadtxt(skiprows=1,
@@ -89,7 +90,7 @@ TEST(CrazyswarmCsvTest, HeaderHasTheThirtyThreeColumns) {
 // The must-show check: the CSV, loaded with the documented column layout, evaluates to the same
 // positions as the JSON trajectory at 1000 sample times.
 TEST(CrazyswarmCsvTest, CsvMatchesJsonAtThousandSampleTimes) {
-  ScratchDir dir;
+  TempDirectory dir;
   for (int degree : {3, 5, 7}) {
     const PiecewisePolynomial traj = RandomTrajectory(6, degree, 4, 100 + degree);
     TrajectoryRecord record;

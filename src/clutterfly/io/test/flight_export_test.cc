@@ -9,13 +9,14 @@
 #include "clutterfly/io/lcm_messages.h"
 #include "clutterfly/io/monomial_pieces.h"
 #include "clutterfly/simulation/simulator.h"
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
 namespace {
 
 using ::testing::HasSubstr;
-using testing::ScratchDir;
+using clutterfly::testing::TempDirectory;
 using trajectory::PiecewisePolynomial;
 
 // A gentle rest-to-rest move along x (1 m in 2 s), degree 7, 2 pieces.
@@ -135,7 +136,7 @@ TEST(FlightExportTest, SimulatedFlightLogReadsBackWithLcm) {
   const auto result = simulation::Simulate(controller, options);
   ASSERT_EQ(result.status, simulation::SimulationStatus::kCompleted);
   ASSERT_FALSE(result.log.samples.empty());
-  ScratchDir dir;
+  TempDirectory dir;
   const std::string path = dir.File("flight.lcmlog");
   WriteFlightLcmLog(path, result.log, traj);
   lcm::LogFile file(path, "r");

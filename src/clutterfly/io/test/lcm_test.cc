@@ -6,6 +6,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "clutterfly/io/atomic_file.h"
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
@@ -13,8 +14,8 @@ namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 using trajectory::PiecewisePolynomial;
 
 TEST(LcmTest, TrajectoryMessageEncodesAndDecodes) {
@@ -161,7 +162,7 @@ TEST(LcmTest, DecodingTheWrongTypeFails) {
 }
 
 TEST(LcmTest, LogWrittenHereReadsBackWithLcmsOwnReader) {
-  ScratchDir dir;
+  TempDirectory dir;
   const std::string path = dir.File("flight.lcmlog");
   std::vector<LcmLogEvent> events;
   events.push_back({1000, kLcmTrajectoryChannel,
@@ -208,7 +209,7 @@ TEST(LcmTest, LogWrittenHereReadsBackWithLcmsOwnReader) {
 }
 
 TEST(LcmTest, BadLogEventsWriteNothing) {
-  ScratchDir dir;
+  TempDirectory dir;
   std::vector<LcmLogEvent> events = {{10, "A", "x"}, {5, "A", "y"}};
   try {
     WriteLcmLog(dir.File("bad.lcmlog"), events);

@@ -8,14 +8,15 @@
 
 #include "clutterfly/io/atomic_file.h"
 #include "clutterfly/io/monomial_pieces.h"
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 using trajectory::PiecewisePolynomial;
 
 // Decodes float k of a piece by hand: little-endian bytes assembled explicitly.
@@ -46,7 +47,7 @@ TEST(Poly4dTest, LayoutIsFloatCoefficientsThenDuration) {
 }
 
 TEST(Poly4dTest, RoundTripsThroughAFile) {
-  ScratchDir dir;
+  TempDirectory dir;
   const PiecewisePolynomial traj = RandomTrajectory(31, 5, 3, 22);  // the memory's limit
   WritePoly4d(dir.File("t.bin"), traj);
   EXPECT_EQ(ReadFile(dir.File("t.bin")).size(), 31u * 132u);

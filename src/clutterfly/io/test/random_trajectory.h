@@ -30,18 +30,4 @@ inline trajectory::PiecewisePolynomial RandomTrajectory(int pieces, int degree, 
   return trajectory::PiecewisePolynomial(durations, control_points);
 }
 
-/** A scratch folder under the system temp dir, removed on destruction. */
-class ScratchDir {
- public:
-  ScratchDir();
-  ~ScratchDir();
-  const std::string& path() const { return path_; }
-  std::string File(const std::string& name) const { return path_ + "/" + name; }
-  /** Names of the entries in the folder, sorted. */
-  std::vector<std::string> Entries() const;
-
- private:
-  std::string path_;
-};
-
 }  // namespace clutterfly::io::testing

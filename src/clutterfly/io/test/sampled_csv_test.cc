@@ -3,17 +3,18 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 
 TEST(SampledCsvTest, RoundTripsExactly) {
-  ScratchDir dir;
+  TempDirectory dir;
   TimeSeries s;
   s.columns = {"t [s]", "x [m]", "u"};
   s.values.resize(4, 3);

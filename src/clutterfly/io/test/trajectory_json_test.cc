@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
@@ -13,8 +14,8 @@ namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 using Json = nlohmann::ordered_json;
 
 TrajectoryRecord FullRecord() {
@@ -51,7 +52,7 @@ TrajectoryRecord FullRecord() {
 }
 
 TEST(TrajectoryJsonTest, RoundTripsEveryField) {
-  ScratchDir dir;
+  TempDirectory dir;
   const TrajectoryRecord r = FullRecord();
   WriteTrajectoryJson(dir.File("t.json"), r);
   const TrajectoryRecord b = ReadTrajectoryJson(dir.File("t.json"));
