@@ -17,12 +17,13 @@ regions/test/test_scenes.h). The Crazyflie loader is in crazyflie.h, which needs
 
 namespace clutterfly::testing {
 
-/** The what() of the std::exception that `f()` throws, or "(no exception)" if it returns. */
-template <typename F>
+/** The what() of the `Exception` that `f()` throws, or "(no exception)" if it returns; an exception
+of another type propagates (and fails the test). */
+template <typename Exception = std::exception, typename F>
 std::string ThrowMessage(F&& f) {
   try {
     f();
-  } catch (const std::exception& e) {
+  } catch (const Exception& e) {
     return e.what();
   }
   return "(no exception)";

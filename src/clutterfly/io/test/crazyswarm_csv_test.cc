@@ -21,6 +21,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using clutterfly::testing::TempDirectory;
+using clutterfly::testing::ThrowMessage;
 using testing::RandomTrajectory;
 using trajectory::PiecewisePolynomial;
 
@@ -223,12 +224,7 @@ TEST(CrazyswarmCsvTest, ParseErrorsNameFileLineAndField) {
   std::string row;
   for (int c = 0; c < 33; ++c) row += (c ? "," : "") + std::string(c == 0 ? "1" : "0");
   auto message = [](const std::string& text) {
-    try {
-      (void)ParseCrazyswarmCsv(text, "bad.csv");
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return ThrowMessage<std::invalid_argument>([&] { (void)ParseCrazyswarmCsv(text, "bad.csv"); });
   };
   EXPECT_THAT(message(""), HasSubstr("bad.csv: the file is empty"));
   EXPECT_THAT(message(row + "\n" + row + "\n"), HasSubstr("bad.csv line 1: expected a header line"));
@@ -258,12 +254,7 @@ std::string Row(double duration, int column = 0, double value = 0.0) {
 }
 
 std::string ParseMessage(const std::string& text) {
-  try {
-    (void)ParseCrazyswarmCsv(text, "big.csv");
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no error";
+  return ThrowMessage<std::invalid_argument>([&] { (void)ParseCrazyswarmCsv(text, "big.csv"); });
 }
 
 TEST(CrazyswarmCsvTest, RowsThatCannotWriteBackAreRejectedNamingLineAndField) {
@@ -275,16 +266,16 @@ TEST(CrazyswarmCsvTest, RowsThatCannotWriteBackAreRejectedNamingLineAndField) {
   // The bound is on the coefficient times duration^k: yaw^7 of 1e292 over 10 s is 1e299.
   EXPECT_THAT(ParseMessage(header + Row(1) + Row(10, 33, 1e292)),
               HasSubstr("big.csv line 3, field 33 (yaw^7): 1e+292 is too large"));
-  EXPECT_EQ(ParseMessage(header + Row(1) + Row(10, 33, 1e291)), "no error");
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(10, 33, 1e291)), "(no exception)");
   // Shorter pieces divide rounding errors by duration^k on the way back: a smaller bound
   // (4.2e298 x duration^7).
-  EXPECT_EQ(ParseMessage(header + Row(1) + Row(1, 2, 1e20)), "no error");
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(1, 2, 1e20)), "(no exception)");
   EXPECT_THAT(ParseMessage(header + Row(1) + Row(1e-40, 2, 1e20)),
               HasSubstr("big.csv line 3, field 2 (x^0): 1e+20 is too large to write back for a "
                         "1e-40 s piece"));
   EXPECT_THAT(ParseMessage(header + Row(1) + Row(2e-43, 18, 1.0)),
               HasSubstr("big.csv line 3, field 18 (z^0): 1 is too large"));
-  EXPECT_EQ(ParseMessage(header + Row(1) + Row(2e-43, 18, 0.5)), "no error");
+  EXPECT_EQ(ParseMessage(header + Row(1) + Row(2e-43, 18, 0.5)), "(no exception)");
   // Durations whose seventh power is not a normal double.
   EXPECT_THAT(ParseMessage(header + Row(1e-50) + Row(1)),
               HasSubstr("big.csv line 2, field 1 (duration): 1e-50 s, expected a duration in "
@@ -292,7 +283,7 @@ TEST(CrazyswarmCsvTest, RowsThatCannotWriteBackAreRejectedNamingLineAndField) {
   EXPECT_THAT(ParseMessage(header + Row(1) + Row(1e50)),
               HasSubstr("line 3, field 1 (duration): 1e+50 s"));
   // A one-row file is written as two halves: half its duration must be long enough.
-  EXPECT_EQ(ParseMessage(header + Row(1.5e-43) + Row(1)), "no error");
+  EXPECT_EQ(ParseMessage(header + Row(1.5e-43) + Row(1)), "(no exception)");
   EXPECT_THAT(ParseMessage(header + Row(1.5e-43)),
               HasSubstr("[2e-43, 1e+42] s, so that the coefficients convert and write back (a "
                         "one-row file is written as two halves)"));

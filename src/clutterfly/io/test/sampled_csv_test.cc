@@ -11,6 +11,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using clutterfly::testing::TempDirectory;
+using clutterfly::testing::ThrowMessage;
 using testing::RandomTrajectory;
 
 TEST(SampledCsvTest, RoundTripsExactly) {
@@ -67,12 +68,7 @@ TEST(SampledCsvTest, SampleTimesEndAtTheDuration) {
 
 TEST(SampledCsvTest, ErrorsNameLineAndColumn) {
   auto message = [](const std::string& text) {
-    try {
-      (void)ParseTimeSeriesCsv(text, "s.csv");
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return ThrowMessage<std::invalid_argument>([&] { (void)ParseTimeSeriesCsv(text, "s.csv"); });
   };
   EXPECT_THAT(message(""), HasSubstr("s.csv: no header line"));
   EXPECT_THAT(message("t,x\n0,1\n1\n"), HasSubstr("s.csv line 3: expected 2 numbers"));

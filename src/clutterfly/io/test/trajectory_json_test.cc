@@ -15,6 +15,7 @@ namespace {
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using clutterfly::testing::TempDirectory;
+using clutterfly::testing::ThrowMessage;
 using testing::RandomTrajectory;
 using Json = nlohmann::ordered_json;
 
@@ -114,12 +115,7 @@ TEST(TrajectoryJsonTest, HandWrittenMonomialOnlyFileIsRead) {
 }
 
 std::string ParseMessage(const std::string& text) {
-  try {
-    (void)ParseTrajectoryJson(text, "t.json");
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no error";
+  return ThrowMessage<std::invalid_argument>([&] { (void)ParseTrajectoryJson(text, "t.json"); });
 }
 
 TEST(TrajectoryJsonTest, ErrorsNameTheFieldAndWhatWasExpected) {

@@ -14,12 +14,14 @@
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/regions/region_set_io.h"
 #include "clutterfly/regions/seeding.h"
+#include "clutterfly/testing/test_utils.h"
 #include "test/test_scenes.h"
 
 namespace clutterfly::regions {
 namespace {
 
 using Eigen::Vector3d;
+using clutterfly::testing::ThrowMessage;
 
 Region BoxRegion(const Vector3d& lo, const Vector3d& hi, const std::string& kind = "auto") {
   Region r;
@@ -164,12 +166,7 @@ TEST(RegionSetIoTest, WritesAtomically) {
 }
 
 std::string Message(const std::string& text) {
-  try {
-    (void)RegionSetFromJson(text, "bad.json");
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "no error";
+  return ThrowMessage<std::invalid_argument>([&] { (void)RegionSetFromJson(text, "bad.json"); });
 }
 
 TEST(RegionSetIoTest, MalformedInputNamesFileFieldAndExpectation) {
