@@ -135,4 +135,15 @@ FlightData SimulateExcitingFlight(const model::VehicleParameters& truth,
   return data;
 }
 
+model::VehicleParameters PerturbedTruth(const model::VehicleParameters& start) {
+  model::VehicleParameters t = start;
+  t.rotor.kf *= 1.2;
+  t.rotor.km *= 0.8;
+  t.inertia(0, 0) *= 1.2;
+  t.inertia(1, 1) *= 0.8;
+  t.inertia(2, 2) *= 1.2;
+  t.rotor.time_constant *= 0.8;
+  return t;
+}
+
 }  // namespace clutterfly::sysid::testing

@@ -28,6 +28,10 @@ struct SyntheticFlightOptions {
   uint32_t seed{1};
 };
 
+// The "true" vehicle of the identification tests: every fitted parameter 20 % away from `start`
+// (k_f, J_xx, J_zz times 1.2; k_m, J_yy, the motor time constant times 0.8).
+model::VehicleParameters PerturbedTruth(const model::VehicleParameters& start);
+
 // Flies `truth` and returns the log (source "synthetic").
 FlightData SimulateExcitingFlight(const model::VehicleParameters& truth,
                                   const SyntheticFlightOptions& options = {});

@@ -16,13 +16,7 @@ namespace {
 
 TEST(SysidLong, StandardErrorsAreCalibrated) {
   const model::VehicleParameters start = clutterfly::testing::LoadCrazyflie();
-  model::VehicleParameters truth = start;
-  truth.rotor.kf *= 1.2;
-  truth.rotor.km *= 0.8;
-  truth.inertia(0, 0) *= 1.2;
-  truth.inertia(1, 1) *= 0.8;
-  truth.inertia(2, 2) *= 1.2;
-  truth.rotor.time_constant *= 0.8;
+  const model::VehicleParameters truth = testing::PerturbedTruth(start);
   constexpr int kRuns = 16;
   std::array<double, kNumParameters> sum_z2{};
   int fitted_runs = 0;

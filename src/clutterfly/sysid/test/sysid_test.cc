@@ -25,18 +25,7 @@ namespace {
 using ::testing::HasSubstr;
 using clutterfly::testing::LoadCrazyflie;
 using clutterfly::testing::ThrowMessage;
-
-// The true vehicle: every fitted parameter 20 % away from the starting (file) value, signs mixed.
-model::VehicleParameters PerturbedTruth(const model::VehicleParameters& start) {
-  model::VehicleParameters t = start;
-  t.rotor.kf *= 1.2;
-  t.rotor.km *= 0.8;
-  t.inertia(0, 0) *= 1.2;
-  t.inertia(1, 1) *= 0.8;
-  t.inertia(2, 2) *= 1.2;
-  t.rotor.time_constant *= 0.8;
-  return t;
-}
+using testing::PerturbedTruth;
 
 void PrintEstimates(const SysidResult& r, const model::VehicleParameters& truth) {
   for (const ParameterEstimate& e : r.estimates) {
