@@ -3,17 +3,19 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "random_trajectory.h"
 
 namespace clutterfly::io {
 namespace {
 
 using ::testing::HasSubstr;
+using clutterfly::testing::TempDirectory;
+using clutterfly::testing::ThrowMessage;
 using testing::RandomTrajectory;
-using testing::ScratchDir;
 
 TEST(SampledCsvTest, RoundTripsExactly) {
-  ScratchDir dir;
+  TempDirectory dir;
   TimeSeries s;
   s.columns = {"t [s]", "x [m]", "u"};
   s.values.resize(4, 3);
@@ -66,12 +68,7 @@ TEST(SampledCsvTest, SampleTimesEndAtTheDuration) {
 
 TEST(SampledCsvTest, ErrorsNameLineAndColumn) {
   auto message = [](const std::string& text) {
-    try {
-      (void)ParseTimeSeriesCsv(text, "s.csv");
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return ThrowMessage<std::invalid_argument>([&] { (void)ParseTimeSeriesCsv(text, "s.csv"); });
   };
   EXPECT_THAT(message(""), HasSubstr("s.csv: no header line"));
   EXPECT_THAT(message("t,x\n0,1\n1\n"), HasSubstr("s.csv line 3: expected 2 numbers"));

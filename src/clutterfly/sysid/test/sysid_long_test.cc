@@ -7,23 +7,16 @@
 
 #include <gtest/gtest.h>
 
-#include "clutterfly/model/vehicle_yaml.h"
 #include "clutterfly/sysid/sysid.h"
 #include "clutterfly/sysid/test/synthetic_flight.h"
+#include "clutterfly/testing/crazyflie.h"
 
 namespace clutterfly::sysid {
 namespace {
 
 TEST(SysidLong, StandardErrorsAreCalibrated) {
-  const model::VehicleParameters start =
-      model::LoadVehicle(std::string(CLUTTERFLY_DATA_DIR) + "/vehicles/crazyflie.yaml");
-  model::VehicleParameters truth = start;
-  truth.rotor.kf *= 1.2;
-  truth.rotor.km *= 0.8;
-  truth.inertia(0, 0) *= 1.2;
-  truth.inertia(1, 1) *= 0.8;
-  truth.inertia(2, 2) *= 1.2;
-  truth.rotor.time_constant *= 0.8;
+  const model::VehicleParameters start = clutterfly::testing::LoadCrazyflie();
+  const model::VehicleParameters truth = testing::PerturbedTruth(start);
   constexpr int kRuns = 16;
   std::array<double, kNumParameters> sum_z2{};
   int fitted_runs = 0;
