@@ -390,13 +390,13 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
   r.status = planning::ToString(res.plan.status);
   r.certified = res.plan.status == planning::PlanStatus::kOptimal ||
                 res.plan.status == planning::PlanStatus::kFeasible;
-  r.hit_time_limit = st.assignment_seconds >= o.time_limit;
-  r.polished = st.polished;
+  r.hit_time_limit = st.assignment.seconds >= o.time_limit;
+  r.polished = st.polish.polished;
   r.regions = static_cast<int>(res.regions.size());
   r.pieces = st.num_pieces;
-  r.binaries = st.binaries;
-  r.nodes = st.nodes;
-  r.gap = r.certified ? st.gap : std::numeric_limits<double>::quiet_NaN();
+  r.binaries = st.assignment.binaries;
+  r.nodes = st.assignment.nodes;
+  r.gap = r.certified ? st.assignment.gap : std::numeric_limits<double>::quiet_NaN();
   if (res.plan.disconnection != planning::Disconnection::kNone) {
     // Why the regions do not connect the route: the same segmentation again (the pipeline drops
     // its report), outside the timed call.
@@ -412,8 +412,8 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
     r.note = buf + res.plan.message;
   } else if (!r.certified) {
     r.note = res.plan.message;
-  } else if (!st.polished && !st.polish_message.empty()) {
-    r.note = st.polish_message;
+  } else if (!st.polish.polished && !st.polish.message.empty()) {
+    r.note = st.polish.message;
   }
   if (res.plan.status == planning::PlanStatus::kFeasible && !r.hit_time_limit) {
     // Neither the time nor the node limit: the branch-and-bound ended with relaxations that
@@ -427,8 +427,8 @@ Run RunOne(const std::string& sweep, const std::string& kind, const std::string&
   const double b_infl = std::min(res.inflation_seconds, total);
   const double b_seg = std::min(b_infl + res.segmentation_seconds, total);
   const double b_cert = std::max(b_seg, total - st.certificate_seconds);
-  const double b_polish = std::max(b_seg, b_cert - st.polish_seconds);
-  const double b_assign = std::max(b_seg, b_polish - st.assignment_seconds);
+  const double b_polish = std::max(b_seg, b_cert - st.polish.seconds);
+  const double b_assign = std::max(b_seg, b_polish - st.assignment.seconds);
   const double bounds[6] = {0.0, b_infl, b_seg, b_assign, b_polish, b_cert};
   const int stage_of[5] = {kInflation, kSegmentation, kLayout, kAssignment, kPolish};
   for (int k = 0; k < 5; ++k) {

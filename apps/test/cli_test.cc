@@ -93,11 +93,13 @@ TEST(CliTest, BadInputExitsTwoWithOneLine) {
         std::string("env show strings --start nan,0.5,0.5"),
         std::string("plan forest --branching nope"),
         std::string("simulate /nonexistent/t.json"), std::string("export /nonexistent/t.csv --csv x.csv"),
-        std::string("nosuchcommand")}) {
+        std::string("nosuchcommand"), std::string("nosuchcommand --help"),
+        std::string("nosuchcommand plan forest")}) {
     const CliRun run = RunCli(args);
     EXPECT_EQ(run.exit_code, 2) << args << ": " << run.err;
     ExpectOneLineError(run, "clutterfly");
   }
+  EXPECT_THAT(RunCli("nosuchcommand --help").err, HasSubstr("unknown command 'nosuchcommand'"));
   const CliRun inside = RunCli("env show forest --start 0.5,0.5,0.5 --radius 0.3");
   EXPECT_EQ(inside.exit_code, 2);
   EXPECT_THAT(inside.err, HasSubstr("inside obstacle"));
@@ -232,6 +234,7 @@ TEST(CliTest, CertificateFailureExitsFive) {
   const CliRun run = RunCli("plan forest --require-margin 0.05 --quiet --out " + dir.File("t.json"));
   EXPECT_EQ(run.exit_code, 5) << run.err << run.out;
   ExpectOneLineError(run, "clutterfly plan: error: certificate failed: ");
+  EXPECT_THAT(run.err, HasSubstr("required margin 0.05 m"));
   EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 #endif

@@ -1,8 +1,9 @@
 #pragma once
 /** @file
 A convex quadratic program solver of our own: a homogeneous self-dual primal-dual interior point
-method with Mehrotra's predictor-corrector, a sparse quasi-definite KKT factorization (Eigen's
-SimplicialLDLT with AMD ordering) and Ruiz equilibration.
+method with Mehrotra's predictor-corrector, a sparse quasi-definite KKT factorization of our own
+(sparse_ldl.h: up-looking LDL' with dynamic regularization and AMD ordering, refined
+iteratively) and Ruiz equilibration.
 
 The problem is
 

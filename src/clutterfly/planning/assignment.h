@@ -49,8 +49,8 @@ struct AssignmentProblem {
 enum class AssignmentBranching {
   /** Split the piece whose region copies lie farthest apart (the relaxation averaging pieces on
   either side of an obstacle) into two groups of candidate regions, far from each other; falls
-  back to kMostAmbiguous where no piece is split between distinct places. Forest course: 3
-  nodes, not 13 (bench/results/planning.md). */
+  back to kMostAmbiguous where no piece is split between distinct places. The default; fewer
+  nodes than kMostAmbiguous on the courses and random fields (BENCHMARKS.md, planning). */
   kSpread,
   /** Fix the most ambiguous piece's most likely region, or forbid it. */
   kMostAmbiguous,
@@ -80,8 +80,10 @@ struct AssignmentOptions {
   /** Threads solving the two children of a branched node at once (>= 1). The search and its
   result do not depend on it (children are filed in order). */
   int num_threads{1};
-  /** Warm-start each child's QP from its parent's solution. */
-  bool warm_start{true};
+  /** Warm-start each child's QP from its parent's solution. Off by default, as in
+  PlannerOptions::tight_warm_start: a warm-started interior point takes more iterations on these
+  QPs than a cold one. */
+  bool warm_start{false};
   /** Settings of every relaxation QP; node QPs use these tolerances. */
   optimization::QpOptions qp{};
   std::function<void(const optimization::BranchAndBoundProgress&)> progress;
@@ -126,8 +128,9 @@ struct AssignmentResult {
   double seconds{0.0};
 };
 
-/** Branch-and-bound over the tight formulation: best-first, branching on the most ambiguous
-piece's most likely region (fix it, or forbid it), with a rounding heuristic (the most likely
+/** Branch-and-bound over the tight formulation: best-first, branching as options.branching says
+(by default kSpread: the piece whose region copies lie farthest apart, split into two groups of
+regions), with a rounding heuristic (the most likely
 chain through the relaxation's weights, by dynamic programming over the intersection graph,
 solved as a fixed-assignment QP).
 @throws std::invalid_argument on inconsistent sizes (candidates vs num_pieces, region indices,

@@ -31,12 +31,12 @@ struct PolishOptions {
   exact slack along it is below hint_slack start in the SDP, which saves the first rounds
   (the first round is otherwise the unconstrained chain). The answer does not depend on it. */
   std::vector<Eigen::MatrixXd> hint;
-  /** Metres; see hint. 2 cm: on the four courses the first SDP then already held every face
-  the answer needs (one round, 6 to 12 faces, against 2 or 3 rounds and 15 to 49 faces without
-  a hint; bench/results/planning.md). */
+  /** Metres; see hint. The default is wide enough that on the courses the first SDP already
+  holds every face the answer needs (BENCHMARKS.md, planning). */
   double hint_slack{0.02};
-  /** SDP solver: the native sparse interior-point method (default; 10 to 40 times faster than
-  CSDP here, falls back on CSDP if it fails) or CSDP itself (the reference). */
+  /** SDP solver: the native sparse interior-point method (default; much faster than CSDP on
+  these many-small-block programs, BENCHMARKS.md; falls back on CSDP if it fails) or CSDP itself
+  (the reference). */
   optimization::SdpSolver solver{optimization::SdpSolver::kNative};
 };
 
