@@ -7,37 +7,35 @@
 #include <limits>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "clutterfly/flatness/flatness.h"
+#include "clutterfly/model/require.h"
 
 namespace clutterfly::simulation {
+
+using model::Require;
+
 namespace {
 
-void Require(bool ok, const std::string& field, double value, const std::string& expected) {
-  if (ok) return;
-  std::ostringstream msg;
-  msg << "MaxSpeedOptions::" << field << " = " << value << ": expected " << expected;
-  throw std::invalid_argument(msg.str());
-}
-
 void CheckOptions(const MaxSpeedOptions& o) {
-  Require(o.runs > 0, "runs", o.runs, "> 0");
-  Require(std::isfinite(o.max_error) && o.max_error > 0.0, "max_error", o.max_error, "> 0");
+  Require(o.runs > 0, "MaxSpeedOptions::runs", o.runs, "> 0");
+  Require(std::isfinite(o.max_error) && o.max_error > 0.0, "MaxSpeedOptions::max_error",
+          o.max_error, "> 0");
   Require(std::isfinite(o.max_saturation_time) && o.max_saturation_time >= 0.0,
-          "max_saturation_time", o.max_saturation_time, ">= 0");
-  Require(std::isfinite(o.min_clearance), "min_clearance", o.min_clearance, "a finite value");
-  Require(o.relative_tolerance > 0.0 && o.relative_tolerance < 1.0, "relative_tolerance",
-          o.relative_tolerance, "a value in (0, 1)");
-  Require(o.max_evaluations >= 2, "max_evaluations", o.max_evaluations, ">= 2");
+          "MaxSpeedOptions::max_saturation_time", o.max_saturation_time, ">= 0");
+  Require(std::isfinite(o.min_clearance), "MaxSpeedOptions::min_clearance", o.min_clearance,
+          "a finite value");
+  Require(o.relative_tolerance > 0.0 && o.relative_tolerance < 1.0,
+          "MaxSpeedOptions::relative_tolerance", o.relative_tolerance, "a value in (0, 1)");
+  Require(o.max_evaluations >= 2, "MaxSpeedOptions::max_evaluations", o.max_evaluations, ">= 2");
   Require(o.min_duration_fraction > 0.0 && o.min_duration_fraction < 1.0,
-          "min_duration_fraction", o.min_duration_fraction, "a value in (0, 1)");
+          "MaxSpeedOptions::min_duration_fraction", o.min_duration_fraction, "a value in (0, 1)");
   Require(std::isfinite(o.max_duration_factor) && o.max_duration_factor >= 1.0,
-          "max_duration_factor", o.max_duration_factor, ">= 1");
-  Require(o.threads >= 0, "threads", o.threads, ">= 0");
+          "MaxSpeedOptions::max_duration_factor", o.max_duration_factor, ">= 1");
+  Require(o.threads >= 0, "MaxSpeedOptions::threads", o.threads, ">= 0");
 }
 
 }  // namespace
@@ -57,7 +55,8 @@ MaxSpeedCandidate EvaluateDuration(const trajectory::PiecewisePolynomial& trajec
                                    const ObstacleClearance* clearance,
                                    const MaxSpeedProgress& progress, int evaluation) {
   CheckOptions(options);
-  Require(std::isfinite(duration) && duration > 0.0, "(duration)", duration, "> 0");
+  Require(std::isfinite(duration) && duration > 0.0, "MaxSpeedOptions::(duration)", duration,
+          "> 0");
   MaxSpeedCandidate c;
   c.duration = duration;
   const trajectory::PiecewisePolynomial plan = trajectory.ScaledToDuration(duration);

@@ -4,10 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <sstream>
 #include <stdexcept>
 
 #include "clutterfly/io/lcm_messages.h"
+#include "clutterfly/model/require.h"
 
 namespace clutterfly::station {
 namespace {
@@ -20,11 +20,7 @@ void RequireGood(lcm::LCM& lcm, const std::string& who) {
 }
 
 void RequireDuration(const std::string& field, double v) {
-  if (!(std::isfinite(v) && v >= 0.0)) {
-    std::ostringstream m;
-    m << field << " = " << v << ": expected a finite value >= 0 (0: no limit)";
-    throw std::invalid_argument(m.str());
-  }
+  model::Require(std::isfinite(v) && v >= 0.0, field, v, "a finite value >= 0 (0: no limit)");
 }
 
 // Fires at the first time at or after each multiple of the period, from `start` (the
@@ -267,11 +263,8 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
                            const StationOptions& station_options,
                            const SimVehicleOptions& vehicle_options,
                            const LockstepOptions& options) {
-  if (!(std::isfinite(options.duration) && options.duration > 0.0)) {
-    std::ostringstream m;
-    m << "LockstepOptions.duration = " << options.duration << ": expected a finite value > 0";
-    throw std::invalid_argument(m.str());
-  }
+  model::Require(std::isfinite(options.duration) && options.duration > 0.0,
+                 "LockstepOptions.duration", options.duration, "a finite value > 0");
   StationNode station(controller, station_options);
   SimVehicleNode vehicle(controller.vehicle(), StartOfPlan(controller, vehicle_options.simulation),
                          vehicle_options, 0.0);
