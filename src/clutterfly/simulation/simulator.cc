@@ -4,7 +4,6 @@
 #include <cmath>
 #include <deque>
 #include <limits>
-#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +12,8 @@
 #include "clutterfly/model/require.h"
 #include "clutterfly/model/rigid_body.h"
 #include "clutterfly/model/rotation.h"
+#include "clutterfly/simulation/periodic.h"
+#include "clutterfly/simulation/plant.h"
 
 namespace clutterfly::simulation {
 
@@ -42,21 +43,6 @@ template <typename T>
 struct Delayed {
   double arrival;
   T payload;
-};
-
-// Fires at the first tick at or after each multiple of the period.
-class Periodic {
- public:
-  explicit Periodic(double rate_hz) : period_(rate_hz > 0.0 ? 1.0 / rate_hz : 0.0) {}
-  bool Due(double t) {
-    if (period_ <= 0.0 || t < next_ - 1e-9) return false;
-    while (next_ <= t + 1e-9) next_ += period_;
-    return true;
-  }
-
- private:
-  double period_;
-  double next_{0.0};
 };
 
 void CheckOptions(const SimulationOptions& o, double onboard_rate) {
@@ -182,19 +168,8 @@ SimulationResult Simulate(const control::TvlqrController& controller,
                           const SimulationProgress& progress) {
   const model::VehicleParameters& nominal = controller.vehicle();
   CheckOptions(options, nominal.attitude.rate_hz);
-  model::VehicleParameters plant = ApplyMismatch(nominal, options.mismatch);
-  plant.linear_drag += options.aerodynamics.rotor_drag;
   const flatness::FlatOutputSampler& plan = controller.sampler();
-
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  auto gauss3 = [&](double sigma) {
-    if (sigma <= 0.0) return Eigen::Vector3d::Zero().eval();
-    const double a = gauss(rng), b = gauss(rng), c = gauss(rng);
-    return Eigen::Vector3d(sigma * a, sigma * b, sigma * c);
-  };
-  auto lost = [&](double probability) { return probability > 0.0 && uniform(rng) < probability; };
+  NoiseSource noise(options.seed);
 
   const double h = 1.0 / options.physics_rate_hz;
   const double t_total = controller.duration() + options.hold_time;
@@ -205,23 +180,11 @@ SimulationResult Simulate(const control::TvlqrController& controller,
 
   // Initial state: the nominal start, perturbed.
   const control::TvlqrNominal n0 = controller.NominalAt(0.0);
-  model::QuadrotorState x;
-  x.p_W = n0.flat.position + options.initial_position_error;
-  x.v_W = n0.flat.velocity + options.initial_velocity_error;
-  const Eigen::Vector3d rpy0 = n0.flat.rpy + options.initial_rpy_error;
-  x.q_WB = Eigen::Quaterniond(model::RotationFromRpy(rpy0(0), rpy0(1), rpy0(2)));
-  x.w_B = n0.flat.w_B;
-  for (int i = 0; i < 4; ++i) x.rotor_speed[i] = std::sqrt(std::max(n0.flat.squared_speeds[i], 0.0));
-  model::Battery battery(plant);
-  {
-    // Already flying: the voltage measurement has settled on the loaded voltage.
-    model::RotorArray w2{};
-    for (int i = 0; i < 4; ++i) w2[i] = x.rotor_speed[i] * x.rotor_speed[i];
-    battery.SetMeasuredVoltage(battery.TerminalVoltage(model::MotorCurrent(plant, w2)));
-  }
+  Plant plant(nominal, options, StartState(n0, options));
+  const model::QuadrotorState& x = plant.state();
 
   // Sensors and estimators.
-  Eigen::Vector3d gyro_bias = gauss3(options.imu.gyro_bias);
+  Eigen::Vector3d gyro_bias = noise.Gauss3(options.imu.gyro_bias);
   OrientationFilter onboard(options.estimator.onboard_orientation, x.q_WB, 0.0);
   OrientationFilter offboard(options.estimator.offboard_orientation, x.q_WB, 0.0);
   PositionFilterOptions kf_options = options.estimator.position;
@@ -247,10 +210,6 @@ SimulationResult Simulate(const control::TvlqrController& controller,
   Periodic mocap_clock(options.mocap.rate_hz), control_clock(options.control_rate_hz),
       onboard_clock(nominal.attitude.rate_hz), telemetry_clock(options.radio.telemetry_rate_hz),
       log_clock(options.log_rate_hz);
-  Eigen::Vector3d wind_velocity = options.wind.mean;
-  Eigen::Vector4d thrust_factor = Eigen::Vector4d::Zero();  // relative k_f fluctuation per rotor
-  const Eigen::Matrix4d mixer = model::MixerMatrix(plant);
-  Eigen::Vector3d wind_force = Eigen::Vector3d::Zero();
   auto plan_accel = [&](double t) {
     return options.estimator.plan_acceleration_input ? plan.At(t).acceleration
                                                      : Eigen::Vector3d::Zero().eval();
@@ -270,9 +229,9 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     const double t = k * h;
 
     // Motion capture frame.
-    if (mocap_clock.Due(t) && !lost(options.mocap.dropout_probability)) {
-      MocapFrame f{t, x.p_W + gauss3(options.mocap.position_noise),
-                   (x.q_WB * QuaternionExp(gauss3(options.mocap.orientation_noise))).normalized()};
+    if (mocap_clock.Due(t) && !noise.Lost(options.mocap.dropout_probability)) {
+      MocapFrame f{t, x.p_W + noise.Gauss3(options.mocap.position_noise),
+                   (x.q_WB * QuaternionExp(noise.Gauss3(options.mocap.orientation_noise))).normalized()};
       mocap_queue.push_back({t + options.mocap.latency, f});
     }
     // Base station: deliveries in arrival order.
@@ -316,7 +275,7 @@ SimulationResult Simulate(const control::TvlqrController& controller,
         packet.reference_time = latest_frame.t_capture;
         frame_relayed = true;
       }
-      if (!lost(options.radio.packet_loss)) command_queue.push_back({t + options.radio.latency, packet});
+      if (!noise.Lost(options.radio.packet_loss)) command_queue.push_back({t + options.radio.latency, packet});
     }
     // Vehicle: packets.
     while (!command_queue.empty() && command_queue.front().arrival <= t + kEps) {
@@ -332,16 +291,14 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     // On-board attitude loop.
     if (onboard_clock.Due(t)) {
       if (options.imu.gyro_bias_walk > 0.0) {
-        gyro_bias += gauss3(options.imu.gyro_bias_walk * std::sqrt(onboard_dt));
+        gyro_bias += noise.Gauss3(options.imu.gyro_bias_walk * std::sqrt(onboard_dt));
       }
-      const Eigen::Vector3d gyro = x.w_B + gyro_bias + gauss3(options.imu.gyro_noise);
+      const Eigen::Vector3d gyro = x.w_B + gyro_bias + noise.Gauss3(options.imu.gyro_noise);
       onboard.Propagate(gyro, t);
       const Eigen::Vector3d rpy_est = model::RpyFromRotation(onboard.attitude().toRotationMatrix());
-      const double v_meas =
-          options.battery_sag ? battery.measured_voltage() : nominal.duty_map.nominal_voltage;
       motor_output = control::ComputeAttitudeDuty(nominal, rpy_est, gyro - onboard.bias(), command,
-                                                  v_meas);
-      if (telemetry_clock.Due(t) && !lost(options.radio.packet_loss)) {
+                                                  plant.measured_voltage());
+      if (telemetry_clock.Due(t) && !noise.Lost(options.radio.packet_loss)) {
         telemetry_queue.push_back({t + options.radio.latency, {t, gyro}});
       }
     }
@@ -351,17 +308,7 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     const bool saturated = motor_output.saturated[0] || motor_output.saturated[1] ||
                            motor_output.saturated[2] || motor_output.saturated[3];
     metrics.Add(t, x.p_W, ref.position, x.v_W, saturated);
-    const model::RotorArray w2_now{x.rotor_speed[0] * x.rotor_speed[0],
-                                   x.rotor_speed[1] * x.rotor_speed[1],
-                                   x.rotor_speed[2] * x.rotor_speed[2],
-                                   x.rotor_speed[3] * x.rotor_speed[3]};
-    const double current = model::MotorCurrent(plant, w2_now);
-    const double voltage =
-        options.battery_sag ? battery.TerminalVoltage(current) : nominal.duty_map.nominal_voltage;
-    model::RotorArray steady;
-    for (int i = 0; i < 4; ++i) {
-      steady[i] = model::SteadyStateSquaredSpeed(plant, motor_output.duty[i], voltage);
-    }
+    const MotorDrive drive = plant.Drive(motor_output.duty);
     if (log_clock.Due(t)) {
       FlightSample s;
       s.time = t;
@@ -371,11 +318,11 @@ SimulationResult Simulate(const control::TvlqrController& controller,
       s.reference = StateSample::FromVector(n.x);
       s.command = command;
       s.duty = motor_output.duty;
-      s.commanded_squared_speed = steady;
-      s.squared_speed = w2_now;
+      s.commanded_squared_speed = drive.steady_squared_speed;
+      s.squared_speed = drive.squared_speed;
       s.saturated = motor_output.saturated;
-      s.battery_voltage = voltage;
-      s.wind_force = wind_force;
+      s.battery_voltage = drive.voltage;
+      s.wind_force = plant.wind_force();
       result.log.samples.push_back(s);
     }
     result.end_time = t;
@@ -393,25 +340,7 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     if (k == steps) break;
 
     // Physics over [t, t + h].
-    model::ExternalWrench wrench;
-    if (options.wind.enabled) {
-      const double a = h / options.wind.gust_time_constant;
-      wind_velocity += (options.wind.mean - wind_velocity) * a +
-                       gauss3(options.wind.gust_std * std::sqrt(2.0 * a));
-      wind_force = plant.linear_drag * wind_velocity;
-      wrench.force_W = wind_force;
-    }
-    if (options.aerodynamics.thrust_noise > 0.0) {
-      const double a = h / options.aerodynamics.thrust_noise_time_constant;
-      const double kick = options.aerodynamics.thrust_noise * std::sqrt(2.0 * a);
-      for (int i = 0; i < 4; ++i) thrust_factor(i) += -thrust_factor(i) * a + kick * gauss(rng);
-      const Eigen::Vector4d extra =
-          mixer * thrust_factor.cwiseProduct(Eigen::Vector4d(w2_now[0], w2_now[1], w2_now[2], w2_now[3]));
-      wrench.force_W += x.q_WB * Eigen::Vector3d(0, 0, extra(0));
-      wrench.moment_B += extra.tail<3>();
-    }
-    x = model::StepQuadrotor(plant, x, steady, wrench, h);
-    if (options.battery_sag) battery.Step(current, h);
+    plant.Step(drive, h, noise);
   }
   if (progress) progress(result.end_time, t_total);
   result.metrics = metrics.Result();

@@ -16,7 +16,7 @@ namespace {
 
 constexpr double kEps = 1e-12;
 
-void CheckOptions(const SimVehicleOptions& v, double onboard_rate) {
+const SimVehicleOptions& CheckedOptions(const SimVehicleOptions& v, double onboard_rate) {
   const simulation::SimulationOptions& o = v.simulation;
   auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
   auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
@@ -76,6 +76,7 @@ void CheckOptions(const SimVehicleOptions& v, double onboard_rate) {
           v.mocap_outage_time, "a number (infinity: never)");
   Require(!std::isnan(v.radio_outage_time), "SimVehicleOptions.radio_outage_time",
           v.radio_outage_time, "a number (infinity: never)");
+  return v;
 }
 
 simulation::StateSample SampleOf(const model::QuadrotorState& s) {
@@ -93,65 +94,36 @@ VehicleStart StartOfPlan(const control::TvlqrController& controller,
                          const simulation::SimulationOptions& options) {
   const control::TvlqrNominal n0 = controller.NominalAt(0.0);
   VehicleStart start;
-  model::QuadrotorState& x = start.state;
-  x.p_W = n0.flat.position + options.initial_position_error;
-  x.v_W = n0.flat.velocity + options.initial_velocity_error;
-  const Eigen::Vector3d rpy0 = n0.flat.rpy + options.initial_rpy_error;
-  x.q_WB = Eigen::Quaterniond(model::RotationFromRpy(rpy0(0), rpy0(1), rpy0(2)));
-  x.w_B = n0.flat.w_B;
-  for (int i = 0; i < 4; ++i) {
-    x.rotor_speed[static_cast<size_t>(i)] =
-        std::sqrt(std::max(n0.flat.squared_speeds[static_cast<size_t>(i)], 0.0));
-  }
+  start.state = simulation::StartState(n0, options);
   start.command = n0.u;
   return start;
 }
 
 SimVehicleNode::SimVehicleNode(const model::VehicleParameters& nominal, const VehicleStart& start,
                                const SimVehicleOptions& options, double start_time)
-    : options_(options),
+    : options_(CheckedOptions(options, nominal.attitude.rate_hz)),
       nominal_(nominal),
-      battery_(nominal),
+      h_(1.0 / options.simulation.physics_rate_hz),
+      t_(start_time),
+      noise_(options.simulation.seed),
+      plant_(nominal, options.simulation, start.state),
       mocap_clock_(options.simulation.mocap.rate_hz, start_time),
       onboard_clock_(nominal.attitude.rate_hz, start_time),
       telemetry_clock_(options.simulation.radio.telemetry_rate_hz, start_time),
       log_clock_(options.simulation.log_rate_hz, start_time),
       truth_clock_(options.truth_rate_hz, start_time) {
-  CheckOptions(options_, nominal.attitude.rate_hz);
   const simulation::SimulationOptions& o = options_.simulation;
-  plant_ = simulation::ApplyMismatch(nominal, o.mismatch);
-  plant_.linear_drag += o.aerodynamics.rotor_drag;
-  h_ = 1.0 / o.physics_rate_hz;
-  t_ = start_time;
-  rng_.seed(o.seed);
-  x_ = start.state;
-  battery_ = model::Battery(plant_);
-  {
-    model::RotorArray w2{};
-    for (size_t i = 0; i < 4; ++i) w2[i] = x_.rotor_speed[i] * x_.rotor_speed[i];
-    battery_.SetMeasuredVoltage(battery_.TerminalVoltage(model::MotorCurrent(plant_, w2)));
-  }
-  gyro_bias_ = Gauss3(o.imu.gyro_bias);
-  onboard_ = simulation::OrientationFilter(o.estimator.onboard_orientation, x_.q_WB, start_time);
+  const model::QuadrotorState& x = plant_.state();
+  gyro_bias_ = noise_.Gauss3(o.imu.gyro_bias);
+  onboard_ = simulation::OrientationFilter(o.estimator.onboard_orientation, x.q_WB, start_time);
   last_onboard_correction_ = start_time;
   command_ = start.command;
   for (size_t i = 0; i < 4; ++i) {
     motor_output_.duty[i] = model::DutyFromSquaredSpeed(
-        nominal_, x_.rotor_speed[i] * x_.rotor_speed[i], nominal_.duty_map.nominal_voltage);
+        nominal_, x.rotor_speed[i] * x.rotor_speed[i], nominal_.duty_map.nominal_voltage);
   }
   last_command_time_ = start_time;
-  wind_velocity_ = o.wind.mean;
   log_.vehicle = nominal.name;
-}
-
-Eigen::Vector3d SimVehicleNode::Gauss3(double sigma) {
-  if (sigma <= 0.0) return Eigen::Vector3d::Zero();
-  const double a = gauss_(rng_), b = gauss_(rng_), c = gauss_(rng_);
-  return Eigen::Vector3d(sigma * a, sigma * b, sigma * c);
-}
-
-bool SimVehicleNode::Lost(double probability) {
-  return probability > 0.0 && uniform_(rng_) < probability;
 }
 
 bool SimVehicleNode::saturated() const {
@@ -161,14 +133,15 @@ bool SimVehicleNode::saturated() const {
 
 std::vector<VehicleMessage> SimVehicleNode::BeginStep(double t) {
   const simulation::SimulationOptions& o = options_.simulation;
+  const model::QuadrotorState& x = plant_.state();
   if (mocap_clock_.Due(t) && t < options_.mocap_outage_time &&
-      !Lost(o.mocap.dropout_probability)) {
+      !noise_.Lost(o.mocap.dropout_probability)) {
     VehicleMessage m;
     m.kind = VehicleMessage::Kind::kPose;
     m.pose.utime = ToMicros(t);
-    const Eigen::Vector3d p = x_.p_W + Gauss3(o.mocap.position_noise);
+    const Eigen::Vector3d p = x.p_W + noise_.Gauss3(o.mocap.position_noise);
     const Eigen::Quaterniond q =
-        (x_.q_WB * simulation::QuaternionExp(Gauss3(o.mocap.orientation_noise))).normalized();
+        (x.q_WB * simulation::QuaternionExp(noise_.Gauss3(o.mocap.orientation_noise))).normalized();
     for (int a = 0; a < 3; ++a) m.pose.position[a] = p(a);
     m.pose.quaternion[0] = q.w();
     m.pose.quaternion[1] = q.x();
@@ -200,7 +173,7 @@ std::vector<VehicleMessage> SimVehicleNode::BeginStep(double t) {
   if (truth_clock_.Due(t)) {
     VehicleMessage m;
     m.kind = VehicleMessage::Kind::kTruth;
-    m.truth = ToLcmState(SampleOf(x_), ToMicros(t));
+    m.truth = ToLcmState(SampleOf(x), ToMicros(t));
     out.push_back(m);
   }
   return out;
@@ -215,7 +188,7 @@ void SimVehicleNode::HandleCommand(const clutterfly_lcm::attitude_command_t& com
   const simulation::SimulationOptions& o = options_.simulation;
   const bool has_reference = have_pending_reference_;
   have_pending_reference_ = false;
-  if (t >= options_.radio_outage_time || Lost(o.radio.packet_loss)) return;
+  if (t >= options_.radio_outage_time || noise_.Lost(o.radio.packet_loss)) return;
   incoming_.push_back({t + o.radio.latency, command, has_reference, pending_reference_});
 }
 
@@ -269,34 +242,23 @@ void SimVehicleNode::Control(double t) {
   double v_meas = nominal_.duty_map.nominal_voltage;
   if (onboard_clock_.Due(t)) {
     if (o.imu.gyro_bias_walk > 0.0) {
-      gyro_bias_ += Gauss3(o.imu.gyro_bias_walk * std::sqrt(1.0 / nominal_.attitude.rate_hz));
+      gyro_bias_ += noise_.Gauss3(o.imu.gyro_bias_walk * std::sqrt(1.0 / nominal_.attitude.rate_hz));
     }
-    gyro = x_.w_B + gyro_bias_ + Gauss3(o.imu.gyro_noise);
+    gyro = plant_.state().w_B + gyro_bias_ + noise_.Gauss3(o.imu.gyro_noise);
     onboard_.Propagate(gyro, t);
     const Eigen::Vector3d rpy_est = model::RpyFromRotation(onboard_.attitude().toRotationMatrix());
-    v_meas = o.battery_sag ? battery_.measured_voltage() : nominal_.duty_map.nominal_voltage;
+    v_meas = plant_.measured_voltage();
     motor_output_ =
         control::ComputeAttitudeDuty(nominal_, rpy_est, gyro - onboard_.bias(), command_, v_meas);
     if (motors_off_) {
       motor_output_.duty.fill(0.0);
       motor_output_.saturated.fill(false);
     }
-    send_telemetry = telemetry_clock_.Due(t) && !Lost(o.radio.packet_loss) &&
+    send_telemetry = telemetry_clock_.Due(t) && !noise_.Lost(o.radio.packet_loss) &&
                      t < options_.radio_outage_time;
   }
   // Motor steady state at the present voltage, telemetry and log.
-  const model::RotorArray w2_now{x_.rotor_speed[0] * x_.rotor_speed[0],
-                                 x_.rotor_speed[1] * x_.rotor_speed[1],
-                                 x_.rotor_speed[2] * x_.rotor_speed[2],
-                                 x_.rotor_speed[3] * x_.rotor_speed[3]};
-  w2_now_ = w2_now;
-  const double current = model::MotorCurrent(plant_, w2_now);
-  current_ = current;
-  const double voltage =
-      o.battery_sag ? battery_.TerminalVoltage(current) : nominal_.duty_map.nominal_voltage;
-  for (size_t i = 0; i < 4; ++i) {
-    steady_[i] = model::SteadyStateSquaredSpeed(plant_, motor_output_.duty[i], voltage);
-  }
+  drive_ = plant_.Drive(motor_output_.duty);
   if (send_telemetry) {
     VehicleMessage m;
     m.kind = VehicleMessage::Kind::kTelemetry;
@@ -304,7 +266,8 @@ void SimVehicleNode::Control(double t) {
     tm.utime = ToMicros(t);
     for (int a = 0; a < 3; ++a) tm.gyro[a] = gyro(a);
     for (size_t i = 0; i < 4; ++i) {
-      tm.squared_speed_command[i] = options_.report_squared_speed ? steady_[i] : 0.0;
+      tm.squared_speed_command[i] =
+          options_.report_squared_speed ? drive_.steady_squared_speed[i] : 0.0;
       tm.duty[i] = motor_output_.duty[i];
     }
     tm.battery_voltage = v_meas;
@@ -316,57 +279,38 @@ void SimVehicleNode::Control(double t) {
   if (log_clock_.Due(t)) {
     simulation::FlightSample s;
     s.time = t;
-    s.truth = SampleOf(x_);
+    s.truth = SampleOf(plant_.state());
     s.command = command_;
     s.duty = motor_output_.duty;
-    s.commanded_squared_speed = steady_;
-    s.squared_speed = w2_now;
+    s.commanded_squared_speed = drive_.steady_squared_speed;
+    s.squared_speed = drive_.squared_speed;
     s.saturated = motor_output_.saturated;
-    s.battery_voltage = voltage;
-    s.wind_force = wind_force_;
+    s.battery_voltage = drive_.voltage;
+    s.wind_force = plant_.wind_force();
     log_.samples.push_back(s);
   }
 }
 
 void SimVehicleNode::Integrate() {
-  const simulation::SimulationOptions& o = options_.simulation;
   const double t = step_time_;
-  const model::RotorArray& w2_now = w2_now_;
-  const double current = current_;
   // Physics over [t, t + h], as the simulator.
-  model::ExternalWrench wrench;
-  if (o.wind.enabled) {
-    const double a = h_ / o.wind.gust_time_constant;
-    wind_velocity_ += (o.wind.mean - wind_velocity_) * a + Gauss3(o.wind.gust_std * std::sqrt(2.0 * a));
-    wind_force_ = plant_.linear_drag * wind_velocity_;
-    wrench.force_W = wind_force_;
-  }
-  if (o.aerodynamics.thrust_noise > 0.0) {
-    const double a = h_ / o.aerodynamics.thrust_noise_time_constant;
-    const double kick = o.aerodynamics.thrust_noise * std::sqrt(2.0 * a);
-    for (int i = 0; i < 4; ++i) thrust_factor_(i) += -thrust_factor_(i) * a + kick * gauss_(rng_);
-    const Eigen::Vector4d extra = model::MixerMatrix(plant_) *
-                                  thrust_factor_.cwiseProduct(
-                                      Eigen::Vector4d(w2_now[0], w2_now[1], w2_now[2], w2_now[3]));
-    wrench.force_W += x_.q_WB * Eigen::Vector3d(0, 0, extra(0));
-    wrench.moment_B += extra.tail<3>();
-  }
-  x_ = model::StepQuadrotor(plant_, x_, steady_, wrench, h_);
-  if (o.battery_sag) battery_.Step(current, h_);
+  plant_.Step(drive_, h_, noise_);
   // The floor.
-  if (x_.p_W.z() < options_.floor_height) {
+  model::QuadrotorState x = plant_.state();
+  if (x.p_W.z() < options_.floor_height) {
     if (!on_floor_) {
-      const double speed = -x_.v_W.z();
+      const double speed = -x.v_W.z();
       if (std::isnan(touchdown_speed_)) touchdown_speed_ = speed;
       events_.push_back({t + h_, "touchdown at " + std::to_string(speed) + " m/s"});
     }
     on_floor_ = true;
-    const double yaw = model::StateRpy(x_)(2);
-    x_.p_W.z() = options_.floor_height;
-    x_.v_W.setZero();
-    x_.w_B.setZero();
-    x_.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-  } else if (x_.p_W.z() > options_.floor_height + 1e-6) {
+    const double yaw = model::StateRpy(x)(2);
+    x.p_W.z() = options_.floor_height;
+    x.v_W.setZero();
+    x.w_B.setZero();
+    x.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+    plant_.set_state(x);
+  } else if (x.p_W.z() > options_.floor_height + 1e-6) {
     on_floor_ = false;
   }
   t_ = t + h_;

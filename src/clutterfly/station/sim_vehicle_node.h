@@ -16,7 +16,6 @@ runs the on-board loop and integrates to t + h. */
 
 #include <deque>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -29,6 +28,8 @@ runs the on-board loop and integrates to t + h. */
 #include "clutterfly/model/rigid_body.h"
 #include "clutterfly/simulation/estimator.h"
 #include "clutterfly/simulation/flight_log.h"
+#include "clutterfly/simulation/periodic.h"
+#include "clutterfly/simulation/plant.h"
 #include "clutterfly/simulation/simulator.h"
 #include "clutterfly_lcm/attitude_command_t.hpp"
 #include "clutterfly_lcm/mocap_pose_t.hpp"
@@ -118,8 +119,8 @@ class SimVehicleNode {
   /** Integrates the physics from the step's time t (as passed to Control()) to t + h. */
   void Integrate();
 
-  const model::QuadrotorState& state() const { return x_; }
-  const model::VehicleParameters& plant() const { return plant_; }
+  const model::QuadrotorState& state() const { return plant_.state(); }
+  const model::VehicleParameters& plant() const { return plant_.parameters(); }
   const std::vector<VehicleEvent>& events() const { return events_; }
   /** The vehicle's own log (truth, command, duty, speeds, voltage) at the options' log rate;
   estimate and reference are left for the caller. */
@@ -144,43 +145,18 @@ class SimVehicleNode {
     bool has_reference;
     clutterfly_lcm::mocap_pose_t reference;
   };
-  class Periodic {
-   public:
-    explicit Periodic(double rate_hz, double start)
-        : period_(rate_hz > 0.0 ? 1.0 / rate_hz : 0.0), next_(start) {}
-    bool Due(double t) {
-      if (period_ <= 0.0 || t < next_ - 1e-9) return false;
-      while (next_ <= t + 1e-9) next_ += period_;
-      return true;
-    }
-
-   private:
-    double period_;
-    double next_;
-  };
-
-  Eigen::Vector3d Gauss3(double sigma);
-  bool Lost(double probability);
-
-  SimVehicleOptions options_;
+  SimVehicleOptions options_;  // checked first
   model::VehicleParameters nominal_;
-  model::VehicleParameters plant_;
   double h_{0.001};
   double t_{0.0};
-  std::mt19937 rng_;
-  std::normal_distribution<double> gauss_{0.0, 1.0};
-  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
-
-  model::QuadrotorState x_;
-  model::Battery battery_;
+  simulation::NoiseSource noise_;
+  simulation::Plant plant_;
   Eigen::Vector3d gyro_bias_{Eigen::Vector3d::Zero()};
   simulation::OrientationFilter onboard_;
   double last_onboard_correction_{0.0};
   control::AttitudeCommand command_;
   control::AttitudeControlOutput motor_output_;
-  model::RotorArray steady_{};
-  model::RotorArray w2_now_{};
-  double current_{0.0};
+  simulation::MotorDrive drive_;
   double step_time_{0.0};
   double last_command_time_{0.0};
   bool levelled_{false};
@@ -191,10 +167,7 @@ class SimVehicleNode {
   bool have_pending_reference_{false};
   clutterfly_lcm::mocap_pose_t pending_reference_{};
 
-  Periodic mocap_clock_, onboard_clock_, telemetry_clock_, log_clock_, truth_clock_;
-  Eigen::Vector3d wind_velocity_{Eigen::Vector3d::Zero()};
-  Eigen::Vector3d wind_force_{Eigen::Vector3d::Zero()};
-  Eigen::Vector4d thrust_factor_{Eigen::Vector4d::Zero()};
+  simulation::Periodic mocap_clock_, onboard_clock_, telemetry_clock_, log_clock_, truth_clock_;
   bool on_floor_{false};
   double touchdown_speed_{std::numeric_limits<double>::quiet_NaN()};
   std::vector<VehicleEvent> events_;

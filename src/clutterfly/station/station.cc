@@ -8,6 +8,7 @@
 
 #include "clutterfly/io/lcm_messages.h"
 #include "clutterfly/model/require.h"
+#include "clutterfly/simulation/periodic.h"
 
 namespace clutterfly::station {
 namespace {
@@ -22,22 +23,6 @@ void RequireGood(lcm::LCM& lcm, const std::string& who) {
 void RequireDuration(const std::string& field, double v) {
   model::Require(std::isfinite(v) && v >= 0.0, field, v, "a finite value >= 0 (0: no limit)");
 }
-
-// Fires at the first time at or after each multiple of the period, from `start` (the
-// simulator's schedule).
-class Periodic {
- public:
-  Periodic(double rate_hz, double start) : period_(1.0 / rate_hz), next_(start) {}
-  bool Due(double t) {
-    if (t < next_ - 1e-9) return false;
-    while (next_ <= t + 1e-9) next_ += period_;
-    return true;
-  }
-
- private:
-  double period_;
-  double next_;
-};
 
 // Receives the station's inputs and hands them to the node under a lock.
 struct StationHandlers {
@@ -289,7 +274,7 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
 
   const double h = vehicle.step();
   const long steps = static_cast<long>(std::ceil(options.duration / h - 1e-9));
-  Periodic control_clock(station_options.control_rate_hz, 0.0);
+  simulation::Periodic control_clock(station_options.control_rate_hz, 0.0);
   simulation::MetricsAccumulator metrics;
   std::vector<double> latency;
   double next_progress = 0.0, landed_since = -1.0;
