@@ -1,19 +1,16 @@
 #include "workflow.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
 
-#include "clutterfly/control/tvlqr.h"
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/environment/mission.h"
 #include "clutterfly/io/crazyswarm_csv.h"
 #include "clutterfly/model/vehicle_yaml.h"
 #include "clutterfly/report/report.h"
-#include "clutterfly/simulation/max_speed.h"
 #include "clutterfly/simulation/metrics.h"
 
 namespace clutterfly::cli {
@@ -112,55 +109,56 @@ trajectory::PiecewisePolynomial Retime(const trajectory::PiecewisePolynomial& tr
 Flights Fly(const trajectory::PiecewisePolynomial& trajectory, const environment::Environment* env,
             const model::VehicleParameters& vehicle, const FlightFlags& flags, Progress& progress) {
   if (flags.runs < 1) throw std::invalid_argument("--runs: expected at least 1");
-  Flights out;
-  out.trajectory = trajectory;
-  progress.Stage(fmt::format("synthesizing TVLQR for {:.2f} s of flight", trajectory.total_duration()));
-  auto t0 = std::chrono::steady_clock::now();
-  // A trajectory too aggressive for the model makes the Riccati integration diverge: that is an
-  // outcome of the flight, not a bug.
-  std::optional<control::TvlqrController> synthesized;
-  try {
-    synthesized.emplace(control::TvlqrController::Synthesize(trajectory, vehicle));
-  } catch (const std::domain_error&) {
-    throw;
-  } catch (const std::invalid_argument&) {
-    throw;
-  } catch (const std::runtime_error& e) {
-    throw CommandError(kFlightFailed, std::string("the trajectory cannot be flown: ") + e.what());
-  }
-  const control::TvlqrController& controller = *synthesized;
-  out.synthesis_time = SecondsSince(t0);
-  progress.Note("TVLQR: " + Seconds(out.synthesis_time));
   std::optional<simulation::ObstacleClearance> clearance;
   if (env != nullptr) clearance.emplace(env->obstacles, env->vehicle_radius);
-  simulation::SimulationOptions options = flags.ideal ? simulation::SimulationOptions::Ideal()
-                                                      : simulation::SimulationOptions{};
-  options.log_rate_hz = flags.log_rate_hz;
-  out.min_clearance = std::numeric_limits<double>::infinity();
-  t0 = std::chrono::steady_clock::now();
-  for (int run = 0; run < flags.runs; ++run) {
-    options.seed = simulation::RunSeed(flags.seed, run);
-    progress.Stage(flags.runs == 1 ? std::string("simulating the flight")
-                                   : fmt::format("simulating run {}/{}", run + 1, flags.runs));
-    auto result = simulation::Simulate(controller, options, clearance ? &*clearance : nullptr,
-                                       [&progress](double done, double total) {
-                                         progress.Fraction(done, total,
-                                                           fmt::format("{:.1f} / {:.1f} s", done, total));
-                                       });
-    progress.Finish();
-    const auto& m = result.metrics;
-    out.diverged += result.status == simulation::SimulationStatus::kDiverged ? 1 : 0;
-    out.collisions += m.collision ? 1 : 0;
-    out.worst_max_error = std::max(out.worst_max_error, m.max_position_error);
-    out.worst_rms_error = std::max(out.worst_rms_error, m.rms_position_error);
-    out.min_clearance = std::min(out.min_clearance, m.min_clearance);
-    out.worst_saturation_time = std::max(out.worst_saturation_time, m.saturation_time);
-    progress.Note(fmt::format("max error {}, RMS {}, min clearance {}{}", Metres(m.max_position_error),
-                              Metres(m.rms_position_error), Metres(m.min_clearance),
-                              result.status == simulation::SimulationStatus::kDiverged ? ", DIVERGED" : ""));
-    out.runs.push_back(std::move(result));
+  simulation::FlightsOptions options;
+  options.runs = flags.runs;
+  options.seed = flags.seed;
+  if (flags.ideal) options.simulation = simulation::SimulationOptions::Ideal();
+  options.simulation.log_rate_hz = flags.log_rate_hz;
+  auto render = [&](const simulation::FlightProgress& p) {
+    using Event = simulation::FlightProgress::Event;
+    switch (p.event) {
+      case Event::kSynthesizing:
+        progress.Stage(fmt::format("synthesizing TVLQR for {:.2f} s of flight",
+                                   trajectory.total_duration()));
+        break;
+      case Event::kSynthesized:
+        progress.Note("TVLQR: " + Seconds(p.synthesis_time));
+        break;
+      case Event::kRunStarted:
+        progress.Stage(p.runs == 1 ? std::string("simulating the flight")
+                                   : fmt::format("simulating run {}/{}", p.run + 1, p.runs));
+        break;
+      case Event::kRunProgress:
+        progress.Fraction(p.simulated, p.total,
+                          fmt::format("{:.1f} / {:.1f} s", p.simulated, p.total));
+        break;
+      case Event::kRunFinished: {
+        progress.Finish();
+        const simulation::TrackingMetrics& m = p.result->metrics;
+        const bool diverged = p.result->status == simulation::SimulationStatus::kDiverged;
+        progress.Note(fmt::format("max error {}, RMS {}, min clearance {}{}",
+                                  Metres(m.max_position_error), Metres(m.rms_position_error),
+                                  Metres(m.min_clearance), diverged ? ", DIVERGED" : ""));
+        break;
+      }
+    }
+  };
+  Flights out;
+  static_cast<simulation::FlightsResult&>(out) = simulation::FlyMonteCarlo(
+      trajectory, vehicle, options, clearance ? &*clearance : nullptr, render);
+  out.trajectory = trajectory;
+  // A trajectory too aggressive for the model makes the Riccati integration diverge: that is an
+  // outcome of the flight, not a bug.
+  switch (out.status) {
+    case simulation::FlightsStatus::kFlown:
+      break;
+    case simulation::FlightsStatus::kSingular:
+      throw std::domain_error(out.message);
+    case simulation::FlightsStatus::kTvlqrDiverged:
+      throw CommandError(kFlightFailed, "the trajectory cannot be flown: " + out.message);
   }
-  out.simulation_time = SecondsSince(t0);
   return out;
 }
 

@@ -14,6 +14,7 @@ its environment, retiming, flying it in the simulator, writing the report. */
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/model/vehicle.h"
+#include "clutterfly/simulation/flights.h"
 #include "clutterfly/simulation/simulator.h"
 
 namespace clutterfly::cli {
@@ -60,23 +61,15 @@ model::VehicleParameters LoadVehicleFlag(const std::string& path);
 trajectory::PiecewisePolynomial Retime(const trajectory::PiecewisePolynomial& trajectory,
                                        std::optional<double> speed, std::optional<double> duration);
 
-/** The closed-loop flights of one trajectory. */
-struct Flights {
+/** The closed-loop flights of one trajectory (simulation::FlyMonteCarlo()'s result). */
+struct Flights : simulation::FlightsResult {
   trajectory::PiecewisePolynomial trajectory;
-  std::vector<simulation::SimulationResult> runs;
-  int diverged{0};
-  int collisions{0};
-  double worst_max_error{0.0};
-  double worst_rms_error{0.0};
-  double min_clearance{0.0};
-  double worst_saturation_time{0.0};
-  double synthesis_time{0.0};
-  double simulation_time{0.0};
 };
 
-/** Synthesizes TVLQR and flies `flags.runs` seeded runs (seeds RunSeed(flags.seed, i)), with
-progress. `env` may be null (no clearance).
-@throws as TvlqrController::Synthesize() and Simulate(). */
+/** Synthesizes TVLQR and flies `flags.runs` seeded runs (seeds RunSeed(flags.seed, i)) with
+simulation::FlyMonteCarlo(), rendering its progress. `env` may be null (no clearance).
+@throws std::domain_error at a flatness singularity, CommandError(kFlightFailed) if the Riccati
+integration diverges, and as Simulate(). */
 Flights Fly(const trajectory::PiecewisePolynomial& trajectory, const environment::Environment* env,
             const model::VehicleParameters& vehicle, const FlightFlags& flags, Progress& progress);
 

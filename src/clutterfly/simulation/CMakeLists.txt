@@ -1,5 +1,5 @@
 clutterfly_add_module(simulation
-  SOURCES estimator.cc metrics.cc plant.cc simulator.cc max_speed.cc
+  SOURCES estimator.cc metrics.cc plant.cc simulator.cc flights.cc max_speed.cc
   DEPS clutterfly::control clutterfly::flatness clutterfly::model clutterfly::geometry
        clutterfly::trajectory Threads::Threads)
 

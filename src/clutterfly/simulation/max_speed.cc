@@ -1,15 +1,10 @@
 #include "clutterfly/simulation/max_speed.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <cstdint>
 #include <limits>
-#include <mutex>
-#include <optional>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "clutterfly/flatness/flatness.h"
 #include "clutterfly/model/require.h"
@@ -40,15 +35,6 @@ void CheckOptions(const MaxSpeedOptions& o) {
 
 }  // namespace
 
-unsigned RunSeed(unsigned base, int run) {
-  std::uint64_t z = (static_cast<std::uint64_t>(base) << 32) ^ static_cast<std::uint64_t>(run);
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  z ^= z >> 31;
-  return static_cast<unsigned>(z & 0xffffffffULL);
-}
-
 MaxSpeedCandidate EvaluateDuration(const trajectory::PiecewisePolynomial& trajectory,
                                    const model::VehicleParameters& vehicle, double duration,
                                    const MaxSpeedOptions& options,
@@ -73,55 +59,35 @@ MaxSpeedCandidate EvaluateDuration(const trajectory::PiecewisePolynomial& trajec
     c.failed_runs = options.runs;
     return c;
   }
-  std::optional<control::TvlqrController> synthesized;
-  try {
-    synthesized.emplace(control::TvlqrController::Synthesize(plan, vehicle, options.tvlqr));
-  } catch (const std::domain_error&) {  // a singularity between the feasibility samples
-    c.reason = "singular";
-    c.failed_runs = options.runs;
-    return c;
-  } catch (const std::runtime_error&) {  // Riccati divergence: far too aggressive
-    c.reason = "tvlqr";
-    c.failed_runs = options.runs;
-    return c;
-  }
-  const control::TvlqrController& controller = *synthesized;
-
-  std::vector<SimulationResult> results(options.runs);
-  std::atomic<int> next{0};
-  std::mutex progress_mutex;
-  int done = 0;
-  auto worker = [&]() {
-    for (int i = next.fetch_add(1); i < options.runs; i = next.fetch_add(1)) {
-      SimulationOptions so = options.simulation;
-      so.seed = RunSeed(options.seed, i);
-      so.log_rate_hz = 0.0;
-      results[i] = Simulate(controller, so, clearance);
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(evaluation, duration, ++done, options.runs);
+  FlightsOptions flights;
+  flights.runs = options.runs;
+  flights.seed = options.seed;
+  flights.threads = options.threads;
+  flights.simulation = options.simulation;
+  flights.simulation.log_rate_hz = 0.0;
+  flights.tvlqr = options.tvlqr;
+  FlightProgressCallback on_flight;
+  if (progress) {
+    on_flight = [&](const FlightProgress& p) {
+      if (p.event == FlightProgress::Event::kRunFinished) {
+        progress(evaluation, duration, p.finished, p.runs);
       }
-    }
-  };
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::min(threads, options.runs);
-  if (threads <= 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
-    for (std::thread& t : pool) t.join();
+    };
   }
-
-  double rms_sum = 0.0;
+  const FlightsResult flown = FlyMonteCarlo(plan, vehicle, flights, clearance, on_flight);
+  if (flown.status != FlightsStatus::kFlown) {
+    // A singularity between the feasibility samples, or a Riccati divergence (far too
+    // aggressive).
+    c.reason = flown.status == FlightsStatus::kSingular ? "singular" : "tvlqr";
+    c.failed_runs = options.runs;
+    return c;
+  }
+  c.worst_max_error = flown.worst_max_error;
+  c.worst_saturation_time = flown.worst_saturation_time;
+  c.min_clearance = flown.min_clearance;
   std::string reason;
-  for (const SimulationResult& r : results) {
+  for (const SimulationResult& r : flown.runs) {
     const TrackingMetrics& m = r.metrics;
-    c.worst_max_error = std::max(c.worst_max_error, m.max_position_error);
-    c.worst_saturation_time = std::max(c.worst_saturation_time, m.saturation_time);
-    c.min_clearance = std::min(c.min_clearance, m.min_clearance);
-    rms_sum += m.rms_position_error;
     std::string why;
     if (r.status == SimulationStatus::kDiverged) why = "diverged";
     else if (m.max_position_error > options.max_error) why = "error";
@@ -132,7 +98,7 @@ MaxSpeedCandidate EvaluateDuration(const trajectory::PiecewisePolynomial& trajec
       if (reason.empty()) reason = why;
     }
   }
-  c.mean_rms_error = rms_sum / options.runs;
+  c.mean_rms_error = flown.mean_rms_error;
   c.passed = c.failed_runs == 0;
   c.reason = reason;
   return c;

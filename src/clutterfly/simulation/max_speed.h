@@ -17,6 +17,7 @@ the failing duration next to it. */
 
 #include "clutterfly/control/tvlqr.h"
 #include "clutterfly/model/vehicle.h"
+#include "clutterfly/simulation/flights.h"
 #include "clutterfly/simulation/metrics.h"
 #include "clutterfly/simulation/simulator.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
@@ -109,8 +110,5 @@ MaxSpeedResult FindMaxSpeed(const trajectory::PiecewisePolynomial& trajectory,
                             const MaxSpeedOptions& options = {},
                             const ObstacleClearance* clearance = nullptr,
                             const MaxSpeedProgress& progress = {});
-
-/** Seed of Monte-Carlo run `run` from a base seed (splitmix64 of both). */
-unsigned RunSeed(unsigned base, int run);
 
 }  // namespace clutterfly::simulation
