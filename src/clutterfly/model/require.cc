@@ -12,4 +12,10 @@ void Require(bool ok, std::string_view field, double value, std::string_view exp
   throw std::invalid_argument(msg.str());
 }
 
+void FieldCheck::operator()(bool ok, std::string_view field, double value,
+                            std::string_view expected) const {
+  if (ok) return;
+  Require(false, owner_ + std::string(field), value, expected);
+}
+
 }  // namespace clutterfly::model

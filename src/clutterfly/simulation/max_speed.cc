@@ -16,21 +16,20 @@ using model::Require;
 namespace {
 
 void CheckOptions(const MaxSpeedOptions& o) {
-  Require(o.runs > 0, "MaxSpeedOptions::runs", o.runs, "> 0");
-  Require(std::isfinite(o.max_error) && o.max_error > 0.0, "MaxSpeedOptions::max_error",
-          o.max_error, "> 0");
-  Require(std::isfinite(o.max_saturation_time) && o.max_saturation_time >= 0.0,
-          "MaxSpeedOptions::max_saturation_time", o.max_saturation_time, ">= 0");
-  Require(std::isfinite(o.min_clearance), "MaxSpeedOptions::min_clearance", o.min_clearance,
-          "a finite value");
-  Require(o.relative_tolerance > 0.0 && o.relative_tolerance < 1.0,
-          "MaxSpeedOptions::relative_tolerance", o.relative_tolerance, "a value in (0, 1)");
-  Require(o.max_evaluations >= 2, "MaxSpeedOptions::max_evaluations", o.max_evaluations, ">= 2");
-  Require(o.min_duration_fraction > 0.0 && o.min_duration_fraction < 1.0,
-          "MaxSpeedOptions::min_duration_fraction", o.min_duration_fraction, "a value in (0, 1)");
-  Require(std::isfinite(o.max_duration_factor) && o.max_duration_factor >= 1.0,
-          "MaxSpeedOptions::max_duration_factor", o.max_duration_factor, ">= 1");
-  Require(o.threads >= 0, "MaxSpeedOptions::threads", o.threads, ">= 0");
+  const model::FieldCheck require("MaxSpeedOptions::");
+  require(o.runs > 0, "runs", o.runs, "> 0");
+  require(std::isfinite(o.max_error) && o.max_error > 0.0, "max_error", o.max_error, "> 0");
+  require(std::isfinite(o.max_saturation_time) && o.max_saturation_time >= 0.0,
+          "max_saturation_time", o.max_saturation_time, ">= 0");
+  require(std::isfinite(o.min_clearance), "min_clearance", o.min_clearance, "a finite value");
+  require(o.relative_tolerance > 0.0 && o.relative_tolerance < 1.0, "relative_tolerance",
+          o.relative_tolerance, "a value in (0, 1)");
+  require(o.max_evaluations >= 2, "max_evaluations", o.max_evaluations, ">= 2");
+  require(o.min_duration_fraction > 0.0 && o.min_duration_fraction < 1.0,
+          "min_duration_fraction", o.min_duration_fraction, "a value in (0, 1)");
+  require(std::isfinite(o.max_duration_factor) && o.max_duration_factor >= 1.0,
+          "max_duration_factor", o.max_duration_factor, ">= 1");
+  require(o.threads >= 0, "threads", o.threads, ">= 0");
 }
 
 }  // namespace

@@ -17,8 +17,6 @@
 
 namespace clutterfly::simulation {
 
-using model::Require;
-
 namespace {
 
 struct MocapFrame {
@@ -46,53 +44,47 @@ struct Delayed {
 };
 
 void CheckOptions(const SimulationOptions& o, double onboard_rate) {
-  Require(std::isfinite(o.physics_rate_hz) && o.physics_rate_hz >= 1000.0 &&
+  const model::FieldCheck require("SimulationOptions::");
+  require(std::isfinite(o.physics_rate_hz) && o.physics_rate_hz >= 1000.0 &&
               o.physics_rate_hz >= onboard_rate,
-          "SimulationOptions::physics_rate_hz", o.physics_rate_hz,
-          ">= 1000 and >= the on-board rate");
-  Require(std::isfinite(o.control_rate_hz) && o.control_rate_hz > 0.0,
-          "SimulationOptions::control_rate_hz", o.control_rate_hz, "> 0");
-  Require(std::isfinite(o.hold_time) && o.hold_time >= 0.0, "SimulationOptions::hold_time",
-          o.hold_time, ">= 0");
-  Require(std::isfinite(o.log_rate_hz) && o.log_rate_hz >= 0.0, "SimulationOptions::log_rate_hz",
-          o.log_rate_hz, ">= 0");
-  Require(o.mocap.rate_hz > 0.0, "SimulationOptions::mocap.rate_hz", o.mocap.rate_hz, "> 0");
-  Require(o.mocap.latency >= 0.0, "SimulationOptions::mocap.latency", o.mocap.latency, ">= 0");
-  Require(o.mocap.position_noise >= 0.0, "SimulationOptions::mocap.position_noise",
-          o.mocap.position_noise, ">= 0");
-  Require(o.mocap.orientation_noise >= 0.0, "SimulationOptions::mocap.orientation_noise",
-          o.mocap.orientation_noise, ">= 0");
-  Require(o.mocap.dropout_probability >= 0.0 && o.mocap.dropout_probability < 1.0,
-          "SimulationOptions::mocap.dropout_probability", o.mocap.dropout_probability,
-          "a value in [0, 1)");
-  Require(o.imu.gyro_noise >= 0.0, "SimulationOptions::imu.gyro_noise", o.imu.gyro_noise, ">= 0");
-  Require(o.imu.gyro_bias >= 0.0, "SimulationOptions::imu.gyro_bias", o.imu.gyro_bias, ">= 0");
-  Require(o.imu.gyro_bias_walk >= 0.0, "SimulationOptions::imu.gyro_bias_walk",
-          o.imu.gyro_bias_walk, ">= 0");
-  Require(o.radio.latency >= 0.0, "SimulationOptions::radio.latency", o.radio.latency, ">= 0");
-  Require(o.radio.packet_loss >= 0.0 && o.radio.packet_loss < 1.0,
-          "SimulationOptions::radio.packet_loss", o.radio.packet_loss, "a value in [0, 1)");
-  Require(o.radio.telemetry_rate_hz > 0.0, "SimulationOptions::radio.telemetry_rate_hz",
-          o.radio.telemetry_rate_hz, "> 0");
-  Require(std::isfinite(o.estimator.command_lead), "SimulationOptions::estimator.command_lead",
+          "physics_rate_hz", o.physics_rate_hz, ">= 1000 and >= the on-board rate");
+  require(std::isfinite(o.control_rate_hz) && o.control_rate_hz > 0.0, "control_rate_hz",
+          o.control_rate_hz, "> 0");
+  require(std::isfinite(o.hold_time) && o.hold_time >= 0.0, "hold_time", o.hold_time, ">= 0");
+  require(std::isfinite(o.log_rate_hz) && o.log_rate_hz >= 0.0, "log_rate_hz", o.log_rate_hz,
+          ">= 0");
+  require(o.mocap.rate_hz > 0.0, "mocap.rate_hz", o.mocap.rate_hz, "> 0");
+  require(o.mocap.latency >= 0.0, "mocap.latency", o.mocap.latency, ">= 0");
+  require(o.mocap.position_noise >= 0.0, "mocap.position_noise", o.mocap.position_noise, ">= 0");
+  require(o.mocap.orientation_noise >= 0.0, "mocap.orientation_noise", o.mocap.orientation_noise,
+          ">= 0");
+  require(o.mocap.dropout_probability >= 0.0 && o.mocap.dropout_probability < 1.0,
+          "mocap.dropout_probability", o.mocap.dropout_probability, "a value in [0, 1)");
+  require(o.imu.gyro_noise >= 0.0, "imu.gyro_noise", o.imu.gyro_noise, ">= 0");
+  require(o.imu.gyro_bias >= 0.0, "imu.gyro_bias", o.imu.gyro_bias, ">= 0");
+  require(o.imu.gyro_bias_walk >= 0.0, "imu.gyro_bias_walk", o.imu.gyro_bias_walk, ">= 0");
+  require(o.radio.latency >= 0.0, "radio.latency", o.radio.latency, ">= 0");
+  require(o.radio.packet_loss >= 0.0 && o.radio.packet_loss < 1.0, "radio.packet_loss",
+          o.radio.packet_loss, "a value in [0, 1)");
+  require(o.radio.telemetry_rate_hz > 0.0, "radio.telemetry_rate_hz", o.radio.telemetry_rate_hz,
+          "> 0");
+  require(std::isfinite(o.estimator.command_lead), "estimator.command_lead",
           o.estimator.command_lead, "a finite value");
-  Require(o.wind.gust_std >= 0.0, "SimulationOptions::wind.gust_std", o.wind.gust_std, ">= 0");
-  Require(o.wind.gust_time_constant > 0.0, "SimulationOptions::wind.gust_time_constant",
-          o.wind.gust_time_constant, "> 0");
-  Require(o.aerodynamics.rotor_drag >= 0.0, "SimulationOptions::aerodynamics.rotor_drag",
-          o.aerodynamics.rotor_drag, ">= 0");
-  Require(o.aerodynamics.thrust_noise >= 0.0, "SimulationOptions::aerodynamics.thrust_noise",
+  require(o.wind.gust_std >= 0.0, "wind.gust_std", o.wind.gust_std, ">= 0");
+  require(o.wind.gust_time_constant > 0.0, "wind.gust_time_constant", o.wind.gust_time_constant,
+          "> 0");
+  require(o.aerodynamics.rotor_drag >= 0.0, "aerodynamics.rotor_drag", o.aerodynamics.rotor_drag,
+          ">= 0");
+  require(o.aerodynamics.thrust_noise >= 0.0, "aerodynamics.thrust_noise",
           o.aerodynamics.thrust_noise, ">= 0");
-  Require(o.aerodynamics.thrust_noise_time_constant > 0.0,
-          "SimulationOptions::aerodynamics.thrust_noise_time_constant",
-          o.aerodynamics.thrust_noise_time_constant, "> 0");
-  Require(o.wind.mean.allFinite(), "SimulationOptions::wind.mean (norm)", o.wind.mean.norm(),
-          "finite entries");
-  Require(o.divergence_distance > 0.0, "SimulationOptions::divergence_distance",
-          o.divergence_distance, "> 0");
-  Require(o.initial_position_error.allFinite() && o.initial_rpy_error.allFinite() &&
+  require(o.aerodynamics.thrust_noise_time_constant > 0.0,
+          "aerodynamics.thrust_noise_time_constant", o.aerodynamics.thrust_noise_time_constant,
+          "> 0");
+  require(o.wind.mean.allFinite(), "wind.mean (norm)", o.wind.mean.norm(), "finite entries");
+  require(o.divergence_distance > 0.0, "divergence_distance", o.divergence_distance, "> 0");
+  require(o.initial_position_error.allFinite() && o.initial_rpy_error.allFinite() &&
               o.initial_velocity_error.allFinite(),
-          "SimulationOptions::initial_*_error (norm)",
+          "initial_*_error (norm)",
           o.initial_position_error.norm() + o.initial_rpy_error.norm() +
               o.initial_velocity_error.norm(),
           "finite entries");
@@ -143,16 +135,14 @@ SimulationOptions SimulationOptions::Ideal() {
 
 model::VehicleParameters ApplyMismatch(const model::VehicleParameters& nominal,
                                        const MismatchOptions& m) {
-  Require(m.mass_scale > 0.0, "SimulationOptions::mismatch.mass_scale", m.mass_scale, "> 0");
-  Require(m.inertia_scale > 0.0, "SimulationOptions::mismatch.inertia_scale", m.inertia_scale,
-          "> 0");
-  Require(m.kf_scale > 0.0, "SimulationOptions::mismatch.kf_scale", m.kf_scale, "> 0");
-  Require(m.km_scale > 0.0, "SimulationOptions::mismatch.km_scale", m.km_scale, "> 0");
-  Require(m.motor_time_constant_scale >= 0.0,
-          "SimulationOptions::mismatch.motor_time_constant_scale", m.motor_time_constant_scale,
-          ">= 0");
-  Require(m.extra_linear_drag >= 0.0, "SimulationOptions::mismatch.extra_linear_drag",
-          m.extra_linear_drag, ">= 0");
+  const model::FieldCheck require("SimulationOptions::");
+  require(m.mass_scale > 0.0, "mismatch.mass_scale", m.mass_scale, "> 0");
+  require(m.inertia_scale > 0.0, "mismatch.inertia_scale", m.inertia_scale, "> 0");
+  require(m.kf_scale > 0.0, "mismatch.kf_scale", m.kf_scale, "> 0");
+  require(m.km_scale > 0.0, "mismatch.km_scale", m.km_scale, "> 0");
+  require(m.motor_time_constant_scale >= 0.0, "mismatch.motor_time_constant_scale",
+          m.motor_time_constant_scale, ">= 0");
+  require(m.extra_linear_drag >= 0.0, "mismatch.extra_linear_drag", m.extra_linear_drag, ">= 0");
   model::VehicleParameters p = nominal;
   p.mass *= m.mass_scale;
   p.inertia *= m.inertia_scale;

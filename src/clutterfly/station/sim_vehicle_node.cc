@@ -10,72 +10,60 @@
 
 namespace clutterfly::station {
 
-using model::Require;
-
 namespace {
 
 constexpr double kEps = 1e-12;
 
 const SimVehicleOptions& CheckedOptions(const SimVehicleOptions& v, double onboard_rate) {
+  const model::FieldCheck require("SimVehicleOptions.");
   const simulation::SimulationOptions& o = v.simulation;
   auto nonneg = [](double x) { return std::isfinite(x) && x >= 0.0; };
   auto pos = [](double x) { return std::isfinite(x) && x > 0.0; };
   auto prob = [](double x) { return x >= 0.0 && x < 1.0; };
-  Require(std::isfinite(o.physics_rate_hz) && o.physics_rate_hz >= 1000.0 &&
+  require(std::isfinite(o.physics_rate_hz) && o.physics_rate_hz >= 1000.0 &&
               o.physics_rate_hz >= onboard_rate,
-          "SimVehicleOptions.simulation.physics_rate_hz", o.physics_rate_hz,
-          ">= 1000 and >= the on-board rate");
-  Require(nonneg(o.log_rate_hz), "SimVehicleOptions.simulation.log_rate_hz", o.log_rate_hz, ">= 0");
-  Require(pos(o.mocap.rate_hz), "SimVehicleOptions.simulation.mocap.rate_hz", o.mocap.rate_hz,
-          "> 0");
-  Require(nonneg(o.mocap.latency), "SimVehicleOptions.simulation.mocap.latency", o.mocap.latency,
-          ">= 0");
-  Require(nonneg(o.mocap.position_noise), "SimVehicleOptions.simulation.mocap.position_noise",
+          "simulation.physics_rate_hz", o.physics_rate_hz, ">= 1000 and >= the on-board rate");
+  require(nonneg(o.log_rate_hz), "simulation.log_rate_hz", o.log_rate_hz, ">= 0");
+  require(pos(o.mocap.rate_hz), "simulation.mocap.rate_hz", o.mocap.rate_hz, "> 0");
+  require(nonneg(o.mocap.latency), "simulation.mocap.latency", o.mocap.latency, ">= 0");
+  require(nonneg(o.mocap.position_noise), "simulation.mocap.position_noise",
           o.mocap.position_noise, ">= 0");
-  Require(nonneg(o.mocap.orientation_noise), "SimVehicleOptions.simulation.mocap.orientation_noise",
+  require(nonneg(o.mocap.orientation_noise), "simulation.mocap.orientation_noise",
           o.mocap.orientation_noise, ">= 0");
-  Require(prob(o.mocap.dropout_probability),
-          "SimVehicleOptions.simulation.mocap.dropout_probability", o.mocap.dropout_probability,
+  require(prob(o.mocap.dropout_probability), "simulation.mocap.dropout_probability",
+          o.mocap.dropout_probability, "a value in [0, 1)");
+  require(nonneg(o.imu.gyro_noise), "simulation.imu.gyro_noise", o.imu.gyro_noise, ">= 0");
+  require(nonneg(o.imu.gyro_bias), "simulation.imu.gyro_bias", o.imu.gyro_bias, ">= 0");
+  require(nonneg(o.imu.gyro_bias_walk), "simulation.imu.gyro_bias_walk", o.imu.gyro_bias_walk,
+          ">= 0");
+  require(nonneg(o.radio.latency), "simulation.radio.latency", o.radio.latency, ">= 0");
+  require(prob(o.radio.packet_loss), "simulation.radio.packet_loss", o.radio.packet_loss,
           "a value in [0, 1)");
-  Require(nonneg(o.imu.gyro_noise), "SimVehicleOptions.simulation.imu.gyro_noise", o.imu.gyro_noise,
-          ">= 0");
-  Require(nonneg(o.imu.gyro_bias), "SimVehicleOptions.simulation.imu.gyro_bias", o.imu.gyro_bias,
-          ">= 0");
-  Require(nonneg(o.imu.gyro_bias_walk), "SimVehicleOptions.simulation.imu.gyro_bias_walk",
-          o.imu.gyro_bias_walk, ">= 0");
-  Require(nonneg(o.radio.latency), "SimVehicleOptions.simulation.radio.latency", o.radio.latency,
-          ">= 0");
-  Require(prob(o.radio.packet_loss), "SimVehicleOptions.simulation.radio.packet_loss",
-          o.radio.packet_loss, "a value in [0, 1)");
-  Require(pos(o.radio.telemetry_rate_hz), "SimVehicleOptions.simulation.radio.telemetry_rate_hz",
+  require(pos(o.radio.telemetry_rate_hz), "simulation.radio.telemetry_rate_hz",
           o.radio.telemetry_rate_hz, "> 0");
-  Require(nonneg(o.aerodynamics.rotor_drag), "SimVehicleOptions.simulation.aerodynamics.rotor_drag",
+  require(nonneg(o.aerodynamics.rotor_drag), "simulation.aerodynamics.rotor_drag",
           o.aerodynamics.rotor_drag, ">= 0");
-  Require(nonneg(o.aerodynamics.thrust_noise),
-          "SimVehicleOptions.simulation.aerodynamics.thrust_noise", o.aerodynamics.thrust_noise,
-          ">= 0");
-  Require(pos(o.aerodynamics.thrust_noise_time_constant),
-          "SimVehicleOptions.simulation.aerodynamics.thrust_noise_time_constant",
+  require(nonneg(o.aerodynamics.thrust_noise), "simulation.aerodynamics.thrust_noise",
+          o.aerodynamics.thrust_noise, ">= 0");
+  require(pos(o.aerodynamics.thrust_noise_time_constant),
+          "simulation.aerodynamics.thrust_noise_time_constant",
           o.aerodynamics.thrust_noise_time_constant, "> 0");
-  Require(nonneg(o.wind.gust_std), "SimVehicleOptions.simulation.wind.gust_std", o.wind.gust_std,
-          ">= 0");
-  Require(pos(o.wind.gust_time_constant), "SimVehicleOptions.simulation.wind.gust_time_constant",
+  require(nonneg(o.wind.gust_std), "simulation.wind.gust_std", o.wind.gust_std, ">= 0");
+  require(pos(o.wind.gust_time_constant), "simulation.wind.gust_time_constant",
           o.wind.gust_time_constant, "> 0");
-  Require(o.wind.mean.allFinite(), "SimVehicleOptions.simulation.wind.mean (norm)",
-          o.wind.mean.norm(), "finite entries");
-  Require(std::isfinite(v.floor_height), "SimVehicleOptions.floor_height", v.floor_height,
-          "a finite value");
-  Require(pos(v.failsafe_level_timeout), "SimVehicleOptions.failsafe_level_timeout",
-          v.failsafe_level_timeout, "a finite value > 0");
-  Require(
-      std::isfinite(v.failsafe_stop_timeout) && v.failsafe_stop_timeout > v.failsafe_level_timeout,
-      "SimVehicleOptions.failsafe_stop_timeout", v.failsafe_stop_timeout,
-      "a value > failsafe_level_timeout");
-  Require(nonneg(v.truth_rate_hz), "SimVehicleOptions.truth_rate_hz", v.truth_rate_hz, ">= 0");
-  Require(!std::isnan(v.mocap_outage_time), "SimVehicleOptions.mocap_outage_time",
-          v.mocap_outage_time, "a number (infinity: never)");
-  Require(!std::isnan(v.radio_outage_time), "SimVehicleOptions.radio_outage_time",
-          v.radio_outage_time, "a number (infinity: never)");
+  require(o.wind.mean.allFinite(), "simulation.wind.mean (norm)", o.wind.mean.norm(),
+          "finite entries");
+  require(std::isfinite(v.floor_height), "floor_height", v.floor_height, "a finite value");
+  require(pos(v.failsafe_level_timeout), "failsafe_level_timeout", v.failsafe_level_timeout,
+          "a finite value > 0");
+  require(std::isfinite(v.failsafe_stop_timeout) &&
+              v.failsafe_stop_timeout > v.failsafe_level_timeout,
+          "failsafe_stop_timeout", v.failsafe_stop_timeout, "a value > failsafe_level_timeout");
+  require(nonneg(v.truth_rate_hz), "truth_rate_hz", v.truth_rate_hz, ">= 0");
+  require(!std::isnan(v.mocap_outage_time), "mocap_outage_time", v.mocap_outage_time,
+          "a number (infinity: never)");
+  require(!std::isnan(v.radio_outage_time), "radio_outage_time", v.radio_outage_time,
+          "a number (infinity: never)");
   return v;
 }
 

@@ -13,8 +13,6 @@
 
 namespace clutterfly::station {
 
-using model::Require;
-
 namespace {
 
 std::string Num(double v) {
@@ -25,43 +23,38 @@ std::string Num(double v) {
 }
 
 void CheckOptions(const StationOptions& o) {
+  const model::FieldCheck require("StationOptions.");
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  Require(positive(o.control_rate_hz), "StationOptions.control_rate_hz", o.control_rate_hz,
+  require(positive(o.control_rate_hz), "control_rate_hz", o.control_rate_hz, "a finite value > 0");
+  require(non_negative(o.radio_latency), "radio_latency", o.radio_latency, "a finite value >= 0");
+  require(positive(o.mocap_position_noise), "mocap_position_noise", o.mocap_position_noise,
           "a finite value > 0");
-  Require(non_negative(o.radio_latency), "StationOptions.radio_latency", o.radio_latency,
-          "a finite value >= 0");
-  Require(positive(o.mocap_position_noise), "StationOptions.mocap_position_noise",
-          o.mocap_position_noise, "a finite value > 0");
-  Require(non_negative(o.start_delay), "StationOptions.start_delay", o.start_delay,
-          "a finite value >= 0");
-  Require(non_negative(o.hold_time), "StationOptions.hold_time", o.hold_time,
-          "a finite value >= 0");
-  Require(std::isfinite(o.estimator.command_lead), "StationOptions.estimator.command_lead",
+  require(non_negative(o.start_delay), "start_delay", o.start_delay, "a finite value >= 0");
+  require(non_negative(o.hold_time), "hold_time", o.hold_time, "a finite value >= 0");
+  require(std::isfinite(o.estimator.command_lead), "estimator.command_lead",
           o.estimator.command_lead, "a finite value");
   const WatchdogOptions& w = o.watchdog;
-  Require(positive(w.stale_pose_timeout), "StationOptions.watchdog.stale_pose_timeout",
-          w.stale_pose_timeout, "a finite value > 0");
-  Require(positive(w.lost_vehicle_timeout), "StationOptions.watchdog.lost_vehicle_timeout",
-          w.lost_vehicle_timeout, "a finite value > 0");
-  Require(positive(w.max_position_error), "StationOptions.watchdog.max_position_error",
-          w.max_position_error, "a finite value > 0");
-  Require(non_negative(w.hover_time), "StationOptions.watchdog.hover_time", w.hover_time,
-          "a finite value >= 0");
-  Require(positive(w.landing_speed), "StationOptions.watchdog.landing_speed", w.landing_speed,
+  require(positive(w.stale_pose_timeout), "watchdog.stale_pose_timeout", w.stale_pose_timeout,
           "a finite value > 0");
-  Require(std::isfinite(w.floor_height), "StationOptions.watchdog.floor_height", w.floor_height,
+  require(positive(w.lost_vehicle_timeout), "watchdog.lost_vehicle_timeout",
+          w.lost_vehicle_timeout, "a finite value > 0");
+  require(positive(w.max_position_error), "watchdog.max_position_error", w.max_position_error,
+          "a finite value > 0");
+  require(non_negative(w.hover_time), "watchdog.hover_time", w.hover_time, "a finite value >= 0");
+  require(positive(w.landing_speed), "watchdog.landing_speed", w.landing_speed,
+          "a finite value > 0");
+  require(std::isfinite(w.floor_height), "watchdog.floor_height", w.floor_height,
           "a finite value");
-  Require(non_negative(w.touchdown_depth), "StationOptions.watchdog.touchdown_depth",
-          w.touchdown_depth, "a finite value >= 0");
-  Require(positive(w.touchdown_tolerance), "StationOptions.watchdog.touchdown_tolerance",
-          w.touchdown_tolerance, "a finite value > 0");
-  Require(positive(w.max_landing_time), "StationOptions.watchdog.max_landing_time",
-          w.max_landing_time, "a finite value > 0");
-  Require(w.blind_thrust_fraction > 0.0 && w.blind_thrust_fraction <= 1.0,
-          "StationOptions.watchdog.blind_thrust_fraction", w.blind_thrust_fraction,
-          "a value in (0, 1]");
-  Require(positive(w.blind_landing_duration), "StationOptions.watchdog.blind_landing_duration",
+  require(non_negative(w.touchdown_depth), "watchdog.touchdown_depth", w.touchdown_depth,
+          "a finite value >= 0");
+  require(positive(w.touchdown_tolerance), "watchdog.touchdown_tolerance", w.touchdown_tolerance,
+          "a finite value > 0");
+  require(positive(w.max_landing_time), "watchdog.max_landing_time", w.max_landing_time,
+          "a finite value > 0");
+  require(w.blind_thrust_fraction > 0.0 && w.blind_thrust_fraction <= 1.0,
+          "watchdog.blind_thrust_fraction", w.blind_thrust_fraction, "a value in (0, 1]");
+  require(positive(w.blind_landing_duration), "watchdog.blind_landing_duration",
           w.blind_landing_duration, "a finite value > 0");
 }
 
