@@ -24,6 +24,15 @@ model::QuadrotorState StartState(const control::TvlqrNominal& n0, const Simulati
   return x;
 }
 
+StateSample StateSampleOf(const model::QuadrotorState& s) {
+  StateSample out;
+  out.position = s.p_W;
+  out.velocity = s.v_W;
+  out.rpy = model::StateRpy(s);
+  out.w_B = s.w_B;
+  return out;
+}
+
 Plant::Plant(const model::VehicleParameters& nominal, const SimulationOptions& options,
              const model::QuadrotorState& start)
     : params_(ApplyMismatch(nominal, options.mismatch)),
@@ -52,6 +61,22 @@ MotorDrive Plant::Drive(const model::RotorArray& duty) const {
     d.steady_squared_speed[i] = model::SteadyStateSquaredSpeed(params_, duty[i], d.voltage);
   }
   return d;
+}
+
+FlightSample Plant::Sample(double t, const MotorDrive& drive,
+                           const control::AttitudeCommand& command,
+                           const control::AttitudeControlOutput& motors) const {
+  return {.time = t,
+          .truth = StateSampleOf(x_),
+          .estimate = {},
+          .reference = {},
+          .command = command,
+          .duty = motors.duty,
+          .commanded_squared_speed = drive.steady_squared_speed,
+          .squared_speed = drive.squared_speed,
+          .saturated = motors.saturated,
+          .battery_voltage = drive.voltage,
+          .wind_force = wind_force_};
 }
 
 double Plant::measured_voltage() const {

@@ -14,6 +14,7 @@ the present battery voltage; no random draws; the caller logs it), then Step(). 
 
 #include <Eigen/Core>
 
+#include "clutterfly/control/attitude_controller.h"
 #include "clutterfly/control/tvlqr.h"
 #include "clutterfly/model/motor.h"
 #include "clutterfly/model/rigid_body.h"
@@ -56,6 +57,9 @@ struct MotorDrive {
 rpy and velocity errors, rotors at the nominal squared speeds (negative ones as 0). */
 model::QuadrotorState StartState(const control::TvlqrNominal& n0, const SimulationOptions& options);
 
+/** The logged form of a plant state: position, velocity, rpy (model::StateRpy()), body rates. */
+StateSample StateSampleOf(const model::QuadrotorState& state);
+
 /** Plant state (rigid body, rotors, battery, wind and thrust-fluctuation processes). */
 class Plant {
  public:
@@ -81,6 +85,11 @@ class Plant {
   double measured_voltage() const;
   /** Wind force of the latest step, world frame, N (zero before the first or without wind). */
   const Eigen::Vector3d& wind_force() const { return wind_force_; }
+  /** The log sample at time t (seconds) of the present state, the on-board `command` and
+  `motors` output and `drive`; estimate and reference are left for the caller. */
+  [[nodiscard]] FlightSample Sample(double t, const MotorDrive& drive,
+                                    const control::AttitudeCommand& command,
+                                    const control::AttitudeControlOutput& motors) const;
 
  private:
   model::VehicleParameters params_;

@@ -90,15 +90,6 @@ void CheckOptions(const SimulationOptions& o, double onboard_rate) {
           "finite entries");
 }
 
-StateSample SampleOf(const model::QuadrotorState& s) {
-  StateSample out;
-  out.position = s.p_W;
-  out.velocity = s.v_W;
-  out.rpy = model::StateRpy(s);
-  out.w_B = s.w_B;
-  return out;
-}
-
 }  // namespace
 
 Eigen::Matrix<double, 12, 1> StateSample::ToVector() const {
@@ -195,7 +186,7 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     motor_output.duty[i] = model::DutyFromSquaredSpeed(nominal, n0.flat.squared_speeds[i],
                                                        nominal.duty_map.nominal_voltage);
   }
-  StateSample last_estimate = SampleOf(x);
+  StateSample last_estimate = StateSampleOf(x);
 
   Periodic mocap_clock(options.mocap.rate_hz), control_clock(options.control_rate_hz),
       onboard_clock(nominal.attitude.rate_hz), telemetry_clock(options.radio.telemetry_rate_hz),
@@ -300,19 +291,10 @@ SimulationResult Simulate(const control::TvlqrController& controller,
     metrics.Add(t, x.p_W, ref.position, x.v_W, saturated);
     const MotorDrive drive = plant.Drive(motor_output.duty);
     if (log_clock.Due(t)) {
-      FlightSample s;
-      s.time = t;
-      s.truth = SampleOf(x);
+      FlightSample s = plant.Sample(t, drive, command, motor_output);
       s.estimate = last_estimate;
       const control::TvlqrNominal n = controller.NominalAt(t);
       s.reference = StateSample::FromVector(n.x);
-      s.command = command;
-      s.duty = motor_output.duty;
-      s.commanded_squared_speed = drive.steady_squared_speed;
-      s.squared_speed = drive.squared_speed;
-      s.saturated = motor_output.saturated;
-      s.battery_voltage = drive.voltage;
-      s.wind_force = plant.wind_force();
       result.log.samples.push_back(s);
     }
     result.end_time = t;

@@ -67,15 +67,6 @@ const SimVehicleOptions& CheckedOptions(const SimVehicleOptions& v, double onboa
   return v;
 }
 
-simulation::StateSample SampleOf(const model::QuadrotorState& s) {
-  simulation::StateSample out;
-  out.position = s.p_W;
-  out.velocity = s.v_W;
-  out.rpy = model::StateRpy(s);
-  out.w_B = s.w_B;
-  return out;
-}
-
 }  // namespace
 
 VehicleStart StartOfPlan(const control::TvlqrController& controller,
@@ -161,7 +152,7 @@ std::vector<VehicleMessage> SimVehicleNode::BeginStep(double t) {
   if (truth_clock_.Due(t)) {
     VehicleMessage m;
     m.kind = VehicleMessage::Kind::kTruth;
-    m.truth = ToLcmState(SampleOf(x), ToMicros(t));
+    m.truth = ToLcmState(simulation::StateSampleOf(x), ToMicros(t));
     out.push_back(m);
   }
   return out;
@@ -265,17 +256,7 @@ void SimVehicleNode::Control(double t) {
     outgoing_.push_back({t + o.radio.latency, m});
   }
   if (log_clock_.Due(t)) {
-    simulation::FlightSample s;
-    s.time = t;
-    s.truth = SampleOf(plant_.state());
-    s.command = command_;
-    s.duty = motor_output_.duty;
-    s.commanded_squared_speed = drive_.steady_squared_speed;
-    s.squared_speed = drive_.squared_speed;
-    s.saturated = motor_output_.saturated;
-    s.battery_voltage = drive_.voltage;
-    s.wind_force = plant_.wind_force();
-    log_.samples.push_back(s);
+    log_.samples.push_back(plant_.Sample(t, drive_, command_, motor_output_));
   }
 }
 
