@@ -4,10 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <sstream>
 #include <stdexcept>
 
 #include "clutterfly/io/lcm_messages.h"
+#include "clutterfly/model/require.h"
+#include "clutterfly/simulation/periodic.h"
 
 namespace clutterfly::station {
 namespace {
@@ -20,28 +21,8 @@ void RequireGood(lcm::LCM& lcm, const std::string& who) {
 }
 
 void RequireDuration(const std::string& field, double v) {
-  if (!(std::isfinite(v) && v >= 0.0)) {
-    std::ostringstream m;
-    m << field << " = " << v << ": expected a finite value >= 0 (0: no limit)";
-    throw std::invalid_argument(m.str());
-  }
+  model::Require(std::isfinite(v) && v >= 0.0, field, v, "a finite value >= 0 (0: no limit)");
 }
-
-// Fires at the first time at or after each multiple of the period, from `start` (the
-// simulator's schedule).
-class Periodic {
- public:
-  Periodic(double rate_hz, double start) : period_(1.0 / rate_hz), next_(start) {}
-  bool Due(double t) {
-    if (t < next_ - 1e-9) return false;
-    while (next_ <= t + 1e-9) next_ += period_;
-    return true;
-  }
-
- private:
-  double period_;
-  double next_;
-};
 
 // Receives the station's inputs and hands them to the node under a lock.
 struct StationHandlers {
@@ -267,11 +248,8 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
                            const StationOptions& station_options,
                            const SimVehicleOptions& vehicle_options,
                            const LockstepOptions& options) {
-  if (!(std::isfinite(options.duration) && options.duration > 0.0)) {
-    std::ostringstream m;
-    m << "LockstepOptions.duration = " << options.duration << ": expected a finite value > 0";
-    throw std::invalid_argument(m.str());
-  }
+  model::Require(std::isfinite(options.duration) && options.duration > 0.0,
+                 "LockstepOptions.duration", options.duration, "a finite value > 0");
   StationNode station(controller, station_options);
   SimVehicleNode vehicle(controller.vehicle(), StartOfPlan(controller, vehicle_options.simulation),
                          vehicle_options, 0.0);
@@ -296,7 +274,7 @@ LockstepResult FlyLockstep(const control::TvlqrController& controller,
 
   const double h = vehicle.step();
   const long steps = static_cast<long>(std::ceil(options.duration / h - 1e-9));
-  Periodic control_clock(station_options.control_rate_hz, 0.0);
+  simulation::Periodic control_clock(station_options.control_rate_hz, 0.0);
   simulation::MetricsAccumulator metrics;
   std::vector<double> latency;
   double next_progress = 0.0, landed_since = -1.0;
