@@ -1,6 +1,6 @@
 clutterfly_add_module(trajectory
-  SOURCES piecewise_polynomial.cc)
+  SOURCES bernstein.cc polynomial_roots.cc piecewise_polynomial.cc)
 
 clutterfly_add_test(trajectory_test
-  SOURCES test/piecewise_polynomial_test.cc
+  SOURCES test/bernstein_test.cc test/piecewise_polynomial_test.cc
   DEPS clutterfly::trajectory)

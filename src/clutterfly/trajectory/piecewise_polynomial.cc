@@ -7,105 +7,10 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Eigenvalues>
+#include "clutterfly/trajectory/bernstein.h"
+#include "clutterfly/trajectory/polynomial_roots.h"
 
 namespace clutterfly::trajectory {
-namespace {
-
-// de Casteljau on the rows of P at s: stable for s in [0, 1].
-Eigen::VectorXd DeCasteljau(const Eigen::MatrixXd& P, double s) {
-  Eigen::MatrixXd work = P;
-  const int n = static_cast<int>(P.rows());
-  for (int level = 1; level < n; ++level) {
-    for (int i = 0; i < n - level; ++i) {
-      work.row(i) = (1.0 - s) * work.row(i) + s * work.row(i + 1);
-    }
-  }
-  return work.row(0).transpose();
-}
-
-}  // namespace
-
-double Binomial(int n, int k) {
-  if (k < 0 || k > n) return 0.0;
-  k = std::min(k, n - k);
-  double r = 1.0;
-  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
-  return std::round(r);
-}
-
-Eigen::MatrixXd BernsteinToMonomial(int degree) {
-  const int n = degree;
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  // B_{i,n}(s) = C(n,i) sum_{k=i}^{n} C(n-i, k-i) (-1)^(k-i) s^k.
-  for (int i = 0; i <= n; ++i) {
-    for (int k = i; k <= n; ++k) {
-      M(k, i) = Binomial(n, i) * Binomial(n - i, k - i) * (((k - i) % 2) ? -1.0 : 1.0);
-    }
-  }
-  return M;
-}
-
-Eigen::MatrixXd MonomialToBernstein(int degree) {
-  const int n = degree;
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  // s^k = sum_{i=k}^{n} C(i,k)/C(n,k) B_{i,n}(s).
-  for (int k = 0; k <= n; ++k) {
-    for (int i = k; i <= n; ++i) M(i, k) = Binomial(i, k) / Binomial(n, k);
-  }
-  return M;
-}
-
-Eigen::MatrixXd BernsteinDerivative(const Eigen::MatrixXd& control_points, int order) {
-  Eigen::MatrixXd P = control_points;
-  for (int o = 0; o < order; ++o) {
-    const int d = static_cast<int>(P.rows()) - 1;
-    if (d <= 0) return Eigen::MatrixXd::Zero(1, P.cols());
-    Eigen::MatrixXd Q(d, P.cols());
-    for (int i = 0; i < d; ++i) Q.row(i) = d * (P.row(i + 1) - P.row(i));
-    P = std::move(Q);
-  }
-  return P;
-}
-
-std::vector<double> RealRootsInInterval(const Eigen::VectorXd& c, double lo, double hi) {
-  std::vector<double> roots;
-  int n = static_cast<int>(c.size()) - 1;
-  const double scale = c.cwiseAbs().maxCoeff();
-  if (!(scale > 0.0)) return roots;  // identically zero: no isolated roots
-  while (n > 0 && std::abs(c[n]) <= 1e-13 * scale) --n;
-  if (n == 0) return roots;
-  Eigen::VectorXd poly = c.head(n + 1);
-  Eigen::VectorXcd z;
-  if (n == 1) {
-    z.resize(1);
-    z[0] = -poly[0] / poly[1];
-  } else {
-    Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(n, n);
-    for (int i = 1; i < n; ++i) companion(i, i - 1) = 1.0;
-    for (int i = 0; i < n; ++i) companion(i, n - 1) = -poly[i] / poly[n];
-    z = Eigen::EigenSolver<Eigen::MatrixXd>(companion, false).eigenvalues();
-  }
-  const double width = std::max(1.0, hi - lo);
-  for (int i = 0; i < z.size(); ++i) {
-    if (std::abs(z[i].imag()) > 1e-7 * std::max(1.0, std::abs(z[i]))) continue;
-    double x = z[i].real();
-    for (int it = 0; it < 3; ++it) {  // Newton polish
-      double p = 0, dp = 0;
-      for (int k = n; k >= 0; --k) {
-        dp = dp * x + p;
-        p = p * x + poly[k];
-      }
-      if (dp == 0.0) break;
-      const double step = p / dp;
-      if (!std::isfinite(step) || std::abs(step) > 1e-3 * width) break;
-      x -= step;
-    }
-    if (x >= lo - 1e-12 && x <= hi + 1e-12) roots.push_back(std::clamp(x, lo, hi));
-  }
-  std::sort(roots.begin(), roots.end());
-  return roots;
-}
 
 PiecewisePolynomial::PiecewisePolynomial(std::vector<double> durations,
                                          std::vector<Eigen::MatrixXd> control_points)
@@ -183,8 +88,8 @@ int PiecewisePolynomial::PieceAt(double t) const {
 Eigen::VectorXd PiecewisePolynomial::EvaluatePiece(int piece, double s, int order) const {
   const Eigen::MatrixXd& P = pieces_.at(piece);
   if (order < 0) throw std::invalid_argument("EvaluatePiece: negative derivative order");
-  if (order == 0) return DeCasteljau(P, s);
-  Eigen::VectorXd v = DeCasteljau(BernsteinDerivative(P, order), s);
+  if (order == 0) return EvaluateBernstein(P, s);
+  Eigen::VectorXd v = EvaluateBernstein(BernsteinDerivative(P, order), s);
   return v / std::pow(durations_[piece], order);
 }
 
@@ -289,19 +194,9 @@ PiecewisePolynomial PiecewisePolynomial::Elevated(int new_degree) const {
     throw std::invalid_argument("Elevated: new degree " + std::to_string(new_degree) +
                                 " is below the current degree " + std::to_string(d));
   }
-  std::vector<Eigen::MatrixXd> pieces = pieces_;
-  for (auto& P : pieces) {
-    for (int n = d; n < new_degree; ++n) {
-      Eigen::MatrixXd Q(n + 2, P.cols());
-      Q.row(0) = P.row(0);
-      Q.row(n + 1) = P.row(n);
-      for (int i = 1; i <= n; ++i) {
-        const double a = static_cast<double>(i) / (n + 1);
-        Q.row(i) = a * P.row(i - 1) + (1.0 - a) * P.row(i);
-      }
-      P = std::move(Q);
-    }
-  }
+  std::vector<Eigen::MatrixXd> pieces;
+  pieces.reserve(pieces_.size());
+  for (const auto& P : pieces_) pieces.push_back(ElevateBernstein(P, new_degree));
   return PiecewisePolynomial(durations_, std::move(pieces));
 }
 

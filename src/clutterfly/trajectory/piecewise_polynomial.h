@@ -7,6 +7,10 @@ planner, the flatness map, the simulator and the exporters. */
 
 #include <Eigen/Core>
 
+// The Bernstein toolkit and the root finder this type is built on (formerly declared here).
+#include "clutterfly/trajectory/bernstein.h"
+#include "clutterfly/trajectory/polynomial_roots.h"
+
 namespace clutterfly::trajectory {
 
 /** A trajectory of `dim` outputs (3: x, y, z in metres; 4: x, y, z and yaw in radians) made of
@@ -97,21 +101,5 @@ class PiecewisePolynomial {
   std::vector<double> durations_;
   std::vector<Eigen::MatrixXd> pieces_;
 };
-
-/** Binomial coefficient C(n, k) as a double (exact for n <= 50). */
-double Binomial(int n, int k);
-
-/** (d+1) x (d+1) matrix M with monomial = M * bernstein: row k of M gives the coefficient of s^k. */
-Eigen::MatrixXd BernsteinToMonomial(int degree);
-
-/** Inverse of BernsteinToMonomial(). */
-Eigen::MatrixXd MonomialToBernstein(int degree);
-
-/** Control points of the order-th derivative with respect to s (degree d - order). */
-Eigen::MatrixXd BernsteinDerivative(const Eigen::MatrixXd& control_points, int order);
-
-/** Real roots of the polynomial sum_k c[k] x^k that lie in [lo, hi] (companion-matrix
-eigenvalues polished by Newton steps; exact-degree trimming of tiny leading coefficients). */
-std::vector<double> RealRootsInInterval(const Eigen::VectorXd& c, double lo, double hi);
 
 }  // namespace clutterfly::trajectory
