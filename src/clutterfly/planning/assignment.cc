@@ -9,9 +9,10 @@
 #include <set>
 #include <stdexcept>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
+
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 
@@ -25,28 +26,6 @@ using optimization::Relaxation;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-double Binom(int n, int k) {
-  if (k < 0 || k > n) return 0.0;
-  double r = 1.0;
-  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
-  return r;
-}
-
-double FallingFactorial(int d, int k) {
-  double r = 1.0;
-  for (int i = 0; i < k; ++i) r *= d - i;
-  return r;
-}
-
-/** Coefficients w (size d+1) of the k-th forward difference at the start (s = 0) or end
-(s = 1) of a piece: p^(k)(s0) = d!/(d-k)! * w.c. */
-Eigen::VectorXd DifferenceRow(int d, int k, bool at_end) {
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(d + 1);
-  const int first = at_end ? d - k : 0;
-  for (int i = 0; i <= k; ++i) w[first + i] = ((k - i) % 2 == 0 ? 1.0 : -1.0) * Binom(k, i);
-  return w;
-}
 
 /** A linear term. */
 struct Term {
@@ -201,8 +180,8 @@ class Formulation {
     const planning::ChainSpec& s = p.spec;
     N_ = s.num_pieces;
     d_ = s.degree;
-    Q_ = BernsteinCostMatrix(d_, s.cost_derivative);
-    L_ = CostFactor(d_, s.cost_derivative);
+    Q_ = trajectory::DerivativeCostMatrix(d_, s.cost_derivative);
+    L_ = trajectory::DerivativeCostFactor(d_, s.cost_derivative);
     for (const geometry::HPolytope& R : p.regions) {
       const Eigen::AlignedBox3d box = R.BoundingBox();
       extent_.push_back(box.sizes());
@@ -299,7 +278,8 @@ class Formulation {
     for (int j = 0; j + 1 < N_; ++j) {
       for (int k = junction_decomposed(j) ? junction_orders : 0; k <= p_.spec.continuity_order;
            ++k) {
-        const Eigen::VectorXd we = DifferenceRow(d_, k, true), ws = DifferenceRow(d_, k, false);
+        const Eigen::RowVectorXd we = trajectory::ForwardDifferenceRow(d_, k, true),
+                                 ws = trajectory::ForwardDifferenceRow(d_, k, false);
         for (int dim = 0; dim < 3; ++dim) {
           t.clear();
           for (int i = 0; i <= d_; ++i) {
@@ -387,7 +367,7 @@ class Formulation {
         if (!multi && !outer && end) continue;
         auto impose = [&](int order, const Eigen::Vector3d& value) {
           if (order > d_) return;
-          const Eigen::VectorXd w = DifferenceRow(d_, order, end) * FallingFactorial(d_, order);
+          const Eigen::RowVectorXd w = trajectory::BernsteinDerivativeRow(d_, order, end);
           const int copies = multi ? static_cast<int>(cs[piece].size()) : 1;
           for (int a = 0; a < copies; ++a) {
             const int first = multi ? np.copy[piece][a] : np.agg[piece];
@@ -477,7 +457,7 @@ class Formulation {
           t.push_back({np.weight[piece][a], -1.0});
           B.Equality(t, 0.0);
           for (int k = 0; k < orders; ++k) {
-            const Eigen::VectorXd w = DifferenceRow(d_, k, side == 0);
+            const Eigen::RowVectorXd w = trajectory::ForwardDifferenceRow(d_, k, side == 0);
             for (int dim = 0; dim < 3; ++dim) {
               t.clear();
               for (const Edge& e : edges)
@@ -748,40 +728,6 @@ Eigen::VectorXd WarmStartFrom(const NodeProgram& np,
 }
 
 }  // namespace
-
-Eigen::MatrixXd CostFactor(int degree, int derivative) {
-  const int d = degree, k = derivative;
-  if (k > d) return Eigen::MatrixXd::Zero(1, d + 1);
-  const int m = d - k;
-  Eigen::MatrixXd Dk = Eigen::MatrixXd::Zero(m + 1, d + 1);
-  for (int i = 0; i <= m; ++i) {
-    for (int l = 0; l <= k; ++l) Dk(i, i + l) = ((k - l) % 2 == 0 ? 1.0 : -1.0) * Binom(k, l);
-  }
-  Eigen::MatrixXd G(m + 1, m + 1);
-  for (int a = 0; a <= m; ++a)
-    for (int b = 0; b <= m; ++b) G(a, b) = Binom(m, a) * Binom(m, b) / (Binom(2 * m, a + b) * (2 * m + 1));
-  const Eigen::MatrixXd R = G.llt().matrixU();  // G = R'R
-  return FallingFactorial(d, k) * R * Dk;
-}
-
-Eigen::MatrixXd BernsteinCostMatrix(int degree, int derivative) {
-  const int d = degree, k = derivative;
-  if (d < 0 || k < 0) {
-    throw std::invalid_argument("BernsteinCostMatrix: degree " + std::to_string(d) +
-                                " and derivative " + std::to_string(k) + "; expected both >= 0");
-  }
-  if (k > d) return Eigen::MatrixXd::Zero(d + 1, d + 1);
-  const int m = d - k;
-  Eigen::MatrixXd Dk = Eigen::MatrixXd::Zero(m + 1, d + 1);  // k-th forward differences
-  for (int i = 0; i <= m; ++i) {
-    for (int l = 0; l <= k; ++l) Dk(i, i + l) = ((k - l) % 2 == 0 ? 1.0 : -1.0) * Binom(k, l);
-  }
-  Eigen::MatrixXd G(m + 1, m + 1);
-  for (int a = 0; a <= m; ++a)
-    for (int b = 0; b <= m; ++b) G(a, b) = Binom(m, a) * Binom(m, b) / (Binom(2 * m, a + b) * (2 * m + 1));
-  const double f = FallingFactorial(d, k);
-  return f * f * Dk.transpose() * G * Dk;
-}
 
 FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
                                            const std::vector<int>& assignment,

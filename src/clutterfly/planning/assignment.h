@@ -135,11 +135,4 @@ graph size) or invalid options. */
 [[nodiscard]] AssignmentResult SolveAssignment(const AssignmentProblem& problem,
                                                const AssignmentOptions& options = {});
 
-/** Cost matrix Q ((d+1) x (d+1)) with integral_0^1 (p^(k)(s))^2 ds = c'Q c for the Bernstein
-coefficients c of a scalar polynomial of degree d. */
-Eigen::MatrixXd BernsteinCostMatrix(int degree, int derivative);
-
-/** A factor L with L'L = BernsteinCostMatrix(degree, derivative) (max(1, d-k+1) rows). */
-Eigen::MatrixXd CostFactor(int degree, int derivative);
-
 }  // namespace clutterfly::planning

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "clutterfly/planning/interval_sos.h"
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 namespace {
@@ -28,16 +28,12 @@ double LowerBound(const Eigen::VectorXd& c, double err, double target, int depth
   if (lo >= target || depth == 0) return lo;
   const double end = std::min(c[0], c[d]) + err;
   if (end < target) return std::min(c[0], c[d]) - err;
-  Eigen::VectorXd left(d + 1), right(d + 1), w = c;
-  for (int k = 0; k <= d; ++k) {
-    left[k] = w[0];
-    right[d - k] = w[d - k];
-    for (int i = 0; i < d - k; ++i) w[i] = 0.5 * (w[i] + w[i + 1]);
-  }
+  // At s = 1/2 every entry of de Casteljau's triangle is 0.5 x + 0.5 y: one rounding each.
+  const trajectory::BernsteinSplit halves = trajectory::SplitBernstein(c, 0.5);
   const double next_err = err + (d + 1) * 2 * kUnit * c.cwiseAbs().maxCoeff();
-  const double a = LowerBound(left, next_err, target, depth - 1);
+  const double a = LowerBound(halves.left.col(0), next_err, target, depth - 1);
   if (a < target) return a;
-  return std::min(a, LowerBound(right, next_err, target, depth - 1));
+  return std::min(a, LowerBound(halves.right.col(0), next_err, target, depth - 1));
 }
 
 }  // namespace
@@ -103,7 +99,7 @@ CertificateReport CertifyTrajectory(const trajectory::PiecewisePolynomial& traje
       }
       const double err = 5 * kUnit * scale;  // 3 products, 3 sums, one subtraction
       const double proven = LowerBound(q, err, options.margin, options.max_depth);
-      const IntervalMinimum exact = ExactMinimumOnUnitInterval(q);
+      const trajectory::IntervalMinimum exact = trajectory::ExactMinimumOnUnitInterval(q);
       report.min_face_slack = std::min(report.min_face_slack, exact.value);
       report.proven_min_face_slack = std::min(report.proven_min_face_slack, proven);
       if (proven < options.margin || exact.value < options.margin - kRoundOff) {

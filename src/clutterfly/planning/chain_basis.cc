@@ -1,78 +1,9 @@
 #include "clutterfly/planning/chain_basis.h"
 
-#include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Cholesky>
-
 namespace clutterfly::planning {
-
-namespace {
-
-double Choose(int n, int k) {
-  if (k < 0 || k > n) return 0.0;
-  double r = 1.0;
-  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
-  return r;
-}
-
-double FallingFactorial(int n, int k) {
-  double r = 1.0;
-  for (int i = 0; i < k; ++i) r *= (n - i);
-  return r;
-}
-
-/** Matrix D ((n-order+1) x (n+1)) mapping Bernstein control points to those of the order-th
-derivative: D_i = n!/(n-order)! sum_l (-1)^(order-l) C(order,l) P_{i+l}. */
-Eigen::MatrixXd BernsteinDerivativeMatrix(int n, int order) {
-  const int rows = n - order + 1;
-  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(rows, n + 1);
-  const double f = FallingFactorial(n, order);
-  for (int i = 0; i < rows; ++i) {
-    for (int l = 0; l <= order; ++l) {
-      D(i, i + l) = f * Choose(order, l) * (((order - l) % 2) ? -1.0 : 1.0);
-    }
-  }
-  return D;
-}
-
-}  // namespace
-
-Eigen::MatrixXd BernsteinGramMatrix(int n) {
-  if (n < 0) throw std::invalid_argument("BernsteinGramMatrix: n must be >= 0, got " + std::to_string(n));
-  Eigen::MatrixXd M(n + 1, n + 1);
-  for (int a = 0; a <= n; ++a) {
-    for (int b = 0; b <= n; ++b) {
-      M(a, b) = Choose(n, a) * Choose(n, b) / (Choose(2 * n, a + b) * (2 * n + 1));
-    }
-  }
-  return M;
-}
-
-Eigen::MatrixXd DerivativeCostFactor(int degree, int order) {
-  if (degree < 0 || order < 0) {
-    throw std::invalid_argument("DerivativeCostFactor: degree and order must be >= 0, got " +
-                                std::to_string(degree) + " and " + std::to_string(order));
-  }
-  if (order > degree) return Eigen::MatrixXd::Zero(0, degree + 1);
-  const int n = degree - order;
-  const Eigen::MatrixXd D = BernsteinDerivativeMatrix(degree, order);
-  const Eigen::LLT<Eigen::MatrixXd> llt(BernsteinGramMatrix(n));
-  // M = L L'  =>  P'D'MDP = ||L' D P||^2.
-  return llt.matrixU() * D;
-}
-
-Eigen::RowVectorXd BernsteinDerivativeRow(int degree, int order, bool at_end) {
-  Eigen::RowVectorXd w = Eigen::RowVectorXd::Zero(degree + 1);
-  if (order > degree) return w;
-  const double f = FallingFactorial(degree, order);
-  const int base = at_end ? degree - order : 0;
-  for (int l = 0; l <= order; ++l) {
-    w(base + l) = f * Choose(order, l) * (((order - l) % 2) ? -1.0 : 1.0);
-  }
-  return w;
-}
 
 ChainBasis::ChainBasis(int num_pieces, int degree, int continuity_order)
     : num_pieces_(num_pieces), degree_(degree), continuity_order_(continuity_order) {

@@ -5,26 +5,14 @@ continuity of derivatives 0..r at the breakpoints, by clamped B-spline coefficie
 N of multiplicity d+1, interior knots 1..N-1 of multiplicity d-r). Every continuity condition
 then holds by construction, the basis is local (piece j depends on d+1 consecutive
 coefficients) and uniformly well conditioned, and the Bernstein control points of each piece
-follow by knot insertion (Boehm) up to multiplicity d. Also the Bernstein cost matrices. */
+follow by knot insertion (Boehm) up to multiplicity d. The Bernstein cost matrices and derivative
+rows live in trajectory/bernstein.h. */
 
 #include <vector>
 
 #include <Eigen/Core>
 
 namespace clutterfly::planning {
-
-/** Gram matrix of the Bernstein basis of degree n on [0, 1]:
-M_ab = integral_0^1 B_{a,n} B_{b,n} ds = C(n,a) C(n,b) / (C(2n, a+b) (2n+1)).
-@throws std::invalid_argument if n < 0. */
-Eigen::MatrixXd BernsteinGramMatrix(int n);
-
-/** Matrix R with integral_0^1 (p^(order)(s))^2 ds = ||R P||^2 for the Bernstein control points P
-(size degree+1) of a scalar polynomial; R has max(0, degree-order+1) rows.
-@throws std::invalid_argument if degree < 0 or order < 0. */
-Eigen::MatrixXd DerivativeCostFactor(int degree, int order);
-
-/** Row w (size degree+1) with p^(order)(s0) = w P, for s0 = 0 (at_end false) or s0 = 1. */
-Eigen::RowVectorXd BernsteinDerivativeRow(int degree, int order, bool at_end);
 
 /** See the file comment. */
 class ChainBasis {

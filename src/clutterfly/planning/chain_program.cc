@@ -11,6 +11,7 @@
 #include <Eigen/QR>
 
 #include "clutterfly/planning/interval_sos.h"
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 
@@ -60,7 +61,7 @@ void ValidateChainSpec(const ChainSpec& spec, const char* who) {
 ChainProgram::ChainProgram(const ChainSpec& spec, const char* who)
     : spec_((ValidateChainSpec(spec, who), spec)),
       basis_(spec.num_pieces, spec.degree, spec.continuity_order),
-      cost_factor_(DerivativeCostFactor(spec.degree, spec.cost_derivative)) {}
+      cost_factor_(trajectory::DerivativeCostFactor(spec.degree, spec.cost_derivative)) {}
 
 optimization::AffineExpr ChainProgram::ControlPoint(int piece, int k, int dim) const {
   const int nc = basis_.num_coefficients();
@@ -102,7 +103,7 @@ void ChainProgram::EqualityRows(Eigen::MatrixXd* rows, Eigen::VectorXd* rhs) con
   std::vector<double> out_rhs;
   auto add = [&](int piece, bool at_end, int order, const Eigen::Vector3d& value) {
     const Eigen::RowVectorXd local =
-        BernsteinDerivativeRow(d, order, at_end) * basis_.piece_map(piece);
+        trajectory::BernsteinDerivativeRow(d, order, at_end) * basis_.piece_map(piece);
     for (int dim = 0; dim < 3; ++dim) {
       Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(3 * nc);
       r.segment(dim * nc + basis_.first_coefficient(piece), d + 1) = local;
@@ -234,7 +235,7 @@ bool ChainProgram::CostStrictlyConvexOnEqualities() const {
 double FaceSlack(const Eigen::MatrixXd& control_points, const Eigen::Vector3d& a, double b) {
   const Eigen::VectorXd q = Eigen::VectorXd::Constant(control_points.rows(), b) -
                             control_points.leftCols(3) * a;
-  return ExactMinimumOnUnitInterval(q).value;
+  return trajectory::ExactMinimumOnUnitInterval(q).value;
 }
 
 double MinFaceSlack(const Eigen::MatrixXd& control_points, const geometry::HPolytope& region) {

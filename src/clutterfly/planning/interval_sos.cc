@@ -2,23 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 
 namespace {
-
-double Choose(int n, int k) {
-  if (k < 0 || k > n) return 0.0;
-  double r = 1.0;
-  for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
-  return r;
-}
 
 /** Sorts terms by variable and sums duplicates (drops exact zeros). */
 optimization::AffineExpr Merged(optimization::AffineExpr e) {
@@ -37,16 +30,6 @@ optimization::AffineExpr Merged(optimization::AffineExpr e) {
             out.end());
   e.terms = std::move(out);
   return e;
-}
-
-/** De Casteljau evaluation of a Bernstein polynomial. */
-double EvaluateBernstein(const Eigen::VectorXd& c, double s) {
-  Eigen::VectorXd b = c;
-  const int n = static_cast<int>(c.size()) - 1;
-  for (int r = 1; r <= n; ++r) {
-    for (int i = 0; i <= n - r; ++i) b(i) = (1.0 - s) * b(i) + s * b(i + 1);
-  }
-  return b(0);
 }
 
 }  // namespace
@@ -81,7 +64,7 @@ IntervalSosBasis::IntervalSosBasis(int degree) : degree_(degree) {
     const double mult = g.row == g.col ? 1.0 : 2.0;
     const int l = g.row + g.col;
     // B_{a,h} B_{b,h} = C(h,a) C(h,b) / C(2h, a+b) B_{a+b, 2h}.
-    const double w = mult * Choose(h, g.row) * Choose(h, g.col) / Choose(2 * h, l);
+    const double w = mult * trajectory::Binomial(h, g.row) * trajectory::Binomial(h, g.col) / trajectory::Binomial(2 * h, l);
     if (d % 2 == 1) {
       if (g.block == 0) {
         // s B_{l,2h} = (l+1)/(2h+1) B_{l+1,2h+1}
@@ -95,7 +78,7 @@ IntervalSosBasis::IntervalSosBasis(int degree) : degree_(degree) {
         coefficient_map_(l, e) += w;
       } else {
         // s(1-s) B_{l,2h} = C(2h,l) / C(2h+2,l+1) B_{l+1,2h+2}
-        coefficient_map_(l + 1, e) += w * Choose(2 * h, l) / Choose(2 * h + 2, l + 1);
+        coefficient_map_(l + 1, e) += w * trajectory::Binomial(2 * h, l) / trajectory::Binomial(2 * h + 2, l + 1);
       }
     }
   }
@@ -188,68 +171,6 @@ void GramMatrices(const optimization::SdpProblem& problem, const IntervalSosHand
   (void)problem;
   get(handle.sigma1_block, handle.sigma1_inequality, gram1);
   get(handle.sigma2_block, handle.sigma2_inequality, gram2);
-}
-
-IntervalMinimum ExactMinimumOnUnitInterval(const Eigen::VectorXd& bernstein) {
-  if (bernstein.size() == 0) {
-    throw std::invalid_argument("ExactMinimumOnUnitInterval: empty coefficient vector");
-  }
-  const int d = static_cast<int>(bernstein.size()) - 1;
-  IntervalMinimum best{EvaluateBernstein(bernstein, 0.0), 0.0};
-  auto consider = [&](double s) {
-    s = std::clamp(s, 0.0, 1.0);
-    const double v = EvaluateBernstein(bernstein, s);
-    if (v < best.value) best = {v, s};
-  };
-  consider(1.0);
-  if (d < 2) return best;
-  // Derivative in monomial form: q'(s) = d * sum_i (c_{i+1} - c_i) B_{i,d-1}(s).
-  const int n = d - 1;
-  Eigen::VectorXd db(n + 1);
-  for (int i = 0; i <= n; ++i) db(i) = d * (bernstein(i + 1) - bernstein(i));
-  Eigen::VectorXd mono = Eigen::VectorXd::Zero(n + 1);
-  for (int i = 0; i <= n; ++i) {
-    // B_{i,n} = C(n,i) s^i (1-s)^(n-i) = sum_k C(n,i) C(n-i,k) (-1)^k s^(i+k)
-    for (int k = 0; k <= n - i; ++k) {
-      mono(i + k) += db(i) * Choose(n, i) * Choose(n - i, k) * ((k % 2) ? -1.0 : 1.0);
-    }
-  }
-  const double scale = mono.cwiseAbs().maxCoeff();
-  if (!(scale > 0.0)) return best;
-  int m = n;
-  while (m > 0 && std::abs(mono(m)) <= 1e-14 * scale) --m;
-  if (m == 0) return best;
-  std::vector<double> candidates;
-  if (m == 1) {
-    candidates.push_back(-mono(0) / mono(1));
-  } else {
-    Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(m, m);
-    for (int i = 1; i < m; ++i) companion(i, i - 1) = 1.0;
-    for (int i = 0; i < m; ++i) companion(i, m - 1) = -mono(i) / mono(m);
-    const Eigen::VectorXcd z = Eigen::EigenSolver<Eigen::MatrixXd>(companion, false).eigenvalues();
-    for (int i = 0; i < z.size(); ++i) {
-      // Generous on the imaginary part: evaluating q at extra points can only help.
-      if (std::abs(z(i).imag()) <= 1e-3 && z(i).real() > -1e-3 && z(i).real() < 1.0 + 1e-3) {
-        candidates.push_back(z(i).real());
-      }
-    }
-  }
-  for (double x : candidates) {
-    // Newton steps on q' to polish the root.
-    for (int it = 0; it < 4; ++it) {
-      double p = 0.0, dp = 0.0;
-      for (int k = m; k >= 0; --k) {
-        dp = dp * x + p;
-        p = p * x + mono(k);
-      }
-      if (dp == 0.0) break;
-      const double step = p / dp;
-      if (!std::isfinite(step) || std::abs(step) > 1e-2) break;
-      x -= step;
-    }
-    consider(x);
-  }
-  return best;
 }
 
 SosMinimumResult SosMinimumOnUnitInterval(const Eigen::VectorXd& bernstein,

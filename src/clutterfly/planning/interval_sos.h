@@ -91,17 +91,6 @@ IntervalSosHandle AddIntervalNonnegativity(optimization::SdpProblem* problem, co
 void GramMatrices(const optimization::SdpProblem& problem, const IntervalSosHandle& handle,
                   const optimization::SdpSolution& solution, Eigen::MatrixXd* gram1, Eigen::MatrixXd* gram2);
 
-/** Exact minimum of a polynomial on [0, 1]. */
-struct IntervalMinimum {
-  double value{0.0};
-  double argmin{0.0};
-};
-
-/** Minimum over [0, 1] of the polynomial with the given Bernstein coefficients, exactly: the
-smaller of the end values and of the values at the real roots of the derivative in (0, 1)
-(companion eigenvalues polished by Newton steps). @throws std::invalid_argument if empty. */
-IntervalMinimum ExactMinimumOnUnitInterval(const Eigen::VectorXd& bernstein);
-
 /** Result of SosMinimumOnUnitInterval(). */
 struct SosMinimumResult {
   optimization::SdpStatus status{optimization::SdpStatus::kNumericalError};
@@ -113,7 +102,8 @@ struct SosMinimumResult {
 
 /** Largest gamma such that q - gamma is certified nonnegative on [0, 1] by the SOS condition,
 solved by CSDP. By the Markov-Lukacs theorem it equals the exact minimum (up to the solver's
-tolerance). @throws std::invalid_argument if bernstein is empty or not finite. */
+tolerance) of trajectory::ExactMinimumOnUnitInterval(). @throws std::invalid_argument if
+bernstein is empty or not finite. */
 SosMinimumResult SosMinimumOnUnitInterval(const Eigen::VectorXd& bernstein,
                                           const optimization::SdpOptions& options = {});
 

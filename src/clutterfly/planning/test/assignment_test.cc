@@ -73,33 +73,6 @@ double BruteForce(const AssignmentProblem& p, std::vector<int>* best_chain, int*
   return best;
 }
 
-TEST(BernsteinCostMatrixTest, MatchesIntegralOfMonomialDerivative) {
-  std::mt19937 rng(1);
-  std::normal_distribution<double> N(0, 1);
-  for (int d : {3, 5, 7}) {
-    for (int k : {2, 3, 4}) {
-      if (k > d) continue;
-      Eigen::VectorXd c(d + 1);
-      for (int i = 0; i <= d; ++i) c[i] = N(rng);
-      const Eigen::VectorXd mono = trajectory::BernsteinToMonomial(d) * c;
-      // k-th derivative in monomial form, then the exact integral of its square on [0, 1].
-      Eigen::VectorXd der = Eigen::VectorXd::Zero(d + 1 - k);
-      for (int i = k; i <= d; ++i) {
-        double f = 1;
-        for (int t = 0; t < k; ++t) f *= i - t;
-        der[i - k] = f * mono[i];
-      }
-      double integral = 0;
-      for (int a = 0; a < der.size(); ++a)
-        for (int b = 0; b < der.size(); ++b) integral += der[a] * der[b] / (a + b + 1);
-      const double q = c.dot(BernsteinCostMatrix(d, k) * c);
-      EXPECT_NEAR(q, integral, 1e-9 * std::max(1.0, std::abs(integral))) << d << " " << k;
-      const Eigen::MatrixXd L = CostFactor(d, k);
-      EXPECT_NEAR((L * c).squaredNorm(), integral, 1e-9 * std::max(1.0, std::abs(integral)));
-    }
-  }
-}
-
 class BranchingTest : public ::testing::TestWithParam<AssignmentBranching> {};
 
 TEST_P(BranchingTest, BranchAndBoundEqualsBruteForceOnRandomMazes) {

@@ -4,12 +4,11 @@
 #include <random>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "clutterfly/trajectory/piecewise_polynomial.h"
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 namespace {
@@ -34,21 +33,6 @@ double Derivative(const Eigen::VectorXd& P, int order, double s) {
   return Horner(m, s);
 }
 
-/** Nodes and weights on [0, 1] by Golub-Welsch (eigenvalues of the Jacobi matrix). */
-std::vector<std::pair<double, double>> GaussLegendre16() {
-  constexpr int n = 16;
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 1; i < n; ++i) J(i, i - 1) = J(i - 1, i) = i / std::sqrt(4.0 * i * i - 1.0);
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(J);
-  std::vector<std::pair<double, double>> out;
-  for (int i = 0; i < n; ++i) {
-    const double x = es.eigenvalues()(i);
-    const double w = 2.0 * es.eigenvectors()(0, i) * es.eigenvectors()(0, i);
-    out.emplace_back(0.5 * (x + 1.0), 0.5 * w);
-  }
-  return out;
-}
-
 TEST(ChainBasisTest, ContinuityHoldsExactlyToOrderR) {
   std::mt19937 rng(1);
   std::normal_distribution<double> g(0.0, 1.0);
@@ -69,7 +53,7 @@ TEST(ChainBasisTest, ContinuityHoldsExactlyToOrderR) {
           const double right = Derivative(P[j + 1], o, 0.0);
           EXPECT_NEAR(left, right, 1e-9 * (1.0 + std::abs(left))) << d << " " << r << " " << o;
           // The row helper agrees with the monomial computation.
-          EXPECT_NEAR(BernsteinDerivativeRow(d, o, true) * P[j], left, 1e-9 * (1.0 + std::abs(left)));
+          EXPECT_NEAR(trajectory::BernsteinDerivativeRow(d, o, true) * P[j], left, 1e-9 * (1.0 + std::abs(left)));
         }
         // Order r+1 generically jumps: the basis is no smaller than the C^r space.
         EXPECT_GT(std::abs(Derivative(P[j], r + 1, 1.0) - Derivative(P[j + 1], r + 1, 0.0)), 1e-6);
@@ -95,27 +79,6 @@ TEST(ChainBasisTest, PartitionOfUnityAndFullRank) {
   }
 }
 
-TEST(ChainBasisTest, CostFactorMatchesQuadrature) {
-  std::mt19937 rng(2);
-  std::normal_distribution<double> g(0.0, 1.0);
-  for (int d = 1; d <= 7; ++d) {
-    for (int order = 0; order <= d + 1; ++order) {
-      Eigen::VectorXd P(d + 1);
-      for (int i = 0; i <= d; ++i) P(i) = g(rng);
-      const Eigen::MatrixXd R = DerivativeCostFactor(d, order);
-      const double factor_value = R.rows() == 0 ? 0.0 : (R * P).squaredNorm();
-      // Gauss-Legendre with 16 nodes on [0, 1]: exact for the degree <= 14 integrands here.
-      double integral = 0.0;
-      for (const auto& [s, w] : GaussLegendre16()) {
-        const double v = order > d ? 0.0 : Derivative(P, order, s);
-        integral += w * v * v;
-      }
-      EXPECT_NEAR(factor_value, integral, 1e-8 * (1.0 + integral)) << d << " " << order;
-    }
-  }
-  EXPECT_NEAR(BernsteinGramMatrix(4).sum(), 1.0, 1e-14);
-}
-
 TEST(ChainBasisTest, ThrowsOnBadArguments) {
   EXPECT_THAT([] { ChainBasis b(0, 3, 2); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("num_pieces must be >= 1, got 0")));
@@ -123,10 +86,6 @@ TEST(ChainBasisTest, ThrowsOnBadArguments) {
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree must be >= 1")));
   EXPECT_THAT([] { ChainBasis b(2, 3, 3); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("continuity_order must be in [0, degree-1] = [0, 2], got 3")));
-  EXPECT_THAT([] { (void)BernsteinGramMatrix(-1); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("n must be >= 0")));
-  EXPECT_THAT([] { (void)DerivativeCostFactor(-1, 0); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("must be >= 0")));
 }
 
 }  // namespace

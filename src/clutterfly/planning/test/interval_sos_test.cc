@@ -8,7 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "clutterfly/trajectory/piecewise_polynomial.h"
+#include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
 namespace {
@@ -92,24 +92,6 @@ TEST(IntervalSosBasisTest, CoefficientMapMatchesDirectEvaluation) {
   }
 }
 
-TEST(IntervalSosTest, ExactMinimumMatchesDenseSampling) {
-  std::mt19937 rng(2);
-  std::normal_distribution<double> g(0.0, 1.0);
-  for (int trial = 0; trial < 60; ++trial) {
-    const int d = 1 + trial % 7;
-    Eigen::VectorXd b(d + 1);
-    for (int k = 0; k <= d; ++k) b(k) = g(rng);
-    const IntervalMinimum m = ExactMinimumOnUnitInterval(b);
-    double sampled = std::numeric_limits<double>::infinity();
-    constexpr int kSamples = 20000;
-    for (int i = 0; i <= kSamples; ++i) sampled = std::min(sampled, EvalBernstein(b, double(i) / kSamples));
-    // The exact minimum is never above a sample and within the sampling error O(h^2) of them.
-    EXPECT_LE(m.value, sampled + 1e-12);
-    EXPECT_GE(m.value, sampled - 1e-6) << "trial " << trial;
-    EXPECT_NEAR(EvalBernstein(b, m.argmin), m.value, 1e-12);
-  }
-}
-
 TEST(IntervalSosTest, SosMinimumEqualsExactMinimum) {
   // Markov-Lukacs: the SOS bound on [0, 1] is exact for univariate polynomials.
   std::mt19937 rng(3);
@@ -120,7 +102,7 @@ TEST(IntervalSosTest, SosMinimumEqualsExactMinimum) {
     for (int k = 0; k <= d; ++k) b(k) = g(rng);
     const SosMinimumResult sos = SosMinimumOnUnitInterval(b);
     ASSERT_EQ(sos.status, optimization::SdpStatus::kOptimal) << "trial " << trial;
-    const double exact = ExactMinimumOnUnitInterval(b).value;
+    const double exact = trajectory::ExactMinimumOnUnitInterval(b).value;
     // CSDP relative gap 1e-8 on O(1) data.
     EXPECT_NEAR(sos.value, exact, 1e-6 * (1.0 + std::abs(exact))) << "trial " << trial << " d " << d;
     // The certificate reproduces q - gamma.
@@ -166,7 +148,7 @@ TEST(IntervalSosTest, NonnegativeCertifiedNegativeRejected) {
       }
       prod(0) += c;
       const Eigen::VectorXd bern = trajectory::MonomialToBernstein(d) * prod;
-      const double exact = ExactMinimumOnUnitInterval(bern).value;
+      const double exact = trajectory::ExactMinimumOnUnitInterval(bern).value;
       const optimization::SdpStatus st = CertifyNonnegative(bern);
       if (exact > 0) {
         EXPECT_EQ(st, optimization::SdpStatus::kOptimal) << "d " << d << " exact min " << exact;
@@ -191,8 +173,6 @@ TEST(IntervalSosTest, ThrowsOnBadInput) {
   optimization::SdpProblem p;
   EXPECT_THAT([&] { AddIntervalNonnegativity(&p, b3, std::vector<optimization::AffineExpr>(3)); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("expected 4")));
-  EXPECT_THAT([] { (void)ExactMinimumOnUnitInterval(Eigen::VectorXd()); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
   EXPECT_THAT([] { (void)SosMinimumOnUnitInterval(Eigen::VectorXd()); },
               testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
   EXPECT_THAT([] { (void)SosMinimumOnUnitInterval(Eigen::VectorXd::Constant(3, NAN)); },
