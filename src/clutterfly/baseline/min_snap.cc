@@ -8,6 +8,8 @@
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
+#include "clutterfly/trajectory/bernstein.h"
+
 namespace clutterfly::baseline {
 namespace {
 
@@ -178,16 +180,8 @@ double IntegratedSquaredSnap(const trajectory::PiecewisePolynomial& trajectory) 
   }
   const int d = trajectory.degree();
   if (d < 4) return 0.0;
-  // Gram matrix of the Bernstein basis of degree q = d - 4 on [0, 1]:
-  // int B_i B_j = C(q,i) C(q,j) / ((2q + 1) C(2q, i + j)).
-  const int q = d - 4;
-  Eigen::MatrixXd G(q + 1, q + 1);
-  for (int i = 0; i <= q; ++i) {
-    for (int j = 0; j <= q; ++j) {
-      G(i, j) = trajectory::Binomial(q, i) * trajectory::Binomial(q, j) /
-                ((2 * q + 1) * trajectory::Binomial(2 * q, i + j));
-    }
-  }
+  // Gram matrix of the Bernstein basis of degree d - 4 on [0, 1]: the snap's own basis.
+  const Eigen::MatrixXd G = trajectory::BernsteinGramMatrix(d - 4);
   double cost = 0.0;
   for (int j = 0; j < trajectory.num_pieces(); ++j) {
     const Eigen::MatrixXd D4 =

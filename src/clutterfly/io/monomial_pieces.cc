@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "clutterfly/trajectory/bernstein.h"
+
 namespace clutterfly::io {
 
 using trajectory::PiecewisePolynomial;
@@ -44,24 +46,11 @@ PiecewisePolynomial SplitPiecesInHalf(const PiecewisePolynomial& trajectory) {
   std::vector<double> durations;
   std::vector<Eigen::MatrixXd> points;
   for (int j = 0; j < trajectory.num_pieces(); ++j) {
-    const Eigen::MatrixXd& P = trajectory.control_points(j);
-    const int n = static_cast<int>(P.rows());
-    // de Casteljau at 1/2: the left edge of the triangle gives the first half's control points,
-    // the right edge (read backwards) the second half's.
-    Eigen::MatrixXd work = P;
-    Eigen::MatrixXd left(n, P.cols());
-    Eigen::MatrixXd right(n, P.cols());
-    left.row(0) = work.row(0);
-    right.row(n - 1) = work.row(n - 1);
-    for (int level = 1; level < n; ++level) {
-      for (int i = 0; i < n - level; ++i) work.row(i) = 0.5 * (work.row(i) + work.row(i + 1));
-      left.row(level) = work.row(0);
-      right.row(n - 1 - level) = work.row(n - 1 - level);
-    }
+    trajectory::BernsteinSplit halves = trajectory::SplitBernstein(trajectory.control_points(j), 0.5);
     durations.push_back(0.5 * trajectory.duration(j));
     durations.push_back(0.5 * trajectory.duration(j));
-    points.push_back(std::move(left));
-    points.push_back(std::move(right));
+    points.push_back(std::move(halves.left));
+    points.push_back(std::move(halves.right));
   }
   return PiecewisePolynomial(std::move(durations), std::move(points));
 }

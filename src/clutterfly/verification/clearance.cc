@@ -7,6 +7,8 @@
 #include <utility>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/trajectory/bernstein.h"
+#include "clutterfly/trajectory/polynomial_roots.h"
 #include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/verification/hull_distance.h"
 
@@ -30,19 +32,11 @@ struct NodeGreater {
   bool operator()(const Node& x, const Node& y) const { return x.lower > y.lower; }
 };
 
-// de Casteljau at s = 1/2: control points of the two halves.
+// de Casteljau at s = 1/2: control points (columns here) of the two halves.
 void SplitInHalf(const Eigen::Matrix3Xd& q, Eigen::Matrix3Xd& left, Eigen::Matrix3Xd& right) {
-  const int n = static_cast<int>(q.cols());
-  Eigen::Matrix3Xd work = q;
-  left.resize(3, n);
-  right.resize(3, n);
-  left.col(0) = work.col(0);
-  right.col(n - 1) = work.col(n - 1);
-  for (int level = 1; level < n; ++level) {
-    for (int i = 0; i < n - level; ++i) work.col(i) = 0.5 * (work.col(i) + work.col(i + 1));
-    left.col(level) = work.col(0);
-    right.col(n - 1 - level) = work.col(n - 1 - level);
-  }
+  const trajectory::BernsteinSplit halves = trajectory::SplitBernstein(q.transpose(), 0.5);
+  left = halves.left.transpose();
+  right = halves.right.transpose();
 }
 
 double BoxDistance(const Eigen::AlignedBox3d& x, const Eigen::AlignedBox3d& y) {
