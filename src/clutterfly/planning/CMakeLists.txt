@@ -13,6 +13,7 @@ clutterfly_add_module(planning
     region_graph.cc
     assignment.cc
     certificate.cc
+    dynamic_limits.cc
     planner.cc
     pipeline.cc
   DEPS clutterfly::geometry clutterfly::environment clutterfly::regions clutterfly::trajectory
@@ -22,6 +23,7 @@ clutterfly_add_test(planning_test
   SOURCES
     test/assignment_test.cc
     test/certificate_test.cc
+    test/dynamic_limits_test.cc
     test/interval_sos_test.cc
     test/chain_basis_test.cc
   DEPS clutterfly::planning)

@@ -1,0 +1,201 @@
+#include "clutterfly/planning/dynamic_limits.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <queue>
+#include <sstream>
+#include <stdexcept>
+
+#include "clutterfly/trajectory/bernstein.h"
+
+namespace clutterfly::planning {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+/** Subdivisions per piece and quantity at most; past it the bound is reported as it stands
+(still rigorous, possibly looser than the tolerance). */
+constexpr int kMaxSplits = 4000;
+
+/** Over the convex hull of the rows of a vector polynomial's control points, an upper bound of
+a quantity q (`hull_bound`), and its value at one point (`value`). For a q whose sublevel sets
+are convex (a norm, the tilt angle up to pi/2) the hull bound is its maximum over the control
+points. */
+struct Quantity {
+  std::function<double(const Eigen::MatrixXd&)> hull_bound;
+  std::function<double(const Eigen::VectorXd&)> value;
+};
+
+struct Interval {
+  Eigen::MatrixXd points;  // control points on the sub-interval
+  double upper;
+  double allowance;
+  bool operator<(const Interval& o) const { return upper < o.upper; }
+};
+
+/** Rigorous upper bound of max over s in [0, 1] of q(p(s)), refined by best-first de Casteljau
+subdivision until it is within `tolerance` of a value q attains (or kMaxSplits). Each split's
+rounding (one per average, (d+1) u max|c| per level) is carried as an allowance that widens the
+hull bound through `sensitivity` (the bound's Lipschitz constant in the control points' entries,
+1 for a norm of the points). */
+double ProvenMaximum(const Eigen::MatrixXd& control_points, const Quantity& q, double tolerance,
+                     double sensitivity) {
+  const int d = static_cast<int>(control_points.rows()) - 1;
+  const double scale = control_points.cwiseAbs().maxCoeff();
+  const double step_error = (d + 1) * 2 * kUnit * std::max(scale, 1e-300);
+  double attained = std::max(q.value(control_points.row(0).transpose()),
+                             q.value(control_points.row(d).transpose()));
+  std::priority_queue<Interval> open;
+  open.push({control_points, q.hull_bound(control_points), 0.0});
+  for (int splits = 0; splits < kMaxSplits; ++splits) {
+    const Interval top = open.top();
+    if (top.upper + sensitivity * top.allowance - attained <= tolerance) break;
+    open.pop();
+    const trajectory::BernsteinSplit halves = trajectory::SplitBernstein(top.points, 0.5);
+    const double allowance = top.allowance + step_error;
+    for (const Eigen::MatrixXd* half : {&halves.left, &halves.right}) {
+      attained = std::max(attained, q.value(half->row(d).transpose()));
+      open.push({*half, q.hull_bound(*half), allowance});
+    }
+  }
+  const Interval& top = open.top();
+  return std::max(attained, top.upper + sensitivity * top.allowance);
+}
+
+double MaxRowNorm(const Eigen::MatrixXd& P) { return P.rowwise().norm().maxCoeff(); }
+
+/** Tilt of a thrust vector: its angle from +z (pi/2 and more when it points down or level). */
+double Tilt(const Eigen::VectorXd& f) { return std::atan2(f.head<2>().norm(), f(2)); }
+
+std::string Num(double v) {
+  std::ostringstream out;
+  out.precision(4);
+  out << v;
+  return out.str();
+}
+
+}  // namespace
+
+void ValidateDynamicLimits(const DynamicLimits& l) {
+  auto positive = [](double v, const char* field) {
+    if (std::isnan(v) || !(v > 0.0)) {
+      throw std::invalid_argument(std::string("DynamicLimits::") + field + " is " + Num(v) +
+                                  "; expected a positive number (or infinity: no limit)");
+    }
+  };
+  positive(l.gravity, "gravity");
+  if (!std::isfinite(l.gravity)) throw std::invalid_argument("DynamicLimits::gravity must be finite");
+  positive(l.max_speed, "max_speed");
+  positive(l.max_acceleration, "max_acceleration");
+  positive(l.max_thrust, "max_thrust");
+  if (std::isnan(l.max_tilt) || !(l.max_tilt > 0.0)) {
+    throw std::invalid_argument("DynamicLimits::max_tilt is " + Num(l.max_tilt) +
+                                "; expected an angle in (0, pi/2] radians (or infinity)");
+  }
+  if (std::isfinite(l.max_tilt) && l.max_tilt > M_PI / 2) {
+    throw std::invalid_argument("DynamicLimits::max_tilt is " + Num(l.max_tilt) +
+                                " rad; expected at most pi/2 (the thrust must point up)");
+  }
+  if (std::isnan(l.min_thrust) || l.min_thrust < 0.0 || !std::isfinite(l.min_thrust)) {
+    throw std::invalid_argument("DynamicLimits::min_thrust is " + Num(l.min_thrust) +
+                                "; expected a finite number >= 0 (m/s^2)");
+  }
+  if (l.min_thrust >= l.gravity) {
+    throw std::invalid_argument("DynamicLimits::min_thrust is " + Num(l.min_thrust) +
+                                " m/s^2, at or above gravity " + Num(l.gravity) +
+                                ": the vehicle could not hold hover");
+  }
+  if (l.max_thrust <= l.gravity) {
+    throw std::invalid_argument("DynamicLimits::max_thrust is " + Num(l.max_thrust) +
+                                " m/s^2, at or below gravity " + Num(l.gravity) +
+                                ": the vehicle could not hold hover");
+  }
+}
+
+DynamicLimitsReport ProveDynamicLimits(const trajectory::PiecewisePolynomial& trajectory,
+                                       const DynamicLimits& limits, double tolerance) {
+  if (trajectory.empty() || trajectory.dim() < 3) {
+    throw std::invalid_argument("ProveDynamicLimits: expected a trajectory with at least one piece "
+                                "and 3 outputs");
+  }
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
+    throw std::invalid_argument("ProveDynamicLimits: tolerance must be positive, got " + Num(tolerance));
+  }
+  ValidateDynamicLimits(limits);
+  DynamicLimitsReport r;
+  r.limits = limits;
+  r.min_thrust = kInf;
+  const Quantity norm{MaxRowNorm, [](const Eigen::VectorXd& x) { return x.norm(); }};
+  // |f| >= u.f for the unit direction u of f at the middle control point: a lower bound of the
+  // norm over the hull (as a maximum of its negation).
+  const Quantity neg_norm{[](const Eigen::MatrixXd& F) {
+                            const Eigen::RowVector3d mid = F.row(F.rows() / 2);
+                            if (mid.norm() == 0.0) return 0.0;
+                            return -std::max(0.0, (F * (mid / mid.norm()).transpose()).minCoeff());
+                          },
+                          [](const Eigen::VectorXd& f) { return -f.norm(); }};
+  // The cone {f : tilt(f) <= theta} is convex for theta <= pi/2, so over the hull the tilt is
+  // at most the largest tilt of a control point.
+  const Quantity tilt{[](const Eigen::MatrixXd& F) {
+                        double m = 0.0;
+                        for (int i = 0; i < F.rows(); ++i) m = std::max(m, Tilt(F.row(i).transpose()));
+                        // Past pi/2 the cone is not convex: the hull may point anywhere.
+                        return m > M_PI / 2 ? M_PI : m;
+                      },
+                      Tilt};
+  for (int j = 0; j < trajectory.num_pieces(); ++j) {
+    const double T = trajectory.duration(j);
+    const Eigen::MatrixXd P = trajectory.control_points(j).leftCols(3);
+    const int d = static_cast<int>(P.rows()) - 1;
+    if (d >= 1) {
+      const Eigen::MatrixXd V = trajectory::BernsteinDerivative(P, 1) / T;
+      const double vs = std::max(1.0, MaxRowNorm(V));
+      r.max_speed = std::max(r.max_speed, ProvenMaximum(V, norm, tolerance * vs, 1.0));
+    }
+    Eigen::MatrixXd F;
+    if (d >= 2) {
+      const Eigen::MatrixXd A = trajectory::BernsteinDerivative(P, 2) / (T * T);
+      const double as = std::max(1.0, MaxRowNorm(A));
+      r.max_acceleration = std::max(r.max_acceleration, ProvenMaximum(A, norm, tolerance * as, 1.0));
+      F = A;
+    } else {
+      F = Eigen::MatrixXd::Zero(1, 3);
+    }
+    F.col(2).array() += limits.gravity;  // Bernstein coefficients of a + g e_z
+    const double fs = std::max(1.0, MaxRowNorm(F));
+    r.max_thrust = std::max(r.max_thrust, ProvenMaximum(F, norm, tolerance * fs, 1.0));
+    r.min_thrust = std::min(r.min_thrust, -ProvenMaximum(F, neg_norm, tolerance * fs, 1.0));
+    // The angle moves by at most allowance / |f|; |f| >= the proven floor.
+    const double floor = std::max(r.min_thrust, 1e-9);
+    r.max_tilt = std::max(r.max_tilt, ProvenMaximum(F, tilt, tolerance, 1.0 / floor));
+  }
+  std::ostringstream out;
+  std::string exceeded;
+  auto check = [&](bool ok, const std::string& what) {
+    if (!ok && exceeded.empty()) exceeded = what;
+  };
+  check(r.max_speed <= limits.max_speed,
+        "speed up to " + Num(r.max_speed) + " m/s exceeds max_speed " + Num(limits.max_speed));
+  check(r.max_acceleration <= limits.max_acceleration,
+        "acceleration up to " + Num(r.max_acceleration) + " m/s^2 exceeds max_acceleration " +
+            Num(limits.max_acceleration));
+  check(r.max_thrust <= limits.max_thrust, "thrust up to " + Num(r.max_thrust) +
+                                               " m/s^2 exceeds max_thrust " + Num(limits.max_thrust));
+  check(r.min_thrust >= limits.min_thrust, "thrust down to " + Num(r.min_thrust) +
+                                               " m/s^2 is below min_thrust " + Num(limits.min_thrust));
+  check(r.max_tilt <= limits.max_tilt, "tilt up to " + Num(r.max_tilt) +
+                                           " rad exceeds max_tilt " + Num(limits.max_tilt));
+  r.within = exceeded.empty();
+  if (r.within) {
+    out << "within limits: speed <= " << Num(r.max_speed) << " m/s, acceleration <= "
+        << Num(r.max_acceleration) << " m/s^2, thrust in [" << Num(r.min_thrust) << ", "
+        << Num(r.max_thrust) << "] m/s^2, tilt <= " << Num(r.max_tilt) << " rad";
+  } else {
+    out << "limit exceeded: " << exceeded;
+  }
+  r.summary = out.str();
+  return r;
+}
+
+}  // namespace clutterfly::planning

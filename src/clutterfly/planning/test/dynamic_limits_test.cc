@@ -1,0 +1,139 @@
+#include "clutterfly/planning/dynamic_limits.h"
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace clutterfly::planning {
+namespace {
+
+/** Extremes by dense sampling of the trajectory's own derivatives: lower bounds of the maxima
+(upper bound of the thrust floor), independent of the subdivision. */
+struct Sampled {
+  double speed{0}, acceleration{0}, max_thrust{0}, min_thrust{1e300}, tilt{0};
+};
+Sampled Sample(const trajectory::PiecewisePolynomial& t, double g, int n = 20000) {
+  Sampled s;
+  for (int j = 0; j < t.num_pieces(); ++j) {
+  for (int k = 0; k <= n; ++k) {  // both ends of every piece: derivatives jump at breakpoints
+    const Eigen::Vector3d v = t.EvaluatePiece(j, static_cast<double>(k) / n, 1).head<3>();
+    const Eigen::Vector3d a = t.EvaluatePiece(j, static_cast<double>(k) / n, 2).head<3>();
+    const Eigen::Vector3d f = a + Eigen::Vector3d(0, 0, g);
+    s.speed = std::max(s.speed, v.norm());
+    s.acceleration = std::max(s.acceleration, a.norm());
+    s.max_thrust = std::max(s.max_thrust, f.norm());
+    s.min_thrust = std::min(s.min_thrust, f.norm());
+    s.tilt = std::max(s.tilt, std::atan2(f.head<2>().norm(), f.z()));
+  }
+  }
+  return s;
+}
+
+trajectory::PiecewisePolynomial RandomChain(std::mt19937& rng, int pieces, int degree, double scale) {
+  std::normal_distribution<double> n(0.0, scale);
+  std::uniform_real_distribution<double> dur(0.5, 2.0);
+  std::vector<double> durations;
+  std::vector<Eigen::MatrixXd> cps;
+  for (int j = 0; j < pieces; ++j) {
+    Eigen::MatrixXd P(degree + 1, 3);
+    for (int i = 0; i < P.size(); ++i) P.data()[i] = n(rng);
+    cps.push_back(P);
+    durations.push_back(dur(rng));
+  }
+  return trajectory::PiecewisePolynomial(durations, cps);
+}
+
+TEST(DynamicLimitsTest, ProvenExtremesBracketDenseSamplesOnRandomChains) {
+  std::mt19937 rng(5);
+  DynamicLimits none;
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto t = RandomChain(rng, 1 + trial % 4, 3 + trial % 5, 0.3);
+    const DynamicLimitsReport r = ProveDynamicLimits(t, none, 1e-7);
+    const Sampled s = Sample(t, none.gravity);
+    // Proven bounds hold against every sample, and come within the tolerance plus what the
+    // samples can miss between them.
+    EXPECT_GE(r.max_speed, s.speed - 1e-12) << trial;
+    EXPECT_GE(r.max_acceleration, s.acceleration - 1e-12) << trial;
+    EXPECT_GE(r.max_thrust, s.max_thrust - 1e-12) << trial;
+    EXPECT_LE(r.min_thrust, s.min_thrust + 1e-12) << trial;
+    EXPECT_GE(r.max_tilt, s.tilt - 1e-12) << trial;
+    EXPECT_NEAR(r.max_speed, s.speed, 1e-4 * std::max(1.0, s.speed)) << trial;
+    EXPECT_NEAR(r.max_acceleration, s.acceleration, 1e-4 * std::max(1.0, s.acceleration)) << trial;
+    EXPECT_NEAR(r.max_thrust, s.max_thrust, 1e-4 * s.max_thrust) << trial;
+    EXPECT_NEAR(r.min_thrust, s.min_thrust, 1e-4 * s.max_thrust) << trial;
+    if (s.tilt < M_PI / 2 - 0.1) EXPECT_NEAR(r.max_tilt, s.tilt, 1e-4) << trial;
+    EXPECT_TRUE(r.within);
+  }
+}
+
+TEST(DynamicLimitsTest, ClosedFormsOfAStraightLineAndAConstantPush) {
+  // x(t) = t^2 / 2 on [0, 2]: speed 2 at the end, acceleration 1 throughout, thrust
+  // sqrt(1 + g^2), tilt atan(1 / g).
+  Eigen::MatrixXd P(3, 3);
+  P << 0, 0, 0, 0, 0, 0, 2, 0, 0;  // Bernstein of 2 s^2 on s in [0, 1], t = 2 s
+  const trajectory::PiecewisePolynomial t({2.0}, {P});
+  DynamicLimits l;
+  const DynamicLimitsReport r = ProveDynamicLimits(t, l, 1e-9);
+  EXPECT_NEAR(r.max_speed, 2.0, 1e-8);
+  EXPECT_NEAR(r.max_acceleration, 1.0, 1e-8);
+  EXPECT_NEAR(r.max_thrust, std::hypot(1.0, l.gravity), 1e-8);
+  EXPECT_NEAR(r.min_thrust, std::hypot(1.0, l.gravity), 1e-8);
+  EXPECT_NEAR(r.max_tilt, std::atan(1.0 / l.gravity), 1e-8);
+  // Every limit binds in turn, and the summary names it.
+  DynamicLimits speed;
+  speed.max_speed = 1.9;
+  EXPECT_FALSE(ProveDynamicLimits(t, speed).within);
+  EXPECT_NE(ProveDynamicLimits(t, speed).summary.find("max_speed"), std::string::npos);
+  DynamicLimits acc;
+  acc.max_acceleration = 0.99;
+  EXPECT_NE(ProveDynamicLimits(t, acc).summary.find("max_acceleration"), std::string::npos);
+  DynamicLimits tilt;
+  tilt.max_tilt = 0.1;  // atan(1 / 9.81) = 0.1016
+  EXPECT_NE(ProveDynamicLimits(t, tilt).summary.find("max_tilt"), std::string::npos);
+  tilt.max_tilt = 0.102;
+  EXPECT_TRUE(ProveDynamicLimits(t, tilt).within);
+  // Falling with z(t) = -t^2 / 2: the thrust is g - 1 throughout, below a floor of 9.
+  Eigen::MatrixXd Q(3, 3);
+  Q << 0, 0, 0, 0, 0, 0, 0, 0, -2;
+  const trajectory::PiecewisePolynomial fall({2.0}, {Q});
+  DynamicLimits floor;
+  floor.min_thrust = 9.0;
+  const DynamicLimitsReport below = ProveDynamicLimits(fall, floor, 1e-9);
+  EXPECT_NEAR(below.min_thrust, l.gravity - 1.0, 1e-8);
+  EXPECT_NE(below.summary.find("min_thrust"), std::string::npos);
+  floor.min_thrust = 8.8;
+  EXPECT_TRUE(ProveDynamicLimits(fall, floor).within);
+}
+
+TEST(DynamicLimitsTest, BadLimitsNameTheField) {
+  auto message = [](const DynamicLimits& l) {
+    try {
+      ValidateDynamicLimits(l);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no exception)");
+  };
+  DynamicLimits l;
+  l.max_speed = -1;
+  EXPECT_NE(message(l).find("max_speed"), std::string::npos);
+  l = DynamicLimits();
+  l.max_acceleration = std::nan("");
+  EXPECT_NE(message(l).find("max_acceleration"), std::string::npos);
+  l = DynamicLimits();
+  l.min_thrust = 10.0;
+  EXPECT_NE(message(l).find("could not hold hover"), std::string::npos);
+  l = DynamicLimits();
+  l.max_thrust = 9.0;
+  EXPECT_NE(message(l).find("max_thrust"), std::string::npos);
+  l = DynamicLimits();
+  l.max_tilt = 2.0;
+  EXPECT_NE(message(l).find("max_tilt"), std::string::npos);
+  EXPECT_EQ(message(DynamicLimits()), "(no exception)");
+}
+
+}  // namespace
+}  // namespace clutterfly::planning
