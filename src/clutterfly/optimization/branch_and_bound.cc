@@ -84,6 +84,11 @@ void ValidateOptions(const BranchAndBoundProblem& p, const BranchAndBoundOptions
     throw std::invalid_argument("BranchAndBoundOptions.num_threads is " +
                                 std::to_string(o.num_threads) + "; expected >= 1");
   }
+  if (p.objective_lower_bound && !(*p.objective_lower_bound < kInf)) {
+    throw std::invalid_argument("BranchAndBoundProblem.objective_lower_bound is " +
+                                std::to_string(*p.objective_lower_bound) +
+                                "; expected a number below +infinity");
+  }
   if (o.heuristic_period < 0) {
     throw std::invalid_argument("BranchAndBoundOptions.heuristic_period is " +
                                 std::to_string(o.heuristic_period) + "; expected >= 0");
@@ -114,9 +119,12 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     if (!std::isfinite(inc)) return kInf;
     return inc - std::max(options.absolute_gap, options.relative_gap * std::abs(inc));
   };
+  // The node of a depth-first dive (options.dive_until_incumbent), held apart from `open`.
+  std::optional<Node> dive;
   auto lower_bound = [&] {
     double lb = failed_bound;
     if (!open.empty()) lb = std::min(lb, open.top().relaxation->bound);
+    if (dive) lb = std::min(lb, dive->relaxation->bound);
     return std::min(lb, incumbent_value());
   };
   auto gap_of = [&](double inc, double lb) {
@@ -127,7 +135,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     if (!options.progress) return;
     BranchAndBoundProgress p;
     p.nodes_explored = result.nodes_explored;
-    p.open_nodes = static_cast<int>(open.size());
+    p.open_nodes = static_cast<int>(open.size()) + (dive ? 1 : 0);
     p.incumbent = incumbent_value();
     p.lower_bound = lower_bound();
     p.gap = gap_of(p.incumbent, p.lower_bound);
@@ -165,63 +173,101 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     }
     return true;
   };
-  // Files a solved relaxation: pruned, incumbent, failed or open.
+  // Files a solved relaxation: pruned, incumbent, failed or open; returns the node if it stays
+  // open.
   auto file = [&](BinaryFixings fixings, int depth, const Relaxation* parent,
-                  std::shared_ptr<Relaxation> relaxation) {
+                  std::shared_ptr<Relaxation> relaxation) -> std::optional<Node> {
     ++result.nodes_explored;
-    if (relaxation->status == Relaxation::Status::kInfeasible) return;
+    if (relaxation->status == Relaxation::Status::kInfeasible) return std::nullopt;
+    if (relaxation->status == Relaxation::Status::kStopped) {
+      stopped_by_time = true;
+      failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
+      return std::nullopt;
+    }
     if (relaxation->status == Relaxation::Status::kFailed) {
       ++result.failed_nodes;
       bool any_free = false;
       for (signed char f : fixings) any_free = any_free || f < 0;
-      if (parent != nullptr && any_free) {
-        // Keep the subtree: the parent's relaxation is a valid (looser) bound for it, and its
-        // children are smaller problems that usually solve.
-        auto stand_in = std::make_shared<Relaxation>(*parent);
+      if ((parent != nullptr || problem.objective_lower_bound) && any_free) {
+        // Keep the subtree: the parent's relaxation (at the root, the problem's bound) is a
+        // valid, looser bound for it, and its children are smaller problems that usually solve.
+        std::shared_ptr<Relaxation> stand_in;
+        if (parent != nullptr) {
+          stand_in = std::make_shared<Relaxation>(*parent);
+        } else {
+          stand_in = std::make_shared<Relaxation>();
+          stand_in->bound = *problem.objective_lower_bound;
+          stand_in->binaries = Eigen::VectorXd::Constant(nb, 0.5);
+        }
         stand_in->status = Relaxation::Status::kSolved;
-        open.push(Node{next_id++, depth, std::move(fixings), std::move(stand_in), true});
-        return;
+        return Node{next_id++, depth, std::move(fixings), std::move(stand_in), true};
       }
       ++result.dropped_nodes;
       failed_bound = std::min(failed_bound, parent ? parent->bound : -kInf);
-      return;
+      return std::nullopt;
     }
+    // A child's bound is at least its parent's (the parent's relaxation is looser).
+    if (parent) relaxation->bound = std::max(relaxation->bound, parent->bound);
+    if (relaxation->bound >= prune_threshold()) return std::nullopt;
     if (relaxation->binaries.size() != nb) {
       throw std::invalid_argument("SolveBranchAndBound: a relaxation returned " +
                                   std::to_string(relaxation->binaries.size()) +
                                   " binaries; expected " + std::to_string(nb));
     }
-    // A child's bound is at least its parent's (the parent's relaxation is looser).
-    if (parent) relaxation->bound = std::max(relaxation->bound, parent->bound);
-    if (relaxation->bound >= prune_threshold()) return;
-    if (is_integral(relaxation->binaries)) {
+    using F = Relaxation::Feasibility;
+    const bool feasible = relaxation->feasibility == F::kByBinaries
+                              ? is_integral(relaxation->binaries)
+                              : relaxation->feasibility == F::kFeasible;
+    if (feasible) {
       Incumbent inc;
       inc.objective = relaxation->bound;
+      if (relaxation->feasibility == F::kFeasible) {
+        if (!std::isfinite(relaxation->objective)) {
+          throw std::invalid_argument(
+              "SolveBranchAndBound: a relaxation reported a feasible solution with objective " +
+              std::to_string(relaxation->objective) + "; expected a finite number");
+        }
+        inc.objective = relaxation->objective;
+      }
       inc.binaries.resize(nb);
       for (int i = 0; i < nb; ++i) inc.binaries[i] = relaxation->binaries[i] > 0.5 ? 1 : 0;
       inc.payload = relaxation->payload;
       offer(std::move(inc));
-      return;
+      return std::nullopt;
     }
-    open.push(Node{next_id++, depth, std::move(fixings), std::move(relaxation), false});
+    return Node{next_id++, depth, std::move(fixings), std::move(relaxation), false};
   };
 
   if (admit(nullptr, 0)) {
     BinaryFixings root(nb, -1);
-    auto relaxation = std::make_shared<Relaxation>(problem.relax(root, nullptr));
-    file(std::move(root), 0, nullptr, std::move(relaxation));
+    const RelaxationContext context{prune_threshold(), 0};
+    auto relaxation = std::make_shared<Relaxation>(problem.relax(root, nullptr, context));
+    if (std::optional<Node> n = file(std::move(root), 0, nullptr, std::move(relaxation))) {
+      open.push(std::move(*n));
+    }
   }
   report();
   int branched = 0;
-  while (!open.empty()) {
-    if (open.top().relaxation->bound >= prune_threshold()) {
+  while (!open.empty() || dive) {
+    if (dive && result.incumbent) {
+      // The dive found an incumbent: best first from now on.
+      open.push(std::move(*dive));
+      dive.reset();
+    }
+    if (!dive && open.top().relaxation->bound >= prune_threshold()) {
       // Best-first: every open node is at least this bound, so all can be pruned.
       while (!open.empty()) open.pop();
       break;
     }
     if (stopped_by_time || stopped_by_nodes) break;
-    Node node = open.top();
-    open.pop();
+    Node node;
+    if (dive) {
+      node = std::move(*dive);
+      dive.reset();
+    } else {
+      node = open.top();
+      open.pop();
+    }
     const Relaxation& rel = *node.relaxation;
     if (problem.heuristic && !node.stand_in &&
         (branched == 0 ||
@@ -282,6 +328,8 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
       if (admit(&rel, static_cast<int>(admitted.size()))) admitted.push_back(c);
     }
     std::vector<std::shared_ptr<Relaxation>> solved(children.size());
+    // The incumbent changes only when the children are filed, so all see the same cutoff.
+    const RelaxationContext context{prune_threshold(), node.depth + 1};
     for (size_t first = 0; first < admitted.size(); first += options.num_threads) {
       const size_t last = std::min(admitted.size(), first + options.num_threads);
       std::vector<std::thread> workers;
@@ -289,14 +337,14 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
       for (size_t k = first + 1; k < last; ++k) {
         workers.emplace_back([&, k] {
           try {
-            solved[admitted[k]] = std::make_shared<Relaxation>(problem.relax(children[admitted[k]], &rel));
+            solved[admitted[k]] = std::make_shared<Relaxation>(problem.relax(children[admitted[k]], &rel, context));
           } catch (...) {
             errors[k - first] = std::current_exception();
           }
         });
       }
       try {
-        solved[admitted[first]] = std::make_shared<Relaxation>(problem.relax(children[admitted[first]], &rel));
+        solved[admitted[first]] = std::make_shared<Relaxation>(problem.relax(children[admitted[first]], &rel, context));
       } catch (...) {
         errors[0] = std::current_exception();
       }
@@ -305,7 +353,15 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
         if (e) std::rethrow_exception(e);
       }
     }
-    for (size_t c : admitted) file(children[c], node.depth + 1, &rel, std::move(solved[c]));
+    for (size_t c : admitted) {
+      std::optional<Node> child = file(children[c], node.depth + 1, &rel, std::move(solved[c]));
+      if (!child) continue;
+      if (options.dive_until_incumbent && !result.incumbent && !dive) {
+        dive = std::move(*child);
+      } else {
+        open.push(std::move(*child));
+      }
+    }
     report();
   }
 

@@ -835,7 +835,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   std::mutex counts_mutex;
   optimization::BranchAndBoundProblem bnb;
   bnb.num_binaries = form.num_pairs();
-  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent) {
+  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent, const optimization::RelaxationContext&) {
     Relaxation rel;
     std::vector<std::vector<int>> cand = form.Propagate(fix);
     if (cand.empty()) {

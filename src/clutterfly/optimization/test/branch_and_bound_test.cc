@@ -79,10 +79,11 @@ struct IndicatorProblem {
   BranchAndBoundProblem AsBnb() const {
     BranchAndBoundProblem bnb;
     bnb.num_binaries = k;
-    bnb.relax = [this](const BinaryFixings& fix, const Relaxation* parent) {
+    bnb.relax = [this](const BinaryFixings& fix, const Relaxation* parent, const RelaxationContext&) {
       const QpProblem qp = RelaxationQp(fix);
       QpWarmStart warm;
-      if (parent) warm.x = std::any_cast<VectorXd>(parent->payload);
+      // A failed root's stand-in (objective_lower_bound) has no payload.
+      if (parent && parent->payload.has_value()) warm.x = std::any_cast<VectorXd>(parent->payload);
       const QpResult r = SolveQp(qp, {}, warm);
       Relaxation out;
       if (r.status == QpStatus::kPrimalInfeasible) {
@@ -247,8 +248,9 @@ TEST(BranchAndBoundTest, NodeLimitGivesFeasibleWithGapOrNodeLimit) {
 template <typename Predicate>
 BranchAndBoundProblem FailingAtDepth(const IndicatorProblem& ip, Predicate fails) {
   BranchAndBoundProblem bnb = ip.AsBnb();
-  bnb.relax = [inner = bnb.relax, fails](const BinaryFixings& fix, const Relaxation* parent) {
-    Relaxation r = inner(fix, parent);
+  bnb.relax = [inner = bnb.relax, fails](const BinaryFixings& fix, const Relaxation* parent,
+                                         const RelaxationContext& context) {
+    Relaxation r = inner(fix, parent, context);
     int fixed = 0;
     for (signed char f : fix) fixed += f >= 0;
     if (fails(fixed)) r.status = Relaxation::Status::kFailed;
@@ -304,6 +306,260 @@ TEST(BranchAndBoundTest, FailedLeavesKeepTheBoundHonest) {
   }
 }
 
+/** Each binary has cost c_i when on; a node's bound is the cost of its fixed binaries less |c_i|
+for each free one (valid but loose, so that deeper nodes have larger bounds and best first goes
+broad), its free binaries are reported at 1/2, so only a node with every binary fixed is
+integral. Optimum: sum of min(0, c_i). */
+BranchAndBoundProblem SeparableProblem(const std::vector<double>& c) {
+  BranchAndBoundProblem bnb;
+  bnb.num_binaries = static_cast<int>(c.size());
+  bnb.relax = [c](const BinaryFixings& fix, const Relaxation*, const RelaxationContext&) {
+    Relaxation r;
+    r.status = Relaxation::Status::kSolved;
+    r.binaries = VectorXd::Constant(static_cast<int>(c.size()), 0.5);
+    for (size_t i = 0; i < c.size(); ++i) {
+      if (fix[i] >= 0) {
+        r.binaries[i] = fix[i];
+        r.bound += fix[i] * c[i];
+      } else {
+        r.bound -= std::abs(c[i]);
+      }
+    }
+    return r;
+  };
+  return bnb;
+}
+
+// Until the first incumbent the search dives: root, then two children per level down one
+// path, so the first incumbent comes after exactly 1 + 2k relaxations; best first needs more
+// here, and both prove the optimum.
+TEST(BranchAndBoundTest, DivesUntilTheFirstIncumbent) {
+  const std::vector<double> c = {0.5, -1.0, 0.25, -0.75, 1.0, -0.5};
+  const int k = static_cast<int>(c.size());
+  double truth = 0.0;
+  for (double ci : c) truth += std::min(0.0, ci);
+  int first_incumbent_best_first = 0;
+  for (bool dive : {false, true}) {
+    BranchAndBoundOptions o;
+    o.relative_gap = 0.0;
+    o.dive_until_incumbent = dive;
+    int first = -1;
+    o.progress = [&](const BranchAndBoundProgress& p) {
+      if (first < 0 && std::isfinite(p.incumbent)) first = p.nodes_explored;
+    };
+    const BranchAndBoundResult r = SolveBranchAndBound(SeparableProblem(c), o);
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << dive;
+    EXPECT_DOUBLE_EQ(r.incumbent->objective, truth) << dive;
+    if (dive) {
+      EXPECT_EQ(first, 1 + 2 * k);
+      EXPECT_LT(first, first_incumbent_best_first);
+    } else {
+      first_incumbent_best_first = first;
+    }
+  }
+  // On the indicator problems diving changes the tree, not the optimum.
+  std::mt19937 rng(16);
+  for (int trial = 0; trial < 4; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+    std::vector<signed char> best_b;
+    const double brute = BruteForce(ip, &best_b);
+    BranchAndBoundOptions o;
+    o.relative_gap = 1e-9;
+    o.dive_until_incumbent = true;
+    const BranchAndBoundResult r = SolveBranchAndBound(ip.AsBnb(), o);
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << trial;
+    EXPECT_NEAR(r.incumbent->objective, brute, 1e-6 * std::max(1.0, std::abs(brute))) << trial;
+  }
+}
+
+// A branching rule with four children (both binaries of the first free pair), solved on one to
+// four threads: the optimum of brute force, and the same search whatever the thread count.
+TEST(BranchAndBoundTest, ManyChildrenAreFiledInOrderOnAnyNumberOfThreads) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 3; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 8);
+    std::vector<signed char> best_b;
+    const double brute = BruteForce(ip, &best_b);
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    bnb.branch = [](const BinaryFixings& fix, const Relaxation&) {
+      std::vector<BinaryFixings> children;
+      int i = 0;
+      while (fix[i] >= 0) ++i;
+      const int j = i + 1 < static_cast<int>(fix.size()) && fix[i + 1] < 0 ? i + 1 : -1;
+      for (signed char a : {1, 0}) {
+        for (signed char b : {1, 0}) {
+          BinaryFixings child = fix;
+          child[i] = a;
+          if (j >= 0) child[j] = b;
+          children.push_back(child);
+          if (j < 0) break;
+        }
+      }
+      return children;
+    };
+    std::vector<std::vector<BranchAndBoundProgress>> logs;
+    std::vector<BranchAndBoundResult> results;
+    for (int threads : {1, 2, 3, 4}) {
+      BranchAndBoundOptions o;
+      o.relative_gap = 1e-9;
+      o.num_threads = threads;
+      logs.emplace_back();
+      o.progress = [&](const BranchAndBoundProgress& p) { logs.back().push_back(p); };
+      results.push_back(SolveBranchAndBound(bnb, o));
+      const BranchAndBoundResult& r = results.back();
+      ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << trial << " " << threads;
+      EXPECT_NEAR(r.incumbent->objective, brute, 1e-6 * std::max(1.0, std::abs(brute)));
+    }
+    for (size_t t = 1; t < results.size(); ++t) {
+      EXPECT_EQ(results[t].nodes_explored, results[0].nodes_explored);
+      EXPECT_EQ(results[t].incumbent->binaries, results[0].incumbent->binaries);
+      EXPECT_EQ(results[t].incumbent->objective, results[0].incumbent->objective);
+      ASSERT_EQ(logs[t].size(), logs[0].size());
+      for (size_t i = 0; i < logs[0].size(); ++i) {
+        EXPECT_EQ(logs[t][i].lower_bound, logs[0][i].lower_bound);
+        EXPECT_EQ(logs[t][i].open_nodes, logs[0][i].open_nodes);
+      }
+    }
+  }
+}
+
+// The cutoff a relaxation is given is +infinity until an incumbent exists, then the incumbent
+// less the gap allowance. A relaxation that stops at the cutoff (here: returns no binaries
+// once its bound reaches it) gives the same search.
+TEST(BranchAndBoundTest, RelaxationsSeeTheCutoffAndMayStopAtIt) {
+  std::mt19937 rng(18);
+  int stopped = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 7);
+    BranchAndBoundOptions o;
+    o.relative_gap = 1e-3;
+    o.absolute_gap = 1e-6;
+    const BranchAndBoundResult plain = SolveBranchAndBound(ip.AsBnb(), o);
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    double incumbent = kInf;
+    int checked = 0;
+    o.progress = [&](const BranchAndBoundProgress& p) { incumbent = p.incumbent; };
+    bnb.relax = [&, inner = bnb.relax](const BinaryFixings& fix, const Relaxation* parent,
+                                       const RelaxationContext& context) {
+      const double allowance =
+          std::isfinite(incumbent) ? std::max(1e-6, 1e-3 * std::abs(incumbent)) : 0.0;
+      EXPECT_EQ(context.cutoff, incumbent - allowance);
+      int fixed = 0;
+      for (signed char f : fix) fixed += f >= 0;
+      EXPECT_LE(context.depth, fixed);
+      EXPECT_EQ(context.depth == 0, parent == nullptr);
+      ++checked;
+      Relaxation r = inner(fix, parent, context);
+      if (r.status == Relaxation::Status::kSolved && r.bound >= context.cutoff) {
+        r.binaries.resize(0);
+        r.payload.reset();
+        ++stopped;
+      }
+      return r;
+    };
+    const BranchAndBoundResult cut = SolveBranchAndBound(bnb, o);
+    EXPECT_GT(checked, 1);
+    EXPECT_EQ(cut.nodes_explored, plain.nodes_explored) << trial;
+    ASSERT_TRUE(cut.incumbent && plain.incumbent);
+    EXPECT_EQ(cut.incumbent->binaries, plain.incumbent->binaries);
+    EXPECT_EQ(cut.incumbent->objective, plain.incumbent->objective);
+    EXPECT_EQ(cut.lower_bound, plain.lower_bound);
+  }
+  EXPECT_GT(stopped, 0) << "the test exercises no early stop";
+}
+
+// The relaxation decides what is feasible: declaring integral solutions infeasible until every
+// binary is fixed still proves the brute-force optimum, and a feasible solution's objective is
+// the one the relaxation reports, not its bound.
+TEST(BranchAndBoundTest, RelaxationMayDecideFeasibility) {
+  std::mt19937 rng(19);
+  for (int trial = 0; trial < 4; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+    std::vector<signed char> best_b;
+    const double brute = BruteForce(ip, &best_b);
+    constexpr double kOffset = 1e-3;  // the "true" objective above the relaxation's bound
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    bnb.relax = [inner = bnb.relax](const BinaryFixings& fix, const Relaxation* parent,
+                                    const RelaxationContext& context) {
+      Relaxation r = inner(fix, parent, context);
+      bool all_fixed = true;
+      for (signed char f : fix) all_fixed = all_fixed && f >= 0;
+      r.feasibility =
+          all_fixed ? Relaxation::Feasibility::kFeasible : Relaxation::Feasibility::kNotFeasible;
+      r.objective = r.bound + kOffset;
+      return r;
+    };
+    BranchAndBoundOptions o;
+    o.relative_gap = 0.0;
+    o.absolute_gap = 2 * kOffset;
+    const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal) << trial;
+    EXPECT_NEAR(r.incumbent->objective, brute + kOffset, 1e-6 * std::max(1.0, std::abs(brute)));
+    int fixed_leaf = 0;
+    for (signed char b : r.incumbent->binaries) fixed_leaf += b == 0 || b == 1;
+    EXPECT_EQ(fixed_leaf, ip.k);
+  }
+}
+
+// A relaxation that stops on a deadline of its own ends the search like the time limit, with
+// the node's parent's bound kept in the lower bound.
+TEST(BranchAndBoundTest, StoppedRelaxationEndsTheSearch) {
+  std::mt19937 rng(20);
+  const IndicatorProblem ip = RandomIndicatorProblem(rng, 8);
+  std::vector<signed char> best_b;
+  const double brute = BruteForce(ip, &best_b);
+  for (int budget : {1, 6}) {
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    int calls = 0;
+    bnb.relax = [&, inner = bnb.relax](const BinaryFixings& fix, const Relaxation* parent,
+                                       const RelaxationContext& context) {
+      if (++calls > budget) {
+        Relaxation r;
+        r.status = Relaxation::Status::kStopped;
+        return r;
+      }
+      return inner(fix, parent, context);
+    };
+    BranchAndBoundOptions o;
+    o.relative_gap = 0.0;
+    const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+    EXPECT_EQ(r.failed_nodes, 0);
+    EXPECT_LE(r.lower_bound, brute + 1e-9) << budget;
+    if (r.incumbent) {
+      EXPECT_EQ(r.status, BranchAndBoundResult::Status::kFeasible) << budget;
+    } else {
+      EXPECT_EQ(r.status, BranchAndBoundResult::Status::kTimeLimit) << budget;
+    }
+    // Budget 1: the root, then its two children are asked for (both stop) and the search ends.
+    if (budget == 1) {
+      EXPECT_EQ(r.nodes_explored, 3);
+    }
+  }
+}
+
+// A failed root is dropped unless the problem states a lower bound on its objective; with one
+// it is branched through and the tree still proves the brute-force optimum.
+TEST(BranchAndBoundTest, FailedRootIsBranchedThroughUnderAStatedBound) {
+  std::mt19937 rng(21);
+  const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
+  std::vector<signed char> best_b;
+  const double truth = BruteForce(ip, &best_b);
+  BranchAndBoundProblem bnb = FailingAtDepth(ip, [](int fixed) { return fixed == 0; });
+  BranchAndBoundOptions o;
+  o.relative_gap = 0.0;
+  o.absolute_gap = 1e-9;
+  const BranchAndBoundResult dropped = SolveBranchAndBound(bnb, o);
+  EXPECT_EQ(dropped.status, BranchAndBoundResult::Status::kNumericalError);
+  EXPECT_EQ(dropped.nodes_explored, 1);
+  EXPECT_EQ(dropped.dropped_nodes, 1);
+  bnb.objective_lower_bound = 0.0;  // 1/2 (x - c)'Q(x - c) + f'b with f >= 0
+  const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+  ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal);
+  EXPECT_EQ(r.failed_nodes, 1);
+  EXPECT_EQ(r.dropped_nodes, 0);
+  EXPECT_NEAR(r.incumbent->objective, truth, 1e-6 * (1 + std::abs(truth)));
+}
+
 TEST(BranchAndBoundTest, ThrowsOnBadInput) {
   auto expect_throw = [](const BranchAndBoundProblem& p, const BranchAndBoundOptions& o,
                          const std::string& what) {
@@ -317,7 +573,7 @@ TEST(BranchAndBoundTest, ThrowsOnBadInput) {
   BranchAndBoundProblem p;
   expect_throw(p, {}, "BranchAndBoundProblem.relax is empty");
   p.num_binaries = -1;
-  p.relax = [](const BinaryFixings&, const Relaxation*) { return Relaxation{}; };
+  p.relax = [](const BinaryFixings&, const Relaxation*, const RelaxationContext&) { return Relaxation{}; };
   expect_throw(p, {}, "BranchAndBoundProblem.num_binaries is -1; expected >= 0");
   p.num_binaries = 2;
   BranchAndBoundOptions o;
@@ -342,14 +598,26 @@ TEST(BranchAndBoundTest, ThrowsOnBadInput) {
   o.num_threads = 0;
   expect_throw(p, o, "BranchAndBoundOptions.num_threads is 0; expected >= 1");
   o = {};
-  p.relax = [](const BinaryFixings&, const Relaxation*) {
+  p.objective_lower_bound = std::nan("");
+  expect_throw(p, o, "BranchAndBoundProblem.objective_lower_bound is nan; expected a number below +infinity");
+  p.objective_lower_bound.reset();
+  p.relax = [](const BinaryFixings&, const Relaxation*, const RelaxationContext&) {
+    Relaxation r;
+    r.status = Relaxation::Status::kSolved;
+    r.binaries = VectorXd::Constant(2, 1.0);
+    r.feasibility = Relaxation::Feasibility::kFeasible;
+    r.objective = kInf;
+    return r;
+  };
+  expect_throw(p, o, "a relaxation reported a feasible solution with objective inf; expected a finite number");
+  p.relax = [](const BinaryFixings&, const Relaxation*, const RelaxationContext&) {
     Relaxation r;
     r.status = Relaxation::Status::kSolved;
     r.binaries = VectorXd::Constant(3, 0.5);
     return r;
   };
   expect_throw(p, o, "a relaxation returned 3 binaries; expected 2");
-  p.relax = [](const BinaryFixings&, const Relaxation*) {
+  p.relax = [](const BinaryFixings&, const Relaxation*, const RelaxationContext&) {
     Relaxation r;
     r.status = Relaxation::Status::kSolved;
     r.binaries = VectorXd::Constant(2, 0.5);
