@@ -111,6 +111,8 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
   long next_id = 0;
   // Bounds of subtrees whose relaxation failed: they stay in the global lower bound.
   double failed_bound = kInf;
+  // Smallest bound of a node pruned against an incumbent (BranchAndBoundResult::pruned_bound).
+  double pruned_bound = kInf;
   bool stopped_by_time = false, stopped_by_nodes = false;
 
   auto incumbent_value = [&] { return result.incumbent ? result.incumbent->objective : kInf; };
@@ -208,7 +210,10 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     }
     // A child's bound is at least its parent's (the parent's relaxation is looser).
     if (parent) relaxation->bound = std::max(relaxation->bound, parent->bound);
-    if (relaxation->bound >= prune_threshold()) return std::nullopt;
+    if (relaxation->bound >= prune_threshold()) {
+      pruned_bound = std::min(pruned_bound, relaxation->bound);
+      return std::nullopt;
+    }
     if (relaxation->binaries.size() != nb) {
       throw std::invalid_argument("SolveBranchAndBound: a relaxation returned " +
                                   std::to_string(relaxation->binaries.size()) +
@@ -256,6 +261,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     }
     if (!dive && open.top().relaxation->bound >= prune_threshold()) {
       // Best-first: every open node is at least this bound, so all can be pruned.
+      pruned_bound = std::min(pruned_bound, open.top().relaxation->bound);
       while (!open.empty()) open.pop();
       break;
     }
@@ -276,6 +282,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     }
     ++branched;
     if (rel.bound >= prune_threshold()) {
+      pruned_bound = std::min(pruned_bound, rel.bound);
       report();
       continue;
     }
@@ -367,6 +374,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
 
   result.seconds = elapsed();
   result.lower_bound = lower_bound();
+  result.pruned_bound = pruned_bound;
   const double inc = incumbent_value();
   result.gap = gap_of(inc, result.lower_bound);
   using S = BranchAndBoundResult::Status;

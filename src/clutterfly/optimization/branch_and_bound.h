@@ -159,8 +159,13 @@ struct BranchAndBoundResult {
   };
   Status status{Status::kInfeasible};
   std::optional<Incumbent> incumbent;
-  /** Proven lower bound on the optimum (= incumbent objective when the tree is exhausted). */
+  /** Lower bound on the optimum over the nodes not pruned against an incumbent (= incumbent
+  objective when the tree is exhausted). */
   double lower_bound{0.0};
+  /** Smallest bound among the nodes pruned against an incumbent (+infinity if none). They lie
+  within the gap allowance below the incumbent, at most, and lower_bound counts them at the
+  incumbent's objective; min(lower_bound, pruned_bound) is proven over the whole tree. */
+  double pruned_bound{0.0};
   double gap{0.0};
   int nodes_explored{0};
   /** Relaxations that failed. Each was branched through with its parent's bound; only a

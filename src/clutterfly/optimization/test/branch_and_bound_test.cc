@@ -372,6 +372,51 @@ TEST(BranchAndBoundTest, DivesUntilTheFirstIncumbent) {
   }
 }
 
+/** Both binaries of the first free pair: four children (two at the last binary). */
+std::vector<BinaryFixings> BranchOnPair(const BinaryFixings& fix, const Relaxation&) {
+  std::vector<BinaryFixings> children;
+  int i = 0;
+  while (fix[i] >= 0) ++i;
+  const int j = i + 1 < static_cast<int>(fix.size()) && fix[i + 1] < 0 ? i + 1 : -1;
+  for (signed char a : {1, 0}) {
+    for (signed char b : {1, 0}) {
+      BinaryFixings child = fix;
+      child[i] = a;
+      if (j >= 0) child[j] = b;
+      children.push_back(child);
+      if (j < 0) break;
+    }
+  }
+  return children;
+}
+
+// With a loose gap, nodes are pruned against an incumbent that may not be optimal: lower_bound
+// counts them at the incumbent, min(lower_bound, pruned_bound) stays below the true optimum,
+// with and without diving.
+TEST(BranchAndBoundTest, PrunedBoundKeepsTheLowerBoundProven) {
+  std::mt19937 rng(22);
+  constexpr double kGap = 0.3;
+  int pruned = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const IndicatorProblem ip = RandomIndicatorProblem(rng, 7);
+    std::vector<signed char> best_b;
+    const double brute = BruteForce(ip, &best_b);
+    BranchAndBoundProblem bnb = ip.AsBnb();
+    if (trial % 2 == 1) bnb.branch = BranchOnPair;
+    for (bool dive : {false, true}) {
+      BranchAndBoundOptions o;
+      o.relative_gap = kGap;
+      o.dive_until_incumbent = dive;
+      const BranchAndBoundResult r = SolveBranchAndBound(bnb, o);
+      ASSERT_TRUE(r.incumbent.has_value());
+      EXPECT_LE(std::min(r.lower_bound, r.pruned_bound), brute + 1e-6) << trial;
+      EXPECT_LE(r.incumbent->objective, (brute + 1e-6) / (1 - kGap)) << trial;
+      pruned += std::isfinite(r.pruned_bound);
+    }
+  }
+  EXPECT_GT(pruned, 0) << "nothing was pruned against an incumbent";
+}
+
 // A branching rule with four children (both binaries of the first free pair), solved on one to
 // four threads: the optimum of brute force, and the same search whatever the thread count.
 TEST(BranchAndBoundTest, ManyChildrenAreFiledInOrderOnAnyNumberOfThreads) {
@@ -381,22 +426,7 @@ TEST(BranchAndBoundTest, ManyChildrenAreFiledInOrderOnAnyNumberOfThreads) {
     std::vector<signed char> best_b;
     const double brute = BruteForce(ip, &best_b);
     BranchAndBoundProblem bnb = ip.AsBnb();
-    bnb.branch = [](const BinaryFixings& fix, const Relaxation&) {
-      std::vector<BinaryFixings> children;
-      int i = 0;
-      while (fix[i] >= 0) ++i;
-      const int j = i + 1 < static_cast<int>(fix.size()) && fix[i + 1] < 0 ? i + 1 : -1;
-      for (signed char a : {1, 0}) {
-        for (signed char b : {1, 0}) {
-          BinaryFixings child = fix;
-          child[i] = a;
-          if (j >= 0) child[j] = b;
-          children.push_back(child);
-          if (j < 0) break;
-        }
-      }
-      return children;
-    };
+    bnb.branch = BranchOnPair;
     std::vector<std::vector<BranchAndBoundProgress>> logs;
     std::vector<BranchAndBoundResult> results;
     for (int threads : {1, 2, 3, 4}) {
