@@ -4,11 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <queue>
+#include <memory>
 #include <set>
 #include <stdexcept>
 #include <string>
 
+#include "clutterfly/optimization/branch_and_bound.h"
 #include "clutterfly/planning/chain_program.h"
 #include "clutterfly/planning/interval_sos.h"
 #include "clutterfly/optimization/sdp.h"
@@ -38,7 +39,7 @@ struct Context {
   int sdp_solves{0};
 };
 
-struct Relaxation {
+struct NodeRelaxation {
   enum Kind { kSolved, kInfeasible, kFailed, kPruned, kTimeout } kind{kFailed};
   double bound{0.0};
   std::vector<Eigen::MatrixXd> points;
@@ -156,17 +157,17 @@ bool ProvedInfeasibleByPhaseOne(Context* ctx, const Allowed& allowed) {
   return std::min(sol.objective, sol.dual_bound) > 1e-7;
 }
 
-Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_above) {
+NodeRelaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_above) {
   const int N = ctx->spec->num_pieces;
   const double margin = ctx->options->margin;
   optimization::SdpOptions sdp_options;
   sdp_options.relative_gap = ctx->options->node_relative_gap;
   sdp_options.max_iterations = ctx->options->node_max_iterations;
   sdp_options.solver = ctx->options->solver;
-  Relaxation out;
+  NodeRelaxation out;
   for (int attempt = 0;;) {
     if (Clock::now() >= ctx->deadline) {
-      out.kind = Relaxation::kTimeout;
+      out.kind = NodeRelaxation::kTimeout;
       return out;
     }
     NodeProblem np;
@@ -181,19 +182,19 @@ Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_ab
     const optimization::SdpSolution sol = np.problem.Solve(o);
     ++ctx->sdp_solves;
     if (sol.status == optimization::SdpStatus::kInfeasible) {
-      out.kind = Relaxation::kInfeasible;
+      out.kind = NodeRelaxation::kInfeasible;
       return out;
     }
     if (sol.status != optimization::SdpStatus::kOptimal && sol.status != optimization::SdpStatus::kReducedAccuracy) {
       if (ProvedInfeasibleByPhaseOne(ctx, allowed)) {
-        out.kind = Relaxation::kInfeasible;
+        out.kind = NodeRelaxation::kInfeasible;
         return out;
       }
       if (attempt == 0) {
         attempt = 1;
         continue;
       }
-      out.kind = Relaxation::kFailed;
+      out.kind = NodeRelaxation::kFailed;
       out.message = sol.message;
       return out;
     }
@@ -205,7 +206,7 @@ Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_ab
     out.bound = bound;
     if (bound >= prune_above) {
       // A subset of the faces already bounds the node: no need to add the others.
-      out.kind = Relaxation::kPruned;
+      out.kind = NodeRelaxation::kPruned;
       return out;
     }
     out.points = ctx->chain->ControlPoints(sol.y);
@@ -234,24 +235,149 @@ Relaxation SolveRelaxation(Context* ctx, const Allowed& allowed, double prune_ab
       }
     }
     if (!added) {
-      out.kind = Relaxation::kSolved;
+      out.kind = NodeRelaxation::kSolved;
       return out;
     }
   }
 }
 
-struct Node {
-  Allowed allowed;
-  double bound{0.0};
-  int depth{0};
-};
+/** The binaries of the search: H_rj for each piece j and each region r it may use after the
+presolve, piece by piece. */
+struct BinaryLayout {
+  /** candidates[j]: the regions of piece j that have a binary. */
+  Allowed candidates;
+  /** index[j][r]: the binary H_rj, or -1 if r is no candidate of piece j. */
+  std::vector<std::vector<int>> index;
+  int size{0};
 
-struct NodeOrder {
-  bool operator()(const Node& a, const Node& b) const {
-    if (a.bound != b.bound) return a.bound > b.bound;  // smallest bound first
-    return a.depth < b.depth;                          // then deepest
+  BinaryLayout(const Allowed& allowed, int num_regions) : candidates(allowed) {
+    index.assign(allowed.size(), std::vector<int>(static_cast<size_t>(num_regions), -1));
+    for (size_t j = 0; j < allowed.size(); ++j) {
+      for (int r : allowed[j]) index[j][r] = size++;
+    }
   }
 };
+
+/** The allowed sets of a node: a piece with some H_rj fixed to 1 keeps r only (two fixed to 1:
+none), each H_rj fixed to 0 drops r; then propagation over the region graph, a monotone
+fixpoint, so the sets depend only on the fixings. False if some piece has no region left. */
+bool AllowedOf(const Context& ctx, const BinaryLayout& layout,
+               const optimization::BinaryFixings& fixings, Allowed* allowed) {
+  const size_t N = layout.candidates.size();
+  allowed->assign(N, {});
+  for (size_t j = 0; j < N; ++j) {
+    int chosen = -1, ones = 0;
+    for (int r : layout.candidates[j]) {
+      const signed char f = fixings[layout.index[j][r]];
+      if (f == 1) {
+        chosen = r;
+        ++ones;
+      }
+      if (f != 0) (*allowed)[j].push_back(r);
+    }
+    if (ones > 1) return false;
+    if (ones == 1) (*allowed)[j] = {chosen};
+    if ((*allowed)[j].empty()) return false;
+  }
+  return Propagate(ctx, allowed);
+}
+
+/** What a node's relaxation hands the branching rule and, at a leaf, the result. */
+struct NodeSolution {
+  Allowed allowed;
+  std::vector<Eigen::MatrixXd> points;
+  /** h[j][i]: value of H for region allowed[j][i] (1 for a fixed piece). */
+  std::vector<std::vector<double>> h;
+  /** Region of each piece where the solution is feasible for the MIP, else empty. */
+  std::vector<int> assignment;
+};
+
+/** The MIP solution in a relaxed one, if it is one: every piece with a choice has some H within
+1e-6 of 1 and lies in that region without the big-M term (a fixed piece always does). */
+std::vector<int> AssignmentOf(const Context& ctx, const NodeSolution& node) {
+  const int N = static_cast<int>(node.allowed.size());
+  std::vector<int> assignment(static_cast<size_t>(N), -1);
+  for (int j = 0; j < N; ++j) {
+    const auto& h = node.h[j];
+    const size_t best = std::max_element(h.begin(), h.end()) - h.begin();
+    const int r = node.allowed[j][best];
+    if (node.allowed[j].size() > 1) {
+      if (h[best] < 1.0 - 1e-6) return {};
+      const auto& reg = (*ctx.regions)[r];
+      for (int l = 0; l < reg.num_faces(); ++l) {
+        if (Slack(ctx, node.points[j], r, l, 0.0) < 0.0) return {};
+      }
+    }
+    assignment[j] = r;
+  }
+  return assignment;
+}
+
+/** Children of a node in order of preference (largest H first): for kPieceRegion one per
+region still allowed for the piece whose largest H is smallest; for kMostFractional H_rj = 1
+and H_rj = 0 for the H closest to 1/2. Every child also fixes to 0 the binaries the node's
+propagation excluded, and a child that puts piece j in r fixes j's other binaries to 0. */
+std::vector<optimization::BinaryFixings> BranchNode(const BinaryLayout& layout,
+                                                    MisocpBranching branching,
+                                                    const optimization::BinaryFixings& fixings,
+                                                    const NodeSolution& node) {
+  const int N = static_cast<int>(node.allowed.size());
+  optimization::BinaryFixings base = fixings;
+  for (int j = 0; j < N; ++j) {
+    for (int r : layout.candidates[j]) {
+      if (std::find(node.allowed[j].begin(), node.allowed[j].end(), r) == node.allowed[j].end()) {
+        base[layout.index[j][r]] = 0;
+      }
+    }
+  }
+  auto put = [&](int j, int r) {
+    optimization::BinaryFixings child = base;
+    for (int q : node.allowed[j]) child[layout.index[j][q]] = q == r ? 1 : 0;
+    return child;
+  };
+  std::vector<std::pair<double, optimization::BinaryFixings>> children;  // (preference, child)
+  if (branching == MisocpBranching::kMostFractional) {
+    int bj = -1, bi = -1;
+    double best = -1.0;
+    for (int j = 0; j < N; ++j) {
+      if (node.allowed[j].size() < 2) continue;
+      for (size_t i = 0; i < node.h[j].size(); ++i) {
+        const double f = std::min(node.h[j][i], 1.0 - node.h[j][i]);
+        if (f > best) {
+          best = f;
+          bj = j;
+          bi = static_cast<int>(i);
+        }
+      }
+    }
+    if (bj < 0) return {};
+    const double h = node.h[bj][bi];
+    optimization::BinaryFixings zero = base;
+    zero[layout.index[bj][node.allowed[bj][bi]]] = 0;
+    children.emplace_back(h, put(bj, node.allowed[bj][bi]));
+    children.emplace_back(1.0 - h, std::move(zero));
+  } else {
+    int bj = -1;
+    double worst = 2.0;
+    for (int j = 0; j < N; ++j) {
+      if (node.allowed[j].size() < 2) continue;
+      const double m = *std::max_element(node.h[j].begin(), node.h[j].end());
+      if (m < worst) {
+        worst = m;
+        bj = j;
+      }
+    }
+    if (bj < 0) return {};
+    for (size_t i = 0; i < node.allowed[bj].size(); ++i) {
+      children.emplace_back(node.h[bj][i], put(bj, node.allowed[bj][i]));
+    }
+  }
+  std::stable_sort(children.begin(), children.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<optimization::BinaryFixings> out;
+  for (auto& c : children) out.push_back(std::move(c.second));
+  return out;
+}
 
 }  // namespace
 
@@ -442,197 +568,103 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
     }
   }
 
-  double incumbent = kInf;
-  std::priority_queue<Node, std::vector<Node>, NodeOrder> queue;
-  queue.push(Node{allowed, 0.0, 0});
-  std::vector<Node> dive;  // depth-first stack used until the first incumbent
-  int nodes = 0;
-  bool timed_out = false;
-  double last_bound = 0.0;
-  double pruned_bound = kInf;  // smallest bound among nodes pruned against an incumbent
-  auto lower_bound = [&]() {
-    double lb = std::min(incumbent, pruned_bound);
-    if (!queue.empty()) lb = std::min(lb, queue.top().bound);
-    for (const Node& n : dive) lb = std::min(lb, n.bound);
-    return lb;
-  };
-  auto gap_closed = [&]() {
-    if (!std::isfinite(incumbent)) return false;
-    const double lb = lower_bound();
-    return incumbent - lb <= options.relative_gap * std::max(std::abs(incumbent), 1e-12);
-  };
-  auto report = [&]() {
-    if (!options.progress) return;
-    PaperMisocpProgress p;
-    p.nodes_explored = nodes;
-    p.incumbent = incumbent;
-    p.lower_bound = std::min(lower_bound(), incumbent);
-    if (!std::isfinite(p.lower_bound)) p.lower_bound = last_bound;
-    p.elapsed_seconds = elapsed();
-    options.progress(p);
-  };
-
-  while (!queue.empty() || !dive.empty()) {
-    if (gap_closed()) break;
-    if (Clock::now() >= ctx.deadline) {
-      timed_out = true;
-      break;
+  // Branch-and-bound over H, the generic search: each node's relaxation is an SDP with lazy
+  // faces that stops at the cutoff; its allowed sets come from the fixings by propagation.
+  const BinaryLayout layout(allowed, R);
+  double last_bound = 0.0;  // the last solved node's bound, reported while none is proven
+  bool stopped = false;     // a relaxation stopped at the deadline
+  optimization::BranchAndBoundProblem bnb;
+  bnb.num_binaries = layout.size;
+  bnb.objective_lower_bound = 0.0;  // the cost is a sum of squares
+  bnb.relax = [&](const optimization::BinaryFixings& fixings, const optimization::Relaxation* parent,
+                  const optimization::RelaxationContext& node) {
+    using Status = optimization::Relaxation::Status;
+    optimization::Relaxation out;
+    auto solution = std::make_shared<NodeSolution>();
+    if (!AllowedOf(ctx, layout, fixings, &solution->allowed)) {
+      out.status = Status::kInfeasible;
+      return out;
     }
-    Node node;
-    if (!dive.empty()) {
-      node = std::move(dive.back());
-      dive.pop_back();
+    NodeRelaxation rel = SolveRelaxation(&ctx, solution->allowed, node.cutoff);
+    switch (rel.kind) {
+      case NodeRelaxation::kTimeout:
+        stopped = true;
+        out.status = Status::kStopped;
+        return out;
+      case NodeRelaxation::kInfeasible:
+        out.status = Status::kInfeasible;
+        return out;
+      case NodeRelaxation::kFailed:
+        result.message = "a node's SDP failed: " + rel.message;
+        out.status = Status::kFailed;
+        return out;
+      case NodeRelaxation::kPruned:  // bound >= cutoff: the search prunes it
+      case NodeRelaxation::kSolved:
+        break;
+    }
+    out.status = Status::kSolved;
+    out.bound = rel.bound;
+    last_bound = parent ? std::max(parent->bound, rel.bound) : rel.bound;
+    if (rel.kind == NodeRelaxation::kPruned) return out;
+    solution->points = std::move(rel.points);
+    solution->h = std::move(rel.h);
+    solution->assignment = AssignmentOf(ctx, *solution);
+    out.binaries = Eigen::VectorXd::Zero(layout.size);
+    for (int j = 0; j < N; ++j) {
+      for (size_t i = 0; i < solution->allowed[j].size(); ++i) {
+        out.binaries[layout.index[j][solution->allowed[j][i]]] = solution->h[j][i];
+      }
+    }
+    using Feasibility = optimization::Relaxation::Feasibility;
+    if (solution->assignment.empty()) {
+      out.feasibility = Feasibility::kNotFeasible;
     } else {
-      node = queue.top();
-      queue.pop();
+      out.feasibility = Feasibility::kFeasible;
+      out.objective = chain.Cost(solution->points);
+      out.binaries.setZero();
+      for (int j = 0; j < N; ++j) out.binaries[layout.index[j][solution->assignment[j]]] = 1.0;
     }
-    const double prune_above =
-        std::isfinite(incumbent)
-            ? incumbent - options.relative_gap * std::max(std::abs(incumbent), 1e-12) * 0.5
-            : kInf;
-    if (node.bound >= prune_above) {
-      pruned_bound = std::min(pruned_bound, node.bound);
-      continue;
-    }
-    ++nodes;
-    if (!Propagate(ctx, &node.allowed)) {
-      report();
-      continue;
-    }
-    const Relaxation rel = SolveRelaxation(&ctx, node.allowed, prune_above);
-    if (rel.kind == Relaxation::kTimeout) {
-      // Unsolved: keep it in the bound.
-      queue.push(node);
-      timed_out = true;
-      break;
-    }
-    if (rel.kind == Relaxation::kFailed) {
-      ++result.failed_nodes;
-      result.message = "a node's SDP failed: " + rel.message;
-      // Branch through it: its children are smaller SDPs that usually solve, and the node's
-      // own bound (its parent's) stays valid for them. A leaf is dropped.
-      int piece = -1;
-      for (int j = 0; j < N && piece < 0; ++j) {
-        if (node.allowed[j].size() > 1) piece = j;
-      }
-      if (piece < 0) {
-        ++result.dropped_nodes;
-      } else {
-        for (int r : node.allowed[piece]) {
-          Node child = node;
-          child.allowed[piece] = {r};
-          child.depth = node.depth + 1;
-          queue.push(std::move(child));
-        }
-      }
-      report();
-      continue;
-    }
-    if (rel.kind == Relaxation::kPruned) {
-      pruned_bound = std::min(pruned_bound, std::max(node.bound, rel.bound));
-      report();
-      continue;
-    }
-    if (rel.kind == Relaxation::kInfeasible) {
-      report();
-      continue;
-    }
-    last_bound = std::max(node.bound, rel.bound);
-    // Integral? Fixed pieces are; others need some H within 1e-6 of 1 and the piece inside
-    // that region without the big-M term.
-    std::vector<int> assignment(static_cast<size_t>(N), -1);
-    bool integral = true;
-    for (int j = 0; j < N && integral; ++j) {
-      const auto& h = rel.h[j];
-      const size_t best = std::max_element(h.begin(), h.end()) - h.begin();
-      const int r = node.allowed[j][best];
-      if (node.allowed[j].size() > 1) {
-        if (h[best] < 1.0 - 1e-6) {
-          integral = false;
-          break;
-        }
-        for (int l = 0; l < regions[r].num_faces(); ++l) {
-          if (Slack(ctx, rel.points[j], r, l, 0.0) < 0.0) {
-            integral = false;
-            break;
-          }
-        }
-      }
-      assignment[j] = r;
-    }
-    if (integral) {
-      const double cost = chain.Cost(rel.points);
-      if (cost < incumbent) {
-        incumbent = cost;
-        result.assignment = assignment;
-        result.control_points = rel.points;
-        result.cost = cost;
-      }
-      // First incumbent found: best-first from now on.
-      for (Node& n : dive) queue.push(std::move(n));
-      dive.clear();
-      report();
-      continue;
-    }
-    // Branch.
-    const double child_bound = std::max(node.bound, rel.bound);
-    std::vector<std::pair<double, Node>> children;  // (preference, child)
-    if (options.branching == MisocpBranching::kMostFractional) {
-      int bj = -1, bi = -1;
-      double best = -1.0;
-      for (int j = 0; j < N; ++j) {
-        if (node.allowed[j].size() < 2) continue;
-        for (size_t i = 0; i < rel.h[j].size(); ++i) {
-          const double f = std::min(rel.h[j][i], 1.0 - rel.h[j][i]);
-          if (f > best) {
-            best = f;
-            bj = j;
-            bi = static_cast<int>(i);
-          }
-        }
-      }
-      Node one{node.allowed, child_bound, node.depth + 1};
-      one.allowed[bj] = {node.allowed[bj][bi]};
-      Node zero{node.allowed, child_bound, node.depth + 1};
-      zero.allowed[bj].erase(zero.allowed[bj].begin() + bi);
-      const double h = rel.h[bj][bi];
-      children.emplace_back(h, std::move(one));
-      children.emplace_back(1.0 - h, std::move(zero));
-    } else {
-      int bj = -1;
-      double worst = 2.0;
-      for (int j = 0; j < N; ++j) {
-        if (node.allowed[j].size() < 2) continue;
-        const double m = *std::max_element(rel.h[j].begin(), rel.h[j].end());
-        if (m < worst) {
-          worst = m;
-          bj = j;
-        }
-      }
-      for (size_t i = 0; i < node.allowed[bj].size(); ++i) {
-        Node child{node.allowed, child_bound, node.depth + 1};
-        child.allowed[bj] = {node.allowed[bj][i]};
-        children.emplace_back(rel.h[bj][i], std::move(child));
-      }
-    }
-    std::sort(children.begin(), children.end(),
-              [](const auto& a, const auto& b) { return a.first < b.first; });
-    if (!std::isfinite(incumbent)) {
-      // Dive: the preferred child is processed next, the others wait in the best-first queue.
-      for (size_t c = 0; c + 1 < children.size(); ++c) queue.push(std::move(children[c].second));
-      dive.push_back(std::move(children.back().second));
-    } else {
-      for (auto& c : children) queue.push(std::move(c.second));
-    }
-    report();
+    out.payload = std::shared_ptr<const NodeSolution>(std::move(solution));
+    return out;
+  };
+  bnb.branch = [&](const optimization::BinaryFixings& fixings,
+                   const optimization::Relaxation& relaxation) {
+    const auto& node =
+        *std::any_cast<const std::shared_ptr<const NodeSolution>&>(relaxation.payload);
+    return BranchNode(layout, options.branching, fixings, node);
+  };
+  optimization::BranchAndBoundOptions bo;
+  bo.relative_gap = options.relative_gap;
+  bo.absolute_gap = 0.0;
+  bo.time_limit = std::max(1e-9, options.time_limit - elapsed());
+  // Without an incumbent nothing is pruned: find one early.
+  bo.dive_until_incumbent = true;
+  if (options.progress) {
+    bo.progress = [&](const optimization::BranchAndBoundProgress& b) {
+      PaperMisocpProgress p;
+      p.nodes_explored = b.nodes_explored;
+      p.incumbent = b.incumbent;
+      p.lower_bound = std::isfinite(b.lower_bound) ? b.lower_bound : last_bound;
+      p.elapsed_seconds = elapsed();
+      options.progress(p);
+    };
   }
+  const optimization::BranchAndBoundResult r = optimization::SolveBranchAndBound(bnb, bo);
 
-  result.nodes_explored = nodes;
+  using BnbStatus = optimization::BranchAndBoundResult::Status;
+  result.nodes_explored = r.nodes_explored;
+  result.failed_nodes = r.failed_nodes;
+  result.dropped_nodes = r.dropped_nodes;
   result.sdp_solves = ctx.sdp_solves;
-  const double lb = lower_bound();
-  if (std::isfinite(incumbent)) {
-    result.lower_bound = std::min(lb, incumbent);
-    result.relative_gap = (incumbent - result.lower_bound) / std::max(std::abs(incumbent), 1e-12);
+  const bool timed_out = stopped || r.status == BnbStatus::kTimeLimit ||
+                         (r.status == BnbStatus::kFeasible && Clock::now() >= ctx.deadline);
+  if (r.incumbent) {
+    const auto& best = *std::any_cast<const std::shared_ptr<const NodeSolution>&>(r.incumbent->payload);
+    result.assignment = best.assignment;
+    result.control_points = best.points;
+    result.cost = r.incumbent->objective;
+    result.lower_bound = std::min({r.lower_bound, r.pruned_bound, result.cost});
+    result.relative_gap = (result.cost - result.lower_bound) / std::max(std::abs(result.cost), 1e-12);
     const bool closed = result.relative_gap <= options.relative_gap;
     if (closed && result.dropped_nodes == 0) {
       result.status = SolveStatus::kOptimal;
@@ -647,8 +679,9 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
       }
     }
   } else {
+    const double lb = std::min(r.lower_bound, r.pruned_bound);
     result.lower_bound = std::isfinite(lb) ? lb : last_bound;
-    if (timed_out) {
+    if (timed_out || r.status == BnbStatus::kNodeLimit) {
       result.status = SolveStatus::kTimeLimit;
       result.message = "time limit reached without a feasible assignment";
     } else if (result.dropped_nodes > 0) {
@@ -660,7 +693,6 @@ PaperMisocpResult SolvePaperMisocp(const ChainSpec& spec,
       result.message = "infeasible: every assignment was excluded";
     }
   }
-  report();
   return finish();
 }
 

@@ -4,8 +4,8 @@ The paper's mixed-integer program (Deits and Tedrake 2015; Landry et al. 2016, S
 degree-3 pieces, binary H (regions x pieces) with one region per piece (eq. 6), big-M
 sum-of-squares containment (eq. 14; for a cubic two 2x2 PSD Gram matrices per face, i.e.
 rotated second-order cones), continuity to d-1, cost on the squared third derivative. Solved by
-branch-and-bound over SDP relaxations (native interior-point solver or CSDP). Kept as the
-reference "paper mode". */
+the generic branch-and-bound (optimization/branch_and_bound.h) over SDP relaxations (native
+interior-point solver or CSDP). Kept as the reference "paper mode". */
 
 #include <functional>
 #include <vector>
@@ -87,21 +87,28 @@ struct PaperMisocpResult {
   std::string message;
   /** CSDP solves over all nodes (lazy face rounds included). */
   int sdp_solves{0};
-  /** Nodes whose SDP failed twice. Each is branched through (one child per allowed region of
-  its first undecided piece, under the node's own bound), so its subtree is still searched. */
+  /** Nodes whose SDP failed twice. Each is branched through under its parent's bound (H = 1
+  versus H = 0 for the most fractional H of the parent's relaxation), so its subtree is still
+  searched; a failed root under the bound 0 (the cost is a sum of squares). */
   int failed_nodes{0};
-  /** Failed nodes with every piece decided, which cannot be branched through and are dropped
-  (none: the answer is proven). */
+  /** Failed nodes with every H fixed, which cannot be branched through and are dropped (none:
+  the answer is proven). */
   int dropped_nodes{0};
   /** The big-M used (metres). */
   double big_m_used{0.0};
 };
 
-/** Best-first branch-and-bound with depth-first dives until the first incumbent. Each node's
-relaxation (0 <= H <= 1) is an SDP solved by CSDP with lazy face generation: faces enter the
-SDP when the exact check finds them violated (a shared pool across nodes); a partial SDP is
-already a valid lower bound, so nodes are pruned as soon as it exceeds the incumbent. Pieces
-whose region is fixed get plain containment; regions excluded at a node are dropped.
+/** Branch-and-bound over the binaries H_rj (one per piece j and region r it may use after the
+presolve) with optimization::SolveBranchAndBound: best first, depth first until the first
+incumbent. A node's fixings give its allowed regions per piece (H_rj = 1: r only; H_rj = 0: r
+excluded), narrowed by propagation over the region graph (a monotone fixpoint; an empty set
+makes the node infeasible). Its relaxation (0 <= H <= 1) is an SDP with lazy face generation:
+faces enter the SDP when the exact check finds them violated (a shared pool across nodes); a
+partial SDP is already a valid lower bound, so a node stops as soon as it reaches the search's
+cutoff (incumbent less the gap allowance). Pieces whose region is fixed get plain containment;
+regions excluded at a node are dropped. A relaxed solution solves the MIP when every piece with
+a choice has some H within 1e-6 of 1 and lies in that region without the big-M term. Branching
+as `branching` says, children in order of decreasing H (the dive takes the first).
 
 Statuses: kOptimal (gap <= relative_gap; every node accounted for), kFeasible (time limit with
 an incumbent, or an optimum found while some node failed numerically), kInfeasible (no

@@ -252,10 +252,11 @@ TEST(PaperMisocpTest, ProgressReportsMonotoneIncumbent) {
 }
 
 TEST(PaperMisocpTest, FailedNodesAreBranchedThroughAndOnlyLeavesDropped) {
-  // Two iterations per node SDP: every node fails (the phase one, with its own limit, shows it
-  // is not infeasible). Failed nodes are branched through, one child per allowed region of the
-  // first undecided piece, so the search reaches the leaves; only those are dropped, and without
-  // an incumbent the answer is a numerical error, not "infeasible".
+  // Two iterations per node SDP: every node's SDP fails (the phase one, with its own limit,
+  // shows it is not infeasible). Failed nodes are branched through (the root under the bound 0,
+  // then H = 1 versus H = 0), so the search reaches the leaves; only those are dropped, and
+  // without an incumbent the answer is a numerical error, not "infeasible". Nodes whose fixings
+  // leave some piece without a region are closed by propagation, without an SDP.
   std::mt19937 rng(20);
   const Instance in = RandomInstance(3, 3, rng);
   PaperMisocpOptions o;
@@ -264,7 +265,9 @@ TEST(PaperMisocpTest, FailedNodesAreBranchedThroughAndOnlyLeavesDropped) {
   const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
   EXPECT_EQ(r.status, SolveStatus::kNumericalError) << r.message;
   EXPECT_GT(r.nodes_explored, 1);
-  EXPECT_EQ(r.failed_nodes, r.nodes_explored);
+  EXPECT_LE(r.failed_nodes, r.nodes_explored);
+  // Every SDP failed: the cost scale's, then per node two attempts, each with its phase one.
+  EXPECT_EQ(r.sdp_solves, 1 + 4 * r.failed_nodes);
   EXPECT_GE(r.dropped_nodes, 1);
   EXPECT_LT(r.dropped_nodes, r.failed_nodes);
   EXPECT_THAT(r.message, HasSubstr("leaf node(s) failed numerically"));
