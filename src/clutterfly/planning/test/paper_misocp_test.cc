@@ -1,5 +1,6 @@
 #include "clutterfly/planning/paper_misocp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -55,14 +56,26 @@ struct BruteForce {
   int feasible{0};
 };
 
-BruteForce Enumerate(const Instance& in, MisocpContainment containment) {
+/** `allowed[j]` (if not empty) restricts piece j to those regions, as
+PaperMisocpOptions::allowed_regions. */
+BruteForce Enumerate(const Instance& in, MisocpContainment containment,
+                     const std::vector<std::vector<int>>& allowed = {}) {
   const int N = in.spec.num_pieces;
   const int R = static_cast<int>(in.regions.size());
   BruteForce best;
   std::vector<int> a(static_cast<size_t>(N), 0);
+  auto permitted = [&] {
+    for (int j = 0; j < N; ++j) {
+      if (allowed.empty() || allowed[j].empty()) continue;
+      if (std::find(allowed[j].begin(), allowed[j].end(), a[j]) == allowed[j].end()) return false;
+    }
+    return true;
+  };
   while (true) {
     double cost = std::numeric_limits<double>::infinity();
-    if (containment == MisocpContainment::kSumOfSquares) {
+    if (!permitted()) {
+      // not enumerated: outside the allowed regions
+    } else if (containment == MisocpContainment::kSumOfSquares) {
       std::vector<geometry::HPolytope> regs;
       for (int j = 0; j < N; ++j) regs.push_back(in.regions[a[j]]);
       const PolishResult r = SolveSosPolish(in.spec, regs);
@@ -197,20 +210,35 @@ TEST(PaperMisocpTest, AllowedRegionsAreRespected) {
   const Instance in = RandomInstance(4, 3, rng);
   const PaperMisocpResult free = SolvePaperMisocp(in.spec, in.regions);
   ASSERT_EQ(free.status, SolveStatus::kOptimal) << free.message;
-  // Forbid the optimal region of piece 1: the answer changes and respects the restriction.
-  PaperMisocpOptions o;
-  o.allowed_regions.assign(4, {});
-  for (int r = 0; r < 3; ++r) {
-    if (r != free.assignment[1]) o.allowed_regions[1].push_back(r);
-  }
-  const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
-  if (r.status == SolveStatus::kOptimal) {
-    EXPECT_NE(r.assignment[1], free.assignment[1]);
-    EXPECT_GE(r.cost, free.cost * (1 - 1e-2));
+  // Forbid the optimal region of piece j, for each j in turn. Each restriction has one right
+  // answer, found by enumerating the assignments it leaves: the optimum (then it differs from
+  // the free one at j and is no better), or infeasible.
+  int feasible = 0, infeasible = 0;
+  for (int j = 0; j < 4; ++j) {
+    PaperMisocpOptions o;
+    o.relative_gap = 1e-6;
+    o.allowed_regions.assign(4, {});
+    for (int r = 0; r < 3; ++r) {
+      if (r != free.assignment[j]) o.allowed_regions[j].push_back(r);
+    }
+    const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
+    const BruteForce bf = Enumerate(in, MisocpContainment::kSumOfSquares, o.allowed_regions);
+    if (!std::isfinite(bf.cost)) {
+      EXPECT_EQ(r.status, SolveStatus::kInfeasible) << "piece " << j << ": " << r.message;
+      ++infeasible;
+      continue;
+    }
+    ASSERT_EQ(r.status, SolveStatus::kOptimal) << "piece " << j << ": " << r.message;
+    EXPECT_NE(r.assignment[j], free.assignment[j]);
+    // Node SDPs stop at relative gap 1e-7; the brute force at 1e-8.
+    EXPECT_NEAR(r.cost, bf.cost, 1e-5 * bf.cost) << "piece " << j;
+    EXPECT_GE(r.cost, free.cost * (1 - 1e-5)) << "piece " << j;
     ExpectContained(r, in);
-  } else {
-    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.message;
+    ++feasible;
   }
+  // This seed has both kinds: some piece cannot leave its region, another can.
+  EXPECT_GT(feasible, 0);
+  EXPECT_GT(infeasible, 0);
 }
 
 TEST(PaperMisocpTest, TimeLimitIsHonoured) {
