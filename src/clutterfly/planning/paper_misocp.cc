@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -19,7 +18,6 @@ namespace clutterfly::planning {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /** Allowed regions per piece at a node. */
 using Allowed = std::vector<std::vector<int>>;

@@ -306,6 +306,14 @@ TEST(BranchAndBoundTest, FailedLeavesKeepTheBoundHonest) {
   }
 }
 
+/** A random indicator problem and its optimum by enumeration. */
+std::pair<IndicatorProblem, double> RandomProblemAndOptimum(std::mt19937& rng, int k) {
+  IndicatorProblem ip = RandomIndicatorProblem(rng, k);
+  std::vector<signed char> best_b;
+  const double optimum = BruteForce(ip, &best_b);
+  return {std::move(ip), optimum};
+}
+
 /** Each binary has cost c_i when on; a node's bound is the cost of its fixed binaries less |c_i|
 for each free one (valid but loose, so that deeper nodes have larger bounds and best first goes
 broad), its free binaries are reported at 1/2, so only a node with every binary fixed is
@@ -360,9 +368,7 @@ TEST(BranchAndBoundTest, DivesUntilTheFirstIncumbent) {
   // On the indicator problems diving changes the tree, not the optimum.
   std::mt19937 rng(16);
   for (int trial = 0; trial < 4; ++trial) {
-    const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
-    std::vector<signed char> best_b;
-    const double brute = BruteForce(ip, &best_b);
+    const auto [ip, brute] = RandomProblemAndOptimum(rng, 6);
     BranchAndBoundOptions o;
     o.relative_gap = 1e-9;
     o.dive_until_incumbent = true;
@@ -398,9 +404,7 @@ TEST(BranchAndBoundTest, PrunedBoundKeepsTheLowerBoundProven) {
   constexpr double kGap = 0.3;
   int pruned = 0;
   for (int trial = 0; trial < 4; ++trial) {
-    const IndicatorProblem ip = RandomIndicatorProblem(rng, 7);
-    std::vector<signed char> best_b;
-    const double brute = BruteForce(ip, &best_b);
+    const auto [ip, brute] = RandomProblemAndOptimum(rng, 7);
     BranchAndBoundProblem bnb = ip.AsBnb();
     if (trial % 2 == 1) bnb.branch = BranchOnPair;
     for (bool dive : {false, true}) {
@@ -422,9 +426,7 @@ TEST(BranchAndBoundTest, PrunedBoundKeepsTheLowerBoundProven) {
 TEST(BranchAndBoundTest, ManyChildrenAreFiledInOrderOnAnyNumberOfThreads) {
   std::mt19937 rng(17);
   for (int trial = 0; trial < 3; ++trial) {
-    const IndicatorProblem ip = RandomIndicatorProblem(rng, 8);
-    std::vector<signed char> best_b;
-    const double brute = BruteForce(ip, &best_b);
+    const auto [ip, brute] = RandomProblemAndOptimum(rng, 8);
     BranchAndBoundProblem bnb = ip.AsBnb();
     bnb.branch = BranchOnPair;
     std::vector<std::vector<BranchAndBoundProgress>> logs;
@@ -504,9 +506,7 @@ TEST(BranchAndBoundTest, RelaxationsSeeTheCutoffAndMayStopAtIt) {
 TEST(BranchAndBoundTest, RelaxationMayDecideFeasibility) {
   std::mt19937 rng(19);
   for (int trial = 0; trial < 4; ++trial) {
-    const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
-    std::vector<signed char> best_b;
-    const double brute = BruteForce(ip, &best_b);
+    const auto [ip, brute] = RandomProblemAndOptimum(rng, 6);
     constexpr double kOffset = 1e-3;  // the "true" objective above the relaxation's bound
     BranchAndBoundProblem bnb = ip.AsBnb();
     bnb.relax = [inner = bnb.relax](const BinaryFixings& fix, const Relaxation* parent,
@@ -535,9 +535,7 @@ TEST(BranchAndBoundTest, RelaxationMayDecideFeasibility) {
 // the node's parent's bound kept in the lower bound.
 TEST(BranchAndBoundTest, StoppedRelaxationEndsTheSearch) {
   std::mt19937 rng(20);
-  const IndicatorProblem ip = RandomIndicatorProblem(rng, 8);
-  std::vector<signed char> best_b;
-  const double brute = BruteForce(ip, &best_b);
+  const auto [ip, brute] = RandomProblemAndOptimum(rng, 8);
   for (int budget : {1, 6}) {
     BranchAndBoundProblem bnb = ip.AsBnb();
     int calls = 0;
@@ -571,9 +569,7 @@ TEST(BranchAndBoundTest, StoppedRelaxationEndsTheSearch) {
 // it is branched through and the tree still proves the brute-force optimum.
 TEST(BranchAndBoundTest, FailedRootIsBranchedThroughUnderAStatedBound) {
   std::mt19937 rng(21);
-  const IndicatorProblem ip = RandomIndicatorProblem(rng, 6);
-  std::vector<signed char> best_b;
-  const double truth = BruteForce(ip, &best_b);
+  const auto [ip, truth] = RandomProblemAndOptimum(rng, 6);
   BranchAndBoundProblem bnb = FailingAtDepth(ip, [](int fixed) { return fixed == 0; });
   BranchAndBoundOptions o;
   o.relative_gap = 0.0;
