@@ -1,5 +1,6 @@
 #include "clutterfly/planning/paper_misocp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -55,14 +56,26 @@ struct BruteForce {
   int feasible{0};
 };
 
-BruteForce Enumerate(const Instance& in, MisocpContainment containment) {
+/** `allowed[j]` (if not empty) restricts piece j to those regions, as
+PaperMisocpOptions::allowed_regions. */
+BruteForce Enumerate(const Instance& in, MisocpContainment containment,
+                     const std::vector<std::vector<int>>& allowed = {}) {
   const int N = in.spec.num_pieces;
   const int R = static_cast<int>(in.regions.size());
   BruteForce best;
   std::vector<int> a(static_cast<size_t>(N), 0);
+  auto permitted = [&] {
+    for (int j = 0; j < N; ++j) {
+      if (allowed.empty() || allowed[j].empty()) continue;
+      if (std::find(allowed[j].begin(), allowed[j].end(), a[j]) == allowed[j].end()) return false;
+    }
+    return true;
+  };
   while (true) {
     double cost = std::numeric_limits<double>::infinity();
-    if (containment == MisocpContainment::kSumOfSquares) {
+    if (!permitted()) {
+      // not enumerated: outside the allowed regions
+    } else if (containment == MisocpContainment::kSumOfSquares) {
       std::vector<geometry::HPolytope> regs;
       for (int j = 0; j < N; ++j) regs.push_back(in.regions[a[j]]);
       const PolishResult r = SolveSosPolish(in.spec, regs);
@@ -197,20 +210,35 @@ TEST(PaperMisocpTest, AllowedRegionsAreRespected) {
   const Instance in = RandomInstance(4, 3, rng);
   const PaperMisocpResult free = SolvePaperMisocp(in.spec, in.regions);
   ASSERT_EQ(free.status, SolveStatus::kOptimal) << free.message;
-  // Forbid the optimal region of piece 1: the answer changes and respects the restriction.
-  PaperMisocpOptions o;
-  o.allowed_regions.assign(4, {});
-  for (int r = 0; r < 3; ++r) {
-    if (r != free.assignment[1]) o.allowed_regions[1].push_back(r);
-  }
-  const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
-  if (r.status == SolveStatus::kOptimal) {
-    EXPECT_NE(r.assignment[1], free.assignment[1]);
-    EXPECT_GE(r.cost, free.cost * (1 - 1e-2));
+  // Forbid the optimal region of piece j, for each j in turn. Each restriction has one right
+  // answer, found by enumerating the assignments it leaves: the optimum (then it differs from
+  // the free one at j and is no better), or infeasible.
+  int feasible = 0, infeasible = 0;
+  for (int j = 0; j < 4; ++j) {
+    PaperMisocpOptions o;
+    o.relative_gap = 1e-6;
+    o.allowed_regions.assign(4, {});
+    for (int r = 0; r < 3; ++r) {
+      if (r != free.assignment[j]) o.allowed_regions[j].push_back(r);
+    }
+    const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
+    const BruteForce bf = Enumerate(in, MisocpContainment::kSumOfSquares, o.allowed_regions);
+    if (!std::isfinite(bf.cost)) {
+      EXPECT_EQ(r.status, SolveStatus::kInfeasible) << "piece " << j << ": " << r.message;
+      ++infeasible;
+      continue;
+    }
+    ASSERT_EQ(r.status, SolveStatus::kOptimal) << "piece " << j << ": " << r.message;
+    EXPECT_NE(r.assignment[j], free.assignment[j]);
+    // Node SDPs stop at relative gap 1e-7; the brute force at 1e-8.
+    EXPECT_NEAR(r.cost, bf.cost, 1e-5 * bf.cost) << "piece " << j;
+    EXPECT_GE(r.cost, free.cost * (1 - 1e-5)) << "piece " << j;
     ExpectContained(r, in);
-  } else {
-    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.message;
+    ++feasible;
   }
+  // This seed has both kinds: some piece cannot leave its region, another can.
+  EXPECT_GT(feasible, 0);
+  EXPECT_GT(infeasible, 0);
 }
 
 TEST(PaperMisocpTest, TimeLimitIsHonoured) {
@@ -252,10 +280,11 @@ TEST(PaperMisocpTest, ProgressReportsMonotoneIncumbent) {
 }
 
 TEST(PaperMisocpTest, FailedNodesAreBranchedThroughAndOnlyLeavesDropped) {
-  // Two iterations per node SDP: every node fails (the phase one, with its own limit, shows it
-  // is not infeasible). Failed nodes are branched through, one child per allowed region of the
-  // first undecided piece, so the search reaches the leaves; only those are dropped, and without
-  // an incumbent the answer is a numerical error, not "infeasible".
+  // Two iterations per node SDP: every node's SDP fails (the phase one, with its own limit,
+  // shows it is not infeasible). Failed nodes are branched through (the root under the bound 0,
+  // then H = 1 versus H = 0), so the search reaches the leaves; only those are dropped, and
+  // without an incumbent the answer is a numerical error, not "infeasible". Nodes whose fixings
+  // leave some piece without a region are closed by propagation, without an SDP.
   std::mt19937 rng(20);
   const Instance in = RandomInstance(3, 3, rng);
   PaperMisocpOptions o;
@@ -264,7 +293,9 @@ TEST(PaperMisocpTest, FailedNodesAreBranchedThroughAndOnlyLeavesDropped) {
   const PaperMisocpResult r = SolvePaperMisocp(in.spec, in.regions, o);
   EXPECT_EQ(r.status, SolveStatus::kNumericalError) << r.message;
   EXPECT_GT(r.nodes_explored, 1);
-  EXPECT_EQ(r.failed_nodes, r.nodes_explored);
+  EXPECT_LE(r.failed_nodes, r.nodes_explored);
+  // Every SDP failed: the cost scale's, then per node two attempts, each with its phase one.
+  EXPECT_EQ(r.sdp_solves, 1 + 4 * r.failed_nodes);
   EXPECT_GE(r.dropped_nodes, 1);
   EXPECT_LT(r.dropped_nodes, r.failed_nodes);
   EXPECT_THAT(r.message, HasSubstr("leaf node(s) failed numerically"));
