@@ -381,7 +381,8 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
   if (result.incumbent) {
     const bool closed =
         inc - result.lower_bound <= std::max(options.absolute_gap, options.relative_gap * std::abs(inc));
-    result.status = closed ? S::kOptimal : S::kFeasible;
+    // A dropped failed leaf leaves part of the tree unproven: at best feasible, as documented.
+    result.status = closed && result.dropped_nodes == 0 ? S::kOptimal : S::kFeasible;
   } else if (stopped_by_time) {
     result.status = S::kTimeLimit;
   } else if (stopped_by_nodes) {

@@ -944,8 +944,14 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   };
   const BranchAndBoundResult r = optimization::SolveBranchAndBound(bnb, bo);
   out.status = r.status;
-  out.lower_bound = r.lower_bound;
+  // Nodes pruned against the incumbent lie within the gap allowance below it: the bound proven
+  // over the whole tree includes them (the search's lower_bound counts them at the incumbent).
+  out.lower_bound = std::min(r.lower_bound, r.pruned_bound);
   out.gap = r.gap;
+  if (r.incumbent) {
+    const double inc = r.incumbent->objective;
+    out.gap = (inc - out.lower_bound) / std::max(std::abs(inc), 1e-12);
+  }
   out.nodes = r.nodes_explored;
   out.failed_nodes = r.failed_nodes;
   if (r.incumbent) {
