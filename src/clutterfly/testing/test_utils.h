@@ -50,6 +50,14 @@ inline Eigen::MatrixXd RandomMatrix(std::mt19937& rng, int rows, int cols, doubl
   return M;
 }
 
+/** Value at s of the polynomial with monomial coefficients c (ascending powers), by Horner's
+rule: an independent evaluation to check Bernstein arithmetic against. */
+inline double Horner(const Eigen::VectorXd& c, double s) {
+  double v = 0.0;
+  for (int k = static_cast<int>(c.size()) - 1; k >= 0; --k) v = v * s + c(k);
+  return v;
+}
+
 /** The 8 corners of the axis-aligned box [lo, hi] as columns; corner i takes hi on axis k
 exactly when bit k of i is set. */
 inline Eigen::Matrix3Xd BoxPoints(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {

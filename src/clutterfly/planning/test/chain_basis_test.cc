@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
@@ -15,11 +16,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-double Horner(const Eigen::VectorXd& c, double s) {
-  double v = 0.0;
-  for (int k = static_cast<int>(c.size()) - 1; k >= 0; --k) v = v * s + c(k);
-  return v;
-}
+using clutterfly::testing::Horner;
 
 /** order-th derivative (w.r.t. s) of the Bernstein polynomial P at s, through monomials. */
 double Derivative(const Eigen::VectorXd& P, int order, double s) {
@@ -81,11 +78,11 @@ TEST(ChainBasisTest, PartitionOfUnityAndFullRank) {
 
 TEST(ChainBasisTest, ThrowsOnBadArguments) {
   EXPECT_THAT([] { ChainBasis b(0, 3, 2); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("num_pieces must be >= 1, got 0")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("num_pieces must be >= 1, got 0")));
   EXPECT_THAT([] { ChainBasis b(2, 0, 0); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree must be >= 1")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree must be >= 1")));
   EXPECT_THAT([] { ChainBasis b(2, 3, 3); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("continuity_order must be in [0, degree-1] = [0, 2], got 3")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("continuity_order must be in [0, degree-1] = [0, 2], got 3")));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "clutterfly/testing/test_utils.h"
 #include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
@@ -15,12 +16,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-/** Value at s of the polynomial with monomial coefficients c (ascending). */
-double Horner(const Eigen::VectorXd& c, double s) {
-  double v = 0.0;
-  for (int k = static_cast<int>(c.size()) - 1; k >= 0; --k) v = v * s + c(k);
-  return v;
-}
+using clutterfly::testing::Horner;
 
 double EvalBernstein(const Eigen::VectorXd& b, double s) {
   const int d = static_cast<int>(b.size()) - 1;
@@ -164,19 +160,19 @@ TEST(IntervalSosTest, NonnegativeCertifiedNegativeRejected) {
 
 TEST(IntervalSosTest, ThrowsOnBadInput) {
   EXPECT_THAT([] { IntervalSosBasis b(-1); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree must be in [0, 20]")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree must be in [0, 20]")));
   EXPECT_THAT([] { IntervalSosBasis b(21); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("got 21")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("got 21")));
   IntervalSosBasis b3(3);
   EXPECT_THAT([&] { (void)b3.Coefficients(Eigen::MatrixXd::Zero(3, 3), Eigen::MatrixXd::Zero(2, 2)); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("sizes 2 and 2")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("sizes 2 and 2")));
   optimization::SdpProblem p;
   EXPECT_THAT([&] { AddIntervalNonnegativity(&p, b3, std::vector<optimization::AffineExpr>(3)); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("expected 4")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("expected 4")));
   EXPECT_THAT([] { (void)SosMinimumOnUnitInterval(Eigen::VectorXd()); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty")));
   EXPECT_THAT([] { (void)SosMinimumOnUnitInterval(Eigen::VectorXd::Constant(3, NAN)); },
-              testing::ThrowsMessage<std::invalid_argument>(HasSubstr("not finite")));
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("not finite")));
 }
 
 }  // namespace
