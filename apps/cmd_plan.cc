@@ -50,6 +50,17 @@ Json OutcomeJson(const PlanOutcome& o) {
                         {"min_margin_m", std::isfinite(c.min_margin) ? Json(c.min_margin) : Json(nullptr)},
                         {"pieces_checked", c.pieces_checked}, {"faces_checked", c.faces_checked}};
   }
+  if (o.record.limits) {
+    const io::LimitsRecord& l = *o.record.limits;
+    auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+    j["limits"] = {{"binding", l.binding},
+                   {"max_speed_m_s", num(l.max_speed)}, {"proven_max_speed_m_s", l.proven_max_speed},
+                   {"max_acceleration_m_s2", num(l.max_acceleration)},
+                   {"proven_max_acceleration_m_s2", l.proven_max_acceleration},
+                   {"min_thrust_m_s2", l.min_thrust}, {"proven_min_thrust_m_s2", l.proven_min_thrust},
+                   {"max_thrust_m_s2", num(l.max_thrust)}, {"proven_max_thrust_m_s2", l.proven_max_thrust},
+                   {"max_tilt_rad", num(l.max_tilt)}, {"proven_max_tilt_rad", l.proven_max_tilt}};
+  }
   j["planner"] = o.record.planner;
   return j;
 }
@@ -68,6 +79,19 @@ void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
     std::printf(", assignment gap %.2g %%, %d nodes", 100 * o.stats.assignment.gap, o.stats.assignment.nodes);
   }
   std::printf("\n");
+  if (o.record.limits) {
+    const io::LimitsRecord& l = *o.record.limits;
+    auto limit = [](double v, const char* unit) {
+      return std::isfinite(v) ? fmt::format(" (limit {:.4g}{})", v, unit) : std::string();
+    };
+    std::printf("  limits          speed <= %.4g m/s%s, acceleration <= %.4g m/s^2%s, thrust in [%.4g, %.4g] "
+                "m/s^2 (limits [%.4g, %.4g]), tilt <= %.1f deg%s; proven for all t%s\n",
+                l.proven_max_speed, limit(l.max_speed, "").c_str(), l.proven_max_acceleration,
+                limit(l.max_acceleration, "").c_str(), l.proven_min_thrust, l.proven_max_thrust,
+                l.min_thrust, l.max_thrust, l.proven_max_tilt * 180 / M_PI,
+                limit(l.max_tilt * 180 / M_PI, " deg").c_str(),
+                l.binding.empty() ? "" : (", timed by " + l.binding).c_str());
+  }
   if (o.record.certificate) {
     const auto& c = *o.record.certificate;
     std::printf("  certificate     %s", c.status.c_str());

@@ -14,6 +14,9 @@
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/planning/pipeline.h"
 #include "clutterfly/io/plan_record.h"
+#include "clutterfly/model/vehicle.h"
+#include "clutterfly/model/vehicle_yaml.h"
+#include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/regions/region_set_io.h"
 #include "clutterfly/regions/seeding.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
@@ -23,16 +26,86 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-/** Peak speed (m/s) a plan is timed to when neither --speed nor --duration is given. */
-constexpr double kDefaultPeakSpeed = 1.0;
+/** The limits of the flags, validated; messages name the flag. */
+planning::DynamicLimits LimitsOf(const PlanFlags& flags) {
+  auto positive = [](double v, const char* flag, const char* unit) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(fmt::format("{}: expected a positive number of {}, got {}", flag, unit, v));
+    }
+  };
+  planning::DynamicLimits l;
+  positive(flags.max_speed, "--max-speed", "m/s");
+  l.max_speed = flags.max_speed;
+  if (flags.speed) l.max_speed = std::max(l.max_speed, *flags.speed);  // --speed V times it to V
+  if (flags.max_acceleration) {
+    positive(*flags.max_acceleration, "--max-acceleration", "m/s^2");
+    l.max_acceleration = *flags.max_acceleration;
+  }
+  if (flags.max_tilt_deg) {
+    if (!(*flags.max_tilt_deg > 0.0 && *flags.max_tilt_deg <= 90.0)) {
+      throw std::invalid_argument(fmt::format("--max-tilt: expected an angle in (0, 90] degrees, got {}",
+                                              *flags.max_tilt_deg));
+    }
+    l.max_tilt = *flags.max_tilt_deg * M_PI / 180.0;
+  }
+  if (!(flags.thrust_margin >= 0.0 && flags.thrust_margin < 0.5)) {
+    throw std::invalid_argument(fmt::format(
+        "--thrust-margin: expected a fraction in [0, 0.5) of the rotors' thrust range, got {}",
+        flags.thrust_margin));
+  }
+  const model::VehicleParameters vehicle =
+      flags.vehicle_file.empty() ? model::VehicleParameters{} : model::LoadVehicle(flags.vehicle_file);
+  const model::ThrustRange range = model::CollectiveThrustRange(vehicle);
+  const double reserve = flags.thrust_margin * (range.max - range.min);
+  l.gravity = vehicle.gravity;
+  l.min_thrust = range.min + reserve;
+  l.max_thrust = range.max - reserve;
+  const std::string which = flags.vehicle_file.empty() ? "the default Crazyflie" : "--vehicle " + flags.vehicle_file;
+  if (l.min_thrust >= l.gravity || l.max_thrust <= l.gravity) {
+    throw std::invalid_argument(fmt::format(
+        "{}: its rotors give a collective thrust of {:.3g} to {:.3g} m/s^2, {:.3g} to {:.3g} with "
+        "--thrust-margin {}: the vehicle could not hold hover (g = {:.3g} m/s^2)",
+        which, range.min, range.max, l.min_thrust, l.max_thrust, flags.thrust_margin, l.gravity));
+  }
+  return l;
+}
+
+io::LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& r, const std::string& binding) {
+  io::LimitsRecord rec;
+  rec.max_speed = r.limits.max_speed;
+  rec.max_acceleration = r.limits.max_acceleration;
+  rec.min_thrust = r.limits.min_thrust;
+  rec.max_thrust = r.limits.max_thrust;
+  rec.max_tilt = r.limits.max_tilt;
+  rec.binding = binding;
+  rec.proven_max_speed = r.max_speed;
+  rec.proven_max_acceleration = r.max_acceleration;
+  rec.proven_min_thrust = r.min_thrust;
+  rec.proven_max_thrust = r.max_thrust;
+  rec.proven_max_tilt = r.max_tilt;
+  return rec;
+}
 
 }  // namespace
 
 void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   auto* speed = command->add_option("--speed", flags->speed,
-                                    "Retime the plan uniformly to this peak speed (m/s; default 1)");
+                                    "Retime the plan uniformly to this peak speed (m/s) instead of the "
+                                    "fastest uniform timing within the limits; the limits are still proven");
   command->add_option("--duration", flags->duration, "Retime the plan uniformly to this total duration (s)")
       ->excludes(speed);
+  command->add_option("--max-speed", flags->max_speed, "Speed limit (m/s), proven for all t")->capture_default_str();
+  command->add_option("--max-acceleration", flags->max_acceleration,
+                      "Acceleration limit (m/s^2, norm), proven for all t (default: none beyond the thrust)");
+  command->add_option("--max-tilt", flags->max_tilt_deg,
+                      "Tilt limit (degrees from vertical), proven for all t (default: none beyond the thrust)");
+  command->add_option("--thrust-margin", flags->thrust_margin,
+                      "Fraction of the rotors' collective thrust range kept free at each end for "
+                      "attitude control; the rest bounds |a + g| for all t")
+      ->capture_default_str();
+  command->add_option("--vehicle", flags->vehicle_file,
+                      "Vehicle YAML (docs/vehicle_format.md) whose rotor limits bound the thrust "
+                      "(default: the paper's Crazyflie)");
   command->add_option("--pieces", flags->pieces, "Number of pieces (0: chosen from the region graph)")
       ->capture_default_str();
   command->add_option("--mode", flags->mode,
@@ -96,6 +169,7 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
     throw std::invalid_argument("--branching: '" + flags.branching +
                                 "', expected 'spread' or 'most-ambiguous'");
   }
+  const planning::DynamicLimits limits = LimitsOf(flags);  // bad limits fail before the long work
   planning::PipelineOptions po;
   std::optional<regions::RegionSet> loaded;
   if (!flags.regions_file.empty()) {
@@ -172,12 +246,35 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
                             plan.message.empty() ? "done" : plan.message, Seconds(r.total_seconds)));
   switch (plan.status) {
     case planning::PlanStatus::kOptimal:
-    case planning::PlanStatus::kFeasible:
-      // The planner returns unit-duration pieces: time the path.
-      out.record.trajectory =
-          flags.duration ? plan.trajectory.ScaledToDuration(*flags.duration)
-                         : plan.trajectory.ScaledToPeakSpeed(flags.speed ? *flags.speed : kDefaultPeakSpeed);
+    case planning::PlanStatus::kFeasible: {
+      // The planner returns unit-duration pieces: time the path, the fastest uniform timing
+      // within the limits, or as the user asked, and prove the limits either way.
+      if (flags.duration || flags.speed) {
+        const trajectory::PiecewisePolynomial timed = flags.duration
+                                                          ? plan.trajectory.ScaledToDuration(*flags.duration)
+                                                          : plan.trajectory.ScaledToPeakSpeed(*flags.speed);
+        const planning::DynamicLimitsReport proof = planning::ProveDynamicLimits(timed, limits, 1e-9);
+        if (!proof.within) {
+          out.status = planning::PlanStatus::kInfeasible;
+          out.message = fmt::format(
+              "infeasible: the plan timed to {} is outside the limits ({}); a longer --duration or "
+              "lower --speed, or neither (the fastest uniform timing within the limits)",
+              flags.duration ? fmt::format("--duration {} s", *flags.duration)
+                             : fmt::format("--speed {} m/s", *flags.speed),
+              proof.summary);
+          out.record.trajectory = trajectory::PiecewisePolynomial();
+          out.record.piece_regions.clear();
+          break;
+        }
+        out.record.trajectory = timed;
+        out.record.limits = LimitsRecordOf(proof, "");
+      } else {
+        const planning::UniformRetime fastest = planning::FastestUniformRetime(plan.trajectory, limits);
+        out.record.trajectory = fastest.trajectory;
+        out.record.limits = LimitsRecordOf(fastest.report, fastest.binding);
+      }
       break;
+    }
     case planning::PlanStatus::kInfeasible:
       out.message = "infeasible: " + plan.message;
       if (flags.tracking_margin > 0.0) {

@@ -21,6 +21,14 @@ namespace clutterfly::cli {
 struct PlanFlags {
   std::optional<double> duration;
   std::optional<double> speed;
+  /** Dynamic limits the plan is timed under and proven against (docs/cli.md): speed (m/s),
+  acceleration (m/s^2), tilt (degrees); the thrust range comes from the vehicle file's rotors,
+  narrowed by thrust_margin at both ends for control authority. */
+  double max_speed{1.0};
+  std::optional<double> max_acceleration;
+  std::optional<double> max_tilt_deg;
+  double thrust_margin{0.2};
+  std::string vehicle_file;
   int pieces{0};
   std::string mode{"tight"};
   /** Tight mode's branching rule: "spread" or "most-ambiguous" (planning::AssignmentBranching). */
@@ -40,7 +48,8 @@ struct PlanFlags {
   double tracking_margin{0.01};
 };
 
-/** Adds --duration/--speed, --pieces, --mode, --branching, --time-limit, --gap, --max-regions, --coverage,
+/** Adds --duration/--speed, --max-speed, --max-acceleration, --max-tilt, --thrust-margin,
+--vehicle, --pieces, --mode, --branching, --time-limit, --gap, --max-regions, --coverage,
 --regions, --threads, --require-margin, --tracking-margin. */
 void AddPlanFlags(CLI::App* command, PlanFlags* flags);
 

@@ -228,6 +228,44 @@ TEST(CliTest, TimeLimitWithoutTrajectoryExitsFour) {
   EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 
+TEST(CliTest, PlanIsTimedWithinProvenLimits) {
+  TempDir dir;
+  const CliRun slow = RunCli("plan forest --json --quiet --out " + dir.File("slow.json"));
+  ASSERT_EQ(slow.exit_code, 0) << slow.err;
+  const CliRun fast = RunCli("plan forest --max-speed 2 --json --quiet --out " + dir.File("fast.json"));
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  const auto s = nlohmann::json::parse(slow.out);
+  const auto f = nlohmann::json::parse(fast.out);
+  EXPECT_EQ(s["limits"]["binding"], "max_speed");
+  EXPECT_LE(s["limits"]["proven_max_speed_m_s"].get<double>(), 1.0);
+  EXPECT_LE(f["limits"]["proven_max_speed_m_s"].get<double>(), 2.0);
+  EXPECT_LT(f["duration_s"].get<double>(), s["duration_s"].get<double>());
+  // The file records the limits and the proven extremes (schema version 2).
+  const auto file = nlohmann::json::parse(Slurp(dir.File("fast.json")));
+  EXPECT_EQ(file["version"], 2);
+  EXPECT_EQ(file["limits"]["max_speed_m_s"], 2.0);
+  EXPECT_TRUE(file["limits"]["max_acceleration_m_s2"].is_null());
+  EXPECT_GT(file["limits"]["proven"]["max_thrust_m_s2"].get<double>(), 9.81);
+  // A tilt limit that binds sets the timing.
+  const CliRun tilt = RunCli("plan forest --max-speed 10 --max-tilt 2 --json --quiet");
+  ASSERT_EQ(tilt.exit_code, 0) << tilt.err;
+  const auto t = nlohmann::json::parse(tilt.out);
+  EXPECT_EQ(t["limits"]["binding"], "max_tilt");
+  EXPECT_LE(t["limits"]["proven_max_tilt_rad"].get<double>(), 2.0 * M_PI / 180);
+  // Bad limits are bad input naming the flag; a timing the limits forbid is infeasible.
+  for (const std::string& bad : {std::string("--max-speed -1"), std::string("--max-speed nan"),
+                                 std::string("--max-acceleration 0"), std::string("--max-tilt 120"),
+                                 std::string("--thrust-margin 0.7")}) {
+    const CliRun run = RunCli("plan forest --quiet " + bad);
+    EXPECT_EQ(run.exit_code, 2) << bad << ": " << run.err;
+    EXPECT_THAT(run.err, HasSubstr(bad.substr(0, bad.find(' ')))) << bad;
+  }
+  const CliRun forced = RunCli("plan forest --quiet --speed 30 --out " + dir.File("x.json"));
+  EXPECT_EQ(forced.exit_code, 3) << forced.err;
+  EXPECT_THAT(forced.err, HasSubstr("outside the limits"));
+  EXPECT_FALSE(std::filesystem::exists(dir.File("x.json")));
+}
+
 TEST(CliTest, CertificateFailureExitsFive) {
   TempDir dir;
   // Demanding 5 cm from every region face beyond the inflation: the plan touches its faces.

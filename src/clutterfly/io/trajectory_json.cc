@@ -300,6 +300,21 @@ std::string FormatTrajectoryJson(const TrajectoryRecord& record) {
                            {"faces_checked", c.faces_checked},
                            {"message", c.message}};
   }
+  if (record.limits) {
+    const LimitsRecord& l = *record.limits;
+    auto limit = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+    root["limits"] = {{"max_speed_m_s", limit(l.max_speed)},
+                      {"max_acceleration_m_s2", limit(l.max_acceleration)},
+                      {"min_thrust_m_s2", l.min_thrust},
+                      {"max_thrust_m_s2", limit(l.max_thrust)},
+                      {"max_tilt_rad", limit(l.max_tilt)},
+                      {"binding", l.binding},
+                      {"proven", {{"max_speed_m_s", l.proven_max_speed},
+                                  {"max_acceleration_m_s2", l.proven_max_acceleration},
+                                  {"min_thrust_m_s2", l.proven_min_thrust},
+                                  {"max_thrust_m_s2", l.proven_max_thrust},
+                                  {"max_tilt_rad", l.proven_max_tilt}}}};
+  }
   root["planner"] = record.planner;
   if (!record.regions.empty()) {
     Json regions = Json::array();
@@ -481,6 +496,26 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
     }
     cert.message = r.String(c, "certificate", "message", "");
     record.certificate = std::move(cert);
+  }
+  if (root.contains("limits") && !root["limits"].is_null()) {
+    const Json& l = r.Object(root, "", "limits");
+    constexpr double kNone = std::numeric_limits<double>::infinity();
+    LimitsRecord lim;
+    lim.max_speed = r.OptionalNumber(l, "limits", "max_speed_m_s", kNone);
+    lim.max_acceleration = r.OptionalNumber(l, "limits", "max_acceleration_m_s2", kNone);
+    lim.min_thrust = r.OptionalNumber(l, "limits", "min_thrust_m_s2", 0.0);
+    lim.max_thrust = r.OptionalNumber(l, "limits", "max_thrust_m_s2", kNone);
+    lim.max_tilt = r.OptionalNumber(l, "limits", "max_tilt_rad", kNone);
+    lim.binding = r.String(l, "limits", "binding", "");
+    if (l.contains("proven") && !l["proven"].is_null()) {
+      const Json& p = r.Object(l, "limits", "proven");
+      lim.proven_max_speed = r.OptionalNumber(p, "limits.proven", "max_speed_m_s", 0.0);
+      lim.proven_max_acceleration = r.OptionalNumber(p, "limits.proven", "max_acceleration_m_s2", 0.0);
+      lim.proven_min_thrust = r.OptionalNumber(p, "limits.proven", "min_thrust_m_s2", 0.0);
+      lim.proven_max_thrust = r.OptionalNumber(p, "limits.proven", "max_thrust_m_s2", 0.0);
+      lim.proven_max_tilt = r.OptionalNumber(p, "limits.proven", "max_tilt_rad", 0.0);
+    }
+    record.limits = std::move(lim);
   }
   if (root.contains("planner") && !root["planner"].is_null()) {
     record.planner = r.Object(root, "", "planner");

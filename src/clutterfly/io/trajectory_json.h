@@ -23,7 +23,7 @@ namespace clutterfly::io {
 /** The `format` value of a trajectory file. */
 inline constexpr const char* kTrajectoryFormat = "clutterfly.trajectory";
 /** The schema version this code writes; readers accept this version and older. */
-inline constexpr int kTrajectoryFormatVersion = 1;
+inline constexpr int kTrajectoryFormatVersion = 2;
 
 /** Enough to rebuild the environment a trajectory was planned in: load `source` again and apply
 the mission fields below as overrides. */
@@ -56,6 +56,25 @@ struct CertificateRecord {
   bool certified() const { return status == "certified"; }
 };
 
+/** The dynamic limits a trajectory was timed under and its proven extremes (schema version 2;
+absent in version 1 files). Limits are SI (m/s, m/s^2, rad); an infinite limit was not imposed
+(null in the file). The proven values are rigorous bounds over all t of the trajectory as
+written (planning::ProveDynamicLimits). */
+struct LimitsRecord {
+  double max_speed{std::numeric_limits<double>::infinity()};
+  double max_acceleration{std::numeric_limits<double>::infinity()};
+  double min_thrust{0.0};
+  double max_thrust{std::numeric_limits<double>::infinity()};
+  double max_tilt{std::numeric_limits<double>::infinity()};
+  /** The limit that set the timing ("max_speed", ...), or "" (e.g. a timing the user gave). */
+  std::string binding;
+  double proven_max_speed{0.0};
+  double proven_max_acceleration{0.0};
+  double proven_min_thrust{0.0};
+  double proven_max_thrust{0.0};
+  double proven_max_tilt{0.0};
+};
+
 /** One free-space region, as drawn by the report: {x : A x <= b} (metres, rows unit) and its
 inscribed ellipsoid {C u + d : |u| <= 1} (C all zero if unknown). */
 struct RegionRecord {
@@ -75,6 +94,8 @@ struct TrajectoryRecord {
   std::vector<int> piece_regions;
   std::optional<EnvironmentReference> environment;
   std::optional<CertificateRecord> certificate;
+  /** Limits and proven extremes (version 2 files written by `plan`). */
+  std::optional<LimitsRecord> limits;
   /** Planner statistics: a JSON object of scalars, strings and small arrays (status, times in
   seconds, nodes explored, gap, cost, ...), kept in insertion order. */
   nlohmann::ordered_json planner = nlohmann::ordered_json::object();

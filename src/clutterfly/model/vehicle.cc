@@ -112,6 +112,11 @@ double ThrustToWeight(const VehicleParameters& p) {
   return 4.0 * p.rotor.kf * p.rotor.max_squared_speed / (p.mass * p.gravity);
 }
 
+ThrustRange CollectiveThrustRange(const VehicleParameters& p) {
+  const double per_unit = 4.0 * p.rotor.kf / p.mass;
+  return {per_unit * p.rotor.min_squared_speed, per_unit * p.rotor.max_squared_speed};
+}
+
 double MaxSquaredSpeedAtVoltage(const VehicleParameters& p, double voltage) {
   if (!(std::isfinite(voltage) && voltage > 0.0)) Fail("voltage", voltage, "a finite value > 0");
   const double s = (1.0 - p.duty_map.alpha) * voltage / (p.duty_map.nominal_voltage * DutyPerSpeed(p));

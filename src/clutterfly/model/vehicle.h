@@ -127,6 +127,14 @@ Eigen::Matrix4d MixerMatrix(const VehicleParameters& params);
 /** Total thrust over weight with every rotor at max_squared_speed. */
 double ThrustToWeight(const VehicleParameters& params);
 
+/** Mass-normalized collective thrust (m/s^2) with all four rotors at min_squared_speed and at
+max_squared_speed (nominal voltage): the range a flat trajectory's |a + g e_z| must stay in. */
+struct ThrustRange {
+  double min{0.0};
+  double max{0.0};
+};
+ThrustRange CollectiveThrustRange(const VehicleParameters& params);
+
 /** Largest squared speed reachable at battery voltage `voltage` (volts, > 0) at full duty:
 beta + ((1 - alpha) V / (V_max k_d))^2. */
 double MaxSquaredSpeedAtVoltage(const VehicleParameters& params, double voltage);

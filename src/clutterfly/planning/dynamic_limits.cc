@@ -198,4 +198,91 @@ DynamicLimitsReport ProveDynamicLimits(const trajectory::PiecewisePolynomial& tr
   return r;
 }
 
+namespace {
+
+trajectory::PiecewisePolynomial Scaled(const trajectory::PiecewisePolynomial& t, double k) {
+  std::vector<double> durations = t.durations();
+  for (double& d : durations) d *= k;
+  return trajectory::PiecewisePolynomial(durations, t.all_control_points());
+}
+
+/** The first limit a report exceeds, in the order of the summary. */
+std::string Exceeded(const DynamicLimitsReport& r) {
+  const DynamicLimits& l = r.limits;
+  if (r.max_speed > l.max_speed) return "max_speed";
+  if (r.max_acceleration > l.max_acceleration) return "max_acceleration";
+  if (r.max_thrust > l.max_thrust) return "max_thrust";
+  if (r.min_thrust < l.min_thrust) return "min_thrust";
+  if (r.max_tilt > l.max_tilt) return "max_tilt";
+  return "";
+}
+
+}  // namespace
+
+UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajectory,
+                                   const DynamicLimits& limits, double tolerance) {
+  UniformRetime out;
+  const DynamicLimitsReport unit = ProveDynamicLimits(trajectory, limits, tolerance);
+  const bool any = std::isfinite(limits.max_speed) || std::isfinite(limits.max_acceleration) ||
+                   std::isfinite(limits.max_thrust) || limits.min_thrust > 0.0 ||
+                   std::isfinite(limits.max_tilt);
+  if (!any) {
+    out.trajectory = trajectory;
+    out.report = unit;
+    return out;
+  }
+  // Exact scaling laws for the two kinematic bounds.
+  double k = 0.0;
+  if (std::isfinite(limits.max_speed) && unit.max_speed > 0.0) {
+    k = std::max(k, unit.max_speed / limits.max_speed);
+    out.binding = "max_speed";
+  }
+  if (std::isfinite(limits.max_acceleration) && unit.max_acceleration > 0.0) {
+    const double ka = std::sqrt(unit.max_acceleration / limits.max_acceleration);
+    if (ka > k) out.binding = "max_acceleration";
+    k = std::max(k, ka);
+  }
+  if (!(k > 0.0)) k = 1.0;
+  auto prove = [&](double scale) { return ProveDynamicLimits(Scaled(trajectory, scale), limits, tolerance); };
+  DynamicLimitsReport at = prove(k);
+  // The bounds are recomputed at each scale: nudge past rounding where the exact law binds.
+  for (int nudge = 0; nudge < 8 && !Exceeded(at).empty() &&
+                      (Exceeded(at) == "max_speed" || Exceeded(at) == "max_acceleration");
+       ++nudge) {
+    k *= 1.0 + 1e-9 * (1 << nudge);
+    at = prove(k);
+  }
+  if (!at.within) {
+    // Thrust or tilt: grow until they hold, then bisect back.
+    out.binding = Exceeded(at);
+    double lo = k, hi = 2.0 * k;
+    DynamicLimitsReport at_hi = prove(hi);
+    for (int doubling = 0; !at_hi.within && doubling < 60; ++doubling) {
+      lo = hi;
+      hi *= 2.0;
+      at_hi = prove(hi);
+    }
+    if (!at_hi.within) {
+      throw std::logic_error("FastestUniformRetime: no time scale meets the limits (" + at_hi.summary +
+                             "); the limits should have been rejected by ValidateDynamicLimits");
+    }
+    while (hi - lo > 1e-6 * hi) {
+      const double mid = 0.5 * (lo + hi);
+      DynamicLimitsReport m = prove(mid);
+      if (m.within) {
+        hi = mid;
+        at_hi = std::move(m);
+      } else {
+        lo = mid;
+      }
+    }
+    k = hi;
+    at = std::move(at_hi);
+  }
+  out.scale = k;
+  out.trajectory = Scaled(trajectory, k);
+  out.report = std::move(at);
+  return out;
+}
+
 }  // namespace clutterfly::planning

@@ -63,4 +63,27 @@ tolerance. */
     const trajectory::PiecewisePolynomial& trajectory, const DynamicLimits& limits,
     double tolerance = 1e-6);
 
+/** The fastest uniform retime of a trajectory within limits. */
+struct UniformRetime {
+  /** `trajectory` with every duration multiplied by `scale`. */
+  trajectory::PiecewisePolynomial trajectory;
+  double scale{1.0};
+  /** The proof for the retimed trajectory (report.within is true). */
+  DynamicLimitsReport report;
+  /** The limit that sets the scale: "max_speed", "max_acceleration", "max_thrust",
+  "min_thrust" or "max_tilt" (empty when no finite limit binds: the trajectory is returned as
+  it is). */
+  std::string binding;
+};
+
+/** The smallest time scale k (durations times k) at which ProveDynamicLimits() finds the
+trajectory within `limits`: speed and acceleration bounds scale exactly as 1/k and 1/k^2, so k
+starts where both hold; thrust and tilt tend to g e_z as k grows (within any valid limits), so k is
+then doubled until they hold and bisected back to 1e-6 relative. Without a finite limit the
+trajectory is returned unscaled.
+@throws std::invalid_argument as ProveDynamicLimits(). */
+[[nodiscard]] UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajectory,
+                                                 const DynamicLimits& limits,
+                                                 double tolerance = 1e-9);
+
 }  // namespace clutterfly::planning

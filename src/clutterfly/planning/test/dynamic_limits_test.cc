@@ -1,5 +1,7 @@
 #include "clutterfly/planning/dynamic_limits.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -106,6 +108,38 @@ TEST(DynamicLimitsTest, ClosedFormsOfAStraightLineAndAConstantPush) {
   EXPECT_NE(below.summary.find("min_thrust"), std::string::npos);
   floor.min_thrust = 8.8;
   EXPECT_TRUE(ProveDynamicLimits(fall, floor).within);
+}
+
+TEST(DynamicLimitsTest, FastestUniformRetimeMeetsTheBindingLimitExactly) {
+  // x(s) = 2 s^2 on one unit piece: speed 4 s, acceleration 4 at unit time; at time scale k the
+  // speed peaks at 4 / k and the acceleration is 4 / k^2.
+  Eigen::MatrixXd P(3, 3);
+  P << 0, 0, 0, 0, 0, 0, 2, 0, 0;
+  const trajectory::PiecewisePolynomial unit({1.0}, {P});
+  DynamicLimits speed;
+  speed.max_speed = 2.0;
+  const UniformRetime a = FastestUniformRetime(unit, speed);
+  EXPECT_EQ(a.binding, "max_speed");
+  EXPECT_NEAR(a.scale, 2.0, 1e-8);
+  EXPECT_TRUE(a.report.within);
+  EXPECT_LE(a.report.max_speed, 2.0);
+  DynamicLimits acc = speed;
+  acc.max_acceleration = 0.25;  // 4 / k^2 <= 0.25: k = 4, slower than the speed's k = 2
+  const UniformRetime b = FastestUniformRetime(unit, acc);
+  EXPECT_EQ(b.binding, "max_acceleration");
+  EXPECT_NEAR(b.scale, 4.0, 1e-8);
+  // Tilt atan(4 / k^2 / g) <= 0.05 rad: k = sqrt(4 / (g tan 0.05)), found by bisection.
+  DynamicLimits tilt;
+  tilt.max_tilt = 0.05;
+  const UniformRetime c = FastestUniformRetime(unit, tilt);
+  EXPECT_EQ(c.binding, "max_tilt");
+  EXPECT_NEAR(c.scale, std::sqrt(4.0 / (tilt.gravity * std::tan(0.05))), 1e-5 * c.scale);
+  EXPECT_TRUE(c.report.within);
+  EXPECT_NEAR(c.trajectory.total_duration(), c.scale, 1e-12);
+  // No finite limit: unchanged.
+  const UniformRetime d = FastestUniformRetime(unit, DynamicLimits());
+  EXPECT_EQ(d.binding, "");
+  EXPECT_EQ(d.scale, 1.0);
 }
 
 TEST(DynamicLimitsTest, BadLimitsNameTheField) {
