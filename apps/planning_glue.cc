@@ -36,7 +36,9 @@ planning::DynamicLimits LimitsOf(const PlanFlags& flags) {
   planning::DynamicLimits l;
   positive(flags.max_speed, "--max-speed", "m/s");
   l.max_speed = flags.max_speed;
-  if (flags.speed) l.max_speed = std::max(l.max_speed, *flags.speed);  // --speed V times it to V
+  // --speed V times the plan to a peak speed of V: the speed limit is then V, up to the
+  // proof's tolerance on the peak the retime put exactly at V.
+  if (flags.speed) l.max_speed = std::max(l.max_speed, *flags.speed * (1.0 + 1e-6));
   if (flags.max_acceleration) {
     positive(*flags.max_acceleration, "--max-acceleration", "m/s^2");
     l.max_acceleration = *flags.max_acceleration;

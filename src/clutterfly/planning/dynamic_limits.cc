@@ -266,6 +266,7 @@ UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajec
       throw std::logic_error("FastestUniformRetime: no time scale meets the limits (" + at_hi.summary +
                              "); the limits should have been rejected by ValidateDynamicLimits");
     }
+    DynamicLimitsReport at_lo = at;
     while (hi - lo > 1e-6 * hi) {
       const double mid = 0.5 * (lo + hi);
       DynamicLimitsReport m = prove(mid);
@@ -274,8 +275,11 @@ UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajec
         at_hi = std::move(m);
       } else {
         lo = mid;
+        at_lo = std::move(m);
       }
     }
+    // The limit that binds is the one exceeded just below the scale found.
+    out.binding = Exceeded(at_lo);
     k = hi;
     at = std::move(at_hi);
   }
