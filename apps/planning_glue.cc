@@ -23,9 +23,6 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-/** Peak speed (m/s) a plan is timed to when neither --speed nor --duration is given. */
-constexpr double kDefaultPeakSpeed = 1.0;
-
 }  // namespace
 
 void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
@@ -79,24 +76,15 @@ int ExitCodeOf(planning::PlanStatus status) {
 
 PlanOutcome RunPlan(const environment::Environment& env, const std::string& source,
                     const PlanFlags& flags, Progress& progress) {
-  if (!(flags.time_limit > 0.0)) throw std::invalid_argument("--time-limit: expected a positive number of seconds");
-  if (!(flags.gap >= 0.0)) throw std::invalid_argument("--gap: expected a relative gap >= 0");
-  if (flags.pieces < 0) throw std::invalid_argument("--pieces: expected 0 (automatic) or a positive count");
-  if (flags.threads < 0) throw std::invalid_argument("--threads: expected 0 (all cores) or a positive count");
-  if (!(flags.require_margin >= 0.0) || !std::isfinite(flags.require_margin)) {
-    throw std::invalid_argument("--require-margin: expected a distance >= 0 in metres");
-  }
-  if (!(flags.tracking_margin >= 0.0) || !std::isfinite(flags.tracking_margin)) {
-    throw std::invalid_argument("--tracking-margin: expected a distance >= 0 in metres");
-  }
-  if (flags.mode != "tight" && flags.mode != "paper") {
-    throw std::invalid_argument("--mode: '" + flags.mode + "', expected 'tight' or 'paper'");
-  }
-  if (flags.branching != "spread" && flags.branching != "most-ambiguous") {
-    throw std::invalid_argument("--branching: '" + flags.branching +
-                                "', expected 'spread' or 'most-ambiguous'");
-  }
   planning::PipelineOptions po;
+  try {
+    po = planning::PipelineOptionsOf(flags);
+  } catch (const planning::PlanSettingsError& e) {
+    // The settings' member names as the flags spell them: time_limit -> --time-limit.
+    std::string flag = "--" + e.field();
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    throw std::invalid_argument(flag + ": " + e.detail());
+  }
   std::optional<regions::RegionSet> loaded;
   if (!flags.regions_file.empty()) {
     loaded = regions::LoadRegionSet(flags.regions_file);
@@ -107,23 +95,11 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
                                env.obstacles.size(), Metres(env.vehicle_radius),
                                Metres(flags.tracking_margin)));
   }
-  po.tracking_margin = flags.tracking_margin;
-  po.segmentation.max_regions = flags.max_regions;
-  po.segmentation.coverage_target = flags.coverage;
-  po.segmentation.num_threads = flags.threads;
   po.segmentation.progress = [&progress, &flags](const regions::SegmentationProgress& p) {
     progress.Fraction(p.coverage, flags.coverage,
                       fmt::format("{} regions, {:.0f} % covered{}", p.regions, 100 * p.coverage,
                                   p.connected ? ", connected" : ""));
   };
-  po.planner.formulation = flags.mode == "paper" ? planning::Formulation::kPaper : planning::Formulation::kTight;
-  po.planner.num_pieces = flags.pieces;
-  po.planner.threads = flags.threads;
-  po.planner.tight_branching = flags.branching == "spread" ? planning::AssignmentBranching::kSpread
-                                                           : planning::AssignmentBranching::kMostAmbiguous;
-  po.planner.relative_gap = flags.gap;
-  po.planner.time_limit = flags.time_limit;
-  po.planner.certificate_margin = flags.require_margin;
   std::string stage;
   po.planner.progress = [&](const planning::PlanProgress& p) {
     if (p.stage != stage) {
@@ -153,15 +129,9 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   }
   progress.Finish();
   const planning::PlanResult& plan = r.plan;
-  io::PlanRecordContext context;
-  context.source = source;
-  context.formulation = po.planner.formulation;
-  context.tracking_margin = flags.tracking_margin;
-  context.certificate_margin = flags.require_margin;
-  context.regions_file = flags.regions_file;
   PlanOutcome out;
   out.status = plan.status;
-  out.record = io::PlanRecordOf(r, env, context);
+  out.record = io::PlanRecordOf(r, env, io::PlanRecordContextOf(source, flags));
   out.stats = plan.stats;
   out.regions = std::move(r.regions);
   out.regions_seconds = r.inflation_seconds + r.segmentation_seconds;
@@ -174,9 +144,7 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
     case planning::PlanStatus::kOptimal:
     case planning::PlanStatus::kFeasible:
       // The planner returns unit-duration pieces: time the path.
-      out.record.trajectory =
-          flags.duration ? plan.trajectory.ScaledToDuration(*flags.duration)
-                         : plan.trajectory.ScaledToPeakSpeed(flags.speed ? *flags.speed : kDefaultPeakSpeed);
+      out.record.trajectory = planning::TimedTrajectory(plan.trajectory, flags);
       break;
     case planning::PlanStatus::kInfeasible:
       out.message = "infeasible: " + plan.message;

@@ -12,33 +12,15 @@ progress, and the outcome as a trajectory-file record plus a status that maps to
 #include "cli.h"
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/planning/pipeline.h"
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/regions/region_set.h"
 
 namespace clutterfly::cli {
 
-/** Planner flags shared by plan, demo and bench. */
-struct PlanFlags {
-  std::optional<double> duration;
-  std::optional<double> speed;
-  int pieces{0};
-  std::string mode{"tight"};
-  /** Tight mode's branching rule: "spread" or "most-ambiguous" (planning::AssignmentBranching). */
-  std::string branching{"spread"};
-  double time_limit{10.0};
-  double gap{0.01};
-  int max_regions{40};
-  double coverage{0.8};
-  std::string regions_file;
-  int threads{0};
-  /** The certificate demands this distance (m) between every piece and every face of its
-  region, beyond the inflation by the vehicle radius (0: touching the inflated obstacles'
-  separating planes is allowed). */
-  double require_margin{0.0};
-  /** Obstacles are inflated by the vehicle radius plus this (m) for planning and the
-  certificate: an allowance for tracking error (default 1 cm; 5 to 9 mm measured at 1 m/s). */
-  double tracking_margin{0.01};
-};
+/** Planner flags shared by plan, demo and bench: the library's plain settings, with its
+defaults (the flag of member `time_limit` is --time-limit). */
+using PlanFlags = planning::PlanSettings;
 
 /** Adds --duration/--speed, --pieces, --mode, --branching, --time-limit, --gap, --max-regions, --coverage,
 --regions, --threads, --require-margin, --tracking-margin. */

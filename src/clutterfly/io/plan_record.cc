@@ -5,6 +5,16 @@
 
 namespace clutterfly::io {
 
+PlanRecordContext PlanRecordContextOf(std::string source, const planning::PlanSettings& settings) {
+  PlanRecordContext context;
+  context.source = std::move(source);
+  context.formulation = planning::PipelineOptionsOf(settings).planner.formulation;
+  context.tracking_margin = settings.tracking_margin;
+  context.certificate_margin = settings.require_margin;
+  context.regions_file = settings.regions_file;
+  return context;
+}
+
 nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& result,
                                              const PlanRecordContext& context) {
   const planning::PlanResult& plan = result.plan;

@@ -26,6 +26,12 @@ struct PlanRecordContext {
   std::string regions_file;
 };
 
+/** The context of a plan made with `settings` (formulation from settings.mode, the tracking and
+required margins, the regions file); `source` is what the user named.
+@throws planning::PlanSettingsError as planning::PipelineOptionsOf(). */
+[[nodiscard]] PlanRecordContext PlanRecordContextOf(std::string source,
+                                                    const planning::PlanSettings& settings);
+
 /** The planner-statistics object of a trajectory file: "status", "formulation", "regions",
 "pieces", "trajectory_cost"; "assignment_binaries", "assignment_nodes", "assignment_cost",
 "assignment_lower_bound", "assignment_root_bound", "assignment_gap"; "polished", "polish_cost",

@@ -55,4 +55,46 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& environmen
   return out;
 }
 
+PlanSettingsError::PlanSettingsError(std::string field, std::string detail)
+    : std::invalid_argument(field + ": " + detail), field_(std::move(field)), detail_(std::move(detail)) {}
+
+PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
+  if (!(s.time_limit > 0.0)) throw PlanSettingsError("time_limit", "expected a positive number of seconds");
+  if (!(s.gap >= 0.0)) throw PlanSettingsError("gap", "expected a relative gap >= 0");
+  if (s.pieces < 0) throw PlanSettingsError("pieces", "expected 0 (automatic) or a positive count");
+  if (s.threads < 0) throw PlanSettingsError("threads", "expected 0 (all cores) or a positive count");
+  if (!(s.require_margin >= 0.0) || !std::isfinite(s.require_margin)) {
+    throw PlanSettingsError("require_margin", "expected a distance >= 0 in metres");
+  }
+  if (!(s.tracking_margin >= 0.0) || !std::isfinite(s.tracking_margin)) {
+    throw PlanSettingsError("tracking_margin", "expected a distance >= 0 in metres");
+  }
+  if (s.mode != "tight" && s.mode != "paper") {
+    throw PlanSettingsError("mode", "'" + s.mode + "', expected 'tight' or 'paper'");
+  }
+  if (s.branching != "spread" && s.branching != "most-ambiguous") {
+    throw PlanSettingsError("branching", "'" + s.branching + "', expected 'spread' or 'most-ambiguous'");
+  }
+  PipelineOptions po;
+  po.tracking_margin = s.tracking_margin;
+  po.segmentation.max_regions = s.max_regions;
+  po.segmentation.coverage_target = s.coverage;
+  po.segmentation.num_threads = s.threads;
+  po.planner.formulation = s.mode == "paper" ? Formulation::kPaper : Formulation::kTight;
+  po.planner.num_pieces = s.pieces;
+  po.planner.threads = s.threads;
+  po.planner.tight_branching =
+      s.branching == "spread" ? AssignmentBranching::kSpread : AssignmentBranching::kMostAmbiguous;
+  po.planner.relative_gap = s.gap;
+  po.planner.time_limit = s.time_limit;
+  po.planner.certificate_margin = s.require_margin;
+  return po;
+}
+
+trajectory::PiecewisePolynomial TimedTrajectory(const trajectory::PiecewisePolynomial& unit_time,
+                                                const PlanSettings& settings) {
+  return settings.duration ? unit_time.ScaledToDuration(*settings.duration)
+                           : unit_time.ScaledToPeakSpeed(settings.speed ? *settings.speed : kDefaultPeakSpeed);
+}
+
 }  // namespace clutterfly::planning

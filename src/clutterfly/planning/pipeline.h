@@ -5,6 +5,8 @@ assignment -> polish -> certificate, with the time of every stage. Used by the C
 the benchmarks. */
 
 #include <functional>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -48,5 +50,68 @@ then the remedy, not more pieces.
 or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
                                                     const PipelineOptions& options = {});
+
+/** Peak speed (m/s) a certified plan is timed to when PlanSettings gives neither a speed nor a
+duration. */
+inline constexpr double kDefaultPeakSpeed = 1.0;
+
+/** A plan request in plain values with the defaults of `clutterfly plan` (docs/cli.md): what the
+command line and the Python module both turn into PipelineOptions, so the two plan alike. */
+struct PlanSettings {
+  /** Retime the certified plan uniformly to this total duration (seconds, > 0)... */
+  std::optional<double> duration;
+  /** ...or to this peak speed (m/s, > 0); neither: kDefaultPeakSpeed. */
+  std::optional<double> speed;
+  /** Total pieces; 0 chooses them from the region graph (PlannerOptions::num_pieces); >= 0. */
+  int pieces{0};
+  /** Formulation: "tight" (Formulation::kTight) or "paper" (Formulation::kPaper). */
+  std::string mode{"tight"};
+  /** Tight mode's branching rule: "spread" or "most-ambiguous" (AssignmentBranching). */
+  std::string branching{"spread"};
+  /** Branch-and-bound time limit (seconds, > 0). */
+  double time_limit{10.0};
+  /** Branch-and-bound stopping gap (relative, >= 0). */
+  double gap{0.01};
+  /** Segmentation: most IRIS regions, and the free-space coverage to stop at. */
+  int max_regions{40};
+  double coverage{0.8};
+  /** Regions file the caller loaded instead of growing regions (recorded only; empty: grown). */
+  std::string regions_file;
+  /** Threads for growing regions and for the branch-and-bound (>= 0; 0: all cores). */
+  int threads{0};
+  /** The certificate demands this distance (m, >= 0) between every piece and every face of its
+  region, beyond the inflation (CertificateOptions::margin). */
+  double require_margin{0.0};
+  /** Obstacles are inflated by the vehicle radius plus this (m, >= 0) for planning and the
+  certificate: an allowance for tracking error (5 to 9 mm measured at 1 m/s). */
+  double tracking_margin{0.01};
+};
+
+/** A PlanSettings member out of range: field() is the member's name ("time_limit"), detail()
+what was expected; what() is "FIELD: DETAIL". */
+class PlanSettingsError : public std::invalid_argument {
+ public:
+  PlanSettingsError(std::string field, std::string detail);
+  const std::string& field() const { return field_; }
+  const std::string& detail() const { return detail_; }
+
+ private:
+  std::string field_;
+  std::string detail_;
+};
+
+/** The pipeline options `settings` ask for (segmentation, planner, tracking margin); progress
+callbacks and `regions` are left for the caller to set.
+@throws PlanSettingsError if time_limit is not positive, gap is negative, pieces or threads is
+negative, require_margin or tracking_margin is negative or not finite, or mode or branching is
+not one of its names (checked in that order). */
+[[nodiscard]] PipelineOptions PipelineOptionsOf(const PlanSettings& settings);
+
+/** The planner's unit-duration trajectory timed as `settings` ask: uniformly scaled to
+settings.duration, else to the peak speed settings.speed, else to kDefaultPeakSpeed.
+@throws std::invalid_argument from PiecewisePolynomial::ScaledToDuration() and
+ScaledToPeakSpeed() (not positive; a path that never moves). */
+[[nodiscard]] trajectory::PiecewisePolynomial TimedTrajectory(
+    const trajectory::PiecewisePolynomial& unit_time, const PlanSettings& settings);
 
 }  // namespace clutterfly::planning
