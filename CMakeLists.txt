@@ -10,12 +10,14 @@ option(CLUTTERFLY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CLUTTERFLY_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(CLUTTERFLY_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(CLUTTERFLY_LONG_TESTS "Register the long-running property tests with ctest" OFF)
+option(CLUTTERFLY_BUILD_PYTHON "Build the Python module (python/; needs pybind11-dev, python3-dev, python3-numpy)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+include(GNUInstallDirs)
 include(cmake/Dependencies.cmake)
 include(cmake/ClutterflyTargets.cmake)
 
@@ -53,6 +55,26 @@ endforeach()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/apps/CMakeLists.txt")
   add_subdirectory(apps)
 endif()
+if(CLUTTERFLY_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(CLUTTERFLY_BUILD_FUZZERS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt")
   add_subdirectory(fuzz)
 endif()
+
+# Install: the libraries (above), their public headers and the generated LCM headers, and the
+# CMake package: find_package(clutterfly CONFIG) gives clutterfly::<module> (examples/cpp).
+install(DIRECTORY src/clutterfly DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT cpp
+  FILES_MATCHING PATTERN "*.h"
+  PATTERN test EXCLUDE PATTERN testing EXCLUDE)
+install(DIRECTORY ${PROJECT_BINARY_DIR}/generated/clutterfly_lcm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  COMPONENT cpp FILES_MATCHING PATTERN "*.hpp")
+set(CLUTTERFLY_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/clutterfly)
+install(EXPORT clutterflyTargets NAMESPACE clutterfly:: DESTINATION ${CLUTTERFLY_CMAKE_DIR} COMPONENT cpp)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/clutterflyConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/clutterflyConfig.cmake INSTALL_DESTINATION ${CLUTTERFLY_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/clutterflyConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/clutterflyConfig.cmake ${PROJECT_BINARY_DIR}/clutterflyConfigVersion.cmake
+  cmake/LibraryDependencies.cmake DESTINATION ${CLUTTERFLY_CMAKE_DIR} COMPONENT cpp)

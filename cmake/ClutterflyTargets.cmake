@@ -1,5 +1,6 @@
 # Helpers that give every module the same shape:
-#   clutterfly_add_module(NAME SOURCES ... [DEPS ...])      -> library clutterfly_<NAME>
+#   clutterfly_add_module(NAME SOURCES ... [DEPS ...])      -> library clutterfly_<NAME>, installed
+#       and exported as clutterfly::<NAME> (cmake/clutterflyConfig.cmake.in)
 #   clutterfly_add_test(NAME SOURCES ... [DEPS ...] [LONG]) -> GoogleTest binary linked with
 #       clutterfly::testing (src/clutterfly/testing/test_utils.h), registered with ctest
 #   clutterfly_add_benchmark(NAME SOURCES ... [DEPS ...] [SMOKE_FILTER regex])
@@ -15,10 +16,14 @@ function(clutterfly_add_module NAME)
   target_compile_features(clutterfly_${NAME} PUBLIC cxx_std_20)
   target_include_directories(clutterfly_${NAME} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
-    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_options(clutterfly_${NAME} PRIVATE ${CLUTTERFLY_WARNINGS})
   target_link_libraries(clutterfly_${NAME} PUBLIC Eigen3::Eigen ${ARG_DEPS})
-  set_target_properties(clutterfly_${NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(clutterfly_${NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${NAME})
+  install(TARGETS clutterfly_${NAME} EXPORT clutterflyTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp)
 endfunction()
 
 function(clutterfly_add_test NAME)
