@@ -68,3 +68,20 @@ if(CLUTTERFLY_BUILD_TESTS)
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CLUTTERFLY_CLI=$<TARGET_FILE:clutterfly>;CLUTTERFLY_SOURCE_DIR=${PROJECT_SOURCE_DIR};OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1")
   endforeach()
 endif()
+
+if(CLUTTERFLY_BUILD_TESTS)
+  # The Python examples, as a user runs them (the batch with its 100 fields).
+  set(py_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OPENBLAS_NUM_THREADS=1;OMP_NUM_THREADS=1;MPLBACKEND=Agg")
+  add_test(NAME example_python_plan_and_plot
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/plan_and_plot.py strings
+            --out ${CMAKE_CURRENT_BINARY_DIR}/plan_and_plot.png)
+  add_test(NAME example_python_custom_obstacles
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/custom_obstacles.py)
+  add_test(NAME example_python_batch_random_fields
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/python/batch_random_fields.py --count 100)
+  # The binding benchmark's smoke run (label smoke, as the Google Benchmark programs').
+  add_test(NAME python_bench_smoke COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/python_bench.py --smoke)
+  set_tests_properties(python_bench_smoke PROPERTIES LABELS smoke TIMEOUT 300 ENVIRONMENT "${py_env}")
+  set_tests_properties(example_python_plan_and_plot example_python_custom_obstacles
+    example_python_batch_random_fields PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT "${py_env}")
+endif()

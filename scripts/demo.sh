@@ -4,7 +4,8 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/setup.sh"
-"$here/scripts/build.sh"
+# Only the command line: no tests, benchmarks or Python module.
+CLUTTERFLY_TARGETS=clutterfly "$here/scripts/build.sh"
 build="${CLUTTERFLY_BUILD_DIR:-$here/build}"
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 "$build/apps/clutterfly" demo "$@"

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Command 2 of the README: set up, build, run the whole default test suite.
+# Command 2 of the README: set up, build, run the whole default test suite: the GoogleTest
+# binaries, the benchmarks' smoke runs, the Python module's pytest files and examples, and
+# examples/cpp built against a fresh install (all registered with ctest, one report).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/setup.sh"
