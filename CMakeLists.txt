@@ -78,3 +78,10 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/clutterflyConfigVersion.c
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/clutterflyConfig.cmake ${PROJECT_BINARY_DIR}/clutterflyConfigVersion.cmake
   cmake/LibraryDependencies.cmake DESTINATION ${CLUTTERFLY_CMAKE_DIR} COMPONENT cpp)
+
+if(CLUTTERFLY_BUILD_TESTS AND TARGET clutterfly::planning)
+  # cmake --install into a fresh prefix, then examples/cpp built against it (label unit).
+  add_test(NAME install_example_cpp
+    COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/install-check)
+  set_tests_properties(install_example_cpp PROPERTIES LABELS unit TIMEOUT 600)
+endif()

@@ -52,6 +52,10 @@ void ApplyMission(environment::Environment* env, const py::object& start, const 
                   const py::object& via, const py::object& bounds, const py::object& radius,
                   const py::object& seeds);
 
+/** Writes `contents` to `path` atomically (io::WriteFileAtomically()) and returns None, or
+returns the contents (str, or bytes if `binary`) when `path` is None. */
+py::object WriteOrReturn(const std::string& contents, const py::object& path, bool binary = false);
+
 /** The module's exception classes (created in module.cc). */
 struct Errors {
   py::object planning;

@@ -31,6 +31,18 @@ Eigen::Matrix3Xd Matrix3XOf(const py::handle& points, const std::string& what) {
   return m;
 }
 
+/** A random field with the options both generators share (environment/random_fields.h). */
+template <typename Options>
+Environment GenerateField(Options o, const py::object& region, double min_radius, double max_radius,
+                          double radius, unsigned seed, Environment (*generate)(const Options&)) {
+  if (!region.is_none()) o.region = BoundsOf(region, "region");
+  o.min_radius = min_radius;
+  o.max_radius = max_radius;
+  o.vehicle_radius = radius;
+  o.seed = seed;
+  return generate(o);
+}
+
 }  // namespace
 
 void ApplyMission(environment::Environment* env, const py::object& start, const py::object& goal, const py::object& via,
@@ -194,12 +206,7 @@ void DefineEnvironment(py::module_& m) {
   m.def("random_forest", [](int poles, const py::object& region, double min_r, double max_r, double radius, unsigned seed) {
           environment::RandomForestOptions o;
           o.num_poles = poles;
-          if (!region.is_none()) o.region = BoundsOf(region, "region");
-          o.min_radius = min_r;
-          o.max_radius = max_r;
-          o.vehicle_radius = radius;
-          o.seed = seed;
-          return environment::GenerateRandomForest(o);
+          return GenerateField(o, region, min_r, max_r, radius, seed, &environment::GenerateRandomForest);
         },
         py::arg("poles") = 100, py::kw_only(), py::arg("region") = py::none(), py::arg("min_radius") = 0.01,
         py::arg("max_radius") = 0.03, py::arg("radius") = 0.06, py::arg("seed") = 0,
@@ -207,12 +214,7 @@ void DefineEnvironment(py::module_& m) {
   m.def("random_strings", [](int strings, const py::object& region, double min_r, double max_r, double radius, unsigned seed) {
           environment::RandomStringFieldOptions o;
           o.num_strings = strings;
-          if (!region.is_none()) o.region = BoundsOf(region, "region");
-          o.min_radius = min_r;
-          o.max_radius = max_r;
-          o.vehicle_radius = radius;
-          o.seed = seed;
-          return environment::GenerateRandomStringField(o);
+          return GenerateField(o, region, min_r, max_r, radius, seed, &environment::GenerateRandomStringField);
         },
         py::arg("strings") = 100, py::kw_only(), py::arg("region") = py::none(), py::arg("min_radius") = 0.001,
         py::arg("max_radius") = 0.0015, py::arg("radius") = 0.06, py::arg("seed") = 0,

@@ -23,6 +23,13 @@ model::VehicleParameters VehicleOf(const py::object& vehicle) {
   return model::LoadVehicle(py::str(vehicle).cast<std::string>());
 }
 
+/** The clearance to an environment argument's true obstacles (nullopt for None). */
+std::optional<simulation::ObstacleClearance> ClearanceOf(const py::object& env_arg) {
+  if (env_arg.is_none()) return std::nullopt;
+  const environment::Environment env = EnvironmentOf(env_arg);
+  return simulation::ObstacleClearance(env.obstacles, env.vehicle_radius);
+}
+
 /** Rows of 3-vectors (or 4-arrays) gathered into an N x K array. */
 template <typename Get>
 py::array_t<double> Column(size_t n, int k, Get get) {
@@ -107,10 +114,7 @@ void DefineFlight(py::module_& m) {
   m.def("simulate", [](const PiecewisePolynomial& t, const py::object& env_arg, int runs, unsigned seed, bool ideal,
                        double log_rate_hz, const py::object& vehicle, int threads) {
           const model::VehicleParameters params = VehicleOf(vehicle);
-          std::optional<environment::Environment> env;
-          if (!env_arg.is_none()) env = EnvironmentOf(env_arg);
-          std::optional<simulation::ObstacleClearance> clearance;
-          if (env) clearance.emplace(env->obstacles, env->vehicle_radius);
+          const std::optional<simulation::ObstacleClearance> clearance = ClearanceOf(env_arg);
           simulation::FlightsOptions o;
           o.runs = runs;
           o.seed = seed;
@@ -157,10 +161,7 @@ void DefineFlight(py::module_& m) {
   m.def("max_speed", [](const PiecewisePolynomial& t, const py::object& env_arg, int runs, double max_error,
                         double tolerance, unsigned seed, int threads, bool ideal, const py::object& vehicle) {
           const model::VehicleParameters params = VehicleOf(vehicle);
-          std::optional<environment::Environment> env;
-          if (!env_arg.is_none()) env = EnvironmentOf(env_arg);
-          std::optional<simulation::ObstacleClearance> clearance;
-          if (env) clearance.emplace(env->obstacles, env->vehicle_radius);
+          const std::optional<simulation::ObstacleClearance> clearance = ClearanceOf(env_arg);
           simulation::MaxSpeedOptions o;
           o.runs = runs;
           o.max_error = max_error;

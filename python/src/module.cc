@@ -87,6 +87,12 @@ py::array_t<double> PointsArray(const std::vector<Eigen::Vector3d>& points) {
   return out;
 }
 
+py::object WriteOrReturn(const std::string& contents, const py::object& path, bool binary) {
+  if (path.is_none()) return binary ? py::object(py::bytes(contents)) : py::object(py::str(contents));
+  io::WriteFileAtomically(py::str(path).cast<std::string>(), contents);
+  return py::none();
+}
+
 Errors& ModuleErrors() {
   static Errors* errors = new Errors();  // lives as long as the interpreter; never destroyed
   return *errors;

@@ -183,10 +183,7 @@ void DefinePlan(py::module_& m) {
              if (r.record.trajectory.empty()) {
                throw std::invalid_argument("to_json: the plan is not certified (" + r.Why() + "); nothing to write");
              }
-             const std::string text = io::FormatTrajectoryJson(r.record);
-             if (path.is_none()) return py::str(text);
-             io::WriteFileAtomically(py::str(path).cast<std::string>(), text);
-             return py::none();
+             return WriteOrReturn(io::FormatTrajectoryJson(r.record), path);
            }, py::arg("path") = py::none(),
            "The trajectory file `clutterfly plan --out` writes (docs/trajectory_json.md), to `path` "
            "or as text.")

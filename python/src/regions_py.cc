@@ -73,10 +73,7 @@ void DefineRegions(py::module_& m) {
              return s.RegionsContaining(Vector3Of(x, "x"), tol);
            }, py::arg("x"), py::arg("tol") = 0.0)
       .def("to_json", [](const RegionSet& s, const py::object& path) -> py::object {
-             const std::string text = regions::RegionSetToJson(s);
-             if (path.is_none()) return py::str(text);
-             io::WriteFileAtomically(py::str(path).cast<std::string>(), text);
-             return py::none();
+             return WriteOrReturn(regions::RegionSetToJson(s), path);
            }, py::arg("path") = py::none(),
            "Writes the regions JSON (docs/regions.md; what `clutterfly regions -o` writes) to "
            "`path` atomically, or returns it as text without a path.")

@@ -131,26 +131,18 @@ void DefineTrajectory(py::module_& m) {
       .def("elevated", &PiecewisePolynomial::Elevated, py::arg("degree"), "Degree raised exactly.")
       .def("with_yaw", &PiecewisePolynomial::WithYaw, "A 4-output copy with yaw 0 appended.")
       .def("to_csv", [](const PiecewisePolynomial& t, const py::object& path) -> py::object {
-             std::string text = io::FormatCrazyswarmCsv(t);
-             if (path.is_none()) return py::str(text);
-             io::WriteFileAtomically(PathOf(path), text);
-             return py::none();
+             return WriteOrReturn(io::FormatCrazyswarmCsv(t), path);
            }, py::arg("path") = py::none(),
            "Writes the Crazyswarm CSV (docs/crazyswarm_csv.md; the bytes `clutterfly plan --csv` "
            "writes) atomically, or returns its text without a path.")
       .def("to_poly4d", [](const PiecewisePolynomial& t, const py::object& path) -> py::object {
-             if (path.is_none()) return py::bytes(io::EncodePoly4d(t));
-             io::WritePoly4d(PathOf(path), t);
-             return py::none();
+             return WriteOrReturn(io::EncodePoly4d(t), path, true);
            }, py::arg("path") = py::none(),
            "The firmware's poly4d binary (docs/poly4d.md; at most 31 pieces) to `path`, or as bytes.")
       .def("to_json", [](const PiecewisePolynomial& t, const py::object& path) -> py::object {
              io::TrajectoryRecord record;
              record.trajectory = t;
-             const std::string text = io::FormatTrajectoryJson(record);
-             if (path.is_none()) return py::str(text);
-             io::WriteFileAtomically(PathOf(path), text);
-             return py::none();
+             return WriteOrReturn(io::FormatTrajectoryJson(record), path);
            }, py::arg("path") = py::none(),
            "The trajectory alone as a trajectory JSON file (docs/trajectory_json.md), or its text. "
            "PlanResult.to_json() writes the full record (regions, certificate, statistics).")
