@@ -5,6 +5,16 @@
 
 namespace clutterfly::io {
 
+PlanRecordContext PlanRecordContextOf(std::string source, const planning::PlanSettings& settings) {
+  PlanRecordContext context;
+  context.source = std::move(source);
+  context.formulation = planning::PipelineOptionsOf(settings).planner.formulation;
+  context.tracking_margin = settings.tracking_margin;
+  context.certificate_margin = settings.require_margin;
+  context.regions_file = settings.regions_file;
+  return context;
+}
+
 nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& result,
                                              const PlanRecordContext& context) {
   const planning::PlanResult& plan = result.plan;
@@ -74,6 +84,22 @@ TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,
     record.piece_regions = plan.piece_regions;
   }
   return record;
+}
+
+LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& r, const std::string& binding) {
+  LimitsRecord rec;
+  rec.max_speed = r.limits.max_speed;
+  rec.max_acceleration = r.limits.max_acceleration;
+  rec.min_thrust = r.limits.min_thrust;
+  rec.max_thrust = r.limits.max_thrust;
+  rec.max_tilt = r.limits.max_tilt;
+  rec.binding = binding;
+  rec.proven_max_speed = r.max_speed;
+  rec.proven_max_acceleration = r.max_acceleration;
+  rec.proven_min_thrust = r.min_thrust;
+  rec.proven_max_thrust = r.max_thrust;
+  rec.proven_max_tilt = r.max_tilt;
+  return rec;
 }
 
 }  // namespace clutterfly::io

@@ -5,10 +5,13 @@ assignment -> polish -> certificate, with the time of every stage. Used by the C
 the benchmarks. */
 
 #include <functional>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/regions/region_set.h"
 #include "clutterfly/regions/seeding.h"
@@ -48,5 +51,109 @@ then the remedy, not more pieces.
 or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
                                                     const PipelineOptions& options = {});
+
+/** Peak speed (m/s) a certified plan is timed to when PlanSettings gives neither a speed nor a
+duration. */
+inline constexpr double kDefaultPeakSpeed = 1.0;
+
+/** A plan request in plain values with the defaults of `clutterfly plan` (docs/cli.md): what the
+command line and the Python module both turn into PipelineOptions, so the two plan alike. */
+struct PlanSettings {
+  /** Retime the certified plan uniformly to this total duration (seconds, > 0)... */
+  std::optional<double> duration;
+  /** ...or to this peak speed (m/s, > 0); neither: kDefaultPeakSpeed. */
+  std::optional<double> speed;
+  /** Total pieces; 0 chooses them from the region graph (PlannerOptions::num_pieces); >= 0. */
+  int pieces{0};
+  /** Formulation: "tight" (Formulation::kTight) or "paper" (Formulation::kPaper). */
+  std::string mode{"tight"};
+  /** Tight mode's branching rule: "spread" or "most-ambiguous" (AssignmentBranching). */
+  std::string branching{"spread"};
+  /** Branch-and-bound time limit (seconds, > 0). */
+  double time_limit{10.0};
+  /** Branch-and-bound stopping gap (relative, >= 0). */
+  double gap{0.01};
+  /** Segmentation: most IRIS regions, and the free-space coverage to stop at. */
+  int max_regions{40};
+  double coverage{0.8};
+  /** Regions file the caller loaded instead of growing regions (recorded only; empty: grown). */
+  std::string regions_file;
+  /** Threads for growing regions and for the branch-and-bound (>= 0; 0: all cores). */
+  int threads{0};
+  /** The certificate demands this distance (m, >= 0) between every piece and every face of its
+  region, beyond the inflation (CertificateOptions::margin). */
+  double require_margin{0.0};
+  /** Obstacles are inflated by the vehicle radius plus this (m, >= 0) for planning and the
+  certificate: an allowance for tracking error (5 to 9 mm measured at 1 m/s). */
+  double tracking_margin{0.01};
+  /** Dynamic limits the certified plan is timed under and proven against (DynamicLimits):
+  speed (m/s, > 0), acceleration (m/s^2, > 0; unset: none beyond the thrust), tilt (degrees from
+  vertical, in (0, 90]; unset: none beyond the thrust). */
+  double max_speed{1.0};
+  std::optional<double> max_acceleration;
+  std::optional<double> max_tilt;
+  /** The vehicle's mass-normalized collective thrust range (m/s^2) with every rotor at its
+  least and its greatest speed, and gravity: by default the paper's Crazyflie
+  (model::CollectiveThrustRange of the default model::VehicleParameters; callers with a vehicle
+  file set them from it). thrust_margin (in [0, 0.5)) of the range is kept free at each end for
+  attitude control; the rest bounds |a + g e_z|. */
+  double vehicle_min_thrust{4.0 * 0.005022 * 2.8 / 0.034};
+  double vehicle_max_thrust{4.0 * 0.005022 * 40.87 / 0.034};
+  double gravity{9.81};
+  double thrust_margin{0.2};
+};
+
+/** A PlanSettings member out of range: field() is the member's name ("time_limit"), detail()
+what was expected; what() is "FIELD: DETAIL". */
+class PlanSettingsError : public std::invalid_argument {
+ public:
+  PlanSettingsError(std::string field, std::string detail);
+  const std::string& field() const { return field_; }
+  const std::string& detail() const { return detail_; }
+
+ private:
+  std::string field_;
+  std::string detail_;
+};
+
+/** The pipeline options `settings` ask for (segmentation, planner, tracking margin); progress
+callbacks and `regions` are left for the caller to set.
+@throws PlanSettingsError if time_limit is not positive, gap is negative, pieces or threads is
+negative, require_margin or tracking_margin is negative or not finite, or mode or branching is
+not one of its names (checked in that order). */
+[[nodiscard]] PipelineOptions PipelineOptionsOf(const PlanSettings& settings);
+
+/** The dynamic limits of `settings` (the speed limit is settings.speed, up to the proof's
+tolerance, when a peak speed is asked for). @throws PlanSettingsError naming the member
+(max_speed, max_acceleration, max_tilt, thrust_margin; "vehicle" when the thrust range with the
+margin cannot hold hover). */
+[[nodiscard]] DynamicLimits DynamicLimitsOf(const PlanSettings& settings);
+
+/** A certified plan timed within its limits. */
+struct TimedPlan {
+  /** False when the timing the settings ask for (duration or speed) breaks a limit; then
+  `trajectory` is empty and `message` names the limit. */
+  bool within{false};
+  trajectory::PiecewisePolynomial trajectory;
+  /** The proof of the limits for `trajectory` (or for the rejected timing). */
+  DynamicLimitsReport proof;
+  /** The limit that set the timing (FastestUniformRetime), "" for a timing the settings gave. */
+  std::string binding;
+  std::string message;
+};
+
+/** The planner's unit-duration trajectory timed as `settings` ask: uniformly scaled to
+settings.duration or to the peak speed settings.speed, with the limits proven; else the fastest
+uniform timing within DynamicLimitsOf(settings) (FastestUniformRetime).
+@throws PlanSettingsError as DynamicLimitsOf(); std::invalid_argument from
+PiecewisePolynomial::ScaledToDuration() and ScaledToPeakSpeed() (not positive; a path that never
+moves). */
+[[nodiscard]] TimedPlan TimePlan(const trajectory::PiecewisePolynomial& unit_time,
+                                 const PlanSettings& settings);
+
+/** TimePlan()'s trajectory. @throws std::domain_error with TimedPlan::message when the timing
+asked for breaks a limit; as TimePlan(). */
+[[nodiscard]] trajectory::PiecewisePolynomial TimedTrajectory(
+    const trajectory::PiecewisePolynomial& unit_time, const PlanSettings& settings);
 
 }  // namespace clutterfly::planning

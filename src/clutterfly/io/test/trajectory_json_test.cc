@@ -1,4 +1,5 @@
 #include "clutterfly/io/trajectory_json.h"
+#include "clutterfly/io/atomic_file.h"
 
 #include <cmath>
 #include <random>
@@ -79,6 +80,43 @@ TEST(TrajectoryJsonTest, RoundTripsEveryField) {
   EXPECT_EQ(b.regions[1].b, r.regions[1].b);
   EXPECT_EQ(b.regions[1].C, r.regions[1].C);
   EXPECT_EQ(b.regions[0].seed_kind, "start");
+  EXPECT_FALSE(b.limits);  // none written, none read
+}
+
+TEST(TrajectoryJsonTest, LimitsRoundTripAndVersionOneFilesStillRead) {
+  TempDirectory dir;
+  TrajectoryRecord r = FullRecord();
+  LimitsRecord l;
+  l.max_speed = 2.0;
+  l.min_thrust = 6.1;
+  l.max_thrust = 19.6;
+  l.max_tilt = 0.5;
+  l.binding = "max_thrust";
+  l.proven_max_speed = 1.5;
+  l.proven_max_acceleration = 9.2;
+  l.proven_min_thrust = 7.0;
+  l.proven_max_thrust = 19.59;
+  l.proven_max_tilt = 0.45;
+  r.limits = l;
+  WriteTrajectoryJson(dir.File("t.json"), r);
+  const Json j = Json::parse(ReadFile(dir.File("t.json")));
+  EXPECT_EQ(j["version"], 2);
+  EXPECT_TRUE(j["limits"]["max_acceleration_m_s2"].is_null());  // no limit: null
+  const TrajectoryRecord b = ReadTrajectoryJson(dir.File("t.json"));
+  ASSERT_TRUE(b.limits);
+  EXPECT_EQ(b.limits->max_speed, 2.0);
+  EXPECT_TRUE(std::isinf(b.limits->max_acceleration));
+  EXPECT_EQ(b.limits->max_tilt, 0.5);
+  EXPECT_EQ(b.limits->binding, "max_thrust");
+  EXPECT_EQ(b.limits->proven_max_thrust, 19.59);
+  EXPECT_EQ(b.limits->proven_min_thrust, 7.0);
+  // A version 1 file (no limits) is read as before.
+  Json old = j;
+  old["version"] = 1;
+  old.erase("limits");
+  const TrajectoryRecord c = ParseTrajectoryJson(old.dump(), "old.json");
+  EXPECT_FALSE(c.limits);
+  EXPECT_EQ(c.trajectory.num_pieces(), 3);
 }
 
 TEST(TrajectoryJsonTest, MonomialCoefficientsAreInSeconds) {
@@ -126,7 +164,7 @@ TEST(TrajectoryJsonTest, ErrorsNameTheFieldAndWhatWasExpected) {
   EXPECT_THAT(ParseMessage(R"({"format": "other", "trajectory": {}})"),
               HasSubstr("format: expected \"clutterfly.trajectory\", got \"other\""));
   EXPECT_THAT(ParseMessage(R"({"version": 9, "trajectory": {}})"),
-              HasSubstr("version: expected 1 to 1 (a newer clutterfly wrote this file?), got 9"));
+              HasSubstr("version: expected 1 to 2 (a newer clutterfly wrote this file?), got 9"));
   EXPECT_THAT(ParseMessage(R"({"trajectory": {"pieces": []}})"),
               HasSubstr("trajectory.pieces: expected a non-empty array of pieces, got []"));
   EXPECT_THAT(ParseMessage(R"({"trajectory": {"basis": "legendre", "pieces": [{}]}})"),
