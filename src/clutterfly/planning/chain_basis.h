@@ -1,8 +1,11 @@
 #pragma once
 /** @file
-Parametrization of a chain of N polynomial pieces of degree d on unit intervals with
-continuity of derivatives 0..r at the breakpoints, by clamped B-spline coefficients (knots 0 and
-N of multiplicity d+1, interior knots 1..N-1 of multiplicity d-r). Every continuity condition
+Parametrization of a chain of N polynomial pieces of degree d on unit intervals (or on
+intervals of lengths T_0..T_{N-1}) with continuity of derivatives 0..r at the breakpoints, by
+clamped B-spline coefficients (knots 0 and N of multiplicity d+1, interior knots 1..N-1 of
+multiplicity d-r; with lengths, the knots are the cumulative sums t_j = T_0 + ... + T_{j-1}).
+The Bezier control points of the spline on [t_j, t_{j+1}] are those of p_j(s),
+s = (t - t_j) / T_j, so continuity holds in the knot variable t. Every continuity condition
 then holds by construction, the basis is local (piece j depends on d+1 consecutive
 coefficients) and uniformly well conditioned, and the Bernstein control points of each piece
 follow by knot insertion (Boehm) up to multiplicity d. The Bernstein cost matrices and derivative
@@ -17,9 +20,12 @@ namespace clutterfly::planning {
 /** See the file comment. */
 class ChainBasis {
  public:
-  /** @throws std::invalid_argument unless num_pieces >= 1, degree >= 1 and
-  0 <= continuity_order <= degree - 1. */
-  ChainBasis(int num_pieces, int degree, int continuity_order);
+  /** `durations` (interval lengths, empty for unit intervals: the integer knots 0..N exactly).
+  @throws std::invalid_argument unless num_pieces >= 1, degree >= 1,
+  0 <= continuity_order <= degree - 1 and durations is empty or has num_pieces positive finite
+  entries. */
+  ChainBasis(int num_pieces, int degree, int continuity_order,
+             const std::vector<double>& durations = {});
 
   int num_pieces() const { return num_pieces_; }
   int degree() const { return degree_; }

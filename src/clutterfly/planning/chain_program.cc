@@ -56,11 +56,23 @@ void ValidateChainSpec(const ChainSpec& spec, const char* who) {
       throw std::invalid_argument(name + ".acceleration is not finite");
     }
   }
+  if (!spec.durations.empty() && static_cast<int>(spec.durations.size()) != spec.num_pieces) {
+    throw std::invalid_argument(w + ": spec.durations must be empty or have num_pieces = " +
+                                std::to_string(spec.num_pieces) + " entries, got " +
+                                std::to_string(spec.durations.size()));
+  }
+  for (size_t j = 0; j < spec.durations.size(); ++j) {
+    if (!(spec.durations[j] > 0.0) || !std::isfinite(spec.durations[j])) {
+      throw std::invalid_argument(w + ": spec.durations[" + std::to_string(j) +
+                                  "] must be positive and finite (seconds), got " +
+                                  std::to_string(spec.durations[j]));
+    }
+  }
 }
 
 ChainProgram::ChainProgram(const ChainSpec& spec, const char* who)
     : spec_((ValidateChainSpec(spec, who), spec)),
-      basis_(spec.num_pieces, spec.degree, spec.continuity_order),
+      basis_(spec.num_pieces, spec.degree, spec.continuity_order, spec.durations),
       cost_factor_(trajectory::DerivativeCostFactor(spec.degree, spec.cost_derivative)) {}
 
 optimization::AffineExpr ChainProgram::ControlPoint(int piece, int k, int dim) const {
@@ -102,8 +114,10 @@ void ChainProgram::EqualityRows(Eigen::MatrixXd* rows, Eigen::VectorXd* rhs) con
   std::vector<Eigen::RowVectorXd> out_rows;
   std::vector<double> out_rhs;
   auto add = [&](int piece, bool at_end, int order, const Eigen::Vector3d& value) {
-    const Eigen::RowVectorXd local =
+    Eigen::RowVectorXd local =
         trajectory::BernsteinDerivativeRow(d, order, at_end) * basis_.piece_map(piece);
+    // d^o/dt^o = T^-o d^o/ds^o on a timed piece.
+    if (timed() && order > 0) local *= std::pow(spec_.durations[piece], -order);
     for (int dim = 0; dim < 3; ++dim) {
       Eigen::RowVectorXd r = Eigen::RowVectorXd::Zero(3 * nc);
       r.segment(dim * nc + basis_.first_coefficient(piece), d + 1) = local;
@@ -170,8 +184,15 @@ void ChainProgram::AddTo(optimization::SdpProblem* problem, double cost_scale, b
       for (int r = 0; r < nr; ++r) {
         const int idx = 1 + dim * nr + r;
         optimization::AffineExpr v;
-        for (int i = 0; i <= d; ++i) {
-          if (f(r, i) != 0.0) v.Add(first + i, f(r, i) * inv_sqrt_scale);
+        if (timed()) {
+          const double factor = std::sqrt(PieceCostWeight(j) / cost_scale);
+          for (int i = 0; i <= d; ++i) {
+            if (f(r, i) != 0.0) v.Add(first + i, f(r, i) * factor);
+          }
+        } else {
+          for (int i = 0; i <= d; ++i) {
+            if (f(r, i) != 0.0) v.Add(first + i, f(r, i) * inv_sqrt_scale);
+          }
         }
         problem->AddToBlock(block, 0, idx, v);
         problem->AddToBlock(block, idx, idx, optimization::AffineExpr(1.0));
@@ -198,8 +219,117 @@ std::vector<Eigen::MatrixXd> ChainProgram::ControlPoints(const Eigen::VectorXd& 
 double ChainProgram::Cost(const std::vector<Eigen::MatrixXd>& control_points) const {
   double cost = 0.0;
   if (cost_factor_.rows() == 0) return 0.0;
+  if (timed()) {
+    for (size_t j = 0; j < control_points.size(); ++j) {
+      cost += PieceCostWeight(static_cast<int>(j)) * (cost_factor_ * control_points[j]).squaredNorm();
+    }
+    return cost;
+  }
   for (const Eigen::MatrixXd& P : control_points) cost += (cost_factor_ * P).squaredNorm();
   return cost;
+}
+
+double ChainProgram::PieceCostWeight(int piece) const {
+  if (!timed()) return 1.0;
+  return std::pow(spec_.durations.at(piece), 1 - 2 * spec_.cost_derivative);
+}
+
+double ChainProgram::TypicalCostWeight() const {
+  if (!timed()) return 1.0;
+  double sum = 0.0;
+  for (double T : spec_.durations) sum += T;
+  return std::pow(sum / spec_.num_pieces, 1 - 2 * spec_.cost_derivative);
+}
+
+std::vector<optimization::AffineExpr> ChainProgram::DerivativeControlPoints(int piece, int order,
+                                                                             int dim) const {
+  const int d = spec_.degree;
+  const double T = timed() ? spec_.durations[piece] : 1.0;
+  const double factor = trajectory::FallingFactorial(d, order) / std::pow(T, order);
+  const Eigen::MatrixXd D = trajectory::ForwardDifferenceMatrix(d, order);
+  std::vector<optimization::AffineExpr> out(static_cast<size_t>(D.rows()));
+  for (int i = 0; i < D.rows(); ++i) {
+    for (int k = 0; k <= d; ++k) {
+      if (D(i, k) != 0.0) out[i] += (factor * D(i, k)) * ControlPoint(piece, k, dim);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+/** |x| <= t as the PSD arrow block [[t, x'], [x, t I]] (t >= 0 and t^2 >= |x|^2). */
+void AddNormBound(optimization::SdpProblem* problem, const optimization::AffineExpr& t,
+                  const std::vector<optimization::AffineExpr>& x) {
+  const int block = problem->AddPsdBlock(static_cast<int>(x.size()) + 1);
+  problem->AddToBlock(block, 0, 0, t);
+  for (size_t i = 0; i < x.size(); ++i) {
+    problem->AddToBlock(block, 0, static_cast<int>(i) + 1, x[i]);
+    problem->AddToBlock(block, static_cast<int>(i) + 1, static_cast<int>(i) + 1, t);
+  }
+}
+
+}  // namespace
+
+int ChainProgram::AddDynamicLimits(optimization::SdpProblem* problem, const DynamicLimits& limits,
+                                   double relative_margin, int slack_variable) const {
+  if (first_variable_ < 0) {
+    throw std::logic_error("ChainProgram::AddDynamicLimits: call AddTo() first");
+  }
+  const double keep = 1.0 - relative_margin;
+  const double g = limits.gravity;
+  auto bound = [&](double value) {
+    optimization::AffineExpr t(keep * value);
+    if (slack_variable >= 0) t.Add(slack_variable, 1.0);
+    return t;
+  };
+  int added = 0;
+  for (int j = 0; j < spec_.num_pieces; ++j) {
+    std::vector<std::vector<optimization::AffineExpr>> V(3), A(3);
+    for (int dim = 0; dim < 3; ++dim) {
+      V[dim] = DerivativeControlPoints(j, 1, dim);
+      A[dim] = DerivativeControlPoints(j, 2, dim);
+    }
+    if (std::isfinite(limits.max_speed)) {
+      for (size_t i = 0; i < V[0].size(); ++i) {
+        AddNormBound(problem, bound(limits.max_speed), {V[0][i], V[1][i], V[2][i]});
+        ++added;
+      }
+    }
+    if (spec_.degree < 2) continue;
+    for (size_t i = 0; i < A[0].size(); ++i) {
+      const optimization::AffineExpr fz = A[2][i] + optimization::AffineExpr(g);
+      if (std::isfinite(limits.max_acceleration)) {
+        AddNormBound(problem, bound(limits.max_acceleration), {A[0][i], A[1][i], A[2][i]});
+        ++added;
+      }
+      if (std::isfinite(limits.max_thrust)) {
+        AddNormBound(problem, bound(limits.max_thrust), {A[0][i], A[1][i], fz});
+        ++added;
+      }
+      if (limits.min_thrust > 0.0) {
+        // f_z >= min_thrust implies |f| >= min_thrust: linear and sufficient.
+        optimization::AffineExpr e = fz - optimization::AffineExpr(limits.min_thrust / keep);
+        if (slack_variable >= 0) e.Add(slack_variable, 1.0);
+        problem->AddNonnegative(e);
+        ++added;
+      }
+      if (std::isfinite(limits.max_tilt)) {
+        // The cone |f_xy| <= tan(max_tilt) f_z (convex for max_tilt <= pi/2; at pi/2, f_z >= 0).
+        optimization::AffineExpr t = fz;
+        if (limits.max_tilt < M_PI / 2) {
+          t *= keep * std::tan(limits.max_tilt);
+          if (slack_variable >= 0) t.Add(slack_variable, 1.0);
+          AddNormBound(problem, t, {A[0][i], A[1][i]});
+        } else {
+          if (slack_variable >= 0) t.Add(slack_variable, 1.0);
+          problem->AddNonnegative(t);
+        }
+        ++added;
+      }
+    }
+  }
+  return added;
 }
 
 bool ChainProgram::CostStrictlyConvexOnEqualities() const {

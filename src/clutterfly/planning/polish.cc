@@ -42,6 +42,15 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
     throw std::invalid_argument("SolveSosPolish: options.margin must be >= 0 and finite, got " +
                                 std::to_string(options.margin));
   }
+  ValidateDynamicLimits(options.limits);
+  if (!(options.limit_margin >= 0.0 && options.limit_margin < 1.0)) {
+    throw std::invalid_argument("SolveSosPolish: options.limit_margin must be in [0, 1), got " +
+                                std::to_string(options.limit_margin));
+  }
+  const DynamicLimits& lim = options.limits;
+  const bool with_limits = std::isfinite(lim.max_speed) || std::isfinite(lim.max_acceleration) ||
+                           std::isfinite(lim.max_thrust) || lim.min_thrust > 0.0 ||
+                           std::isfinite(lim.max_tilt);
   const int N = spec.num_pieces;
   const IntervalSosBasis basis(spec.degree);
   PolishResult result;
@@ -81,7 +90,8 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
   sdp_options.relative_gap = options.relative_gap;
   sdp_options.solver = options.solver;
   const double violation_threshold = 0.999 * options.margin - 1e-12;
-  double cost_scale = 1.0;
+  // 1 without durations; with them, keeps the objective of order one.
+  const double cost_scale = chain.TypicalCostWeight();
 
   // Builds the SDP with the faces in in_sdp: the polish itself, or (phase one) the smallest
   // common slack v added to every face, without cost.
@@ -91,6 +101,11 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
     if (phase_one) {
       slack = problem->AddVariables(1);
       problem->AddObjective(slack, 1.0);
+    }
+    if (with_limits) {
+      chain.AddDynamicLimits(problem, lim, options.limit_margin, slack);
+      // Keeps phase one bounded below (the thrust floor alone need not).
+      if (phase_one) problem->AddNonnegative(optimization::AffineExpr(1.0).Add(slack, 1.0));
     }
     for (int j = 0; j < N; ++j) {
       for (int l = 0; l < regions[j].num_faces(); ++l) {
@@ -132,8 +147,11 @@ PolishResult SolveSosPolish(const ChainSpec& spec, const std::vector<geometry::H
       if ((p1.status == optimization::SdpStatus::kOptimal || p1.status == optimization::SdpStatus::kReducedAccuracy) &&
           std::min(p1.objective, p1.dual_bound) > 1e-7) {
         result.status = SolveStatus::kInfeasible;
-        result.message = "infeasible: the faces need " + std::to_string(p1.objective) +
-                         " m more room (phase one)";
+        result.message = with_limits
+                             ? "infeasible: the faces and dynamic limits need " +
+                                   std::to_string(p1.objective) + " more room (phase one)"
+                             : "infeasible: the faces need " + std::to_string(p1.objective) +
+                                   " m more room (phase one)";
       } else {
         result.status = SolveStatus::kNumericalError;
         result.message = "SDP solve failed (" + ToString(sol.status) + "): " + sol.message;

@@ -10,6 +10,7 @@ interior-point solver of native_sdp.h by default, or by CSDP; see PolishOptions:
 
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/planning/chain_spec.h"
+#include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/optimization/sdp.h"
 
 namespace clutterfly::planning {
@@ -38,6 +39,13 @@ struct PolishOptions {
   these many-small-block programs, BENCHMARKS.md; falls back on CSDP if it fails) or CSDP itself
   (the reference). */
   optimization::SdpSolver solver{optimization::SdpSolver::kNative};
+  /** Dynamic limits imposed as constraints (ChainProgram::AddDynamicLimits: sufficient convex
+  conditions on the derivative control points in physical time, so that ProveDynamicLimits()
+  finds the result within them). Default: all infinite, nothing added. Without
+  spec.durations the pieces last 1 s each. */
+  DynamicLimits limits;
+  /** Relative tightening (>= 0, < 1) of every finite limit against solver round-off. */
+  double limit_margin{1e-6};
 };
 
 struct PolishResult {
@@ -68,7 +76,8 @@ regions), kNumericalError (CSDP failed, or the exact check found a face violated
 min_gram_eigenvalue is +infinity when the final SDP has no face.
 @throws std::invalid_argument on inconsistent sizes or indices (message names the field), on an
 invalid spec (see ValidateChainSpec in chain_program.h), if options.relative_gap is not
-positive or options.margin is negative or not finite. */
+positive or options.margin is negative or not finite, if options.limits is invalid (see
+ValidateDynamicLimits) or options.limit_margin is outside [0, 1). */
 [[nodiscard]] PolishResult SolveSosPolish(const ChainSpec& spec,
                                           const std::vector<geometry::HPolytope>& regions,
                                           const PolishOptions& options = {});

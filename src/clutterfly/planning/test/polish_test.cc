@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "clutterfly/planning/chain_program.h"
+#include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/interval_sos.h"
 #ifdef CLUTTERFLY_HAVE_DSDP
 #include "dsdp_oracle.h"
@@ -268,6 +269,136 @@ TEST(PolishTest, WaypointVelocityIsImposed) {
   EXPECT_NEAR(r.cost, kkt.cost, 1e-6 * kkt.cost);
 }
 
+trajectory::PiecewisePolynomial Timed(const std::vector<double>& durations,
+                                      const std::vector<Eigen::MatrixXd>& control_points) {
+  return trajectory::PiecewisePolynomial(durations, control_points);
+}
+
+TEST(PolishTest, UniformDurationsScaleTheUnitChain) {
+  // With every piece c seconds long and rest-to-rest position constraints only, the optimum is
+  // the unit-time chain (same control points) with cost c^(1-2k) times the unit cost.
+  Corridor c = MakeCorridor(5);
+  const PolishResult unit = SolveSosPolish(c.spec, c.regions);
+  ASSERT_EQ(unit.status, SolveStatus::kOptimal) << unit.message;
+  for (double T : {0.5, 2.0}) {
+    ChainSpec timed = c.spec;
+    timed.durations.assign(6, T);
+    const PolishResult r = SolveSosPolish(timed, c.regions);
+    ASSERT_EQ(r.status, SolveStatus::kOptimal) << r.message;
+    // IPM tolerance 1e-8 relative on the cost; the control points agree to its square root.
+    EXPECT_NEAR(r.cost, unit.cost * std::pow(T, -7), 1e-6 * r.cost) << T;
+    EXPECT_LT(MaxDifference(r.control_points, unit.control_points), 1e-4) << T;
+  }
+}
+
+TEST(PolishTest, DurationsGiveAChainContinuousInPhysicalTime) {
+  Corridor c = MakeCorridor(5);
+  c.spec.durations = {0.4, 0.7, 1.3, 0.5, 0.9, 2.0};
+  c.spec.constraints[1].velocity = Eigen::Vector3d(0.3, 0.2, 0.0);  // m/s at breakpoint 2
+  const PolishResult r = SolveSosPolish(c.spec, c.regions);
+  ASSERT_EQ(r.status, SolveStatus::kOptimal) << r.message;
+  const trajectory::PiecewisePolynomial traj = Timed(c.spec.durations, r.control_points);
+  // Each derivative in its own units; the jumps are round-off of the basis (exact by construction).
+  EXPECT_LT(traj.ContinuityError(4), 1e-6);
+  EXPECT_LT((traj.Position(0.4 + 0.7, 1) - Eigen::Vector3d(0.3, 0.2, 0.0)).norm(), 1e-6);
+  EXPECT_LT(traj.Position(0.0, 1).norm(), 1e-9);
+  EXPECT_LT(traj.Position(traj.total_duration(), 2).norm(), 1e-6);
+  // The reported cost is the physical-time snap integral: sampled independently.
+  double sampled = 0.0;
+  const int M = 4000;
+  for (int j = 0; j < 6; ++j) {
+    const double T = c.spec.durations[j];
+    for (int i = 0; i < M; ++i) {
+      const double s = (i + 0.5) / M;
+      sampled += traj.EvaluatePiece(j, s, 4).squaredNorm() * T / M;
+    }
+  }
+  EXPECT_NEAR(r.cost, sampled, 1e-4 * sampled);  // midpoint rule, M = 4000
+}
+
+/** Extremes over the derivative control points in physical time of a chain (what
+ChainProgram::AddDynamicLimits constrains): speed, acceleration, thrust, thrust floor, tilt. */
+struct ControlPointExtremes {
+  double speed{0}, acceleration{0}, thrust{0}, floor{1e300}, tilt{0};
+};
+
+ControlPointExtremes Extremes(const std::vector<double>& durations,
+                              const std::vector<Eigen::MatrixXd>& control_points, double g) {
+  ControlPointExtremes e;
+  for (size_t j = 0; j < control_points.size(); ++j) {
+    const Eigen::MatrixXd& P = control_points[j];
+    const int d = static_cast<int>(P.rows()) - 1;
+    const double T = durations[j];
+    const Eigen::MatrixXd V = d / T * trajectory::ForwardDifferenceMatrix(d, 1) * P;
+    const Eigen::MatrixXd A = d * (d - 1) / (T * T) * trajectory::ForwardDifferenceMatrix(d, 2) * P;
+    e.speed = std::max(e.speed, V.rowwise().norm().maxCoeff());
+    e.acceleration = std::max(e.acceleration, A.rowwise().norm().maxCoeff());
+    for (int i = 0; i < A.rows(); ++i) {
+      const Eigen::Vector3d f = A.row(i).transpose() + Eigen::Vector3d(0, 0, g);
+      e.thrust = std::max(e.thrust, f.norm());
+      e.floor = std::min(e.floor, f.z());
+      e.tilt = std::max(e.tilt, std::atan2(f.head<2>().norm(), f.z()));
+    }
+  }
+  return e;
+}
+
+TEST(PolishTest, DynamicLimitsHoldForAllTime) {
+  // Each limit below what the free chain's control points reach (so that the constraint is
+  // active), alone and all together; ProveDynamicLimits must then find the chain within them.
+  // (The control points bound the curve loosely: limits below the free chain's true extremes
+  // are infeasible at these durations, ImpossibleLimitIsInfeasible.)
+  // Six pieces through waypoints in 3-D (climbing and sinking, so that the thrust floor
+  // matters), the regions the corridor's boxes grown large.
+  Corridor c;
+  c.spec.num_pieces = 6;
+  c.spec.constraints = {At(0, {0, 0, 0}), At(2, {1, 0, 0.5}), At(4, {1, 1, 1}), At(6, {0, 1, 0})};
+  c.spec.durations = {1.0, 1.2, 0.9, 1.1, 1.0, 1.3};
+  c.regions = LooseBoxes(6);
+  const double g = DynamicLimits{}.gravity;
+  const PolishResult free_chain = SolveSosPolish(c.spec, c.regions);
+  ASSERT_EQ(free_chain.status, SolveStatus::kOptimal) << free_chain.message;
+  const ControlPointExtremes x = Extremes(c.spec.durations, free_chain.control_points, g);
+  constexpr double kFraction = 0.95;
+  std::vector<DynamicLimits> cases(6);
+  cases[0].max_speed = kFraction * x.speed;
+  cases[1].max_acceleration = kFraction * x.acceleration;
+  cases[2].max_thrust = g + kFraction * (x.thrust - g);
+  cases[3].min_thrust = g - kFraction * (g - x.floor);
+  cases[4].max_tilt = kFraction * x.tilt;
+  cases[5] = cases[0];
+  cases[5].max_acceleration = cases[1].max_acceleration;
+  cases[5].max_thrust = cases[2].max_thrust;
+  cases[5].min_thrust = cases[3].min_thrust;
+  cases[5].max_tilt = cases[4].max_tilt;
+  for (size_t i = 0; i < cases.size(); ++i) {
+    for (optimization::SdpSolver solver : {optimization::SdpSolver::kNative, optimization::SdpSolver::kCsdp}) {
+      PolishOptions o;
+      o.limits = cases[i];
+      o.solver = solver;
+      const PolishResult r = SolveSosPolish(c.spec, c.regions, o);
+      ASSERT_EQ(r.status, SolveStatus::kOptimal) << i << ": " << r.message;
+      const DynamicLimitsReport report =
+          ProveDynamicLimits(Timed(c.spec.durations, r.control_points), cases[i]);
+      EXPECT_TRUE(report.within) << i << ": " << report.summary;
+      EXPECT_GT(r.cost, free_chain.cost * (1 + 1e-6)) << i;  // the limit is active
+      EXPECT_GE(r.min_face_slack, 0.0);
+    }
+  }
+}
+
+TEST(PolishTest, ImpossibleLimitIsInfeasible) {
+  // 2 m along x in 1 s from rest to rest: the mean speed alone is 2 m/s.
+  ChainSpec spec;
+  spec.num_pieces = 1;
+  spec.constraints = {At(0, {0, 0, 0}), At(1, {2, 0, 0})};
+  spec.durations = {1.0};
+  PolishOptions o;
+  o.limits.max_speed = 1.5;
+  const PolishResult r = SolveSosPolish(spec, LooseBoxes(1), o);
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.message;
+}
+
 TEST(PolishTest, ThrowsOnBadInput) {
   Corridor c = MakeCorridor(5);
   auto with = [&](auto change) {
@@ -304,6 +435,16 @@ TEST(PolishTest, ThrowsOnBadInput) {
   bad = PolishOptions();
   bad.relative_gap = 0.0;
   expect_throw(c.spec, c.regions, bad, "options.relative_gap must be positive");
+  bad = PolishOptions();
+  bad.limit_margin = 1.0;
+  expect_throw(c.spec, c.regions, bad, "options.limit_margin must be in [0, 1), got 1");
+  bad = PolishOptions();
+  bad.limits.max_speed = -1.0;
+  expect_throw(c.spec, c.regions, bad, "max_speed");
+  expect_throw(with([](ChainSpec& s) { s.durations = {1.0, 1.0}; }), c.regions, o,
+               "spec.durations must be empty or have num_pieces = 6 entries, got 2");
+  expect_throw(with([](ChainSpec& s) { s.durations = {1, 1, 1, 0, 1, 1}; }), c.regions, o,
+               "spec.durations[3] must be positive and finite (seconds), got 0");
 }
 
 TEST(PolishTest, ChainMustComeFirst) {
