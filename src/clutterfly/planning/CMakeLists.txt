@@ -9,6 +9,7 @@ clutterfly_add_module(planning
     chain_program.cc
     interval_sos.cc
     polish.cc
+    time_allocation.cc
     paper_misocp.cc
     region_graph.cc
     assignment.cc
@@ -35,7 +36,7 @@ clutterfly_add_test(planner_pipeline_test
 # DSDP (Debian libdsdp-dev, Argonne licence) as an independent SDP solver, tests only.
 find_path(DSDP_INCLUDE_DIR dsdp/dsdp5.h)
 find_library(DSDP_LIBRARY NAMES dsdp)
-set(POLISH_TEST_SOURCES test/polish_test.cc test/oracles.cc)
+set(POLISH_TEST_SOURCES test/polish_test.cc test/time_allocation_test.cc test/oracles.cc)
 if(DSDP_INCLUDE_DIR AND DSDP_LIBRARY)
   list(APPEND POLISH_TEST_SOURCES test/dsdp_oracle.cc)
 endif()

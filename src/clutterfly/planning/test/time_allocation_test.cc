@@ -1,0 +1,221 @@
+#include "clutterfly/planning/time_allocation.h"
+
+#include <cmath>
+#include <functional>
+#include <numeric>
+#include <stdexcept>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "clutterfly/planning/certificate.h"
+#include "clutterfly/planning/dynamic_limits.h"
+#include "clutterfly/planning/polish.h"
+#include "oracles.h"
+
+namespace clutterfly::planning {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::At;
+using testing::Box;
+
+constexpr double kGravity = 9.81;
+
+ChainSpec OnePiece(int degree, const Eigen::Vector3d& goal) {
+  ChainSpec spec;
+  spec.num_pieces = 1;
+  spec.degree = degree;
+  spec.continuity_order = degree - 1;
+  spec.cost_derivative = std::min(degree, 4);
+  spec.constraints = {At(0, {0, 0, 0}), At(1, goal)};
+  return spec;
+}
+
+std::vector<geometry::HPolytope> FreeSpace(int n) {
+  return std::vector<geometry::HPolytope>(static_cast<size_t>(n), Box({-100, -100, -100}, {100, 100, 100}));
+}
+
+double Total(const std::vector<double>& durations) {
+  return std::accumulate(durations.begin(), durations.end(), 0.0);
+}
+
+/** L-shaped box corridor (0.3 m tubes), two pieces per leg, corners as waypoints. */
+struct Corridor {
+  ChainSpec spec;
+  std::vector<geometry::HPolytope> regions;
+  std::vector<int> piece_regions{0, 0, 1, 1, 2, 2};
+};
+
+Corridor MakeCorridor() {
+  Corridor c;
+  c.spec.num_pieces = 6;
+  c.spec.constraints = {At(0, {0, 0, 0}), At(2, {1, 0, 0}), At(4, {1, 1, 0}), At(6, {2, 1, 0})};
+  c.regions = {Box({-0.15, -0.15, -0.15}, {1.15, 0.15, 0.15}), Box({0.85, -0.15, -0.15}, {1.15, 1.15, 0.15}),
+               Box({0.85, 0.85, -0.15}, {2.15, 1.15, 0.15})};
+  return c;
+}
+
+std::vector<geometry::HPolytope> PieceRegions(const Corridor& c) {
+  std::vector<geometry::HPolytope> out;
+  for (int r : c.piece_regions) out.push_back(c.regions[r]);
+  return out;
+}
+
+TEST(TimeAllocationTest, OnePieceSpeedLimitedDurationScalesWithDistance) {
+  // Rest to rest under max_speed only, J = sum T (w = 0): the fastest duration. A quintic is
+  // fixed by its six end conditions, P = (0, 0, 0, D, D, D), whose velocity control points
+  // peak at 5 D / T: T* = 5 D / vmax exactly. For degree 7 the optimum has no closed form, but
+  // p -> c p, T -> c T maps feasible chains onto feasible chains: T* is linear in D / vmax.
+  const double vmax = 1.5;
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = vmax;
+  // The bisection's relative precision, plus the limit's 1e-6 tightening.
+  const double kTol = 2 * o.scale_tolerance;
+  for (int degree : {5, 7}) {
+    std::vector<double> T;
+    for (double D : {1.0, 3.0}) {
+      const Eigen::Vector3d goal = D * Eigen::Vector3d(2, -1, 2) / 3.0;
+      const TimeAllocationResult r = AllocateTime(OnePiece(degree, goal), FreeSpace(1), o);
+      ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+      ASSERT_EQ(r.durations.size(), 1u);
+      EXPECT_LE(r.sdp_solves, o.max_sdp_solves + 3) << r.message;
+      const trajectory::PiecewisePolynomial traj(r.durations, r.control_points);
+      EXPECT_TRUE(ProveDynamicLimits(traj, o.limits).within);
+      if (degree == 5) {
+        EXPECT_NEAR(r.durations[0], 5 * D / vmax, kTol * 5 * D / vmax);
+      }
+      T.push_back(r.durations[0]);
+    }
+    EXPECT_NEAR(T[1] / T[0], 3.0, 3.0 * kTol) << "degree " << degree;
+    if (degree == 7) {
+      EXPECT_LT(T[0], 5.0 / vmax);  // more freedom than the quintic
+    }
+  }
+}
+
+TEST(TimeAllocationTest, CorridorResultIsWithinLimitsAndCertified) {
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.limits.max_speed = 1.0;
+  o.limits.max_acceleration = 3.0;
+  o.limits.max_thrust = 12.0;
+  o.limits.max_tilt = 0.4;
+  const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+  ASSERT_EQ(r.durations.size(), 6u);
+  EXPECT_LE(r.sdp_solves, o.max_sdp_solves + 3) << r.message;
+  const trajectory::PiecewisePolynomial traj(r.durations, r.control_points);
+  const DynamicLimitsReport limits = ProveDynamicLimits(traj, o.limits);
+  EXPECT_TRUE(limits.within) << limits.summary;
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  const CertificateReport cert = CertifyTrajectory(traj, c.piece_regions, c.regions, {}, bounds);
+  EXPECT_TRUE(cert.certified);
+  // The refinement never makes J worse than the common-scale allocation it starts from, and that
+  // one is no faster than the fastest feasible common scale.
+  ASSERT_EQ(r.scaled_durations.size(), 6u);
+  ASSERT_EQ(r.fastest_scaled_durations.size(), 6u);
+  EXPECT_LE(r.cost, r.scaled_cost);
+  EXPECT_GE(Total(r.scaled_durations), Total(r.fastest_scaled_durations) * (1 - 1e-12));
+  // The fastest common scale violates a limit once shortened by more than the bisection's step.
+  std::vector<double> faster = r.fastest_scaled_durations;
+  for (double& t : faster) t /= 1.0 + 2 * o.scale_tolerance;
+  ChainSpec s = c.spec;
+  s.durations = faster;
+  PolishOptions po;
+  po.limits = o.limits;
+  EXPECT_EQ(SolveSosPolish(s, PieceRegions(c), po).status, SolveStatus::kInfeasible);
+  RecordProperty("sdp_solves", r.sdp_solves);
+  RecordProperty("message", r.message);
+  std::string durations;
+  for (size_t j = 0; j < 6; ++j) {
+    durations += std::to_string(r.fastest_scaled_durations[j]) + "/" + std::to_string(r.scaled_durations[j]) +
+                 "/" + std::to_string(r.durations[j]) + " ";
+  }
+  RecordProperty("durations_fastest_scaled_refined", durations);
+  RecordProperty("costs_scaled_refined", std::to_string(r.scaled_cost) + " " + std::to_string(r.cost));
+}
+
+TEST(TimeAllocationTest, HeavierSnapWeightGivesLongerDurations) {
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.limits.max_speed = 2.0;
+  std::vector<double> totals;
+  for (double w : {1e-4, 1.0, 1e2}) {
+    o.time_weight = w;
+    const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
+    ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+    totals.push_back(Total(r.durations));
+  }
+  EXPECT_LT(totals[0], totals[1]);
+  EXPECT_LT(totals[1], totals[2]);
+}
+
+TEST(TimeAllocationTest, ImpossibleThrustCeilingIsInfeasibleAndNamed) {
+  // A 1 m climb from rest with 0.01 m/s^2 of thrust above hover takes tens of seconds (the
+  // quintic's acceleration control points peak at 20 D / T^2: T >= 45 s), more than allowed.
+  TimeAllocationOptions o;
+  o.limits.max_speed = 2.0;
+  o.limits.max_thrust = kGravity + 0.01;
+  o.max_total_duration = 20.0;
+  const TimeAllocationResult r = AllocateTime(OnePiece(5, {0, 0, 1}), FreeSpace(1), o);
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible);
+  EXPECT_EQ(r.binding_limit, BindingLimit::kMaxThrust);
+  EXPECT_THAT(r.message, HasSubstr("relaxing max_thrust alone helps"));
+  // Given the time, the same climb is feasible.
+  o.max_total_duration = 100.0;
+  const TimeAllocationResult slow = AllocateTime(OnePiece(5, {0, 0, 1}), FreeSpace(1), o);
+  ASSERT_EQ(slow.status, SolveStatus::kFeasible) << slow.message;
+  EXPECT_GT(slow.durations[0], 44.0);
+}
+
+TEST(TimeAllocationTest, RegionsThatCannotHoldTheChainAreNamed) {
+  ChainSpec spec = OnePiece(5, {1, 0, 0});
+  const TimeAllocationResult r = AllocateTime(spec, {Box({0.5, -1, -1}, {2, 1, 1})});
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible);
+  EXPECT_EQ(r.binding_limit, BindingLimit::kRegions);
+}
+
+TEST(TimeAllocationTest, ThrowsOnBadOptions) {
+  const ChainSpec spec = OnePiece(5, {1, 0, 0});
+  auto expect_throw = [&](const ChainSpec& s, const TimeAllocationOptions& o, const std::string& text) {
+    EXPECT_THAT([&] { (void)AllocateTime(s, FreeSpace(1), o); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(text)));
+  };
+  // One invalid setting each, and the message it must give.
+  const std::vector<std::pair<std::function<void(TimeAllocationOptions*)>, std::string>> cases = {
+      {[](TimeAllocationOptions* o) { o->time_weight = -1.0; },
+       "options.time_weight must be >= 0 and finite, got -1"},
+      {[](TimeAllocationOptions* o) { o->max_sdp_solves = 0; }, "options.max_sdp_solves must be >= 1, got 0"},
+      {[](TimeAllocationOptions* o) { o->scale_tolerance = 0.0; }, "options.scale_tolerance must be positive"},
+      {[](TimeAllocationOptions* o) { o->min_step = 0.5; }, "min_step <= initial_step"},
+      {[](TimeAllocationOptions* o) { o->max_total_duration = -1.0; }, "options.max_total_duration must be positive"},
+      {[](TimeAllocationOptions* o) { o->limits.max_tilt = -0.1; }, "max_tilt"},
+  };
+  for (const auto& [edit, text] : cases) {
+    TimeAllocationOptions o;
+    edit(&o);
+    expect_throw(spec, o, text);
+  }
+  ChainSpec s = spec;
+  s.cost_derivative = 0;
+  expect_throw(s, {}, "spec.cost_derivative must be >= 1, got 0");
+  s = spec;
+  s.num_pieces = 0;
+  expect_throw(s, {}, "spec.num_pieces must be >= 1");
+}
+
+TEST(TimeAllocationTest, BindingLimitNames) {
+  EXPECT_EQ(ToString(BindingLimit::kNone), "none");
+  EXPECT_EQ(ToString(BindingLimit::kRegions), "regions");
+  EXPECT_EQ(ToString(BindingLimit::kSpeed), "max_speed");
+  EXPECT_EQ(ToString(BindingLimit::kAcceleration), "max_acceleration");
+  EXPECT_EQ(ToString(BindingLimit::kMaxThrust), "max_thrust");
+  EXPECT_EQ(ToString(BindingLimit::kMinThrust), "min_thrust");
+  EXPECT_EQ(ToString(BindingLimit::kTilt), "max_tilt");
+  EXPECT_EQ(ToString(BindingLimit::kSeveral), "several limits together");
+}
+
+}  // namespace
+}  // namespace clutterfly::planning
