@@ -113,10 +113,10 @@ TEST(ChainBasisTest, UnitDurationsAreTheUnitBasisExactly) {
 
 TEST(ChainBasisTest, ThrowsOnBadArguments) {
   EXPECT_THAT([] { ChainBasis b(2, 3, 2, {1.0}); },
-              testing::ThrowsMessage<std::invalid_argument>(
+              ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("durations must be empty or have num_pieces = 2 entries, got 1")));
   EXPECT_THAT([] { ChainBasis b(2, 3, 2, {1.0, -0.5}); },
-              testing::ThrowsMessage<std::invalid_argument>(
+              ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("durations[1] must be positive and finite, got -0.5")));
   EXPECT_THAT([] { ChainBasis b(0, 3, 2); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("num_pieces must be >= 1, got 0")));
