@@ -42,6 +42,13 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
                       "Fraction of the rotors' collective thrust range kept free at each end for "
                       "attitude control; the rest bounds |a + g| for all t")
       ->capture_default_str();
+  command->add_flag("--time-allocation", flags->time_allocation,
+                   "Make the pieces' durations decisions after the polish (total time + --time-weight "
+                   "x snap, every limit imposed and proven): faster than the uniform timing, at the "
+                   "price of tens of extra SDPs");
+  command->add_option("--time-weight", flags->time_weight,
+                      "With --time-allocation: weight of the snap cost against the total time")
+      ->capture_default_str();
   command->add_option("--vehicle", flags->vehicle_file,
                       "Vehicle YAML (docs/vehicle_format.md) whose rotor limits bound the thrust "
                       "(default: the paper's Crazyflie)");

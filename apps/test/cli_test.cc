@@ -260,6 +260,14 @@ TEST(CliTest, PlanIsTimedWithinProvenLimits) {
     EXPECT_EQ(run.exit_code, 2) << bad << ": " << run.err;
     EXPECT_THAT(run.err, HasSubstr(bad.substr(0, bad.find(' ')))) << bad;
   }
+  // Durations as decisions: faster than the uniform timing, within the same proven limits.
+  const CliRun alloc = RunCli("plan forest --time-allocation --json --quiet");
+  ASSERT_EQ(alloc.exit_code, 0) << alloc.err;
+  const auto al = nlohmann::json::parse(alloc.out);
+  EXPECT_TRUE(al["planner"]["time_allocation"].get<bool>());
+  EXPECT_LT(al["duration_s"].get<double>(), s["duration_s"].get<double>());
+  EXPECT_LE(al["limits"]["proven_max_speed_m_s"].get<double>(), 1.0);
+  EXPECT_EQ(RunCli("plan forest --quiet --time-allocation --time-weight -1").exit_code, 2);
   const CliRun forced = RunCli("plan forest --quiet --speed 30 --out " + dir.File("x.json"));
   EXPECT_EQ(forced.exit_code, 3) << forced.err;
   EXPECT_THAT(forced.err, HasSubstr("outside the limits"));

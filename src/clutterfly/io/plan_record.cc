@@ -34,6 +34,14 @@ nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& res
   j["polished"] = st.polish.polished;
   if (st.polish.polished) j["polish_cost"] = st.polish.cost;
   if (!st.polish.message.empty()) j["polish"] = st.polish.message;
+  if (st.time_allocation.requested) {
+    j["time_allocation"] = st.time_allocation.allocated;
+    j["time_allocation_sdp_solves"] = st.time_allocation.sdp_solves;
+    j["uniform_duration_s"] = st.time_allocation.uniform_duration;
+    if (st.time_allocation.allocated) j["allocated_duration_s"] = st.time_allocation.duration;
+    if (!st.time_allocation.message.empty()) j["time_allocation_note"] = st.time_allocation.message;
+    j["time_allocation_s"] = st.time_allocation.seconds;
+  }
   j["tracking_margin_m"] = context.tracking_margin;
   j["required_margin_m"] = context.certificate_margin;
   j["time_regions_s"] = result.inflation_seconds + result.segmentation_seconds;

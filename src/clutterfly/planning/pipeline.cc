@@ -88,6 +88,15 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
   po.planner.relative_gap = s.gap;
   po.planner.time_limit = s.time_limit;
   po.planner.certificate_margin = s.require_margin;
+  if (s.time_allocation) {
+    if (!(s.time_weight >= 0.0) || !std::isfinite(s.time_weight)) {
+      throw PlanSettingsError("time_weight", "expected a finite weight >= 0");
+    }
+    TimeAllocationOptions ta;
+    ta.time_weight = s.time_weight;
+    ta.limits = DynamicLimitsOf(s);
+    po.planner.time_allocation = ta;
+  }
   return po;
 }
 

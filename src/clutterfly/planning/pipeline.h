@@ -101,6 +101,11 @@ struct PlanSettings {
   double vehicle_max_thrust{4.0 * 0.005022 * 40.87 / 0.034};
   double gravity{9.81};
   double thrust_margin{0.2};
+  /** Durations of the pieces as decisions (PlannerOptions::time_allocation) under the limits,
+  minimizing total time + time_weight * snap (>= 0, finite; 0: time-optimal, each polish still
+  the minimum-snap chain for its durations). Off by default: tens of extra SDPs. */
+  bool time_allocation{false};
+  double time_weight{0.0};
 };
 
 /** A PlanSettings member out of range: field() is the member's name ("time_limit"), detail()

@@ -267,11 +267,42 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     }
   }
 
+  // 2b. Durations as decisions, over the polished assignment.
+  std::vector<double> durations(candidate.size(), 1.0);
+  if (options.time_allocation) {
+    TimeAllocationStatistics& ta = result.stats.time_allocation;
+    ta.requested = true;
+    if (!result.stats.polish.polished) {
+      ta.message = "not run: the polish was not kept";
+    } else {
+      const auto t1 = Clock::now();
+      std::vector<geometry::HPolytope> piece_regions;
+      for (int r : assignment) piece_regions.push_back(polytopes[r]);
+      TimeAllocationOptions to = *options.time_allocation;
+      to.polish.margin = options.margin;
+      const TimeAllocationResult allocated =
+          AllocateTime(MakeSpec(problem, layout, options.polish_degree), piece_regions, to);
+      ta.seconds = Since(t1);
+      ta.sdp_solves = allocated.sdp_solves;
+      for (double d : allocated.fastest_scaled_durations) ta.uniform_duration += d;
+      if (allocated.status == SolveStatus::kFeasible && !allocated.control_points.empty()) {
+        candidate = allocated.control_points;
+        durations = allocated.durations;
+        ta.allocated = true;
+        for (double d : durations) ta.duration += d;
+      } else {
+        ta.message = "time allocation " + ToString(allocated.status) + " (" +
+                     ToString(allocated.binding_limit) + "): " + allocated.message +
+                     "; unit pieces kept";
+      }
+    }
+  }
+
   // 3. Certificate (independent of both optimizers). Never return what fails it.
   const auto t2 = Clock::now();
   CertificateOptions co;
   co.margin = options.certificate_margin;
-  trajectory::PiecewisePolynomial traj = UnitPieces(candidate);
+  trajectory::PiecewisePolynomial traj(durations, candidate);
   CertificateReport report = CertifyTrajectory(traj, assignment, polytopes,
                                                problem.inflated_obstacles, problem.bounds, co);
   if (!report.certified && result.stats.polish.polished) {
@@ -282,6 +313,10 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     result.stats.polish.message = "polished trajectory failed the certificate (" +
                                   report.summary + "); kept the assignment's trajectory";
     result.stats.polish.polished = false;
+    if (result.stats.time_allocation.allocated) {
+      result.stats.time_allocation.allocated = false;
+      result.stats.time_allocation.message = "its chain failed the certificate; unit pieces kept";
+    }
     if (second.certified) {
       traj = fallback;
       report = second;

@@ -16,6 +16,7 @@ uses), polished with the assignment fixed, and certified. */
 #include "clutterfly/optimization/branch_and_bound.h"
 #include "clutterfly/planning/assignment.h"
 #include "clutterfly/planning/certificate.h"
+#include "clutterfly/planning/time_allocation.h"
 #include "clutterfly/planning/region_graph.h"
 #include "clutterfly/regions/region_set.h"
 #include "clutterfly/planning/paper_misocp.h"
@@ -104,6 +105,11 @@ struct PlannerOptions {
   /** Distance (metres, >= 0) the certificate demands between every piece and every face of its
   region (CertificateOptions::margin); the optimizers keep `margin` only. */
   double certificate_margin{0.0};
+  /** With a value, the durations of the pieces are decisions after the polish: AllocateTime()
+  over the polished assignment (its limits and time weight); the returned trajectory then has
+  those durations, its limits proven by the polish's constraints. Unset (the default): unit
+  pieces, timed later by the caller. */
+  std::optional<TimeAllocationOptions> time_allocation;
   /** The start/goal/waypoints must lie this far (metres) inside a region to count as in it. */
   double point_margin{1e-6};
   std::function<void(const PlanProgress&)> progress;
@@ -153,11 +159,27 @@ struct PolishStatistics {
   std::string message;
 };
 
+/** The time allocation after the polish (PlannerOptions::time_allocation). */
+struct TimeAllocationStatistics {
+  /** Asked for, and whether its durations are those of the returned trajectory. */
+  bool requested{false};
+  bool allocated{false};
+  int sdp_solves{0};
+  double seconds{0.0};
+  /** Total durations (s): the fastest common scale of the unit pieces within the limits, and
+  the allocation's. */
+  double uniform_duration{0.0};
+  double duration{0.0};
+  /** Why the allocation was not kept; empty otherwise. */
+  std::string message;
+};
+
 struct PlanStatistics {
   int num_regions{0};
   int num_pieces{0};
   AssignmentStatistics assignment;
   PolishStatistics polish;
+  TimeAllocationStatistics time_allocation;
   double certificate_seconds{0.0};
   /** Cost of the returned trajectory: polish.cost when polished, else assignment.cost. */
   double cost{0.0};
@@ -166,8 +188,9 @@ struct PlanStatistics {
 struct PlanResult {
   PlanStatus status{PlanStatus::kNumericalError};
   std::string message;
-  /** Unit-duration pieces (normalized time) until the caller retimes it; empty unless the
-  status is kOptimal or kFeasible (a certified trajectory). */
+  /** Unit-duration pieces (normalized time) until the caller retimes it, or with
+  time_allocation the allocated durations (seconds); empty unless the status is kOptimal or
+  kFeasible (a certified trajectory). */
   trajectory::PiecewisePolynomial trajectory;
   /** Region index of each piece. */
   std::vector<int> piece_regions;

@@ -2,6 +2,7 @@
 // the certificate, and an independent dense sampling finds no point inside an inflated
 // obstacle), an unreachable goal reported as infeasible with the disconnected part named, and the tight and
 // paper formulations agreeing on the optimum of the same program.
+#include <algorithm>
 #include <random>
 #include <string>
 
@@ -9,6 +10,7 @@
 
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/planning/certificate.h"
+#include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/pipeline.h"
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/planning/test/box_world.h"
@@ -61,6 +63,32 @@ TEST(PipelineTest, RegionsThatDoNotConnectTheRouteAreNamedInTheMessage) {
   EXPECT_EQ(ok.segmentation.explicit_regions + ok.segmentation.repair_regions +
                 ok.segmentation.heuristic_regions,
             ok.regions.size());
+}
+
+TEST(PlannerTest, TimeAllocationIsFasterThanTheUniformTimingAndStaysWithinItsLimits) {
+  const environment::Environment env = environment::LoadEnvironment("forest");
+  PlanSettings settings;  // the CLI's defaults: 1 m/s, the Crazyflie's thrust range
+  const PipelineResult uniform = PlanThroughEnvironment(env, PipelineOptionsOf(settings));
+  ASSERT_TRUE(uniform.plan.certificate.certified);
+  const TimedPlan a = TimePlan(uniform.plan.trajectory, settings);
+  ASSERT_TRUE(a.within);
+  settings.time_allocation = true;
+  const PipelineResult allocated = PlanThroughEnvironment(env, PipelineOptionsOf(settings));
+  ASSERT_TRUE(allocated.plan.certificate.certified) << allocated.plan.certificate.summary;
+  const TimeAllocationStatistics& ta = allocated.plan.stats.time_allocation;
+  ASSERT_TRUE(ta.allocated) << ta.message;
+  // The durations are the allocation's, and they are not all equal.
+  const auto& d = allocated.plan.trajectory.durations();
+  EXPECT_NEAR(allocated.plan.trajectory.total_duration(), ta.duration, 1e-9);
+  EXPECT_GT(*std::max_element(d.begin(), d.end()), 1.05 * *std::min_element(d.begin(), d.end()));
+  // Within the limits for all t, proven independently of the polish's constraints.
+  const DynamicLimitsReport proof = ProveDynamicLimits(allocated.plan.trajectory, DynamicLimitsOf(settings));
+  EXPECT_TRUE(proof.within) << proof.summary;
+  // Faster than the uniform timing of the unit-time plan.
+  EXPECT_LT(ta.duration, a.trajectory.total_duration());
+  const TimedPlan b = TimePlan(allocated.plan.trajectory, settings);
+  ASSERT_TRUE(b.within);
+  EXPECT_LE(b.trajectory.total_duration(), ta.duration * (1 + 1e-6));
 }
 
 TEST(PlannerTest, UnreachableGoalIsInfeasibleNotATimeOut) {
