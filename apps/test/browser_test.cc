@@ -22,10 +22,6 @@ namespace clutterfly::cli {
 namespace {
 
 using ::testing::HasSubstr;
-using testing::CliRun;
-using testing::RunCli;
-using testing::Slurp;
-using testing::TempDir;
 
 constexpr const char* kChromium = "/usr/bin/chromium";
 

@@ -16,10 +16,6 @@ namespace clutterfly::cli {
 namespace {
 
 using ::testing::HasSubstr;
-using testing::CliRun;
-using testing::RunCli;
-using testing::Slurp;
-using testing::TempDir;
 
 // A gentle rest-to-rest move (x 0.2 -> 1.2 m at z 0.5 m, 3 s), written once per test binary as
 // a Crazyswarm CSV by the io module.
@@ -43,6 +39,17 @@ void ExpectOneLineError(const CliRun& run, const std::string& prefix) {
   ASSERT_FALSE(run.err.empty());
   EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << "more than one line: " << run.err;
   EXPECT_EQ(run.err.rfind(prefix, 0), 0u) << run.err;
+}
+
+/** Runs `args --quiet --out DIR/t.json`, expects exit `code` with a one-line error starting with
+`prefix`, and no t.json left behind. */
+CliRun ExpectFailureWritesNothing(const std::string& args, int code, const std::string& prefix,
+                                  const TempDir& dir) {
+  const CliRun run = RunCli(args + " --quiet --out " + dir.File("t.json"));
+  EXPECT_EQ(run.exit_code, code) << args << ": " << run.err << run.out;
+  ExpectOneLineError(run, prefix);
+  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json"))) << args;
+  return run;
 }
 
 TEST(CliTest, HelpAndVersionSucceed) {
@@ -213,19 +220,13 @@ TEST(CliTest, TrackingMarginKeepsThePlanFartherFromTheObstacles) {
 
 TEST(CliTest, UnreachableGoalExitsThreeAndWritesNothing) {
   TempDir dir;
-  const CliRun run = RunCli("plan " + WalledCourse(dir) + " --quiet --out " + dir.File("t.json"));
-  EXPECT_EQ(run.exit_code, 3) << run.err;
-  ExpectOneLineError(run, "clutterfly plan: error: ");
+  const CliRun run = ExpectFailureWritesNothing("plan " + WalledCourse(dir), 3, "clutterfly plan: error: ", dir);
   EXPECT_THAT(run.out, HasSubstr("infeasible"));
-  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 
 TEST(CliTest, TimeLimitWithoutTrajectoryExitsFour) {
   TempDir dir;
-  const CliRun run = RunCli("plan strings --time-limit 1e-9 --quiet --out " + dir.File("t.json"));
-  EXPECT_EQ(run.exit_code, 4) << run.err << run.out;
-  ExpectOneLineError(run, "clutterfly plan: error: the time limit");
-  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
+  ExpectFailureWritesNothing("plan strings --time-limit 1e-9", 4, "clutterfly plan: error: the time limit", dir);
 }
 
 TEST(CliTest, PlanIsTimedWithinProvenLimits) {
@@ -277,11 +278,9 @@ TEST(CliTest, PlanIsTimedWithinProvenLimits) {
 TEST(CliTest, CertificateFailureExitsFive) {
   TempDir dir;
   // Demanding 5 cm from every region face beyond the inflation: the plan touches its faces.
-  const CliRun run = RunCli("plan forest --require-margin 0.05 --quiet --out " + dir.File("t.json"));
-  EXPECT_EQ(run.exit_code, 5) << run.err << run.out;
-  ExpectOneLineError(run, "clutterfly plan: error: certificate failed: ");
+  const CliRun run = ExpectFailureWritesNothing("plan forest --require-margin 0.05", 5,
+                                                "clutterfly plan: error: certificate failed: ", dir);
   EXPECT_THAT(run.err, HasSubstr("required margin 0.05 m"));
-  EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 #endif
 

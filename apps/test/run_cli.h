@@ -33,3 +33,11 @@ class TempDir {
 std::string Slurp(const std::string& path);
 
 }  // namespace clutterfly::cli::testing
+
+namespace clutterfly::cli {
+// What every CLI test uses, by its short name.
+using testing::CliRun;
+using testing::RunCli;
+using testing::Slurp;
+using testing::TempDir;
+}  // namespace clutterfly::cli
