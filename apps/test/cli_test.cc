@@ -10,6 +10,8 @@
 #include "clutterfly/io/crazyswarm_csv.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/io/monomial_pieces.h"
+#include "clutterfly/model/vehicle.h"
+#include "clutterfly/planning/pipeline.h"
 #include "run_cli.h"
 
 namespace clutterfly::cli {
@@ -227,6 +229,15 @@ TEST(CliTest, UnreachableGoalExitsThreeAndWritesNothing) {
 TEST(CliTest, TimeLimitWithoutTrajectoryExitsFour) {
   TempDir dir;
   ExpectFailureWritesNothing("plan strings --time-limit 1e-9", 4, "clutterfly plan: error: the time limit", dir);
+}
+
+TEST(CliTest, DefaultThrustRangeIsTheDefaultCrazyflies) {
+  // planning::PlanSettings spells the default vehicle's range out (planning sits below model).
+  const model::ThrustRange range = model::CollectiveThrustRange(model::VehicleParameters{});
+  const planning::PlanSettings settings;
+  EXPECT_NEAR(settings.vehicle_min_thrust, range.min, 1e-12 * range.min);
+  EXPECT_NEAR(settings.vehicle_max_thrust, range.max, 1e-12 * range.max);
+  EXPECT_EQ(settings.gravity, model::VehicleParameters{}.gravity);
 }
 
 TEST(CliTest, PlanIsTimedWithinProvenLimits) {
