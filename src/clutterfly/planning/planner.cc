@@ -269,6 +269,8 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
 
   // 2b. Durations as decisions, over the polished assignment.
   std::vector<double> durations(candidate.size(), 1.0);
+  const std::vector<Eigen::MatrixXd> unit_candidate = candidate;
+  double allocated_snap = 0.0;
   if (options.time_allocation) {
     TimeAllocationStatistics& ta = result.stats.time_allocation;
     ta.requested = true;
@@ -289,6 +291,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
         candidate = allocated.control_points;
         durations = allocated.durations;
         ta.allocated = true;
+        allocated_snap = allocated.snap;
         for (double d : durations) ta.duration += d;
       } else {
         ta.message = "time allocation " + ToString(allocated.status) + " (" +
@@ -305,6 +308,19 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
   trajectory::PiecewisePolynomial traj(durations, candidate);
   CertificateReport report = CertifyTrajectory(traj, assignment, polytopes,
                                                problem.inflated_obstacles, problem.bounds, co);
+  if (!report.certified && result.stats.time_allocation.allocated) {
+    // The allocated chain failed; the polished unit-time chain may still pass.
+    trajectory::PiecewisePolynomial unit = UnitPieces(unit_candidate);
+    CertificateReport second = CertifyTrajectory(unit, assignment, polytopes,
+                                                 problem.inflated_obstacles, problem.bounds, co);
+    result.stats.time_allocation.allocated = false;
+    result.stats.time_allocation.message =
+        "its chain failed the certificate (" + report.summary + "); unit pieces kept";
+    if (second.certified) {
+      traj = unit;
+      report = second;
+    }
+  }
   if (!report.certified && result.stats.polish.polished) {
     // The polished chain failed; the assignment's own chain may still pass.
     trajectory::PiecewisePolynomial fallback = UnitPieces(assigned_points);
@@ -313,10 +329,6 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     result.stats.polish.message = "polished trajectory failed the certificate (" +
                                   report.summary + "); kept the assignment's trajectory";
     result.stats.polish.polished = false;
-    if (result.stats.time_allocation.allocated) {
-      result.stats.time_allocation.allocated = false;
-      result.stats.time_allocation.message = "its chain failed the certificate; unit pieces kept";
-    }
     if (second.certified) {
       traj = fallback;
       report = second;
@@ -331,7 +343,9 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     return result;
   }
   result.trajectory = traj;
-  result.stats.cost = result.stats.polish.polished ? result.stats.polish.cost : result.stats.assignment.cost;
+  result.stats.cost = result.stats.time_allocation.allocated ? allocated_snap
+                     : result.stats.polish.polished         ? result.stats.polish.cost
+                                                            : result.stats.assignment.cost;
   result.status = proven_optimal ? PlanStatus::kOptimal : PlanStatus::kFeasible;
   result.message = ToString(result.status) + " (" + ToString(options.formulation) + "), " +
                    std::to_string(layout.num_pieces) + " pieces, " + report.summary;

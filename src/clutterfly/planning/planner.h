@@ -181,7 +181,8 @@ struct PlanStatistics {
   PolishStatistics polish;
   TimeAllocationStatistics time_allocation;
   double certificate_seconds{0.0};
-  /** Cost of the returned trajectory: polish.cost when polished, else assignment.cost. */
+  /** Cost of the returned trajectory: polish.cost when polished, else assignment.cost; with
+  the time allocation kept, the allocated chain's snap integral in physical time. */
   double cost{0.0};
 };
 
