@@ -52,16 +52,13 @@ or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
                                                     const PipelineOptions& options = {});
 
-/** Peak speed (m/s) a certified plan is timed to when PlanSettings gives neither a speed nor a
-duration. */
-inline constexpr double kDefaultPeakSpeed = 1.0;
-
 /** A plan request in plain values with the defaults of `clutterfly plan` (docs/cli.md): what the
 command line and the Python module both turn into PipelineOptions, so the two plan alike. */
 struct PlanSettings {
   /** Retime the certified plan uniformly to this total duration (seconds, > 0)... */
   std::optional<double> duration;
-  /** ...or to this peak speed (m/s, > 0); neither: kDefaultPeakSpeed. */
+  /** ...or to this peak speed (m/s, > 0); neither: the fastest uniform timing within the
+  limits below (TimePlan()). */
   std::optional<double> speed;
   /** Total pieces; 0 chooses them from the region graph (PlannerOptions::num_pieces); >= 0. */
   int pieces{0};
