@@ -79,6 +79,46 @@ void AddEnvironmentFlags(CLI::App* command, EnvironmentFlags* flags) {
   command->add_option("--radius", flags->radius, "Vehicle radius in metres (overrides the file)");
   command->add_option("--seed", flags->seeds, "Extra IRIS seed X,Y,Z in metres; repeat for more")
       ->allow_extra_args(false);
+  command->add_option("--package-path", flags->package_paths,
+                      "Folder searched for package:// and model:// URIs (before ROS_PACKAGE_PATH, "
+                      "GAZEBO_MODEL_PATH, SDF_PATH); repeat for more")
+      ->allow_extra_args(false);
+  command->add_option("--mesh-scale", flags->mesh_scale,
+                      "Scale of mesh files without units (OBJ, PLY, STL, 3MF), e.g. 0.001 for mm");
+  command->add_option("--decomposition-tolerance", flags->decomposition_tolerance,
+                      "Metres by which the convex pieces of a non-convex mesh may exceed it "
+                      "(default 0.02)");
+  command->add_option("--voxel", flags->voxel,
+                      "Voxel edge in metres for point clouds (default 0.1)");
+  command->add_option("--unknown", flags->unknown,
+                      "Unknown space of occupancy maps: occupied (default) or free");
+}
+
+environment::LoadOptions ParseLoadOptions(const EnvironmentFlags& flags,
+                                          const environment::LoadOptions& base) {
+  environment::LoadOptions o = base;
+  auto positive = [](const std::optional<double>& value, const char* flag, const char* unit) {
+    if (value && (!std::isfinite(*value) || *value <= 0.0)) {
+      throw std::invalid_argument(fmt::format("{}: {}{}, expected a positive number", flag,
+                                              *value, unit));
+    }
+    return value;
+  };
+  if (!flags.package_paths.empty()) {
+    std::vector<std::string> paths = flags.package_paths;
+    for (const std::string& p : paths) {
+      if (p.empty()) throw std::invalid_argument("--package-path: an empty folder name");
+    }
+    paths.insert(paths.end(), o.package_paths.begin(), o.package_paths.end());
+    o.package_paths = std::move(paths);
+  }
+  if (positive(flags.mesh_scale, "--mesh-scale", "")) o.mesh_scale = *flags.mesh_scale;
+  if (positive(flags.decomposition_tolerance, "--decomposition-tolerance", " m")) {
+    o.decomposition_tolerance = *flags.decomposition_tolerance;
+  }
+  if (positive(flags.voxel, "--voxel", " m")) o.voxel_size = *flags.voxel;
+  if (!flags.unknown.empty()) o.unknown = environment::ParseUnknownSpace(flags.unknown, "--unknown");
+  return o;
 }
 
 environment::EnvironmentOverrides ParseOverrides(const EnvironmentFlags& flags) {
@@ -104,7 +144,7 @@ environment::EnvironmentOverrides ParseOverrides(const EnvironmentFlags& flags) 
 
 environment::Environment LoadEnvironmentWithFlags(const std::string& spec,
                                                   const EnvironmentFlags& flags) {
-  return environment::LoadValidEnvironment(spec, ParseOverrides(flags));
+  return environment::LoadValidEnvironment(spec, ParseOverrides(flags), ParseLoadOptions(flags));
 }
 
 void PrintJson(const nlohmann::ordered_json& j) {

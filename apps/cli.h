@@ -93,6 +93,12 @@ struct EnvironmentFlags {
   std::optional<double> radius;
   std::vector<std::string> seeds;
   bool no_via{false};
+  // How the file is read (environment::LoadOptions); unset members keep the base's value.
+  std::vector<std::string> package_paths;
+  std::optional<double> mesh_scale;
+  std::optional<double> decomposition_tolerance;
+  std::optional<double> voxel;
+  std::string unknown;
 };
 
 /** Adds --start, --goal, --via (repeatable), --no-via, --bounds, --radius and --seed
@@ -101,6 +107,12 @@ void AddEnvironmentFlags(CLI::App* command, EnvironmentFlags* flags);
 
 /** The overrides the flags ask for. @throws std::invalid_argument naming the flag. */
 environment::EnvironmentOverrides ParseOverrides(const EnvironmentFlags& flags);
+
+/** `base` with what the loading flags (--package-path, --mesh-scale, --decomposition-tolerance,
+--voxel, --unknown) ask for: --package-path folders come before the base's.
+@throws std::invalid_argument naming the flag. */
+environment::LoadOptions ParseLoadOptions(const EnvironmentFlags& flags,
+                                          const environment::LoadOptions& base = {});
 
 /** Loads a course name or YAML/URDF file, applies the flags and validates.
 @throws std::invalid_argument as environment::LoadValidEnvironment(). */

@@ -72,7 +72,10 @@ std::optional<environment::Environment> EnvironmentFor(const io::TrajectoryRecor
   if (user.bounds) o.bounds = user.bounds;
   if (user.vehicle_radius) o.vehicle_radius = user.vehicle_radius;
   o.seeds = user.seeds;
-  return environment::LoadValidEnvironment(source.spec.empty() ? record.environment->source : source.spec, o);
+  const environment::LoadOptions load = ParseLoadOptions(
+      source.flags, record.environment ? record.environment->load_options : environment::LoadOptions{});
+  return environment::LoadValidEnvironment(source.spec.empty() ? record.environment->source : source.spec, o,
+                                           load);
 }
 
 nlohmann::ordered_json EnvironmentJson(const environment::Environment& env,

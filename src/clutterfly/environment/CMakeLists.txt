@@ -19,7 +19,7 @@ file(GENERATE OUTPUT "${courses_cc}" CONTENT "${content}")
 find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 
 clutterfly_add_module(environment
-  SOURCES environment.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
+  SOURCES environment.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
           mission.cc random_fields.cc "${courses_cc}"
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE

@@ -83,22 +83,25 @@ const std::string& BuiltinCourseYaml(const std::string& name) {
   throw std::invalid_argument("unknown course '" + name + "'; expected one of " + CourseNames());
 }
 
-Environment LoadEnvironment(const std::string& course_name_or_path) {
+Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOptions& options) {
   for (const internal::BuiltinCourse& c : internal::BuiltinCourses()) {
-    if (c.name == course_name_or_path) return ParseYamlEnvironment(c.yaml, c.name, ".");
+    if (c.name == course_name_or_path) return ParseYamlEnvironment(c.yaml, c.name, ".", options);
   }
   std::string extension = std::filesystem::path(course_name_or_path).extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
-  if (extension == ".yaml" || extension == ".yml") return LoadYamlEnvironment(course_name_or_path);
-  if (extension == ".urdf") return LoadUrdfEnvironment(course_name_or_path);
+  if (extension == ".yaml" || extension == ".yml") {
+    return LoadYamlEnvironment(course_name_or_path, options);
+  }
+  if (extension == ".urdf") return LoadUrdfEnvironment(course_name_or_path, options);
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
                               CourseNames() + ") nor a .yaml, .yml or .urdf file");
 }
 
 Environment LoadValidEnvironment(const std::string& course_name_or_path,
-                                 const EnvironmentOverrides& overrides) {
-  Environment env = LoadEnvironment(course_name_or_path);
+                                 const EnvironmentOverrides& overrides,
+                                 const LoadOptions& options) {
+  Environment env = LoadEnvironment(course_name_or_path, options);
   ApplyOverrides(overrides, &env);
   ValidateEnvironment(env);
   return env;

@@ -12,6 +12,7 @@ the mission (start, goal, waypoints). Units are metres and radians; world z poin
 
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/geometry/vpolytope.h"
+#include "clutterfly/environment/load_options.h"
 
 namespace clutterfly::environment {
 
@@ -47,6 +48,9 @@ struct Environment {
   std::vector<Eigen::Vector3d> waypoints;
   /** Extra IRIS seeds given by the user (metres). */
   std::vector<Eigen::Vector3d> seeds;
+  /** How the file was read (LoadEnvironment()'s options), so that it can be read again the
+  same way. */
+  LoadOptions load_options;
 };
 
 /** Every obstacle inflated by `radius` (metres): each face moved out along its normal (the

@@ -38,13 +38,15 @@ Relative mesh paths are resolved against the file's folder.
 @throws std::invalid_argument "FILE:LINE:COLUMN: ELEMENT: what was found; what was expected" for
 syntax errors, unknown keys, unknown geometry types, wrong types, non-finite numbers, sizes or
 radius <= 0, duplicate obstacle names, degenerate hulls, unreadable meshes or files. */
-[[nodiscard]] Environment LoadYamlEnvironment(const std::string& path);
+[[nodiscard]] Environment LoadYamlEnvironment(const std::string& path,
+                                              const LoadOptions& options = {});
 
 /** As LoadYamlEnvironment() on text; `source_name` names it in messages and becomes `name`;
 relative mesh paths are resolved against `base_directory`. */
 [[nodiscard]] Environment ParseYamlEnvironment(const std::string& text,
                                                const std::string& source_name,
-                                               const std::string& base_directory = ".");
+                                               const std::string& base_directory = ".",
+                                               const LoadOptions& options = {});
 
 /** Reads every link's <collision> geometry (box, cylinder along local z, sphere, mesh) placed by
 its <origin> and the chain of fixed joints from the root link (usually "world"). Mission fields
@@ -53,12 +55,14 @@ when a link has several collision elements.
 @throws std::invalid_argument "FILE[:LINE]: ELEMENT: ..." for malformed XML (with line), an
 invalid URDF (urdfdom's message), a non-fixed joint, a mesh that cannot be read (package://
 URIs are not supported), non-positive sizes, degenerate hulls. */
-[[nodiscard]] Environment LoadUrdfEnvironment(const std::string& path);
+[[nodiscard]] Environment LoadUrdfEnvironment(const std::string& path,
+                                              const LoadOptions& options = {});
 
 /** As LoadUrdfEnvironment() on text. */
 [[nodiscard]] Environment ParseUrdfEnvironment(const std::string& text,
                                                const std::string& source_name,
-                                               const std::string& base_directory = ".");
+                                               const std::string& base_directory = ".",
+                                               const LoadOptions& options = {});
 
 /** A built-in course. */
 struct CourseInfo {
@@ -76,7 +80,9 @@ struct CourseInfo {
 
 /** Loads a built-in course by name, or a file by path: ".yaml"/".yml" as YAML, ".urdf" as URDF.
 @throws std::invalid_argument as the loaders, or if the argument is neither a course name nor a
-file with one of those extensions. */
-[[nodiscard]] Environment LoadEnvironment(const std::string& course_name_or_path);
+file with one of those extensions. `options` (validated by ValidateLoadOptions()) are recorded
+in the result's `load_options`. */
+[[nodiscard]] Environment LoadEnvironment(const std::string& course_name_or_path,
+                                          const LoadOptions& options = {});
 
 }  // namespace clutterfly::environment

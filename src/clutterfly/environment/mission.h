@@ -84,6 +84,7 @@ struct EnvironmentSummary {
 /** LoadEnvironment() (loaders.h), then ApplyOverrides(), then ValidateEnvironment(): what every
 command that takes an environment does. @throws std::invalid_argument as those. */
 [[nodiscard]] Environment LoadValidEnvironment(const std::string& course_name_or_path,
-                                               const EnvironmentOverrides& overrides = {});
+                                               const EnvironmentOverrides& overrides = {},
+                                               const LoadOptions& options = {});
 
 }  // namespace clutterfly::environment

@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/primitives.h"
 #include "clutterfly/environment/text.h"
 
@@ -57,7 +58,8 @@ Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
 
 class UrdfReader {
  public:
-  UrdfReader(std::string source, std::string base) : source_(std::move(source)), base_(std::move(base)) {}
+  UrdfReader(std::string source, std::string base, LoadOptions options)
+      : source_(std::move(source)), base_(std::move(base)), options_(std::move(options)) {}
 
   [[noreturn]] void Fail(int line, const std::string& element, const std::string& message) const {
     std::string where = source_;
@@ -132,9 +134,11 @@ class UrdfReader {
       for (std::size_t i = 0; i < collisions.size(); ++i) {
         const std::string name =
             collisions.size() == 1 ? link_name : link_name + "_" + std::to_string(i);
-        env.obstacles.push_back(
-            MakeCollision(link_name, i, name, T_world_link * ToIsometry(collisions[i]->origin),
-                          collisions[i]->geometry));
+        for (Obstacle& o : MakeCollision(link_name, i, name,
+                                         T_world_link * ToIsometry(collisions[i]->origin),
+                                         collisions[i]->geometry)) {
+          env.obstacles.push_back(std::move(o));
+        }
       }
     }
     FillMissionDefaults(&env, false, false, false, false);
@@ -165,7 +169,8 @@ class UrdfReader {
     return T;
   }
 
-  Obstacle MakeCollision(const std::string& link_name, std::size_t index, const std::string& name,
+  std::vector<Obstacle> MakeCollision(const std::string& link_name, std::size_t index,
+                                      const std::string& name,
                          const Eigen::Isometry3d& T, const urdf::GeometrySharedPtr& geometry) const {
     const std::string element = "link '" + link_name + "' collision " + std::to_string(index);
     const int line = LinkLine(link_name);
@@ -183,7 +188,7 @@ class UrdfReader {
             const Eigen::Vector3d local(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? 0.5 : -0.5);
             corners.col(c) = T * local.cwiseProduct(size);
           }
-          return MakeObstacle(name, corners);
+          return {MakeObstacle(name, corners)};
         }
         case urdf::Geometry::CYLINDER: {
           const auto& cylinder = static_cast<const urdf::Cylinder&>(*geometry);
@@ -195,14 +200,14 @@ class UrdfReader {
           }
           const Eigen::Vector3d from = T * Eigen::Vector3d(0, 0, -0.5 * cylinder.length);
           const Eigen::Vector3d to = T * Eigen::Vector3d(0, 0, 0.5 * cylinder.length);
-          return MakeCylinder(name, from, to, cylinder.radius);
+          return {MakeCylinder(name, from, to, cylinder.radius)};
         }
         case urdf::Geometry::SPHERE: {
           const auto& sphere = static_cast<const urdf::Sphere&>(*geometry);
           if (!(sphere.radius > 0.0) || !std::isfinite(sphere.radius)) {
             Fail(line, element, "sphere radius is " + FormatNumber(sphere.radius) + "; expected > 0 (metres)");
           }
-          return MakeSphere(name, T.translation(), sphere.radius);
+          return {MakeSphere(name, T.translation(), sphere.radius)};
         }
         case urdf::Geometry::MESH: {
           const auto& mesh = static_cast<const urdf::Mesh&>(*geometry);
@@ -218,11 +223,7 @@ class UrdfReader {
           if (!scale.allFinite() || !(scale.array() > 0.0).all()) {
             Fail(line, element, "mesh scale is " + FormatVector(scale) + "; expected entries > 0");
           }
-          Eigen::Matrix3Xd points = ReadStlVertices(path.string());
-          for (Eigen::Index j = 0; j < points.cols(); ++j) {
-            points.col(j) = T * points.col(j).cwiseProduct(scale);
-          }
-          return MakeObstacle(name, points);
+          return LoadMeshObstacles(name, path.string(), T, scale, options_);
         }
       }
     } catch (const std::invalid_argument& e) {
@@ -236,6 +237,7 @@ class UrdfReader {
 
   std::string source_;
   std::string base_;
+  LoadOptions options_;
   std::map<std::string, int> link_lines_;
   std::map<std::string, int> joint_lines_;
 };
@@ -243,17 +245,20 @@ class UrdfReader {
 }  // namespace
 
 Environment ParseUrdfEnvironment(const std::string& text, const std::string& source_name,
-                                 const std::string& base_directory) {
-  return UrdfReader(source_name, base_directory).Parse(text);
+                                 const std::string& base_directory, const LoadOptions& options) {
+  ValidateLoadOptions(options);
+  Environment env = UrdfReader(source_name, base_directory, options).Parse(text);
+  env.load_options = options;
+  return env;
 }
 
-Environment LoadUrdfEnvironment(const std::string& path) {
+Environment LoadUrdfEnvironment(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(path + ": cannot open file");
   std::stringstream text;
   text << in.rdbuf();
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  return ParseUrdfEnvironment(text.str(), path, parent.empty() ? "." : parent.string());
+  return ParseUrdfEnvironment(text.str(), path, parent.empty() ? "." : parent.string(), options);
 }
 
 }  // namespace clutterfly::environment

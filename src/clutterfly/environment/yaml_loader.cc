@@ -13,6 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/primitives.h"
 #include "clutterfly/environment/text.h"
 
@@ -22,8 +23,8 @@ namespace {
 // Reads one document, naming the source, element and line in every error.
 class YamlReader {
  public:
-  YamlReader(std::string source, std::string base_directory)
-      : source_(std::move(source)), base_(std::move(base_directory)) {}
+  YamlReader(std::string source, std::string base_directory, LoadOptions options)
+      : source_(std::move(source)), base_(std::move(base_directory)), options_(std::move(options)) {}
 
   [[noreturn]] void Fail(const YAML::Mark& mark, const std::string& element,
                          const std::string& message) const {
@@ -119,7 +120,7 @@ class YamlReader {
     return Eigen::AlignedBox3d(lo, hi);
   }
 
-  Obstacle ParseObstacle(const YAML::Node& node, std::size_t index) const {
+  std::vector<Obstacle> ParseObstacle(const YAML::Node& node, std::size_t index) const {
     std::string element = "obstacles[" + std::to_string(index) + "]";
     if (!node.IsMap()) Fail(node.Mark(), element, "expected a map with 'name' and 'type', got " + Kind(node));
     const std::string name = String(Require(node, element, "name"), element + ".name");
@@ -142,7 +143,7 @@ class YamlReader {
         }
         const Eigen::Vector3d rpy =
             node["rpy"] ? Vector(node["rpy"], element + ".rpy") : Eigen::Vector3d::Zero();
-        return MakeBox(name, center, size, rpy);
+        return {MakeBox(name, center, size, rpy)};
       }
       if (type == "cylinder") {
         CheckKeys(node, element, {"name", "type", "from", "to", "radius", "sides"});
@@ -160,13 +161,13 @@ class YamlReader {
         if ((to - from).norm() < 1e-9) {
           Fail(mark, element, "'from' and 'to' coincide; expected a positive length");
         }
-        return MakeCylinder(name, from, to, radius, sides);
+        return {MakeCylinder(name, from, to, radius, sides)};
       }
       if (type == "sphere") {
         CheckKeys(node, element, {"name", "type", "center", "radius"});
         const Eigen::Vector3d center = Vector(Require(node, element, "center"), element + ".center");
         const double radius = Positive(Require(node, element, "radius"), element + ".radius");
-        return MakeSphere(name, center, radius);
+        return {MakeSphere(name, center, radius)};
       }
       if (type == "hull") {
         CheckKeys(node, element, {"name", "type", "points"});
@@ -174,7 +175,7 @@ class YamlReader {
             VectorList(Require(node, element, "points"), element + ".points");
         Eigen::Matrix3Xd P(3, static_cast<Eigen::Index>(points.size()));
         for (std::size_t i = 0; i < points.size(); ++i) P.col(static_cast<Eigen::Index>(i)) = points[i];
-        return MakeObstacle(name, P);
+        return {MakeObstacle(name, P)};
       }
       if (type == "mesh") {
         CheckKeys(node, element, {"name", "type", "file", "scale", "position", "rpy"});
@@ -193,7 +194,9 @@ class YamlReader {
                                              : Eigen::Vector3d::Zero();
         const Eigen::Vector3d rpy =
             node["rpy"] ? Vector(node["rpy"], element + ".rpy") : Eigen::Vector3d::Zero();
-        return MakeMesh(name, file.string(), scale, position, rpy);
+        const Eigen::Isometry3d pose =
+            Eigen::Translation3d(position) * Eigen::Isometry3d(RotationFromRpy(rpy));
+        return LoadMeshObstacles(name, file.string(), pose, scale, options_);
       }
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
@@ -236,12 +239,13 @@ class YamlReader {
     }
     std::set<std::string> names;
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
-      Obstacle o = ParseObstacle(obstacles[i], i);
-      if (!names.insert(o.name).second) {
-        Fail(obstacles[i].Mark(), "obstacles[" + std::to_string(i) + "]",
-             "name '" + o.name + "' is used twice; expected unique names");
+      for (Obstacle& o : ParseObstacle(obstacles[i], i)) {
+        if (!names.insert(o.name).second) {
+          Fail(obstacles[i].Mark(), "obstacles[" + std::to_string(i) + "]",
+               "name '" + o.name + "' is used twice; expected unique names");
+        }
+        env.obstacles.push_back(std::move(o));
       }
-      env.obstacles.push_back(std::move(o));
     }
     FillMissionDefaults(&env, has_bounds, has_start, has_goal, has_radius);
     return env;
@@ -265,22 +269,26 @@ class YamlReader {
 
   std::string source_;
   std::string base_;
+  LoadOptions options_;
 };
 
 }  // namespace
 
 Environment ParseYamlEnvironment(const std::string& text, const std::string& source_name,
-                                 const std::string& base_directory) {
-  return YamlReader(source_name, base_directory).Parse(text);
+                                 const std::string& base_directory, const LoadOptions& options) {
+  ValidateLoadOptions(options);
+  Environment env = YamlReader(source_name, base_directory, options).Parse(text);
+  env.load_options = options;
+  return env;
 }
 
-Environment LoadYamlEnvironment(const std::string& path) {
+Environment LoadYamlEnvironment(const std::string& path, const LoadOptions& options) {
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(path + ": cannot open file");
   std::stringstream text;
   text << in.rdbuf();
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  return ParseYamlEnvironment(text.str(), path, parent.empty() ? "." : parent.string());
+  return ParseYamlEnvironment(text.str(), path, parent.empty() ? "." : parent.string(), options);
 }
 
 }  // namespace clutterfly::environment

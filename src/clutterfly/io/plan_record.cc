@@ -65,6 +65,7 @@ TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,
   ref.goal = environment.goal;
   ref.waypoints = environment.waypoints;
   ref.bounds = environment.bounds;
+  ref.load_options = environment.load_options;
   record.environment = std::move(ref);
   for (const regions::Region& reg : result.regions.regions()) {
     RegionRecord rec;

@@ -262,6 +262,14 @@ std::string FormatTrajectoryJson(const TrajectoryRecord& record) {
     for (const auto& w : e.waypoints) via.push_back(Vec(w));
     env["waypoints"] = std::move(via);
     env["bounds"] = {{"min", Vec(e.bounds.min())}, {"max", Vec(e.bounds.max())}};
+    if (!environment::IsDefault(e.load_options)) {
+      const environment::LoadOptions& lo = e.load_options;
+      env["load_options"] = {{"package_paths", lo.package_paths},
+                             {"mesh_scale", lo.mesh_scale},
+                             {"decomposition_tolerance_m", lo.decomposition_tolerance},
+                             {"voxel_m", lo.voxel_size},
+                             {"unknown", environment::ToString(lo.unknown)}};
+    }
     root["environment"] = std::move(env);
   }
   Json t = Json::object();
@@ -477,6 +485,31 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
                                                "environment.bounds.min"),
                                      r.Vector3(r.Field(bounds, "environment.bounds", "max"),
                                                "environment.bounds.max"));
+    if (e.contains("load_options") && !e["load_options"].is_null()) {
+      const Json& lo = r.Object(e, "environment", "load_options");
+      environment::LoadOptions& o = env.load_options;
+      if (lo.contains("package_paths")) {
+        const Json& paths = lo["package_paths"];
+        if (!paths.is_array()) r.Fail("environment.load_options.package_paths", "an array of strings", &paths);
+        for (size_t i = 0; i < paths.size(); ++i) {
+          if (!paths[i].is_string()) {
+            r.Fail(Reader::Index("environment.load_options.package_paths", i), "a string", &paths[i]);
+          }
+          o.package_paths.push_back(paths[i].get<std::string>());
+        }
+      }
+      o.mesh_scale = r.OptionalNumber(lo, "environment.load_options", "mesh_scale", o.mesh_scale);
+      o.decomposition_tolerance = r.OptionalNumber(lo, "environment.load_options",
+                                                   "decomposition_tolerance_m", o.decomposition_tolerance);
+      o.voxel_size = r.OptionalNumber(lo, "environment.load_options", "voxel_m", o.voxel_size);
+      const std::string unknown = r.String(lo, "environment.load_options", "unknown", "occupied");
+      try {
+        o.unknown = environment::ParseUnknownSpace(unknown, "environment.load_options.unknown");
+        environment::ValidateLoadOptions(o);
+      } catch (const std::invalid_argument& error) {
+        throw std::invalid_argument(std::string("trajectory JSON: ") + error.what());
+      }
+    }
     record.environment = std::move(env);
   }
   if (root.contains("certificate") && !root["certificate"].is_null()) {

@@ -16,6 +16,7 @@ rebuild it) and optionally the regions themselves. Schema and example: docs/traj
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "clutterfly/environment/load_options.h"
 #include "clutterfly/trajectory/piecewise_polynomial.h"
 
 namespace clutterfly::io {
@@ -39,6 +40,8 @@ struct EnvironmentReference {
   Eigen::Vector3d goal{0, 0, 0};
   std::vector<Eigen::Vector3d> waypoints;
   Eigen::AlignedBox3d bounds{Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 0)};
+  /** How the source was read ("load_options" in the file, written when not the defaults). */
+  environment::LoadOptions load_options;
 };
 
 /** The certificate's outcome as recorded in the file. */

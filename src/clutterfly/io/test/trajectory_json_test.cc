@@ -83,6 +83,36 @@ TEST(TrajectoryJsonTest, RoundTripsEveryField) {
   EXPECT_FALSE(b.limits);  // none written, none read
 }
 
+TEST(TrajectoryJsonTest, LoadOptionsRoundTripAndDefaultsAreNotWritten) {
+  TempDirectory dir;
+  TrajectoryRecord r = FullRecord();
+  WriteTrajectoryJson(dir.File("default.json"), r);
+  EXPECT_EQ(ReadFile(dir.File("default.json")).find("load_options"), std::string::npos);
+  EXPECT_TRUE(environment::IsDefault(ReadTrajectoryJson(dir.File("default.json")).environment->load_options));
+
+  environment::LoadOptions& lo = r.environment->load_options;
+  lo.package_paths = {"/opt/ros/share", "models"};
+  lo.mesh_scale = 0.001;
+  lo.decomposition_tolerance = 0.005;
+  lo.voxel_size = 0.05;
+  lo.unknown = environment::UnknownSpace::kFree;
+  WriteTrajectoryJson(dir.File("t.json"), r);
+  const environment::LoadOptions b = ReadTrajectoryJson(dir.File("t.json")).environment->load_options;
+  EXPECT_THAT(b.package_paths, ElementsAre("/opt/ros/share", "models"));
+  EXPECT_EQ(b.mesh_scale, 0.001);
+  EXPECT_EQ(b.decomposition_tolerance, 0.005);
+  EXPECT_EQ(b.voxel_size, 0.05);
+  EXPECT_EQ(b.unknown, environment::UnknownSpace::kFree);
+
+  // A bad value in the file is named with its path.
+  std::string text = ReadFile(dir.File("t.json"));
+  const size_t at = text.find("\"free\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 6, "\"maybe\"");
+  EXPECT_THAT(ThrowMessage<std::invalid_argument>([&] { (void)ParseTrajectoryJson(text, "t.json"); }),
+              HasSubstr("environment.load_options.unknown"));
+}
+
 TEST(TrajectoryJsonTest, LimitsRoundTripAndVersionOneFilesStillRead) {
   TempDirectory dir;
   TrajectoryRecord r = FullRecord();
