@@ -127,8 +127,14 @@ raised to 1e-6 (seen on a dense 1000-pole forest, 27 pieces, 1968 variables: the
 stopped at iteration 19 with a dual residual of 2.5e5; the regularized one solves it, and
 iterative refinement keeps the answer to the unregularized system's tolerances). The first
 attempt stops at kFirstAttemptIterations (a 6 x 6 maze's root QP spent its full 100 iterations
-there before the retries solved it). Adds the iterations and retries to `stats`. */
+there before the retries solved it) and runs with the static regularization raised to
+kFirstAttemptRegularization: on mazes the unregularized and careful solves failed numerically at
+most nodes and the regularized retry solved them, so starting regularized spares two failed
+solves per node; the tolerances are still met on the unregularized system (refinement), and on
+the 104 regression fields statuses are unchanged and costs agree to 1e-10 (bench/results/
+routes.md). The retries then run as before. Adds the iterations and retries to `stats`. */
 constexpr int kFirstAttemptIterations = 50;
+constexpr double kFirstAttemptRegularization = 1e-7;
 
 QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& options,
                        const optimization::QpWarmStart& warm, SolveCounts* stats) {
@@ -136,6 +142,7 @@ QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& optio
   // often than it converges later: go to the retries instead of spending the full limit.
   optimization::QpOptions first = options;
   first.max_iterations = std::min(options.max_iterations, kFirstAttemptIterations);
+  first.regularization = std::max(options.regularization, kFirstAttemptRegularization);
   QpResult r = optimization::SolveQp(qp, first, warm);
   stats->qp_iterations += r.iterations;
   auto failed = [](const QpResult& x) {
