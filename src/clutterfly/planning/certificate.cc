@@ -12,6 +12,7 @@
 namespace clutterfly::planning {
 namespace {
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
 /** Allowance (metres) on the exact minimum from root finding, and on the bounds check. */
 constexpr double kRoundOff = 1e-9;
@@ -116,16 +117,24 @@ CertificateReport CertifyTrajectory(const trajectory::PiecewisePolynomial& traje
   }
   // 2. and 3. Every used region disjoint from the inflated obstacles and inside the bounds.
   const std::set<int> used(piece_regions.begin(), piece_regions.end());
+  // Each obstacle's bounding box once (an empty hull gets the whole space: always tested).
+  std::vector<Eigen::AlignedBox3d> obstacle_boxes;
+  obstacle_boxes.reserve(inflated_obstacles.size());
+  for (const environment::Obstacle& o : inflated_obstacles) {
+    const Eigen::Matrix3Xd& V = o.hull.vertices();
+    obstacle_boxes.push_back(
+        V.cols() > 0 ? Eigen::AlignedBox3d(V.rowwise().minCoeff(), V.rowwise().maxCoeff())
+                     : Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-kInfinity),
+                                           Eigen::Vector3d::Constant(kInfinity)));
+  }
   for (int r : used) {
     const geometry::HPolytope& region = regions[r];
     const Eigen::AlignedBox3d region_box = region.BoundingBox();
-    for (const environment::Obstacle& o : inflated_obstacles) {
+    for (std::size_t k = 0; k < inflated_obstacles.size(); ++k) {
+      const environment::Obstacle& o = inflated_obstacles[k];
       ++report.region_obstacle_pairs_checked;
-      const Eigen::Matrix3Xd& V = o.hull.vertices();
-      if (V.cols() > 0) {
-        const Eigen::AlignedBox3d box(V.rowwise().minCoeff(), V.rowwise().maxCoeff());
-        if (!box.intersects(region_box)) continue;  // separated by an axis plane: disjoint
-      }
+      // Separated by an axis plane: disjoint.
+      if (!obstacle_boxes[k].intersects(region_box)) continue;
       if (region.Intersects(o.halfspaces, options.overlap_tolerance)) {
         CertificateViolation v;
         v.kind = CertificateViolation::Kind::kRegionObstacle;
