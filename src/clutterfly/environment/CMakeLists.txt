@@ -21,6 +21,7 @@ find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 clutterfly_add_module(environment
   SOURCES environment.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
           mission.cc random_fields.cc "${courses_cc}"
+          inflation.cc
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
@@ -28,6 +29,7 @@ target_link_libraries(clutterfly_environment PRIVATE
 clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc
           test/mission_test.cc test/random_fields_test.cc
+          test/inflation_test.cc
   DEPS clutterfly::environment)
 
 # Geometry benchmarks live here: they run over environments (courses, random fields).

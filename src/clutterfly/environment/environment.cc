@@ -40,27 +40,4 @@ Obstacle MakeObstacle(std::string name, const Eigen::Matrix3Xd& points) {
   }
 }
 
-Obstacle InflateObstacle(const Obstacle& obstacle, double radius) {
-  if (!(radius >= 0.0) || !std::isfinite(radius)) {
-    throw std::invalid_argument("InflateObstacles: radius is " + FormatNumber(radius) +
-                                "; expected a finite value >= 0");
-  }
-  Obstacle inflated;
-  inflated.name = obstacle.name;
-  inflated.halfspaces = obstacle.halfspaces.Inflated(radius);
-  inflated.hull = radius == 0.0 ? obstacle.hull : inflated.halfspaces.ToVPolytope();
-  return inflated;
-}
-
-std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius) {
-  std::vector<Obstacle> inflated;
-  inflated.reserve(obstacles.size());
-  if (!(radius >= 0.0) || !std::isfinite(radius)) {
-    throw std::invalid_argument("InflateObstacles: radius is " + FormatNumber(radius) +
-                                "; expected a finite value >= 0");
-  }
-  for (const Obstacle& obstacle : obstacles) inflated.push_back(InflateObstacle(obstacle, radius));
-  return inflated;
-}
-
 }  // namespace clutterfly::environment

@@ -49,11 +49,9 @@ struct Environment {
   std::vector<Eigen::Vector3d> seeds;
 };
 
-/** Every obstacle inflated by `radius` (metres): each face moved out along its normal (the
-paper's method), `halfspaces` = {A x <= b + radius} and `hull` its vertices (qhull). The result
-contains the Minkowski sum of the obstacle with the ball of that radius: a point y within
-distance r of x in the obstacle satisfies a_i.y <= a_i.x + |a_i||y - x| <= b_i + r for every
-unit row a_i. Names are kept.
+/** Every obstacle inflated by `radius` (metres) the default way (environment/inflation.h:
+bevel planes at edges and vertices, within radius * 1.15 of the exact offset): each result
+contains the Minkowski sum of the obstacle with the ball of that radius. Names are kept.
 @throws std::invalid_argument if radius is negative or not finite. */
 std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius);
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "clutterfly/environment/text.h"
+#include "clutterfly/geometry/closest_point.h"
 
 namespace clutterfly::environment {
 namespace {
@@ -89,8 +90,9 @@ Eigen::AlignedBox3d ParseBounds(const std::string& text, const std::string& what
   return Eigen::AlignedBox3d(lo, hi);
 }
 
-double InflatedClearance(const Obstacle& obstacle, double radius, const Eigen::Vector3d& x) {
-  const geometry::HPolytope inflated = obstacle.halfspaces.Inflated(radius);
+double InflatedClearance(const Obstacle& obstacle, double radius, const Eigen::Vector3d& x,
+                         const InflationOptions& inflation) {
+  const geometry::HPolytope inflated = InflateObstacle(obstacle, radius, inflation).halfspaces;
   const double violation = inflated.MaxViolation(x);
   if (violation <= 0.0) return violation;
   return inflated.Distance(x);
@@ -141,7 +143,12 @@ void ValidateEnvironment(const Environment& env) {
   }
   for (const auto& [what, p] : points) {
     for (const Obstacle& o : env.obstacles) {
-      const double depth = o.halfspaces.MaxViolation(p) - env.vehicle_radius;
+      // The exact distance (not a face plane's): a point the vehicle sphere can occupy is valid
+      // here, whichever inflation plans around it (the pipeline then checks that one).
+      const double face = o.halfspaces.MaxViolation(p);
+      const double distance =
+          face <= 0.0 ? face : geometry::ClosestPointInHull(o.hull.vertices(), p).distance;
+      const double depth = distance - env.vehicle_radius;
       if (depth <= 0.0) {
         throw std::invalid_argument(
             n + ": " + what + " " + FormatVector(p) + " is inside obstacle '" + o.name +

@@ -11,6 +11,7 @@ What the command line may change in an environment (--start, --goal, --via, --bo
 #include <Eigen/Geometry>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/environment/inflation.h"
 
 namespace clutterfly::environment {
 
@@ -44,15 +45,17 @@ the element.
 @throws std::invalid_argument if the vehicle radius is not finite and > 0; the bounds are not
 finite or not of positive size; the start, goal, a waypoint or a seed is not finite or lies
 outside the bounds; an obstacle is empty, has non-finite data or lies entirely outside the bounds;
-two obstacles share a name; or the start, goal or a waypoint lies inside an obstacle inflated by
-the vehicle radius (message gives the obstacle and how deep). */
+two obstacles share a name; or the start, goal or a waypoint lies within the vehicle radius of an
+obstacle (exact distance: inside the Minkowski sum with the ball; the message gives the obstacle
+and how deep). */
 void ValidateEnvironment(const Environment& environment);
 
-/** Signed clearance (metres) of point x from an obstacle inflated by `radius`: the exact
-Euclidean distance to the inflated polytope when outside it, minus the distance to its nearest
-face plane (<= 0) when inside. */
+/** Signed clearance (metres) of point x from an obstacle inflated by `radius` with `inflation`
+(InflateObstacle()): the exact Euclidean distance to the inflated polytope when outside it,
+minus the distance to its nearest face plane (<= 0) when inside. */
 [[nodiscard]] double InflatedClearance(const Obstacle& obstacle, double radius,
-                                       const Eigen::Vector3d& x);
+                                       const Eigen::Vector3d& x,
+                                       const InflationOptions& inflation = {});
 
 /** What `clutterfly env show` prints. */
 struct EnvironmentSummary {

@@ -225,10 +225,11 @@ TEST(Primitives, ThrowNamingTheObstacle) {
                   HasSubstr("obstacle 'm': /nonexistent/m.stl: cannot open STL file")));
 }
 
-TEST(InflateObstacles, UnitCubeBecomesCubeOfSideOnePlusTwoR) {
+TEST(InflateObstacles, UnitCubeBecomesCubeOfSideOnePlusTwoRWithFaces) {
   const Obstacle cube = MakeBox("cube", Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
   for (double r : {0.0, 0.06, 0.25}) {
-    const std::vector<Obstacle> inflated = InflateObstacles({cube}, r);
+    const std::vector<Obstacle> inflated =
+        InflateObstacles({cube}, r, InflationOptions{InflationMethod::kFaces});
     ASSERT_EQ(inflated.size(), 1u);
     EXPECT_EQ(inflated[0].name, "cube");
     EXPECT_EQ(inflated[0].hull.num_vertices(), 8);

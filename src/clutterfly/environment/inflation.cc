@@ -1,0 +1,264 @@
+#include "clutterfly/environment/inflation.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <stdexcept>
+#include <utility>
+
+#include "clutterfly/environment/text.h"
+
+namespace clutterfly::environment {
+namespace {
+
+using Eigen::Vector3d;
+
+constexpr int kMaxCutDepth = 20;
+constexpr double kPi = 3.14159265358979323846;
+
+void CheckRadius(double radius) {
+  if (!(radius >= 0.0) || !std::isfinite(radius)) {
+    throw std::invalid_argument("InflateObstacles: radius is " + FormatNumber(radius) +
+                                "; expected a finite value >= 0");
+  }
+}
+
+double Angle(const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+
+Vector3d Midpoint(const Vector3d& a, const Vector3d& b) { return (a + b).normalized(); }
+
+// Farthest point of the spherical triangle (a, b, c) from its nearest corner, bounded as the
+// header says: the circumradius when the circumcentre lies in the triangle, else half the
+// longest side (a degenerate triangle has no circumcentre inside).
+double CoveringRadius(const Vector3d& a, const Vector3d& b, const Vector3d& c) {
+  const double half_side = 0.5 * std::max({Angle(a, b), Angle(b, c), Angle(c, a)});
+  Vector3d n = (b - a).cross(c - a);
+  const double norm = n.norm();
+  if (!(norm > 1e-14)) return half_side;
+  n /= norm;
+  if (n.dot(a + b + c) < 0.0) n = -n;
+  // Orient the corners counter-clockwise seen from outside, then test the three sides.
+  Vector3d p = a, q = b, s = c;
+  if (p.cross(q).dot(s) < 0.0) std::swap(q, s);
+  const bool inside = n.dot(p.cross(q)) >= 0.0 && n.dot(q.cross(s)) >= 0.0 && n.dot(s.cross(p)) >= 0.0;
+  if (!inside) return half_side;
+  return std::max(half_side, Angle(n, a));
+}
+
+// Appends to `out` the directions needed so every point of the triangle is within max_angle of
+// a corner or an added direction (the corners are already in D).
+void CoverTriangle(const Vector3d& a, const Vector3d& b, const Vector3d& c, double max_angle,
+                   int depth, std::vector<Vector3d>* out) {
+  if (depth >= kMaxCutDepth || CoveringRadius(a, b, c) <= max_angle) return;
+  const double ab = Angle(a, b);
+  const double bc = Angle(b, c);
+  const double ca = Angle(c, a);
+  if (ab >= bc && ab >= ca) {
+    const Vector3d m = Midpoint(a, b);
+    out->push_back(m);
+    CoverTriangle(a, m, c, max_angle, depth + 1, out);
+    CoverTriangle(m, b, c, max_angle, depth + 1, out);
+  } else if (bc >= ca) {
+    const Vector3d m = Midpoint(b, c);
+    out->push_back(m);
+    CoverTriangle(a, b, m, max_angle, depth + 1, out);
+    CoverTriangle(a, m, c, max_angle, depth + 1, out);
+  } else {
+    const Vector3d m = Midpoint(c, a);
+    out->push_back(m);
+    CoverTriangle(a, b, m, max_angle, depth + 1, out);
+    CoverTriangle(m, b, c, max_angle, depth + 1, out);
+  }
+}
+
+// The interior samples of the arc from a to b, in order from a: midpoints, recursively, until
+// each piece is at most 2 max_angle long.
+void CutArc(const Vector3d& a, const Vector3d& b, double max_angle, int depth,
+            std::vector<Vector3d>* out) {
+  if (depth >= kMaxCutDepth || Angle(a, b) <= 2.0 * max_angle) return;
+  const Vector3d m = Midpoint(a, b);
+  CutArc(a, m, max_angle, depth + 1, out);
+  out->push_back(m);
+  CutArc(m, b, max_angle, depth + 1, out);
+}
+
+}  // namespace
+
+const char* ToString(InflationMethod method) {
+  switch (method) {
+    case InflationMethod::kBevel: return "bevel";
+    case InflationMethod::kFaces: return "faces";
+  }
+  return "bevel";
+}
+
+InflationMethod ParseInflationMethod(const std::string& name) {
+  if (name == "bevel") return InflationMethod::kBevel;
+  if (name == "faces") return InflationMethod::kFaces;
+  throw std::invalid_argument("inflation '" + name + "' is not a method; expected 'bevel' or 'faces'");
+}
+
+void ValidateInflationOptions(const InflationOptions& options) {
+  if (!(options.tolerance >= kMinInflationTolerance && options.tolerance <= kMaxInflationTolerance)) {
+    throw std::invalid_argument("inflation tolerance is " + FormatNumber(options.tolerance) +
+                                "; expected a fraction of the radius in [" +
+                                FormatNumber(kMinInflationTolerance) + ", " +
+                                FormatNumber(kMaxInflationTolerance) + "]");
+  }
+}
+
+double InflationFactor(const InflationOptions& options) {
+  return options.method == InflationMethod::kBevel ? 1.0 + options.tolerance
+                                                   : std::numeric_limits<double>::infinity();
+}
+
+std::vector<Vector3d> BevelDirections(const Obstacle& obstacle, double max_angle) {
+  if (!(max_angle > 0.0 && max_angle < 0.5 * kPi)) {
+    throw std::invalid_argument("BevelDirections: max_angle is " + FormatNumber(max_angle) +
+                                "; expected an angle in (0, pi/2) radians");
+  }
+  const Eigen::MatrixX3d& A = obstacle.halfspaces.A();
+  const Eigen::VectorXd& b = obstacle.halfspaces.b();
+  const Eigen::Matrix3Xd& V = obstacle.hull.vertices();
+  const int m = static_cast<int>(A.rows());
+  std::vector<Vector3d> directions;
+  directions.reserve(static_cast<std::size_t>(4 * m));
+  for (int i = 0; i < m; ++i) directions.push_back(A.row(i).transpose());
+  if (V.cols() == 0 || m == 0) return directions;
+  const double scale = 1.0 + V.cwiseAbs().maxCoeff();
+  const double on_face = 1e-9 * scale;
+  std::map<std::pair<int, int>, std::vector<Vector3d>> edges;  // (i < j): samples from a_i to a_j
+  for (Eigen::Index k = 0; k < V.cols(); ++k) {
+    const Vector3d v = V.col(k);
+    std::vector<int> faces;
+    for (int i = 0; i < m; ++i) {
+      if (std::abs(A.row(i).dot(v) - b[i]) <= on_face) faces.push_back(i);
+    }
+    if (faces.size() < 3) continue;  // round-off: leave this vertex to the face planes
+    Vector3d c = Vector3d::Zero();
+    for (int i : faces) c += A.row(i).transpose();
+    if (!(c.norm() > 1e-12)) continue;
+    c.normalize();
+    // Facet normals in order around c.
+    const Vector3d e1 = c.unitOrthogonal();
+    const Vector3d e2 = c.cross(e1);
+    std::vector<std::pair<double, int>> order;
+    for (int i : faces) {
+      const Vector3d a = A.row(i).transpose();
+      order.emplace_back(std::atan2(a.dot(e2), a.dot(e1)), i);
+    }
+    std::sort(order.begin(), order.end());
+    // The boundary polygon: each facet normal followed by the samples of the edge to the next.
+    std::vector<Vector3d> polygon;
+    for (std::size_t s = 0; s < order.size(); ++s) {
+      const int i = order[s].second;
+      const int j = order[(s + 1) % order.size()].second;
+      polygon.push_back(A.row(i).transpose());
+      const std::pair<int, int> key(std::min(i, j), std::max(i, j));
+      auto it = edges.find(key);
+      if (it == edges.end()) {
+        std::vector<Vector3d> samples;
+        CutArc(A.row(key.first).transpose(), A.row(key.second).transpose(), max_angle, 0, &samples);
+        it = edges.emplace(key, std::move(samples)).first;
+        directions.insert(directions.end(), it->second.begin(), it->second.end());
+      }
+      if (i == key.first) {
+        polygon.insert(polygon.end(), it->second.begin(), it->second.end());
+      } else {
+        polygon.insert(polygon.end(), it->second.rbegin(), it->second.rend());
+      }
+    }
+    // A fan from the polygon's first corner may cover it already (a narrow cone): then no
+    // interior direction is needed. Otherwise fan from c and cut what is still too wide.
+    bool covered = polygon.size() >= 3;
+    for (std::size_t s = 1; covered && s + 1 < polygon.size(); ++s) {
+      covered = CoveringRadius(polygon[0], polygon[s], polygon[s + 1]) <= max_angle;
+    }
+    if (covered) continue;
+    std::vector<Vector3d> interior;
+    interior.push_back(c);
+    for (std::size_t s = 0; s < polygon.size(); ++s) {
+      CoverTriangle(c, polygon[s], polygon[(s + 1) % polygon.size()], max_angle, 0, &interior);
+    }
+    directions.insert(directions.end(), interior.begin(), interior.end());
+  }
+  // Distinct directions, the face normals first (they are distinct already).
+  std::vector<Vector3d> distinct;
+  distinct.reserve(directions.size());
+  for (const Vector3d& d : directions) {
+    bool seen = false;
+    for (const Vector3d& e : distinct) {
+      if ((d - e).squaredNorm() < 1e-24) {
+        seen = true;
+        break;
+      }
+    }
+    if (!seen) distinct.push_back(d);
+  }
+  return distinct;
+}
+
+Obstacle InflateObstacle(const Obstacle& obstacle, double radius, const InflationOptions& options) {
+  CheckRadius(radius);
+  ValidateInflationOptions(options);
+  if (radius == 0.0) return obstacle;
+  Obstacle inflated;
+  inflated.name = obstacle.name;
+  if (options.method == InflationMethod::kFaces || obstacle.hull.num_vertices() == 0) {
+    inflated.halfspaces = obstacle.halfspaces.Inflated(radius);
+    inflated.hull = inflated.halfspaces.ToVPolytope();
+    return inflated;
+  }
+  const double max_angle = std::acos(1.0 / (1.0 + options.tolerance));
+  const std::vector<Vector3d> D = BevelDirections(obstacle, max_angle);
+  const Eigen::Matrix3Xd& V = obstacle.hull.vertices();
+  const int m = obstacle.halfspaces.num_faces();
+  const auto n = static_cast<Eigen::Index>(D.size());
+  Eigen::MatrixX3d A(n, 3);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Vector3d& d = D[static_cast<std::size_t>(k)];
+    A.row(k) = d.transpose();
+    // Face planes keep the face offsets (so bevel lies inside faces); the others the support
+    // function. r |d| covers a direction a rounding off unit length.
+    b[k] = k < m ? obstacle.halfspaces.b()[k] + radius
+                 : (V.transpose() * d).maxCoeff() + radius * std::max(1.0, d.norm());
+  }
+  const geometry::HPolytope all(std::move(A), std::move(b));
+  geometry::VPolytope vertices = all.ToVPolytope();
+  // Drop the planes that hold fewer than three vertices (redundant; dropping only enlarges).
+  const Eigen::Matrix3Xd& Q = vertices.vertices();
+  const double on_face = 1e-9 * (1.0 + Q.cwiseAbs().maxCoeff());
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::VectorXd slack = (all.A().row(k) * Q).transpose().array() - all.b()[k];
+    if ((slack.array().abs() <= on_face).count() >= 3) keep.push_back(k);
+  }
+  Eigen::MatrixX3d Ak(static_cast<Eigen::Index>(keep.size()), 3);
+  Eigen::VectorXd bk(static_cast<Eigen::Index>(keep.size()));
+  for (std::size_t k = 0; k < keep.size(); ++k) {
+    Ak.row(static_cast<Eigen::Index>(k)) = all.A().row(keep[k]);
+    bk[static_cast<Eigen::Index>(k)] = all.b()[keep[k]];
+  }
+  inflated.halfspaces = geometry::HPolytope(std::move(Ak), std::move(bk));
+  inflated.hull = std::move(vertices);
+  return inflated;
+}
+
+std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius,
+                                       const InflationOptions& options) {
+  CheckRadius(radius);
+  ValidateInflationOptions(options);
+  std::vector<Obstacle> inflated;
+  inflated.reserve(obstacles.size());
+  for (const Obstacle& obstacle : obstacles) inflated.push_back(InflateObstacle(obstacle, radius, options));
+  return inflated;
+}
+
+std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius) {
+  return InflateObstacles(obstacles, radius, InflationOptions{});
+}
+
+}  // namespace clutterfly::environment
