@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "cli.h"
+#include "planning_glue.h"
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/io/atomic_file.h"
 #include "clutterfly/regions/region_set_io.h"
@@ -29,6 +30,8 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
     double coverage{0.8};
     int threads{0};
     double tracking_margin{0.01};
+    std::string inflation{planning::PlanSettings{}.inflation};
+    double inflation_tolerance{planning::PlanSettings{}.inflation_tolerance};
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("ENV", a->spec, "Course name, YAML or URDF file")->required();
@@ -43,10 +46,19 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
                   "Inflate the obstacles by the vehicle radius plus this (m); use the same value "
                   "as 'plan --tracking-margin' (default there too)")
       ->capture_default_str();
+  AddInflationFlags(cmd, &a->inflation, &a->inflation_tolerance);
   AddCommonFlags(cmd, &a->common);
   commands->push_back({"regions", cmd, [a]() {
     if (!(a->tracking_margin >= 0.0) || !std::isfinite(a->tracking_margin)) {
       throw std::invalid_argument("--tracking-margin: expected a distance >= 0 in metres");
+    }
+    environment::InflationOptions inflation;
+    inflation.method = environment::ParseInflationMethod(a->inflation);
+    inflation.tolerance = a->inflation_tolerance;
+    try {
+      environment::ValidateInflationOptions(inflation);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--inflation-tolerance: ") + e.what());
     }
     Progress progress(a->common.quiet);
     const environment::Environment env = LoadEnvironmentWithFlags(a->spec, a->env);
@@ -64,7 +76,7 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
                                Metres(a->tracking_margin)));
     const auto t0 = std::chrono::steady_clock::now();
     const auto inflated =
-        environment::InflateObstacles(env.obstacles, env.vehicle_radius + a->tracking_margin);
+        environment::InflateObstacles(env.obstacles, env.vehicle_radius + a->tracking_margin, inflation);
     const regions::RegionSet set =
         regions::SegmentFreeSpace(inflated, env.bounds, regions::SeedsOf(env), o);
     const double seconds = SecondsSince(t0);

@@ -86,6 +86,20 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
                       "Certificate: every piece keeps this distance (m) from the faces of its region, "
                       "beyond the inflation")
       ->capture_default_str();
+  AddInflationFlags(command, &flags->inflation, &flags->inflation_tolerance);
+}
+
+void AddInflationFlags(CLI::App* command, std::string* method, double* tolerance) {
+  command->add_option("--inflation", *method,
+                      "Obstacle inflation: 'bevel' (face, edge and corner planes: every point within "
+                      "the radius x (1 + --inflation-tolerance) of the obstacle) or 'faces' (the "
+                      "paper's face shifting: a box's corners reach 1.73 x the radius)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"bevel", "faces"}));
+  command->add_option("--inflation-tolerance", *tolerance,
+                      "Bevel: the gap to the exact offset allowed, as a fraction of the radius (0.01 "
+                      "to 1; smaller keeps more free space with more planes per obstacle)")
+      ->capture_default_str();
 }
 
 int ExitCodeOf(planning::PlanStatus status) {

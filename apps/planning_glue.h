@@ -27,8 +27,12 @@ struct PlanFlags : planning::PlanSettings {
 
 /** Adds --duration/--speed, --max-speed, --max-acceleration, --max-tilt, --thrust-margin,
 --vehicle, --pieces, --mode, --branching, --time-limit, --gap, --max-regions, --coverage,
---regions, --threads, --require-margin, --tracking-margin. */
+--regions, --threads, --require-margin, --tracking-margin, --inflation, --inflation-tolerance. */
 void AddPlanFlags(CLI::App* command, PlanFlags* flags);
+
+/** Adds --inflation (bevel|faces) and --inflation-tolerance (planning::PlanSettings's inflation
+and inflation_tolerance), for every command that inflates obstacles. */
+void AddInflationFlags(CLI::App* command, std::string* method, double* tolerance);
 
 /** What planning produced. */
 struct PlanOutcome {

@@ -12,6 +12,7 @@
 #include "clutterfly/io/compressed_trajectory.h"
 #include "clutterfly/io/crazyswarm_csv.h"
 #include "clutterfly/io/poly4d.h"
+#include "clutterfly/io/plan_record.h"
 #include "clutterfly/model/vehicle_yaml.h"
 #include "clutterfly/planning/certificate.h"
 #include "clutterfly/planning/dynamic_limits.h"
@@ -236,8 +237,9 @@ io::RestSplitChecks SplitChecksOf(const io::TrajectoryRecord& record,
     const auto it = record.planner.find(key);
     return it != record.planner.end() && it->is_number() ? it->get<double>() : 0.0;
   };
-  c.inflated_obstacles =
-      environment::InflateObstacles(env.obstacles, env.vehicle_radius + number("tracking_margin_m"));
+  // The inflation the plan was certified with (face shifting for files written before the key).
+  c.inflated_obstacles = environment::InflateObstacles(
+      env.obstacles, env.vehicle_radius + number("tracking_margin_m"), io::InflationOfPlanner(record.planner));
   c.bounds = env.bounds;
   c.certificate_margin = number("required_margin_m");
   if (record.limits) {

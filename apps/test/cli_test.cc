@@ -2,12 +2,16 @@
 // errors on stderr, --json on stdout, --quiet, no partial output files.
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "clutterfly/environment/primitives.h"
+#include "clutterfly/geometry/closest_point.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/io/crazyswarm_csv.h"
 #include "clutterfly/io/trajectory_json.h"
@@ -560,6 +564,60 @@ TEST(CliTest, ControllerFlagFliesOnBoardAndRejectsUnknownNames) {
     EXPECT_EQ(bad.exit_code, 2) << args << ": " << bad.err;
     ExpectOneLineError(bad, "clutterfly");
   }
+}
+
+// Issue 16 item 6: a goal 0.108 m out of a rotated box's corner, radius 0.072 m and the default
+// 1 cm tracking margin. Face shifting reaches 0.082 sqrt 3 = 0.142 m there and refuses the goal;
+// the default bevel inflation (within 1.15 x 0.082 = 0.094 m) plans, and the plan keeps the
+// vehicle sphere off the true box by the exact distance (Wolfe), sampled along the trajectory.
+TEST(CliTest, BevelInflationPlansToAGoalNearARotatedBoxCorner) {
+#if CLUTTERFLY_HAVE_PLANNER
+  TempDir dir;
+  const Eigen::Vector3d rpy(0.3, 0.5, 0.7);
+  const Eigen::Vector3d center(0.8, 0.6, 0.5);
+  const Eigen::Vector3d size(0.3, 0.2, 0.4);
+  const environment::Obstacle box = environment::MakeBox("crate", center, size, rpy);
+  const Eigen::Matrix3d R = environment::RotationFromRpy(rpy);
+  const Eigen::Vector3d goal =
+      center + R * (0.5 * size) + 0.108 * (R * Eigen::Vector3d::Ones().normalized());
+  ASSERT_NEAR(geometry::ClosestPointInHull(box.hull.vertices(), goal).distance, 0.108, 1e-9);
+  char yaml[800];
+  std::snprintf(yaml, sizeof(yaml),
+                "vehicle_radius: 0.072\nbounds: {min: [0, 0, 0], max: [1.6, 1.4, 1.3]}\n"
+                "start: [0.15, 0.15, 0.3]\ngoal: [%.17g, %.17g, %.17g]\nobstacles:\n"
+                "  - {name: crate, type: box, center: [0.8, 0.6, 0.5], size: [0.3, 0.2, 0.4], "
+                "rpy: [0.3, 0.5, 0.7]}\n",
+                goal.x(), goal.y(), goal.z());
+  {
+    std::ofstream(dir.File("field.yaml")) << yaml;
+  }
+  const CliRun faces = RunCli("plan " + dir.File("field.yaml") + " --inflation faces --quiet --out " + dir.File("f.json"));
+  EXPECT_EQ(faces.exit_code, 2) << faces.err;
+  EXPECT_THAT(faces.err, HasSubstr("lies inside inflated obstacle 'crate'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.File("f.json")));
+  const CliRun bevel = RunCli("plan " + dir.File("field.yaml") + " --threads 1 --quiet --out " + dir.File("b.json"));
+  ASSERT_EQ(bevel.exit_code, 0) << bevel.err;
+  const io::TrajectoryRecord record = io::ReadTrajectoryJson(dir.File("b.json"));
+  EXPECT_EQ(record.planner.at("inflation"), "bevel");
+  EXPECT_EQ(record.planner.at("inflation_tolerance"), 0.15);
+  const trajectory::PiecewisePolynomial& t = record.trajectory;
+  double closest = 1e9;
+  for (int i = 0; i <= 4000; ++i) {
+    const Eigen::Vector3d p = t.Evaluate(t.total_duration() * i / 4000.0).head<3>();
+    closest = std::min(closest, geometry::ClosestPointInHull(box.hull.vertices(), p).distance);
+  }
+  EXPECT_GE(closest, 0.072);
+  EXPECT_LE((t.Evaluate(t.total_duration()).head<3>() - goal).norm(), 1e-9);
+  // Bad values name the flag, exit 2.
+  const CliRun tolerance = RunCli("plan " + dir.File("field.yaml") + " --inflation-tolerance 5 --quiet");
+  EXPECT_EQ(tolerance.exit_code, 2);
+  EXPECT_THAT(tolerance.err, HasSubstr("--inflation-tolerance"));
+  const CliRun method = RunCli("plan " + dir.File("field.yaml") + " --inflation ball --quiet");
+  EXPECT_EQ(method.exit_code, 2);
+  EXPECT_THAT(method.err, HasSubstr("--inflation"));
+#else
+  GTEST_SKIP() << "built without the planner";
+#endif
 }
 
 }  // namespace

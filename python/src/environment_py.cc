@@ -156,17 +156,23 @@ void DefineEnvironment(py::module_& m) {
       .def("validate", [](const Environment& e) { environment::ValidateEnvironment(e); },
            "Raises ValueError, with the library's message, if the environment cannot be planned in "
            "(start inside an inflated obstacle, outside the bounds, non-finite values, ...).")
-      .def("inflated", [](const Environment& e, double margin) {
-             return environment::InflateObstacles(e.obstacles, e.vehicle_radius + margin);
-           }, py::arg("tracking_margin") = 0.0,
-           "The obstacles inflated by the vehicle radius plus `tracking_margin` (metres).")
-      .def("clearance", [](const Environment& e, const py::object& x) {
+      .def("inflated", [](const Environment& e, double margin, const std::string& method, double tolerance) {
+             return environment::InflateObstacles(e.obstacles, e.vehicle_radius + margin,
+                                                  environment::InflationOptions{environment::ParseInflationMethod(method), tolerance});
+           }, py::arg("tracking_margin") = 0.0, py::kw_only(), py::arg("inflation") = "bevel",
+           py::arg("inflation_tolerance") = environment::InflationOptions{}.tolerance,
+           "The obstacles inflated by the vehicle radius plus `tracking_margin` (metres), with "
+           "`inflation` ('bevel', the planner's default, or 'faces') as plan(inflation=) does.")
+      .def("clearance", [](const Environment& e, const py::object& x, const std::string& method, double tolerance) {
              const Eigen::Vector3d p = Vector3Of(x, "x");
+             const environment::InflationOptions inflation{environment::ParseInflationMethod(method), tolerance};
              double best = std::numeric_limits<double>::infinity();
-             for (const auto& o : e.obstacles) best = std::min(best, environment::InflatedClearance(o, e.vehicle_radius, p));
+             for (const auto& o : e.obstacles) best = std::min(best, environment::InflatedClearance(o, e.vehicle_radius, p, inflation));
              return best;
-           }, py::arg("x"),
-           "Signed clearance (metres) of point x from the nearest obstacle inflated by the radius.")
+           }, py::arg("x"), py::kw_only(), py::arg("inflation") = "bevel",
+           py::arg("inflation_tolerance") = environment::InflationOptions{}.tolerance,
+           "Signed clearance (metres) of point x from the nearest obstacle inflated by the radius "
+           "(with `inflation`, as inflated()).")
       .def("with_mission", [](Environment e, const py::object& start, const py::object& goal, const py::object& via,
                               const py::object& bounds, const py::object& radius, const py::object& seeds) {
              ApplyMission(&e, start, goal, via, bounds, radius, seeds);

@@ -207,7 +207,7 @@ void DefinePlan(py::module_& m) {
            std::optional<double> duration, std::optional<double> speed, int pieces, const std::string& mode,
            const std::string& branching, double time_limit, double gap, int max_regions, double coverage,
            const py::object& regions_arg, int threads, double tracking_margin, double require_margin,
-           double max_speed, std::optional<double> max_acceleration, std::optional<double> max_tilt,
+           const std::string& inflation, double inflation_tolerance, double max_speed, std::optional<double> max_acceleration, std::optional<double> max_tilt,
            double thrust_margin, bool time_allocation, double time_weight,
            const std::string& time_allocation_method, const py::object& progress, bool raise_on_failure) {
           if (duration && speed) throw std::invalid_argument("plan: give duration or speed, not both");
@@ -227,6 +227,8 @@ void DefinePlan(py::module_& m) {
           settings.threads = threads;
           settings.tracking_margin = tracking_margin;
           settings.require_margin = require_margin;
+          settings.inflation = inflation;
+          settings.inflation_tolerance = inflation_tolerance;
           settings.max_speed = max_speed;
           settings.max_acceleration = max_acceleration;
           settings.max_tilt = max_tilt;
@@ -301,7 +303,8 @@ void DefinePlan(py::module_& m) {
         py::arg("pieces") = 0, py::arg("mode") = "tight", py::arg("branching") = "spread",
         py::arg("time_limit") = 10.0, py::arg("gap") = 0.01, py::arg("max_regions") = 40,
         py::arg("coverage") = 0.8, py::arg("regions") = py::none(), py::arg("threads") = 0,
-        py::arg("tracking_margin") = 0.01, py::arg("require_margin") = 0.0, py::arg("max_speed") = 1.0,
+        py::arg("tracking_margin") = 0.01, py::arg("require_margin") = 0.0, py::arg("inflation") = "bevel",
+        py::arg("inflation_tolerance") = planning::PlanSettings{}.inflation_tolerance, py::arg("max_speed") = 1.0,
         py::arg("max_acceleration") = py::none(), py::arg("max_tilt") = py::none(),
         py::arg("thrust_margin") = 0.2, py::arg("time_allocation") = false, py::arg("time_weight") = 0.0,
         py::arg("time_allocation_method") = "descent", py::arg("progress") = py::none(),
@@ -319,7 +322,7 @@ seeds): the CLI's --start, --goal, --via, --bounds, --radius, --seed.
 pieces (0: from the region graph), mode ('tight' or 'paper'), branching ('spread' or
 'most-ambiguous'), time_limit (s), gap, max_regions, coverage, regions (a regions file path or a
 RegionSet, instead of growing them), threads (0: all cores), tracking_margin (m), require_margin
-(m): as the CLI's flags, with its defaults.
+(m), inflation ('bevel' or 'faces'), inflation_tolerance: as the CLI's flags, with its defaults.
 time_allocation (bool), time_weight, time_allocation_method ('descent' or 'sos-search'): the
 CLI's --time-allocation, --time-weight and --time-allocation-method (the pieces' durations as
 decisions under the same limits, proven the same way).

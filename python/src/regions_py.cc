@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/environment/inflation.h"
 #include "clutterfly/io/atomic_file.h"
 #include "clutterfly/regions/region_set.h"
 #include "clutterfly/regions/region_set_io.h"
@@ -88,7 +89,8 @@ void DefineRegions(py::module_& m) {
 
   m.def("grow_regions",
         [](const py::object& env_arg, const py::object& seeds, int max_regions, double coverage, int threads,
-           double tracking_margin, int samples, unsigned random_seed, const py::object& progress) {
+           double tracking_margin, const std::string& inflation_method, double inflation_tolerance,
+           int samples, unsigned random_seed, const py::object& progress) {
           environment::Environment env = EnvironmentOf(env_arg);
           if (!seeds.is_none()) {
             for (const auto& s : PointsOf(seeds, "seeds")) env.seeds.push_back(s);
@@ -96,6 +98,10 @@ void DefineRegions(py::module_& m) {
           if (!(tracking_margin >= 0.0) || !std::isfinite(tracking_margin)) {
             throw std::invalid_argument("tracking_margin: expected a distance >= 0 in metres");
           }
+          environment::InflationOptions inflation;
+          inflation.method = environment::ParseInflationMethod(inflation_method);
+          inflation.tolerance = inflation_tolerance;
+          environment::ValidateInflationOptions(inflation);
           regions::SegmentationOptions o;
           o.max_regions = max_regions;
           o.coverage_target = coverage;
@@ -109,14 +115,17 @@ void DefineRegions(py::module_& m) {
             };
           }
           py::gil_scoped_release release;
-          const auto inflated = environment::InflateObstacles(env.obstacles, env.vehicle_radius + tracking_margin);
+          const auto inflated =
+              environment::InflateObstacles(env.obstacles, env.vehicle_radius + tracking_margin, inflation);
           return regions::SegmentFreeSpace(inflated, env.bounds, regions::SeedsOf(env), o);
         },
         py::arg("environment"), py::kw_only(), py::arg("seeds") = py::none(), py::arg("max_regions") = 40,
         py::arg("coverage") = 0.8, py::arg("threads") = 0, py::arg("tracking_margin") = 0.01,
+        py::arg("inflation") = "bevel", py::arg("inflation_tolerance") = environment::InflationOptions{}.tolerance,
         py::arg("samples") = 4000, py::arg("random_seed") = 1, py::arg("progress") = py::none(),
         "Grows IRIS regions as `clutterfly regions` does: around the obstacles inflated by the radius "
-        "plus `tracking_margin`, from the start, goal, waypoints, the environment's seeds and `seeds` "
+        "plus `tracking_margin` (with `inflation`, 'bevel' or 'faces', and `inflation_tolerance`, as the
+CLI's --inflation and --inflation-tolerance), from the start, goal, waypoints, the environment's seeds and `seeds` "
         "(N x 3, extra), then by the farthest-free-point heuristic until `coverage` with the route "
         "connected, or `max_regions`.\n\n"
         "environment: a clutterfly.Environment or a course name / YAML / URDF path (not validated: "

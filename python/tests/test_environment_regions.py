@@ -34,8 +34,12 @@ def test_environment_from_arrays_plans():
     env.validate()
     inflated = env.inflated()
     assert len(inflated) == 3
-    # Inflating moves every face out by the radius.
-    np.testing.assert_allclose(inflated[1].b - env.obstacles[1].b, 0.05, atol=1e-12)
+    # Face shifting (the paper's) moves every face out by the radius...
+    faces = env.inflated(inflation="faces")
+    np.testing.assert_allclose(faces[1].b - env.obstacles[1].b, 0.05, atol=1e-12)
+    # ...bevel (the default) keeps those planes first and adds 12 edge and 8 corner planes.
+    assert len(inflated[1].b) == 26
+    np.testing.assert_allclose(inflated[1].b[:6] - env.obstacles[1].b, 0.05, atol=1e-12)
     assert env.clearance([0.5, 0.5, 0.5]) > 0
     r = clutterfly.plan(env)
     assert r.certified

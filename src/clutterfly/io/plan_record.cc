@@ -1,6 +1,8 @@
 #include "clutterfly/io/plan_record.h"
 
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace clutterfly::io {
@@ -12,6 +14,7 @@ PlanRecordContext PlanRecordContextOf(std::string source, const planning::PlanSe
   context.tracking_margin = settings.tracking_margin;
   context.certificate_margin = settings.require_margin;
   context.regions_file = settings.regions_file;
+  context.inflation = planning::PipelineOptionsOf(settings).inflation;
   return context;
 }
 
@@ -44,6 +47,10 @@ nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& res
   }
   j["tracking_margin_m"] = context.tracking_margin;
   j["required_margin_m"] = context.certificate_margin;
+  j["inflation"] = environment::ToString(context.inflation.method);
+  if (context.inflation.method == environment::InflationMethod::kBevel) {
+    j["inflation_tolerance"] = context.inflation.tolerance;
+  }
   j["time_regions_s"] = result.inflation_seconds + result.segmentation_seconds;
   j["time_assignment_s"] = st.assignment.seconds;
   j["time_polish_s"] = st.polish.seconds;
@@ -51,6 +58,36 @@ nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& res
   j["time_total_s"] = result.total_seconds;
   if (!context.regions_file.empty()) j["regions_file"] = context.regions_file;
   return j;
+}
+
+environment::InflationOptions InflationOfPlanner(const nlohmann::ordered_json& planner) {
+  environment::InflationOptions inflation;
+  const auto method = planner.find("inflation");
+  if (method == planner.end()) {
+    inflation.method = environment::InflationMethod::kFaces;
+    return inflation;
+  }
+  if (!method->is_string()) {
+    throw std::invalid_argument("planner.inflation: expected \"bevel\" or \"faces\"");
+  }
+  try {
+    inflation.method = environment::ParseInflationMethod(method->get<std::string>());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("planner.inflation: ") + e.what());
+  }
+  const auto tolerance = planner.find("inflation_tolerance");
+  if (tolerance != planner.end()) {
+    if (!tolerance->is_number()) {
+      throw std::invalid_argument("planner.inflation_tolerance: expected a number");
+    }
+    inflation.tolerance = tolerance->get<double>();
+  }
+  try {
+    environment::ValidateInflationOptions(inflation);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("planner.inflation_tolerance: ") + e.what());
+  }
+  return inflation;
 }
 
 TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,

@@ -9,6 +9,7 @@ JSON. */
 #include <string>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/environment/inflation.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/planning/pipeline.h"
 
@@ -22,6 +23,8 @@ struct PlanRecordContext {
   planning::Formulation formulation{planning::Formulation::kTight};
   double tracking_margin{0.0};
   double certificate_margin{0.0};
+  /** The obstacle inflation the plan was made and certified with. */
+  environment::InflationOptions inflation{};
   /** Regions file the plan reused, if any. */
   std::string regions_file;
 };
@@ -35,7 +38,8 @@ required margins, the regions file); `source` is what the user named.
 /** The planner-statistics object of a trajectory file: "status", "formulation", "regions",
 "pieces", "trajectory_cost"; "assignment_binaries", "assignment_nodes", "assignment_cost",
 "assignment_lower_bound", "assignment_root_bound", "assignment_gap"; "polished", "polish_cost",
-"polish" (why not polished, when not); "tracking_margin_m", "required_margin_m"; and the wall
+"polish" (why not polished, when not); "tracking_margin_m", "required_margin_m"; "inflation"
+("bevel" or "faces") and, for bevel, "inflation_tolerance"; and the wall
 times "time_regions_s", "time_assignment_s", "time_polish_s", "time_certificate_s",
 "time_total_s". */
 [[nodiscard]] nlohmann::ordered_json PlannerStatisticsJson(const planning::PipelineResult& result,
@@ -47,6 +51,12 @@ trajectory as it is (the caller retimes it). */
 [[nodiscard]] TrajectoryRecord PlanRecordOf(const planning::PipelineResult& result,
                                             const environment::Environment& environment,
                                             const PlanRecordContext& context);
+
+/** The inflation a trajectory file's planner object records ("inflation", "inflation_tolerance"):
+files written before the field were planned with face shifting, so a missing "inflation" reads
+as faces. @throws std::invalid_argument naming the key if it is present but not one of the
+names or not a tolerance in range. */
+[[nodiscard]] environment::InflationOptions InflationOfPlanner(const nlohmann::ordered_json& planner);
 
 /** The record of a timing's limits and their proof (`binding`: the limit that set it, or ""). */
 [[nodiscard]] LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& proof,

@@ -97,7 +97,7 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& world,
   // The world certificate checks the regions against the true obstacles inflated in the world
   // frame (not the local inflation translated back), so no translation enters that check.
   std::vector<environment::Obstacle> world_inflated = environment::InflateObstacles(
-      world.obstacles, world.vehicle_radius + options.tracking_margin);
+      world.obstacles, world.vehicle_radius + options.tracking_margin, options.inflation);
   // Seeds in an obstacle or outside the bounds are named in world coordinates, as the user
   // gave them (the segmentation would name the local ones).
   if (options.regions == nullptr) {
@@ -168,7 +168,7 @@ PipelineResult PlanInFrame(const environment::Environment& environment,
                                 std::to_string(options.tracking_margin));
   }
   out.inflated_obstacles = environment::InflateObstacles(
-      environment.obstacles, environment.vehicle_radius + options.tracking_margin);
+      environment.obstacles, environment.vehicle_radius + options.tracking_margin, options.inflation);
   const auto t1 = Clock::now();
   out.inflation_seconds = std::chrono::duration<double>(t1 - t0).count();
   if (options.regions != nullptr) {
@@ -237,6 +237,17 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
   }
   PipelineOptions po;
   po.tracking_margin = s.tracking_margin;
+  try {
+    po.inflation.method = environment::ParseInflationMethod(s.inflation);
+  } catch (const std::invalid_argument&) {
+    throw PlanSettingsError("inflation", "'" + s.inflation + "', expected 'bevel' or 'faces'");
+  }
+  po.inflation.tolerance = s.inflation_tolerance;
+  if (!(s.inflation_tolerance >= environment::kMinInflationTolerance &&
+        s.inflation_tolerance <= environment::kMaxInflationTolerance)) {
+    throw PlanSettingsError("inflation_tolerance",
+                            "expected a fraction of the vehicle radius in [0.01, 1]");
+  }
   po.segmentation.max_regions = s.max_regions;
   po.segmentation.coverage_target = s.coverage;
   po.segmentation.num_threads = s.threads;

@@ -11,6 +11,7 @@ the benchmarks. */
 #include <vector>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/environment/inflation.h"
 #include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/planner.h"
 #include "clutterfly/regions/region_set.h"
@@ -26,6 +27,10 @@ struct PipelineOptions {
   true obstacles (measured tracking error at 1 m/s on the courses: 5 to 9 mm). 0 is the paper's
   inflation by the radius alone. */
   double tracking_margin{0.0};
+  /** How obstacles are inflated (environment/inflation.h): bevel planes within (1 + tolerance)
+  of the exact offset by default, or the paper's face shifting. The regions, the planner's and
+  the world-frame certificates all use this one inflation. */
+  environment::InflationOptions inflation{};
   /** If non-null, these regions are used instead of segmenting (e.g. loaded from a file);
   world frame. */
   const regions::RegionSet* regions{nullptr};
@@ -110,6 +115,11 @@ struct PlanSettings {
   /** Obstacles are inflated by the vehicle radius plus this (m, >= 0) for planning and the
   certificate: an allowance for tracking error (5 to 9 mm measured at 1 m/s). */
   double tracking_margin{0.01};
+  /** Obstacle inflation: "bevel" (face, edge and vertex planes, every point within the radius
+  times 1 + inflation_tolerance of the obstacle) or "faces" (the paper's face shifting; a box's
+  corners reach sqrt 3 times the radius); PipelineOptions::inflation. */
+  std::string inflation{"bevel"};
+  double inflation_tolerance{environment::InflationOptions{}.tolerance};
   /** Dynamic limits the certified plan is timed under and proven against (DynamicLimits):
   speed (m/s, > 0), acceleration (m/s^2, > 0; unset: none beyond the thrust), tilt (degrees from
   vertical, in (0, 90]; unset: none beyond the thrust). */
@@ -152,7 +162,8 @@ class PlanSettingsError : public std::invalid_argument {
 callbacks and `regions` are left for the caller to set.
 @throws PlanSettingsError if time_limit is not positive, gap is negative, pieces or threads is
 negative, require_margin or tracking_margin is negative or not finite, or mode or branching is
-not one of its names (checked in that order). */
+not one of its names (checked in that order); then inflation not "bevel" or "faces", or
+inflation_tolerance outside [0.01, 1]. */
 [[nodiscard]] PipelineOptions PipelineOptionsOf(const PlanSettings& settings);
 
 /** The dynamic limits of `settings` (the speed limit is settings.speed, up to the proof's

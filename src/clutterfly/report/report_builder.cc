@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "clutterfly/environment/inflation.h"
+#include "clutterfly/io/plan_record.h"
 #include "clutterfly/flatness/flatness.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/geometry/vpolytope.h"
@@ -143,7 +144,9 @@ ReportData BuildReport(const ReportInputs& in) {
   s.goal = env.goal;
   s.waypoints = env.waypoints;
   for (const auto& o : env.obstacles) s.obstacles.push_back(BodyOf(o));
-  for (const auto& o : environment::InflateObstacles(env.obstacles, env.vehicle_radius)) {
+  // Drawn with the inflation the plan recorded (face shifting for files older than the key).
+  for (const auto& o : environment::InflateObstacles(env.obstacles, env.vehicle_radius,
+                                                     io::InflationOfPlanner(plan.planner))) {
     s.inflated_obstacles.push_back(BodyOf(o));
   }
   for (size_t i = 0; i < plan.regions.size(); ++i) {
