@@ -39,3 +39,7 @@ clutterfly_add_benchmark(geometry_bench
 clutterfly_add_benchmark(environment_bench
   SOURCES ${PROJECT_SOURCE_DIR}/bench/environment_bench.cc
   DEPS clutterfly::environment)
+# Faces against bevel inflation: time, planes, free volume (bench/results/inflation.md).
+clutterfly_add_benchmark(inflation_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/inflation_bench.cc
+  DEPS clutterfly::environment clutterfly::geometry)
