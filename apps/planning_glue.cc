@@ -172,13 +172,17 @@ PlanOutcome RunPlan(const environment::Environment& env, const std::string& sour
   try {
     r = planning::PlanThroughEnvironment(env, po);
   } catch (const std::invalid_argument& e) {
-    if (flags.tracking_margin <= 0.0) throw;
+    // Face shifting reaches sqrt 3 times the distance at a box's corners: name the remedy.
+    const std::string faces = flags.inflation == "faces"
+                                  ? "; '--inflation bevel' keeps more room at edges and corners"
+                                  : "";
+    if (flags.tracking_margin <= 0.0 && faces.empty()) throw;
     // A start, goal or waypoint in the margin band is free at the radius but not at the radius
     // plus the margin: say so, with the way out.
     throw std::invalid_argument(fmt::format(
-        "{} (obstacles inflated by the vehicle radius plus a {} tracking margin; a smaller "
-        "--tracking-margin, or 0, plans closer to them)",
-        e.what(), Metres(flags.tracking_margin)));
+        "{} (obstacles inflated by the vehicle radius plus a {} tracking margin with '--inflation {}'; "
+        "a smaller --tracking-margin, or 0, plans closer to them{})",
+        e.what(), Metres(flags.tracking_margin), flags.inflation, faces));
   }
   progress.Finish();
   const planning::PlanResult& plan = r.plan;

@@ -594,6 +594,7 @@ TEST(CliTest, BevelInflationPlansToAGoalNearARotatedBoxCorner) {
   const CliRun faces = RunCli("plan " + dir.File("field.yaml") + " --inflation faces --quiet --out " + dir.File("f.json"));
   EXPECT_EQ(faces.exit_code, 2) << faces.err;
   EXPECT_THAT(faces.err, HasSubstr("lies inside inflated obstacle 'crate'"));
+  EXPECT_THAT(faces.err, HasSubstr("'--inflation bevel' keeps more room at edges and corners"));
   EXPECT_FALSE(std::filesystem::exists(dir.File("f.json")));
   const CliRun bevel = RunCli("plan " + dir.File("field.yaml") + " --threads 1 --quiet --out " + dir.File("b.json"));
   ASSERT_EQ(bevel.exit_code, 0) << bevel.err;

@@ -124,8 +124,8 @@ void DefineRegions(py::module_& m) {
         py::arg("inflation") = "bevel", py::arg("inflation_tolerance") = environment::InflationOptions{}.tolerance,
         py::arg("samples") = 4000, py::arg("random_seed") = 1, py::arg("progress") = py::none(),
         "Grows IRIS regions as `clutterfly regions` does: around the obstacles inflated by the radius "
-        "plus `tracking_margin` (with `inflation`, 'bevel' or 'faces', and `inflation_tolerance`, as the
-CLI's --inflation and --inflation-tolerance), from the start, goal, waypoints, the environment's seeds and `seeds` "
+        "plus `tracking_margin` (with `inflation`, 'bevel' or 'faces', and `inflation_tolerance`, as the "
+        "CLI's --inflation and --inflation-tolerance), from the start, goal, waypoints, the environment's seeds and `seeds` "
         "(N x 3, extra), then by the farthest-free-point heuristic until `coverage` with the route "
         "connected, or `max_regions`.\n\n"
         "environment: a clutterfly.Environment or a course name / YAML / URDF path (not validated: "

@@ -47,7 +47,7 @@ between its two facet normals; of a vertex the convex spherical polygon of its f
   the bisector of two, increases it), and on a side it is at most half that side.
 Every sample is a midpoint of directions of N(F), so it lies in N(F) (a convex cone).
 
-For a box and tolerances from 0.128 to 0.414 this gives the 26 directions of the face, edge and
+For a box and tolerances from 0.129 to 0.41 this gives the 26 directions of the face, edge and
 corner normals (covering radius 27.57 deg, so within 1.128 r of the box where faces reach
 1.732 r). The planes are then reduced: a plane that holds fewer than three of Q's vertices (qhull,
 through geometry::HPolytope::ToVPolytope) is dropped. */
