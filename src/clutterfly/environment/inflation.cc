@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <utility>
 
@@ -200,10 +201,123 @@ std::vector<Vector3d> BevelDirections(const Obstacle& obstacle, double max_angle
   return distinct;
 }
 
+namespace {
+
+/** The corners (lo, hi) of `obstacle` if it is an axis-aligned box: eight vertices and six faces
+whose unit normals are +-e_x, +-e_y, +-e_z to 1e-12, one for each; nullopt otherwise. */
+std::optional<std::pair<Vector3d, Vector3d>> AxisAlignedBox(const Obstacle& obstacle) {
+  const geometry::HPolytope& H = obstacle.halfspaces;
+  if (H.num_faces() != 6 || obstacle.hull.num_vertices() != 8) return std::nullopt;
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  Vector3d lo = Vector3d::Constant(kNaN), hi = Vector3d::Constant(kNaN);
+  for (int k = 0; k < 6; ++k) {
+    const Vector3d a = H.A().row(k).transpose();
+    int axis = -1;
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(std::abs(a[i]) - 1.0) <= 1e-12) axis = i;
+    }
+    if (axis < 0) return std::nullopt;
+    for (int i = 0; i < 3; ++i) {
+      if (i != axis && std::abs(a[i]) > 1e-12) return std::nullopt;
+    }
+    double& bound = a[axis] > 0 ? hi[axis] : lo[axis];
+    if (!std::isnan(bound)) return std::nullopt;  // two faces on one side
+    bound = a[axis] > 0 ? H.b()[k] : -H.b()[k];
+  }
+  if (!lo.allFinite() || !hi.allFinite() || !(lo.array() < hi.array()).all()) return std::nullopt;
+  return std::make_pair(lo, hi);
+}
+
+/** The general construction of InflateObstacle() (no shortcut). */
+Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options);
+
+/** The bevel inflation of the box [-h, h]^3, for the inflation of every axis-aligned box with the
+same radius and options: the directions of a box do not depend on its size (its dihedral angles
+are all 90 degrees), and every vertex of the inflated box [c - s, c + s] is c + sigma.(s + q)
+for a vertex sigma.(h + q) of the template (sigma the signs, q >= 0 componentwise): near each
+corner the inflated box is that corner plus the same polytope. `usable` is false if a template
+vertex lies on a coordinate plane of a corner (|v_i| = h), where that map would be ambiguous;
+then boxes take the general construction. Checked against it on random boxes (tests). */
+struct BoxTemplate {
+  double h{1.0};
+  Obstacle inflated;
+  bool usable{false};
+};
+
+BoxTemplate MakeBoxTemplate(double radius, const InflationOptions& options) {
+  BoxTemplate t;
+  t.h = std::max(1.0, 10.0 * radius);
+  Eigen::Matrix3Xd corners(3, 8);
+  for (int k = 0; k < 8; ++k) {
+    corners.col(k) = t.h * Vector3d((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+  }
+  t.inflated = InflateGeneral(MakeObstacle("box template", corners), radius, options);
+  const Eigen::Matrix3Xd& V = t.inflated.hull.vertices();
+  t.usable = (V.cwiseAbs().array() > t.h * (1.0 + 1e-9)).all();
+  return t;
+}
+
+/** The inflation of the axis-aligned box [lo, hi] through `t` (t.usable): the template's planes
+with this box's support function, its vertices moved corner by corner. */
+Obstacle InflateBoxFromTemplate(const BoxTemplate& t, const std::string& name, const Vector3d& lo,
+                                const Vector3d& hi, double radius) {
+  const Vector3d c = 0.5 * (lo + hi), s = 0.5 * (hi - lo);
+  const geometry::HPolytope& T = t.inflated.halfspaces;
+  Eigen::MatrixX3d A = T.A();
+  Eigen::VectorXd b(T.num_faces());
+  for (int k = 0; k < T.num_faces(); ++k) {
+    const Vector3d d = A.row(k).transpose();
+    // h_B(d) = d.c + sum |d_i| s_i, the support function of the box; r |d| as in the general
+    // construction.
+    b[k] = d.dot(c) + d.cwiseAbs().dot(s) + radius * std::max(1.0, d.norm());
+  }
+  const Eigen::Matrix3Xd& TV = t.inflated.hull.vertices();
+  Eigen::Matrix3Xd V(3, TV.cols());
+  for (Eigen::Index j = 0; j < TV.cols(); ++j) {
+    for (int i = 0; i < 3; ++i) {
+      const double v = TV(i, j);
+      V(i, j) = c[i] + std::copysign(s[i] + (std::abs(v) - t.h), v);
+    }
+  }
+  Obstacle inflated;
+  inflated.name = name;
+  inflated.halfspaces = geometry::HPolytope(std::move(A), std::move(b));
+  inflated.hull = geometry::VPolytope(std::move(V));
+  return inflated;
+}
+
+/** Face shifting of the axis-aligned box [lo, hi]: the box [lo - r, hi + r], its six planes in
+the obstacle's order. */
+Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const Vector3d& hi,
+                           double radius) {
+  Eigen::Matrix3Xd V(3, 8);
+  for (int k = 0; k < 8; ++k) {
+    for (int i = 0; i < 3; ++i) V(i, k) = (k >> i) & 1 ? hi[i] + radius : lo[i] - radius;
+  }
+  Obstacle inflated;
+  inflated.name = obstacle.name;
+  inflated.halfspaces = obstacle.halfspaces.Inflated(radius);
+  inflated.hull = geometry::VPolytope(std::move(V));
+  return inflated;
+}
+
+}  // namespace
+
 Obstacle InflateObstacle(const Obstacle& obstacle, double radius, const InflationOptions& options) {
   CheckRadius(radius);
   ValidateInflationOptions(options);
   if (radius == 0.0) return obstacle;
+  if (options.method == InflationMethod::kFaces) {
+    if (const auto box = AxisAlignedBox(obstacle)) {
+      return InflateBoxByFaces(obstacle, box->first, box->second, radius);
+    }
+  }
+  return InflateGeneral(obstacle, radius, options);
+}
+
+namespace {
+
+Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options) {
   Obstacle inflated;
   inflated.name = obstacle.name;
   if (options.method == InflationMethod::kFaces || obstacle.hull.num_vertices() == 0) {
@@ -247,13 +361,30 @@ Obstacle InflateObstacle(const Obstacle& obstacle, double radius, const Inflatio
   return inflated;
 }
 
+}  // namespace
+
 std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, double radius,
                                        const InflationOptions& options) {
   CheckRadius(radius);
   ValidateInflationOptions(options);
   std::vector<Obstacle> inflated;
   inflated.reserve(obstacles.size());
-  for (const Obstacle& obstacle : obstacles) inflated.push_back(InflateObstacle(obstacle, radius, options));
+  // Axis-aligned boxes (occupancy maps give 10^5 and more) share one template per call: O(1)
+  // each instead of a hull computation.
+  std::optional<BoxTemplate> box_template;
+  for (const Obstacle& obstacle : obstacles) {
+    if (radius > 0.0 && options.method == InflationMethod::kBevel) {
+      if (const auto box = AxisAlignedBox(obstacle)) {
+        if (!box_template) box_template = MakeBoxTemplate(radius, options);
+        if (box_template->usable) {
+          inflated.push_back(InflateBoxFromTemplate(*box_template, obstacle.name, box->first,
+                                                    box->second, radius));
+          continue;
+        }
+      }
+    }
+    inflated.push_back(InflateObstacle(obstacle, radius, options));
+  }
   return inflated;
 }
 

@@ -207,6 +207,71 @@ TEST(BevelInflation, IssueSixteenGoalNearARotatedBoxCorner) {
   EXPECT_LT(InflatedClearance(box, r, goal, InflationOptions{InflationMethod::kFaces}), 0.0);
 }
 
+// Every column of `a` equals some column of `b` to `tol`, and the counts agree.
+bool SameColumns(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, double tol) {
+  if (a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.cols(); ++i) {
+    bool found = false;
+    for (Eigen::Index j = 0; j < b.cols() && !found; ++j) found = (a.col(i) - b.col(j)).norm() <= tol;
+    if (!found) return false;
+  }
+  return true;
+}
+
+Eigen::Matrix3Xd Planes(const geometry::HPolytope& h) {
+  Eigen::Matrix3Xd p(3, h.num_faces());
+  for (int k = 0; k < h.num_faces(); ++k) p.col(k) = h.A().row(k).transpose();
+  return p;
+}
+
+// The shortcut for axis-aligned boxes (one inflated template box per call, moved corner by
+// corner) gives the planes and vertices of the general construction, on boxes from 1 mm to 10 m
+// on a side, with both tolerances' direction sets and radii from 1 cm to 0.5 m.
+TEST(BevelInflation, AxisAlignedBoxShortcutMatchesTheGeneralConstruction) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> log_size(std::log(1e-3), std::log(10.0));
+  std::uniform_real_distribution<double> centre(-50.0, 50.0);
+  for (const double tolerance : {0.15, 0.05}) {
+    for (const double radius : {0.01, 0.07, 0.5}) {
+      for (int trial = 0; trial < 6; ++trial) {
+        const Eigen::Vector3d size(std::exp(log_size(rng)), std::exp(log_size(rng)),
+                                   std::exp(log_size(rng)));
+        const Obstacle box =
+            MakeBox("b", Eigen::Vector3d(centre(rng), centre(rng), centre(rng)), size, Eigen::Vector3d::Zero());
+        InflationOptions bevel;
+        bevel.tolerance = tolerance;
+        const Obstacle fast = InflateObstacles({box}, radius, bevel)[0];
+        const Obstacle general = InflateObstacle(box, radius, bevel);  // never the shortcut
+        const double tol = 1e-9 * (1.0 + box.hull.vertices().cwiseAbs().maxCoeff());
+        EXPECT_TRUE(SameColumns(fast.hull.vertices(), general.hull.vertices(), tol))
+            << "tolerance " << tolerance << " radius " << radius << " size " << size.transpose()
+            << ": " << fast.hull.num_vertices() << " vertices against " << general.hull.num_vertices();
+        ASSERT_EQ(fast.halfspaces.num_faces(), general.halfspaces.num_faces());
+        EXPECT_TRUE(SameColumns(Planes(fast.halfspaces), Planes(general.halfspaces), 1e-9));
+        for (int k = 0; k < fast.halfspaces.num_faces(); ++k) {
+          // The same plane has the same offset.
+          for (int j = 0; j < general.halfspaces.num_faces(); ++j) {
+            if ((fast.halfspaces.A().row(k) - general.halfspaces.A().row(j)).norm() <= 1e-9) {
+              EXPECT_NEAR(fast.halfspaces.b()[k], general.halfspaces.b()[j], tol);
+            }
+          }
+        }
+        // Faces: the box grown by r, against the general hull of the shifted planes.
+        InflationOptions faces;
+        faces.method = InflationMethod::kFaces;
+        const Obstacle grown = InflateObstacle(box, radius, faces);
+        EXPECT_TRUE(SameColumns(grown.hull.vertices(),
+                                box.halfspaces.Inflated(radius).ToVPolytope().vertices(), tol));
+      }
+    }
+  }
+  // A rotated box is not axis-aligned: the general construction (same answer as one at a time).
+  const Obstacle turned = MakeBox("t", Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 2, 3),
+                                  Eigen::Vector3d(0.1, 0.2, 0.3));
+  EXPECT_TRUE(SameColumns(InflateObstacles({turned}, 0.1, {})[0].hull.vertices(),
+                          InflateObstacle(turned, 0.1).hull.vertices(), 1e-12));
+}
+
 TEST(BevelInflation, DirectionsAreUnitAndStartWithTheFaceNormals) {
   const Obstacle box = MakeBox("box", Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(0.1, 0.2, 0.3));
   const std::vector<Eigen::Vector3d> d = BevelDirections(box, std::acos(1 / 1.15));
