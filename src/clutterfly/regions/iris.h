@@ -16,6 +16,7 @@ sphere of that radius, centred anywhere in the region, off the true obstacles. *
 #include <Eigen/Geometry>
 
 #include "clutterfly/environment/environment.h"
+#include "clutterfly/geometry/aabb_tree.h"
 #include "clutterfly/geometry/ellipsoid.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/regions/mvie.h"
@@ -41,6 +42,11 @@ struct IrisOptions {
   nearest the ellipsoid (in the ellipsoid's metric) satisfies every other face strictly,
   otherwise after one small LP. Tolerance 1e-9 m. */
   bool reduce_faces{true};
+  /** Find the obstacles near the region through the ObstacleSet's tree (best-first in the
+  ellipsoid's metric, subtrees cut off by the cull box and the planes) instead of a lower bound
+  for every obstacle per iteration. The same region either way (the same planes in the same
+  order: docs/regions.md); false is the linear scan, kept for comparison. */
+  bool spatial_index{true};
   /** Options of the ellipsoid step. The default tolerance, 1e-4 in relative volume (so each
   ellipsoid is within 0.01 % of the maximum), is far below the 2 % that ends the iteration. */
   MvieOptions mvie{.tolerance = 1e-4};
@@ -70,11 +76,17 @@ struct IrisStatistics {
   /** Exact closest-point computations, and how many of them the vertex shortcut settled. */
   int closest_points{0};
   int vertex_shortcuts{0};
-  /** Obstacles set aside because their bounding box misses the bounding box of the planes
-  found so far (a box face separates them). */
-  int box_culled{0};
+  /** Obstacles set aside because their bounding box misses the cull box (the bounds, or the
+  bounding box of the planes found so far: a box face separates them); the tree counts every
+  obstacle of a subtree it cuts off. */
+  long long box_culled{0};
   /** Interior-point iterations of all ellipsoid steps. */
   int mvie_iterations{0};
+  /** Obstacles given a lower bound on their distance (all that meet the bounds, each iteration,
+  for the linear scan; those in the tree leaves reached, for the tree). */
+  long long obstacles_bounded{0};
+  /** Tree nodes taken from the heap (0 for the linear scan). */
+  long long nodes_visited{0};
 };
 
 /** Result of InflateRegion(). */
@@ -116,8 +128,16 @@ class ObstacleSet {
   /** Radius of the sphere about center(i) holding every vertex (metres). */
   double radius(int i) const { return radii_[i]; }
   const geometry::HPolytope& halfspaces(int i) const { return halfspaces_[i]; }
-  /** Index of an obstacle whose (closed) half-space form contains x, or -1. */
+  /** The lowest index of an obstacle whose (closed) half-space form contains x, or -1 (through
+  the tree: the obstacles whose boxes hold x). */
   int ObstacleContaining(const Eigen::Vector3d& x) const;
+  /** A lower bound on the distance from p to the nearest obstacle: the minimum over the
+  obstacles of max(distance to its bounding sphere, its largest face violation at p); a value
+  <= 0 (not necessarily that minimum) when p lies in or on an obstacle. Through the tree, with
+  subtrees cut off by their spheres: the cost grows with the obstacles near p. */
+  double ClearanceBound(const Eigen::Vector3d& p) const;
+  /** The tree over the obstacles' bounding boxes (item i is obstacle i). */
+  const geometry::AabbTree& tree() const { return tree_; }
 
  private:
   std::vector<std::string> names_;
@@ -127,6 +147,9 @@ class ObstacleSet {
   std::vector<Eigen::Vector3d> centers_;
   std::vector<double> radii_;
   std::vector<geometry::HPolytope> halfspaces_;
+  geometry::AabbTree tree_;
+  /** Per tree node: radius about its box centre of a sphere holding its obstacles' spheres. */
+  std::vector<double> node_radii_;
 };
 
 /** Grows an obstacle-free polytope around `seed`.
@@ -143,8 +166,12 @@ as computed. An obstacle is set aside only when ALL its vertices lie on or beyon
 so far and the bounds (a box face then separates it from the region). The world bounds are
 fixed faces. Ellipsoid step: SolveMvie() warm-started from the previous ellipsoid (the seed ball
 first), which lies inside the new polytope, so volumes never decrease.
-Time per iteration is linear in the number of obstacles (one bounding-sphere test each) plus the
-work on the obstacles near the region.
+With IrisOptions::spatial_index (the default) the obstacles come from the ObstacleSet's tree,
+best first by a lower bound on the normalized distance of each node's box, and a subtree is cut
+off when its box misses the cull box or lies beyond one plane: the time per iteration grows with
+the obstacles near the region, not with all of them. Without it, each iteration bounds every
+obstacle that meets the bounds (linear). Both visit the obstacles in the same exact order (ties
+by index) and give the same planes.
 @param obstacles the INFLATED obstacles.
 @param bounds world box (metres); must be finite with positive size.
 @throws std::invalid_argument if the seed is not finite, lies outside `bounds` ("seed (x, y, z)

@@ -408,13 +408,8 @@ class Segmenter {
     for (int i = 0; i < options_.samples; ++i) {
       const Vector3d p(ux(rng), uy(rng), uz(rng));
       // A lower bound on the distance to the nearest obstacle: for each obstacle the larger of
-      // its largest face violation and the distance to its bounding sphere.
-      double clearance = kInf;
-      for (int j = 0; j < obstacles_.size() && clearance > 0.0; ++j) {
-        const double sphere = (p - obstacles_.center(j)).norm() - obstacles_.radius(j);
-        if (sphere >= clearance) continue;
-        clearance = std::min(clearance, std::max(sphere, obstacles_.halfspaces(j).MaxViolation(p)));
-      }
+      // its largest face violation and the distance to its bounding sphere (through the tree).
+      const double clearance = obstacles_.ClearanceBound(p);
       if (clearance > 0.0) {
         samples_.push_back(p);
         obstacle_clearance_.push_back(clearance);
@@ -425,12 +420,13 @@ class Segmenter {
   }
 
   bool SegmentFree(const Vector3d& p, const Vector3d& q) const {
+    // The obstacles whose boxes meet the segment's box (through the tree), clipped exactly.
     const Eigen::AlignedBox3d box(p.cwiseMin(q), p.cwiseMax(q));
-    for (int j = 0; j < obstacles_.size(); ++j) {
-      if (!obstacles_.box(j).intersects(box)) continue;
-      if (SegmentMeets(obstacles_.halfspaces(j), p, q)) return false;
-    }
-    return true;
+    bool free = true;
+    obstacles_.tree().ForEachIntersecting(box, [&](int j) {
+      free = free && !SegmentMeets(obstacles_.halfspaces(j), p, q);
+    });
+    return free;
   }
 
   // k-nearest-neighbour graph of the samples within radius_ (a uniform grid of cells radius_).

@@ -246,3 +246,126 @@ TEST(InflateRegionTest, ErrorsNameTheProblem) {
 
 }  // namespace
 }  // namespace clutterfly::regions
+
+namespace clutterfly::regions {
+namespace {
+
+using Eigen::Vector3d;
+
+// The tree traversal must give the linear scan's region bit for bit: the same planes in the
+// same order, so the same polytope, ellipsoid, iterations and status. Fields below and above
+// the box-culling threshold (256 obstacles), mixed shapes, small cubes in a large volume
+// (most of the tree cut off), and a lattice of equal cubes with seeds at symmetric points (exact
+// ties in the nearest-first order, broken by index).
+void ExpectSameRegion(const ObstacleSet& set, const Eigen::AlignedBox3d& bounds,
+                      const Vector3d& seed, const std::string& what) {
+  IrisOptions linear;
+  linear.spatial_index = false;
+  const IrisResult a = InflateRegion(set, bounds, seed, linear);
+  const IrisResult b = InflateRegion(set, bounds, seed);
+  ASSERT_EQ(a.polytope.A(), b.polytope.A()) << what;
+  ASSERT_EQ(a.polytope.b(), b.polytope.b()) << what;
+  EXPECT_EQ(a.ellipsoid.C(), b.ellipsoid.C()) << what;
+  EXPECT_EQ(a.ellipsoid.d(), b.ellipsoid.d()) << what;
+  EXPECT_EQ(a.iterations, b.iterations) << what;
+  EXPECT_EQ(a.status, b.status) << what;
+  EXPECT_EQ(a.statistics.planes, b.statistics.planes) << what;
+  // (closest_points may differ: the tree's tighter bounds reach some obstacles after the plane
+  // that sets them aside, and skip them without an exact distance.)
+  EXPECT_EQ(a.statistics.relevant_obstacles, b.statistics.relevant_obstacles) << what;
+  EXPECT_EQ(a.statistics.nodes_visited, 0) << what;
+}
+
+TEST(SpatialIndexTest, TreeAndLinearScanGiveTheSameRegion) {
+  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Constant(10.0));
+  std::mt19937 rng(21);
+  for (int n : {1, 30, 200, 300, 1500}) {
+    const auto obstacles = testing::RandomScene(rng, n);
+    const ObstacleSet set(obstacles);
+    for (int trial = 0; trial < 6; ++trial) {
+      const Vector3d seed = testing::FreePoint(rng, obstacles, bounds);
+      ExpectSameRegion(set, bounds, seed, "mixed n " + std::to_string(n));
+    }
+  }
+  // 20000 small cubes over 40 x 20 x 3 m; seeds anywhere, bounds smaller than the field too.
+  const Eigen::AlignedBox3d wide(Vector3d::Zero(), Vector3d(40, 20, 3));
+  std::uniform_real_distribution<double> ux(0, 40), uy(0, 20), uz(0, 3), side(0.05, 0.3);
+  std::vector<environment::Obstacle> cubes;
+  for (int i = 0; i < 20000; ++i) {
+    cubes.push_back(testing::Cube("c" + std::to_string(i), Vector3d(ux(rng), uy(rng), uz(rng)),
+                                  side(rng)));
+  }
+  const ObstacleSet big(cubes);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Vector3d seed = testing::FreePoint(rng, cubes, wide);
+    ExpectSameRegion(big, wide, seed, "cubes " + std::to_string(trial));
+    const Eigen::AlignedBox3d part(seed - Vector3d(3, 3, 1), seed + Vector3d(3, 3, 1));
+    ExpectSameRegion(big, part.intersection(wide), seed, "cubes, part " + std::to_string(trial));
+  }
+  // A lattice of 9 x 9 x 9 unit cubes 2 m apart: seeds at the centres of lattice cells and on
+  // their mirror planes.
+  std::vector<environment::Obstacle> lattice;
+  for (int i = 0; i < 9; ++i) {
+    for (int j = 0; j < 9; ++j) {
+      for (int k = 0; k < 9; ++k) {
+        lattice.push_back(testing::Cube("l" + std::to_string(lattice.size()),
+                                        Vector3d(2.0 * i + 1, 2.0 * j + 1, 2.0 * k + 1), 1.0));
+      }
+    }
+  }
+  const ObstacleSet grid(lattice);
+  const Eigen::AlignedBox3d cube18(Vector3d::Zero(), Vector3d::Constant(18.0));
+  for (const Vector3d& seed : {Vector3d(8, 8, 8), Vector3d(2, 2, 2), Vector3d(8, 9, 8),
+                               Vector3d(4, 5, 0.25), Vector3d(10, 10, 1)}) {
+    ExpectSameRegion(grid, cube18, seed, "lattice");
+  }
+}
+
+TEST(SpatialIndexTest, TheTreeReachesOnlyTheObstaclesNearTheRegion) {
+  // 20000 cubes over 70 x 70 x 4 m: the tree bounds a small fraction of what the linear scan
+  // bounds (a property of the traversal, not a time).
+  std::mt19937 rng(22);
+  std::uniform_real_distribution<double> ux(0, 70), uz(0, 4);
+  std::vector<environment::Obstacle> cubes;
+  for (int i = 0; i < 20000; ++i) {
+    cubes.push_back(testing::Cube("c" + std::to_string(i), Vector3d(ux(rng), ux(rng), uz(rng)), 0.2));
+  }
+  const ObstacleSet set(cubes);
+  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d(70, 70, 4));
+  const Vector3d seed = testing::FreePoint(rng, cubes, bounds);
+  IrisOptions linear;
+  linear.spatial_index = false;
+  const IrisResult a = InflateRegion(set, bounds, seed, linear);
+  const IrisResult b = InflateRegion(set, bounds, seed);
+  EXPECT_EQ(a.polytope.b(), b.polytope.b());
+  EXPECT_EQ(a.statistics.obstacles_bounded, 20000LL * a.iterations);
+  EXPECT_LT(b.statistics.obstacles_bounded, a.statistics.obstacles_bounded / 50);
+}
+
+TEST(SpatialIndexTest, ContainmentAndClearanceAgreeWithBruteForce) {
+  std::mt19937 rng(23);
+  const auto obstacles = testing::RandomScene(rng, 400);
+  const ObstacleSet set(obstacles);
+  std::uniform_real_distribution<double> u(-1.0, 11.0);
+  for (int trial = 0; trial < 3000; ++trial) {
+    Vector3d p(u(rng), u(rng), u(rng));
+    if (trial % 10 == 0) p = set.vertices(trial % set.size()).col(0);  // on a boundary
+    int inside = -1;
+    double clearance = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < set.size(); ++j) {
+      const double viol = set.halfspaces(j).MaxViolation(p);
+      if (inside < 0 && viol <= 1e-12) inside = j;
+      clearance = std::min(clearance, std::max((p - set.center(j)).norm() - set.radius(j), viol));
+    }
+    EXPECT_EQ(set.ObstacleContaining(p), inside) << trial;
+    const double bound = set.ClearanceBound(p);
+    if (clearance > 0.0) {
+      EXPECT_EQ(bound, clearance) << trial;
+    } else {
+      EXPECT_LE(bound, 0.0) << trial;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace clutterfly::regions
