@@ -10,6 +10,7 @@
 // Every family has a "Smoke" variant on a tiny problem that ctest runs so it cannot rot.
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -300,6 +301,175 @@ BENCHMARK(BM_RegionVolume)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
 void BM_RegionVolume_Smoke(benchmark::State& state) { RegionVolume(state, 0, 1); }
 BENCHMARK(BM_RegionVolume_Smoke)->Unit(benchmark::kMillisecond);
+
+// ---- (d) big maps: one region against the map size at a fixed density, tree against scan ----
+
+// n cubes of side 0.3 m, centres uniform in a cube of n m^3 (one obstacle per cubic metre
+// whatever n: 21.5 m on a side at 10^4, 100 m at 10^6), already inflated; a cube holding the
+// centre is redrawn. Built straight into an ObstacleSet (exact half-spaces, no hulls).
+const reg::ObstacleSet& FieldSet(int n) {
+  static std::vector<std::pair<int, std::unique_ptr<reg::ObstacleSet>>> cache;
+  for (const auto& [size, set] : cache) {
+    if (size == n) return *set;
+  }
+  const double side = std::cbrt(static_cast<double>(n));
+  const Vector3d middle = Vector3d::Constant(0.5 * side);
+  std::mt19937 rng(77u + static_cast<unsigned>(n));
+  std::uniform_real_distribution<double> u(0.0, side);
+  std::vector<env::Obstacle> cubes;
+  cubes.reserve(n);
+  while (static_cast<int>(cubes.size()) < n) {
+    const Vector3d c(u(rng), u(rng), u(rng));
+    if (((c - middle).cwiseAbs().array() <= 0.15 + 1e-9).all()) continue;
+    cubes.push_back(Cube("c" + std::to_string(cubes.size()), c, 0.3));
+  }
+  cache.emplace_back(n, std::make_unique<reg::ObstacleSet>(cubes));
+  return *cache.back().second;
+}
+
+// Seeds: the centre and 9 free points within 2 m of it (same for both traversals).
+std::vector<Vector3d> FieldSeeds(const reg::ObstacleSet& set, int n) {
+  const double side = std::cbrt(static_cast<double>(n));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::vector<Vector3d> seeds{Vector3d::Constant(0.5 * side)};
+  while (seeds.size() < 10) {
+    const Vector3d p = Vector3d::Constant(0.5 * side) + Vector3d(u(rng), u(rng), u(rng));
+    if (set.ClearanceBound(p) > 0.05) seeds.push_back(p);
+  }
+  return seeds;
+}
+
+// Args: obstacles, tree (1) or linear scan (0).
+void BM_RegionBigField(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const reg::ObstacleSet& set = FieldSet(n);
+  const double side = std::cbrt(static_cast<double>(n));
+  const Eigen::AlignedBox3d bounds(Vector3d::Zero(), Vector3d::Constant(side));
+  const std::vector<Vector3d> seeds = FieldSeeds(set, n);
+  reg::IrisOptions options;
+  options.spatial_index = state.range(1) != 0;
+  size_t k = 0;
+  double bounded = 0, nodes = 0, planes = 0, faces = 0;
+  for (auto _ : state) {
+    const reg::IrisResult r = reg::InflateRegion(set, bounds, seeds[k], options);
+    bounded += static_cast<double>(r.statistics.obstacles_bounded);
+    nodes += static_cast<double>(r.statistics.nodes_visited);
+    planes += r.statistics.planes;
+    faces += r.polytope.num_faces();
+    k = (k + 1) % seeds.size();
+  }
+  const double runs = static_cast<double>(state.iterations());
+  state.SetLabel(options.spatial_index ? "tree" : "linear scan");
+  state.counters["obstacles"] = n;
+  state.counters["bounded"] = bounded / runs;
+  state.counters["nodes"] = nodes / runs;
+  state.counters["planes"] = planes / runs;
+  state.counters["faces"] = faces / runs;
+}
+BENCHMARK(BM_RegionBigField)
+    ->ArgsProduct({{10000, 100000, 1000000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
+
+// Building the ObstacleSet (vertices, spheres, boxes, half-spaces, the tree) from obstacles.
+void BM_ObstacleSetBuild(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::mt19937 rng(3);
+  const double side = std::cbrt(static_cast<double>(n));
+  std::uniform_real_distribution<double> u(0.0, side);
+  std::vector<env::Obstacle> cubes;
+  for (int i = 0; i < n; ++i) cubes.push_back(Cube("c", Vector3d(u(rng), u(rng), u(rng)), 0.3));
+  for (auto _ : state) benchmark::DoNotOptimize(reg::ObstacleSet(cubes).size());
+  state.counters["obstacles"] = n;
+}
+BENCHMARK(BM_ObstacleSetBuild)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+// ---- (e) segmentation against the obstacles near the route ----
+
+// A route 20 m long along x at (y, z) = (0, 1.5) through a corridor box [0, 20] x [-2, 2] x
+// [0, 3] holding `near` cubes of side 0.15 m (uniform), and `total - near` cubes of the same size
+// outside it, at one per 0.5 m^3, in a slab around the corridor 3 m high (the far part of the
+// map). Bounds: the corridor grown by 1 m (the segmentation sees the route's neighbourhood and a
+// band of the far obstacles); the ObstacleSet holds them all.
+struct RouteScene {
+  std::vector<env::Obstacle> obstacles;
+  std::unique_ptr<reg::ObstacleSet> set;
+  Eigen::AlignedBox3d bounds;
+  std::vector<reg::Seed> seeds;
+};
+
+const RouteScene& RouteField(int near, int total) {
+  static std::vector<std::pair<std::pair<int, int>, std::unique_ptr<RouteScene>>> cache;
+  for (const auto& [key, scene] : cache) {
+    if (key == std::make_pair(near, total)) return *scene;
+  }
+  auto scene = std::make_unique<RouteScene>();
+  const Eigen::AlignedBox3d corridor(Vector3d(0, -2, 0), Vector3d(20, 2, 3));
+  std::mt19937 rng(11u + static_cast<unsigned>(near) * 7919u + static_cast<unsigned>(total));
+  std::uniform_real_distribution<double> cx(0, 20), cy(-2, 2), cz(0, 3);
+  const Vector3d start(0.5, 0, 1.5), goal(19.5, 0, 1.5);
+  auto clear_of_ends = [&](const Vector3d& c) {
+    return (c - start).norm() > 0.5 && (c - goal).norm() > 0.5;
+  };
+  while (static_cast<int>(scene->obstacles.size()) < near) {
+    const Vector3d c(cx(rng), cy(rng), cz(rng));
+    if (clear_of_ends(c)) scene->obstacles.push_back(Cube("n", c, 0.15));
+  }
+  // The far ones: a square slab around the corridor with room for them at 0.5 m^3 each.
+  const int far = total - near;
+  const double area = 0.5 * far / 3.0 + corridor.sizes().head<2>().prod();
+  const double half = 0.5 * std::sqrt(area);
+  std::uniform_real_distribution<double> fx(10 - half, 10 + half), fy(-half, half);
+  const Eigen::AlignedBox3d grown(corridor.min() - Vector3d(0.2, 0.2, 0), corridor.max() + Vector3d(0.2, 0.2, 0));
+  while (static_cast<int>(scene->obstacles.size()) < total) {
+    const Vector3d c(fx(rng), fy(rng), cz(rng));
+    if (!grown.contains(c)) scene->obstacles.push_back(Cube("f", c, 0.15));
+  }
+  scene->bounds = Eigen::AlignedBox3d(corridor.min() - Vector3d(1, 1, 0), corridor.max() + Vector3d(1, 1, 0));
+  scene->seeds = {{start, "start"}, {goal, "goal"}};
+  scene->set = std::make_unique<reg::ObstacleSet>(scene->obstacles);
+  cache.emplace_back(std::make_pair(near, total), std::move(scene));
+  return *cache.back().second;
+}
+
+// Args: near, total, tree (1) or linear scan (0) in IRIS. One thread; the ObstacleSet (and its
+// tree) is prepared once outside the timed loop (BM_ObstacleSetBuild times that).
+void BM_SegmentNearRoute(benchmark::State& state) {
+  const RouteScene& scene =
+      RouteField(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  reg::SegmentationOptions options;
+  options.num_threads = 1;
+  options.iris.spatial_index = state.range(2) != 0;
+  reg::SegmentationResult r;
+  for (auto _ : state) {
+    r = reg::SegmentFreeSpaceWithReport(*scene.set, scene.bounds, scene.seeds, options);
+    benchmark::DoNotOptimize(r.coverage);
+  }
+  state.SetLabel(options.iris.spatial_index ? "tree" : "linear scan");
+  state.counters["near"] = static_cast<double>(state.range(0));
+  state.counters["total"] = static_cast<double>(state.range(1));
+  state.counters["regions"] = r.regions.size();
+  state.counters["connected"] = r.route_connected ? 1 : 0;
+}
+BENCHMARK(BM_SegmentNearRoute)
+    ->ArgsProduct({{250, 500, 1000, 2000}, {100000}, {1}})
+    ->ArgsProduct({{500}, {10000, 100000, 1000000}, {1}})
+    ->Args({500, 100000, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
+
+void BM_SegmentNearRoute_Smoke(benchmark::State& state) {
+  const RouteScene& scene = RouteField(20, 200);
+  reg::SegmentationOptions options;
+  options.num_threads = 1;
+  options.max_regions = 4;
+  options.samples = 200;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        reg::SegmentFreeSpaceWithReport(scene.obstacles, scene.bounds, scene.seeds, options).coverage);
+  }
+}
+BENCHMARK(BM_SegmentNearRoute_Smoke)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -52,7 +52,9 @@ FreeSpaceGrid::FreeSpaceGrid(const ObstacleSet& obstacles, const Eigen::AlignedB
   surely_free_.assign(total, 1);
   possibly_free_.assign(total, 1);
   const Vector3d half = 0.5 * size_;
-  for (int o = 0; o < obstacles.size(); ++o) {
+  // The obstacles whose boxes meet the bounds, through the tree (the flags are and-ed, so the
+  // order does not matter).
+  obstacles.tree().ForEachIntersecting(bounds, [&](int o) {
     const geometry::HPolytope& poly = obstacles.halfspaces(o);
     const Eigen::AlignedBox3d& box = obstacles.box(o);
     Vector3i lo, hi;
@@ -64,7 +66,7 @@ FreeSpaceGrid::FreeSpaceGrid(const ObstacleSet& obstacles, const Eigen::AlignedB
       hi[a] = std::min(hi[a], dims_[a] - 1);
       outside = outside || lo[a] > hi[a];
     }
-    if (outside) continue;
+    if (outside) return;
     const Eigen::MatrixXd abs_a = poly.A().cwiseAbs();
     const Eigen::VectorXd reach = abs_a * half;  // max over the corners of a.(corner - centre)
     for (int k = lo.z(); k <= hi.z(); ++k) {
@@ -84,7 +86,7 @@ FreeSpaceGrid::FreeSpaceGrid(const ObstacleSet& obstacles, const Eigen::AlignedB
         }
       }
     }
-  }
+  });
   // Components of the possibly-free cells (26-connectivity).
   component_.assign(total, -1);
   int label = 0;

@@ -670,6 +670,21 @@ int ObstacleSet::ObstacleContaining(const Eigen::Vector3d& x) const {
   return found;
 }
 
+int ObstacleSet::CountMeeting(const Eigen::AlignedBox3d& bounds) const {
+  {
+    const std::lock_guard<std::mutex> lock(count_cache_->mutex);
+    if (count_cache_->count >= 0 && count_cache_->bounds.min() == bounds.min() &&
+        count_cache_->bounds.max() == bounds.max()) {
+      return count_cache_->count;
+    }
+  }
+  const int count = tree_.CountIntersecting(bounds);
+  const std::lock_guard<std::mutex> lock(count_cache_->mutex);
+  count_cache_->bounds = bounds;
+  count_cache_->count = count;
+  return count;
+}
+
 double ObstacleSet::ClearanceBound(const Eigen::Vector3d& p) const {
   double clearance = kInf;
   if (tree_.empty()) return clearance;
@@ -708,7 +723,7 @@ IrisResult InflateRegion(const ObstacleSet& obstacles, const Eigen::AlignedBox3d
   const bool use_tree = options.spatial_index;
   const Relevant relevant = use_tree ? Relevant{} : RelevantObstacles(obstacles, bounds);
   result.statistics.relevant_obstacles =
-      use_tree ? obstacles.tree().CountIntersecting(bounds) : static_cast<int>(relevant.index.size());
+      use_tree ? obstacles.CountMeeting(bounds) : static_cast<int>(relevant.index.size());
   Scratch scratch;
 
   Matrix3d C = options.initial_radius * Matrix3d::Identity();
@@ -775,7 +790,7 @@ geometry::HPolytope SinglePassRegion(const std::vector<environment::Obstacle>& o
   CheckInputs(set, bounds, seed);
   Scratch scratch;
   IrisStatistics stats;
-  stats.relevant_obstacles = set.tree().CountIntersecting(bounds);
+  stats.relevant_obstacles = set.CountMeeting(bounds);
   const std::vector<Plane> planes =
       SeparatingPlanes(set, Relevant{}, bounds, /*use_tree=*/true,
                        initial_radius * Matrix3d::Identity(), seed, &scratch, &stats);

@@ -9,6 +9,7 @@ INFLATED obstacles (environment::InflateObstacles()): a region free of them keep
 sphere of that radius, centred anywhere in the region, off the true obstacles. */
 
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -136,6 +137,9 @@ class ObstacleSet {
   <= 0 (not necessarily that minimum) when p lies in or on an obstacle. Through the tree, with
   subtrees cut off by their spheres: the cost grows with the obstacles near p. */
   double ClearanceBound(const Eigen::Vector3d& p) const;
+  /** How many obstacles' bounding boxes meet `bounds` (through the tree; the last answer is
+  kept, since a segmentation asks for the same bounds for every region). Thread-safe. */
+  int CountMeeting(const Eigen::AlignedBox3d& bounds) const;
   /** The tree over the obstacles' bounding boxes (item i is obstacle i). */
   const geometry::AabbTree& tree() const { return tree_; }
 
@@ -150,6 +154,12 @@ class ObstacleSet {
   geometry::AabbTree tree_;
   /** Per tree node: radius about its box centre of a sphere holding its obstacles' spheres. */
   std::vector<double> node_radii_;
+  struct CountCache {
+    std::mutex mutex;
+    Eigen::AlignedBox3d bounds;
+    int count{-1};
+  };
+  std::shared_ptr<CountCache> count_cache_{std::make_shared<CountCache>()};
 };
 
 /** Grows an obstacle-free polytope around `seed`.

@@ -537,12 +537,19 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
                                               const std::vector<Seed>& seeds,
                                               const SegmentationOptions& options) {
   ValidateOptions(options, seeds.size());
+  return SegmentFreeSpaceWithReport(ObstacleSet(obstacles), bounds, seeds, options);
+}
+
+SegmentationResult SegmentFreeSpaceWithReport(const ObstacleSet& set,
+                                              const Eigen::AlignedBox3d& bounds,
+                                              const std::vector<Seed>& seeds,
+                                              const SegmentationOptions& options) {
+  ValidateOptions(options, seeds.size());
   if (!bounds.min().allFinite() || !bounds.max().allFinite() ||
       !(bounds.min().array() < bounds.max().array()).all()) {
     throw std::invalid_argument("SegmentFreeSpace: world bounds " + Vec(bounds.min()) + " - " +
                                 Vec(bounds.max()) + " are not a finite box of positive size");
   }
-  const ObstacleSet set(obstacles);
   for (size_t i = 0; i < seeds.size(); ++i) {
     const Seed& s = seeds[i];
     const std::string what = "SegmentFreeSpace: " + s.kind + " seed " + std::to_string(i) +

@@ -137,6 +137,14 @@ finite box of positive size; or if an option is out of range (naming it). */
     const std::vector<environment::Obstacle>& obstacles, const Eigen::AlignedBox3d& bounds,
     const std::vector<Seed>& seeds, const SegmentationOptions& options = {});
 
+/** As above, on obstacles prepared once (ObstacleSet: vertices, spheres, half-spaces and the
+tree), so that many segmentations of one big map share that O(n log n) preparation; what is left
+grows with the obstacles near the regions grown, not with all of them. */
+[[nodiscard]] SegmentationResult SegmentFreeSpaceWithReport(const ObstacleSet& obstacles,
+                                                            const Eigen::AlignedBox3d& bounds,
+                                                            const std::vector<Seed>& seeds,
+                                                            const SegmentationOptions& options = {});
+
 /** SegmentFreeSpaceWithReport(...).regions. */
 [[nodiscard]] RegionSet SegmentFreeSpace(const std::vector<environment::Obstacle>& obstacles,
                                          const Eigen::AlignedBox3d& bounds,
