@@ -9,7 +9,9 @@
 //      seeds.
 // Every family has a "Smoke" variant on a tiny problem that ctest runs so it cannot rot.
 
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <string>
@@ -22,6 +24,7 @@
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/geometry/vpolytope.h"
+#include "clutterfly/regions/free_space_grid.h"
 #include "clutterfly/regions/iris.h"
 #include "clutterfly/regions/mvie.h"
 #include "clutterfly/regions/seeding.h"
@@ -470,6 +473,127 @@ void BM_SegmentNearRoute_Smoke(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SegmentNearRoute_Smoke)->Unit(benchmark::kMillisecond);
+
+// ---- (f) a building floor from scripts/regression/building.py (file named by the environment
+// variable CLUTTERFLY_BUILDING; skipped without it) ----
+
+struct Building {
+  std::unique_ptr<env::Environment> environment;
+  std::unique_ptr<reg::ObstacleSet> set;
+  double load_s{0}, inflate_s{0}, set_s{0};
+};
+
+// The building named by CLUTTERFLY_BUILDING, loaded, inflated (radius + the CLI's 1 cm tracking
+// margin) and prepared once, each step timed; null without the variable.
+const Building* LoadBuilding() {
+  static Building b;
+  const char* path = std::getenv("CLUTTERFLY_BUILDING");
+  if (path == nullptr) return nullptr;
+  if (!b.environment) {
+    using Clock = std::chrono::steady_clock;
+    auto seconds = [](Clock::time_point t0) {
+      return std::chrono::duration<double>(Clock::now() - t0).count();
+    };
+    auto t0 = Clock::now();
+    b.environment = std::make_unique<env::Environment>(env::LoadEnvironment(path));
+    b.load_s = seconds(t0);
+    t0 = Clock::now();
+    const auto inflated =
+        env::InflateObstacles(b.environment->obstacles, b.environment->vehicle_radius + 0.01);
+    b.inflate_s = seconds(t0);
+    t0 = Clock::now();
+    b.set = std::make_unique<reg::ObstacleSet>(inflated);
+    b.set_s = seconds(t0);
+  }
+  return &b;
+}
+
+// Args: tree (1) or linear scan (0). The load, the inflation and the ObstacleSet are timed once,
+// outside the loop, and reported as counters (seconds, wall clock).
+void BM_SegmentBuilding(benchmark::State& state) {
+  const Building* b = LoadBuilding();
+  if (b == nullptr) {
+    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building.py");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  const env::Environment* building = b->environment.get();
+  const reg::ObstacleSet* set = b->set.get();
+  const double load_s = b->load_s, inflate_s = b->inflate_s, set_s = b->set_s;
+  reg::SegmentationOptions options;
+  options.num_threads = 1;
+  options.iris.spatial_index = state.range(0) != 0;
+  reg::SegmentationResult r;
+  for (auto _ : state) {
+    r = reg::SegmentFreeSpaceWithReport(*set, building->bounds, reg::SeedsOf(*building), options);
+    benchmark::DoNotOptimize(r.coverage);
+  }
+  state.SetLabel(options.iris.spatial_index ? "tree" : "linear scan");
+  state.counters["obstacles"] = set->size();
+  state.counters["regions"] = r.regions.size();
+  state.counters["repair"] = r.repair_regions;
+  state.counters["connected"] = r.route_connected ? 1 : 0;
+  state.counters["load_s"] = load_s;
+  state.counters["inflate_s"] = inflate_s;
+  state.counters["set_s"] = set_s;
+}
+BENCHMARK(BM_SegmentBuilding)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The route-connection grid over the whole building (grid_cells = 10^6, the default): building
+// it (cell classification through the tree, components, clearance) and an A* path from start
+// to goal, whose segments are then checked against every obstacle.
+void BM_GridBuilding(benchmark::State& state) {
+  const Building* b = LoadBuilding();
+  if (b == nullptr) {
+    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building.py");
+    for (auto _ : state) {
+    }
+    return;
+  }
+  const env::Environment& e = *b->environment;
+  std::vector<Vector3d> path;
+  double cell = 0;
+  for (auto _ : state) {
+    const reg::FreeSpaceGrid grid(*b->set, e.bounds, 1000000);
+    cell = grid.cell_size().maxCoeff();
+    path = grid.Path(e.start, e.goal, [&](const Vector3d& p, const Vector3d& q) {
+      // Cyrus-Beck clipping against the obstacles whose boxes meet the segment's box.
+      bool free = true;
+      b->set->tree().ForEachIntersecting(Eigen::AlignedBox3d(p.cwiseMin(q), p.cwiseMax(q)), [&](int j) {
+        const geo::HPolytope& h = b->set->halfspaces(j);
+        double t0 = 0, t1 = 1;
+        for (int f = 0; f < h.num_faces() && t0 <= t1; ++f) {
+          const double num = h.b()(f) - h.A().row(f).dot(p), den = h.A().row(f).dot(q - p);
+          if (den == 0) {
+            if (num < 0) t0 = 2;
+          } else if (den > 0) {
+            t1 = std::min(t1, num / den);
+          } else {
+            t0 = std::max(t0, num / den);
+          }
+        }
+        free = free && t0 > t1;
+      });
+      return free;
+    });
+    benchmark::DoNotOptimize(path.size());
+  }
+  // Points along the path (21 per segment) inside an obstacle: must be 0.
+  int hits = 0;
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    for (int t = 0; t <= 20; ++t) {
+      const Vector3d x = path[i] + (path[i + 1] - path[i]) * (t / 20.0);
+      hits += b->set->ObstacleContaining(x) >= 0;
+    }
+  }
+  double length = 0;
+  for (size_t i = 0; i + 1 < path.size(); ++i) length += (path[i + 1] - path[i]).norm();
+  state.counters["cell_m"] = cell;
+  state.counters["path_m"] = length;
+  state.counters["points_in_obstacles"] = hits;
+}
+BENCHMARK(BM_GridBuilding)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

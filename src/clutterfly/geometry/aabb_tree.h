@@ -14,7 +14,7 @@ Why a hand-written tree: the queries the planner needs are (a) all boxes meeting
 point, and (b) a best-first traversal under a caller's lower bound (IRIS's nearest-first order in
 the metric of an ellipsoid, with subtrees cut off by the caller's planes and boxes). FCL's
 broadphase managers (libfcl-dev) answer (a) over their own collision objects but expose no node
-boxes for (b); (b) is the one IRIS needs. A static median-split tree is about 60 lines, has
+boxes for (b); (b) is the one IRIS needs. A static median-split tree is short, has
 no dynamic-update cost, and its node boxes are plain data the caller can bound against. The
 choice against a uniform grid is in docs/regions.md (obstacles of very different sizes, walls
 and voxels in one map, make a grid's cell size wrong for one of them).

@@ -172,8 +172,10 @@ nearest vertex when it is optimal, else Wolfe's minimum-norm-point algorithm) gi
 of the plane tangent to the scaled ellipsoid there; the plane is placed at the obstacle's
 support value along that normal, so every vertex of the obstacle lies on or beyond it exactly
 as computed. An obstacle is set aside only when ALL its vertices lie on or beyond one such plane
-(never on a touch point), or when its bounding box misses the bounding box of the planes found
-so far and the bounds (a box face then separates it from the region). The world bounds are
+(never on a touch point), or when its bounding box misses the cull box: the bounds, or with at
+least 256 obstacles meeting them, the bounding box of the planes found so far and the bounds,
+recomputed at 8, 16, 32, ... planes (a box face then separates it from the region). Ties of the
+exact distance go to the lowest obstacle index. The world bounds are
 fixed faces. Ellipsoid step: SolveMvie() warm-started from the previous ellipsoid (the seed ball
 first), which lies inside the new polytope, so volumes never decrease.
 With IrisOptions::spatial_index (the default) the obstacles come from the ObstacleSet's tree,
