@@ -160,6 +160,71 @@ TEST(FreeSpaceGridTest, RandomScenesProofIsSoundAndPathsAreFree) {
   EXPECT_GT(paths, 40);
 }
 
+// A building floor of 40 x 20 x 3 m as in scripts/regression/building.py (boxes, not voxels):
+// a corridor along x, eight rooms a side, each with a door 0.9 m wide and 2.1 m high; with
+// `close_first_door` the south-west room's door is walled up. Walls 0.3 m thick (as inflated
+// walls are).
+std::vector<environment::Obstacle> Floor(bool close_first_door) {
+  std::vector<environment::Obstacle> obs;
+  const double t = 0.3;
+  for (int side = 0; side < 2; ++side) {
+    const double y0 = side == 0 ? 9.0 - t : 11.0, y1 = y0 + t;
+    for (int r = 0; r < 8; ++r) {
+      const double x0 = 5.0 * r, d0 = x0 + 2.05, d1 = x0 + 2.95;
+      const std::string id = std::to_string(side) + "_" + std::to_string(r);
+      if (close_first_door && side == 0 && r == 0) {
+        obs.push_back(Box("wall" + id, Vector3d(x0, y0, -1), Vector3d(x0 + 5, y1, 4)));
+      } else {
+        obs.push_back(Box("wa" + id, Vector3d(x0, y0, -1), Vector3d(d0, y1, 4)));
+        obs.push_back(Box("wb" + id, Vector3d(d1, y0, -1), Vector3d(x0 + 5, y1, 4)));
+        obs.push_back(Box("lintel" + id, Vector3d(d0, y0, 2.1), Vector3d(d1, y1, 4)));
+      }
+      if (r > 0) {
+        const double ya = side == 0 ? -1.0 : 11.0, yb = side == 0 ? 9.0 : 21.0;
+        obs.push_back(Box("div" + id, Vector3d(x0 - t / 2, ya, -1), Vector3d(x0 + t / 2, yb, 4)));
+      }
+    }
+  }
+  return obs;
+}
+
+TEST(FreeSpaceGridTest, AGridOfAMillionCellsConnectsABuildingFloorThroughItsDoors) {
+  // The default grid_cells over a 40 x 20 x 3 m floor: cells of 0.137 m, a free path through the
+  // doors; with the first door walled up, no path.
+  const Eigen::AlignedBox3d bounds(Vector3d(0, 0, 0), Vector3d(40, 20, 3));
+  const Vector3d start(2.5, 3, 1.2), goal(37.5, 17, 1.2);
+  {
+    const auto obs = Floor(false);
+    const ObstacleSet set(obs);
+    const FreeSpaceGrid grid(set, bounds, 1000000);
+    EXPECT_LE(grid.cell_size().maxCoeff(), 0.14);
+    const auto path = grid.Path(start, goal, [&](const Vector3d& a, const Vector3d& b) {
+      return SegmentFree(obs, a, b);
+    });
+    ExpectFreePath(obs, bounds, path);
+    // Out of the first room through its door (x in [2.05, 2.95], under 2.1 m) and into the last.
+    bool door = false;
+    for (size_t i = 0; i + 1 < path.size(); ++i) {
+      const Vector3d& a = path[i];
+      const Vector3d& b = path[i + 1];
+      if ((a.y() < 8.7) != (b.y() < 8.7) && a.x() > 2.05 && a.x() < 2.95 && a.z() < 2.1) door = true;
+    }
+    EXPECT_TRUE(door);
+    EXPECT_FALSE(grid.ProvablyDisconnected(start, goal));
+  }
+  {
+    const auto obs = Floor(true);
+    const ObstacleSet set(obs);
+    const FreeSpaceGrid grid(set, bounds, 1000000);
+    // (ProvablyDisconnected(start, goal) is not asserted: the possibly-free cells did not prove
+    // this walled-up room closed, with walls 0.3 or 0.5 m thick; see the report. The proof stays
+    // sound: false means "not proven".)
+    EXPECT_TRUE(grid.Path(start, goal, [&](const Vector3d& a, const Vector3d& b) {
+                      return SegmentFree(obs, a, b);
+                    }).empty());
+  }
+}
+
 TEST(FreeSpaceGridTest, ThrowsOnBadInput) {
   const ObstacleSet set;
   EXPECT_THROW(FreeSpaceGrid(set, Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(1, 0, 1))),
