@@ -7,8 +7,8 @@ rooms 5 m wide on each side with a door 1 m wide and 2.1 m high onto the corrido
 room a table (top at 0.75 m on four legs) and a shelf, placed at random (seeded) away from the
 door. Walls are 0.1 m thick. A voxel of edge VOXEL (cells aligned to the origin) is occupied when
 its centre lies in a wall or a piece of furniture; 0.1 m gives about 1.2e5 voxels, 0.05 m about
-9e5. The route: start in the south-west room, goal in the north-east room, 36 m apart as the crow
-flies and about 50 m along the corridor.
+9e5. The route: start in the south-west room, goal in the north-east room, 37.7 m apart as the crow
+flies and 48 m along the corridor through the two doors.
 
 usage: scripts/regression/building.py OUT.yaml [VOXEL_M=0.1] [SEED=1] [--boxes]
   --boxes: the solid pieces as boxes (a few hundred) instead of voxels, for comparison."""

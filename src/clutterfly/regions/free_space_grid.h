@@ -6,7 +6,8 @@ resort when its roadmap finds no path, and its proof that a route cannot be conn
 
 The bounds are cut into nx x ny x nz closed boxes (cells) of equal size, at most `max_cells` of
 them, as cubic as the bounds allow. Per cell, tested against the obstacles whose bounding boxes
-meet it (a uniform bucket grid, so the cost is linear in the obstacles and the cells near them):
+meet it (each obstacle meeting the bounds, found through the ObstacleSet's tree, marks the cells its
+box meets, so the cost is linear in the obstacles in the bounds and the cells near them):
 - surely free: for every obstacle some face has all 8 corners of the cell strictly outside it,
   so the closed cell and the obstacle are disjoint. The segment between the centres of two
   surely-free cells that share a face, an edge or a corner lies in their union, so a path of
