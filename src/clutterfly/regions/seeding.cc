@@ -41,6 +41,9 @@ constexpr double kClearanceReference = 0.5;
 // region did not reach back), the next seed is the first untried point of the step at these
 // fractions of it: halving down to an eighth of a step.
 constexpr std::array<double, 7> kBridgeFractions{0.5, 0.75, 0.25, 0.875, 0.625, 0.375, 0.125};
+// The local grid of the route connection (coarse to fine) reaches at least this far (metres)
+// beyond the box of the two route points.
+constexpr double kLocalGridMargin = 1.0;
 
 std::string Vec(const Vector3d& v) {
   char buf[96];
@@ -361,7 +364,20 @@ class Segmenter {
       // The roadmap's samples missed a passage, or there is none (then proven at once, without
       // a search of every reachable cell): search the grid of surely-free cells.
       if (Grid().ProvablyDisconnected(p, q)) return {};
-      return Grid().Path(p, q, [&](const Vector3d& a, const Vector3d& b) { return SegmentFree(a, b); });
+      const auto segment_free = [&](const Vector3d& a, const Vector3d& b) { return SegmentFree(a, b); };
+      std::vector<Vector3d> path = Grid().Path(p, q, segment_free);
+      if (!path.empty()) return path;
+      // Coarse to fine: where the cells over the whole bounds are too coarse for a passage (a
+      // big map), the same number of cells over the box of p and q grown by a quarter of their
+      // distance (at least kLocalGridMargin) and clipped to the bounds. Any path it finds is free
+      // (surely-free cells); only the whole-bounds grid proves disconnection.
+      const double margin = std::max(kLocalGridMargin, 0.25 * (p - q).norm());
+      const Eigen::AlignedBox3d local =
+          Eigen::AlignedBox3d(p.cwiseMin(q) - Vector3d::Constant(margin),
+                              p.cwiseMax(q) + Vector3d::Constant(margin))
+              .intersection(bounds_);
+      if (local.volume() > 0.5 * bounds_.volume()) return {};
+      return FreeSpaceGrid(obstacles_, local, options_.grid_cells).Path(p, q, segment_free);
     }
     std::vector<Vector3d> out;
     for (int v = dst; v != -1; v = from[v]) out.push_back(position(v));

@@ -17,7 +17,8 @@ Stages (docs/regions.md describes them):
    in different components of the intersection graph, a lazy probabilistic roadmap over the free
    samples (edges checked exactly against the inflated obstacles when the search uses them) gives
    a free path, or where its samples miss a passage, an A* over a voxel grid of surely-free cells
-   (free_space_grid.h); walking it, the first point of every stretch no region covers and the
+   (free_space_grid.h) over the bounds, and where its cells are too coarse, over the route
+   points' neighbourhood (coarse to fine); walking it, the first point of every stretch no region covers and the
    point after every step between points covered by no common component become seeds, grown in
    parallel rounds, until the route is connected or no seed is left, within max_repair_regions,
    and past it (up to max_route_regions) while a free path is known. A route left broken is

@@ -358,3 +358,41 @@ TEST(SegmentFreeSpaceTest, ErrorsNameTheProblem) {
 
 }  // namespace
 }  // namespace clutterfly::regions
+
+namespace clutterfly::regions {
+namespace {
+
+// A big map (80 x 80 x 3 m bounds) with the route blocked by a wall except for a window 0.3 m
+// square: the whole-bounds grid's cells (about 0.29 m) are too coarse to pass it and the
+// roadmap's samples (4000 in 19200 m^3) miss it; the local grid around the route finds it.
+TEST(SegmentationTest, ALocalGridConnectsARouteThroughANarrowWindowInABigMap) {
+  auto box = [](const std::string& name, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    Eigen::Matrix3Xd V(3, 8);
+    for (int k = 0; k < 8; ++k) {
+      V.col(k) = Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(),
+                                 k & 4 ? hi.z() : lo.z());
+    }
+    return environment::MakeObstacle(name, V);
+  };
+  // The wall at x in [40, 40.1] across the whole map, a window y in [40, 40.3], z in [1.3, 1.6].
+  const std::vector<environment::Obstacle> obstacles{
+      box("south", {40, -1, -1}, {40.1, 40, 4}), box("north", {40, 40.3, -1}, {40.1, 81, 4}),
+      box("below", {40, 39, -1}, {40.1, 41, 1.3}), box("above", {40, 39, 1.6}, {40.1, 41, 4})};
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(80, 80, 3));
+  const std::vector<Seed> seeds{{{37.5, 37, 0.7}, "start"}, {{42.5, 43, 2.3}, "goal"}};
+  SegmentationOptions options;
+  options.num_threads = 1;
+  options.max_regions = 6;
+  const SegmentationResult r = SegmentFreeSpaceWithReport(obstacles, bounds, seeds, options);
+  EXPECT_TRUE(r.route_connected);
+  EXPECT_FALSE(r.route_proven_disconnected);
+  // Every region is free of the wall (LP intersection test, not the code that built them).
+  for (int i = 0; i < r.regions.size(); ++i) {
+    for (const auto& o : obstacles) {
+      EXPECT_FALSE(r.regions.region(i).polytope.Intersects(o.halfspaces, 1e-9)) << i << " " << o.name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace clutterfly::regions
