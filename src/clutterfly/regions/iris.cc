@@ -460,8 +460,7 @@ std::vector<Plane> TreePlanes(const ObstacleSet& obstacles, const Eigen::Aligned
                               IrisStatistics* stats) {
   const geometry::AabbTree& tree = obstacles.tree();
   PlaneStep step(obstacles, bounds, C, d, box_culling, stats);
-  std::vector<Plane> planes;
-  if (tree.empty()) return planes;
+  if (tree.empty()) return {};
   const Matrix3d& L = step.L();
   s->slots.clear();
   s->queue.clear();
