@@ -217,8 +217,8 @@ TEST(FreeSpaceGridTest, AGridOfAMillionCellsConnectsABuildingFloorThroughItsDoor
     const ObstacleSet set(obs);
     const FreeSpaceGrid grid(set, bounds, 1000000);
     // (ProvablyDisconnected(start, goal) is not asserted: the possibly-free cells did not prove
-    // this walled-up room closed, with walls 0.3 or 0.5 m thick; see the report. The proof stays
-    // sound: false means "not proven".)
+    // this walled-up room closed, with walls 0.3 or 0.5 m thick, before this change as after it;
+    // not understood yet. The proof stays sound: false means "not proven".)
     EXPECT_TRUE(grid.Path(start, goal, [&](const Vector3d& a, const Vector3d& b) {
                       return SegmentFree(obs, a, b);
                     }).empty());
