@@ -41,6 +41,9 @@ constexpr double kClearanceReference = 0.5;
 // region did not reach back), the next seed is the first untried point of the step at these
 // fractions of it: halving down to an eighth of a step.
 constexpr std::array<double, 7> kBridgeFractions{0.5, 0.75, 0.25, 0.875, 0.625, 0.375, 0.125};
+// The local grid of the route connection (coarse to fine) reaches at least this far (metres)
+// beyond the box of the two route points.
+constexpr double kLocalGridMargin = 1.0;
 
 std::string Vec(const Vector3d& v) {
   char buf[96];
@@ -361,7 +364,20 @@ class Segmenter {
       // The roadmap's samples missed a passage, or there is none (then proven at once, without
       // a search of every reachable cell): search the grid of surely-free cells.
       if (Grid().ProvablyDisconnected(p, q)) return {};
-      return Grid().Path(p, q, [&](const Vector3d& a, const Vector3d& b) { return SegmentFree(a, b); });
+      const auto segment_free = [&](const Vector3d& a, const Vector3d& b) { return SegmentFree(a, b); };
+      std::vector<Vector3d> path = Grid().Path(p, q, segment_free);
+      if (!path.empty()) return path;
+      // Coarse to fine: where the cells over the whole bounds are too coarse for a passage (a
+      // big map), the same number of cells over the box of p and q grown by a quarter of their
+      // distance (at least kLocalGridMargin) and clipped to the bounds. Any path it finds is free
+      // (surely-free cells); only the whole-bounds grid proves disconnection.
+      const double margin = std::max(kLocalGridMargin, 0.25 * (p - q).norm());
+      const Eigen::AlignedBox3d local =
+          Eigen::AlignedBox3d(p.cwiseMin(q) - Vector3d::Constant(margin),
+                              p.cwiseMax(q) + Vector3d::Constant(margin))
+              .intersection(bounds_);
+      if (local.volume() > 0.5 * bounds_.volume()) return {};
+      return FreeSpaceGrid(obstacles_, local, options_.grid_cells).Path(p, q, segment_free);
     }
     std::vector<Vector3d> out;
     for (int v = dst; v != -1; v = from[v]) out.push_back(position(v));
@@ -408,13 +424,8 @@ class Segmenter {
     for (int i = 0; i < options_.samples; ++i) {
       const Vector3d p(ux(rng), uy(rng), uz(rng));
       // A lower bound on the distance to the nearest obstacle: for each obstacle the larger of
-      // its largest face violation and the distance to its bounding sphere.
-      double clearance = kInf;
-      for (int j = 0; j < obstacles_.size() && clearance > 0.0; ++j) {
-        const double sphere = (p - obstacles_.center(j)).norm() - obstacles_.radius(j);
-        if (sphere >= clearance) continue;
-        clearance = std::min(clearance, std::max(sphere, obstacles_.halfspaces(j).MaxViolation(p)));
-      }
+      // its largest face violation and the distance to its bounding sphere (through the tree).
+      const double clearance = obstacles_.ClearanceBound(p);
       if (clearance > 0.0) {
         samples_.push_back(p);
         obstacle_clearance_.push_back(clearance);
@@ -425,12 +436,13 @@ class Segmenter {
   }
 
   bool SegmentFree(const Vector3d& p, const Vector3d& q) const {
+    // The obstacles whose boxes meet the segment's box (through the tree), clipped exactly.
     const Eigen::AlignedBox3d box(p.cwiseMin(q), p.cwiseMax(q));
-    for (int j = 0; j < obstacles_.size(); ++j) {
-      if (!obstacles_.box(j).intersects(box)) continue;
-      if (SegmentMeets(obstacles_.halfspaces(j), p, q)) return false;
-    }
-    return true;
+    bool free = true;
+    obstacles_.tree().ForEachIntersecting(box, [&](int j) {
+      free = free && !SegmentMeets(obstacles_.halfspaces(j), p, q);
+    });
+    return free;
   }
 
   // k-nearest-neighbour graph of the samples within radius_ (a uniform grid of cells radius_).
@@ -541,12 +553,19 @@ SegmentationResult SegmentFreeSpaceWithReport(const std::vector<environment::Obs
                                               const std::vector<Seed>& seeds,
                                               const SegmentationOptions& options) {
   ValidateOptions(options, seeds.size());
+  return SegmentFreeSpaceWithReport(ObstacleSet(obstacles), bounds, seeds, options);
+}
+
+SegmentationResult SegmentFreeSpaceWithReport(const ObstacleSet& set,
+                                              const Eigen::AlignedBox3d& bounds,
+                                              const std::vector<Seed>& seeds,
+                                              const SegmentationOptions& options) {
+  ValidateOptions(options, seeds.size());
   if (!bounds.min().allFinite() || !bounds.max().allFinite() ||
       !(bounds.min().array() < bounds.max().array()).all()) {
     throw std::invalid_argument("SegmentFreeSpace: world bounds " + Vec(bounds.min()) + " - " +
                                 Vec(bounds.max()) + " are not a finite box of positive size");
   }
-  const ObstacleSet set(obstacles);
   for (size_t i = 0; i < seeds.size(); ++i) {
     const Seed& s = seeds[i];
     const std::string what = "SegmentFreeSpace: " + s.kind + " seed " + std::to_string(i) +
