@@ -404,6 +404,10 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
   // the chain to bend through the regions (seen in the scaling study: four fields with 4 pieces
   // planned optimally with 2 more per leg). Try more before calling it infeasible; a disconnected
   // region graph is final at once.
+  // The extra pieces per leg double with each try (1, 2, 4, 8 by default): a long route whose
+  // shortest region path is a few large regions may need several pieces per region to bend
+  // through the doors between them (a 40 m building floor: 4 to 6 pieces had no assignment, 14
+  // planned).
   PlannerOptions more = options;
   double assignment_seconds = result.stats.assignment.seconds;
   std::string tried = std::to_string(result.stats.num_pieces);
@@ -412,16 +416,19 @@ PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& 
         result.disconnection != Disconnection::kNone) {
       break;
     }
-    more.extra_pieces_per_leg = *more.extra_pieces_per_leg + 1;
+    more.extra_pieces_per_leg = std::max(1, 2 * *more.extra_pieces_per_leg);
     result = PlanWithLayout(problem, more);
     assignment_seconds += result.stats.assignment.seconds;
     tried += ", " + std::to_string(result.stats.num_pieces);
     result.stats.assignment.piece_retries = retry + 1;
   }
   result.stats.assignment.seconds = assignment_seconds;
-  if (result.status == PlanStatus::kInfeasible && result.disconnection == Disconnection::kNone &&
-      result.stats.assignment.piece_retries > 0) {
-    result.message += " (tried " + tried + " pieces)";
+  if (result.status == PlanStatus::kInfeasible && result.disconnection == Disconnection::kNone) {
+    // No assignment for any piece count tried, over a connected region graph: not a proof that
+    // no trajectory exists (more pieces might bend through), so not kInfeasible.
+    result.status = PlanStatus::kRouteNotConnected;
+    result.message += " (tried " + tried + " pieces over a connected region graph; not a proof "
+                      "of infeasibility: more pieces, --pieces N, may plan)";
   }
   return result;
 }

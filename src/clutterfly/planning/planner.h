@@ -69,9 +69,10 @@ struct PlannerOptions {
   paper's mode needs more pieces per leg to find a chain through the same regions). */
   std::optional<int> extra_pieces_per_leg;
   /** With num_pieces == 0: if no assignment exists (the region graph being connected), plan
-  again with one more piece per leg, up to this many times, before reporting kInfeasible. Each
-  try has the full time_limit; stats.assignment_seconds sums them. */
-  int extra_piece_retries{2};
+  again with twice the extra pieces per leg, up to this many times; if none has an assignment
+  the status is kRouteNotConnected (not kInfeasible: no proof for other piece counts). Each try
+  has the full time_limit; stats.assignment_seconds sums them. */
+  int extra_piece_retries{3};
   /** Branch-and-bound stopping gap (relative). */
   double relative_gap{1e-2};
   /** Seconds for the assignment; must be positive. */
@@ -124,8 +125,9 @@ enum class PlanStatus {
   kTimeLimit,          ///< time limit without any solution
   kCertificateFailed,  ///< the optimizer's answer did not pass the certificate: no trajectory
   kNumericalError,     ///< solver failure without a solution
-  kRouteNotConnected,  ///< the regions grown do not connect the route, but no proof that the
-                       ///< free space does not (PlanThroughEnvironment(); kInfeasible is proven)
+  kRouteNotConnected,  ///< the regions grown do not connect the route, or (automatic piece
+                       ///< count) no chain of the piece counts tried does, but no proof that
+                       ///< the free space does not (kInfeasible is proven)
 };
 /** Machine-readable name, as written in files and JSON: "optimal", "feasible", "infeasible",
 "time_limit", "certificate_failed", "numerical_error", "route_not_connected". */
