@@ -59,7 +59,10 @@ Json OutcomeJson(const PlanOutcome& o) {
                    {"proven_max_acceleration_m_s2", l.proven_max_acceleration},
                    {"min_thrust_m_s2", l.min_thrust}, {"proven_min_thrust_m_s2", l.proven_min_thrust},
                    {"max_thrust_m_s2", num(l.max_thrust)}, {"proven_max_thrust_m_s2", l.proven_max_thrust},
-                   {"max_tilt_rad", num(l.max_tilt)}, {"proven_max_tilt_rad", l.proven_max_tilt}};
+                   {"max_tilt_rad", num(l.max_tilt)}, {"proven_max_tilt_rad", l.proven_max_tilt},
+                   {"max_jerk_m_s3", num(l.max_jerk)}, {"proven_max_jerk_m_s3", num(l.proven_max_jerk)},
+                   {"max_body_rate_rad_s", num(l.max_body_rate)},
+                   {"proven_max_body_rate_rad_s", num(l.proven_max_body_rate)}};
   }
   j["planner"] = o.record.planner;
   return j;
@@ -91,6 +94,9 @@ void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
                 l.min_thrust, l.max_thrust, l.proven_max_tilt * 180 / M_PI,
                 limit(l.max_tilt * 180 / M_PI, " deg").c_str(),
                 l.binding.empty() ? "" : (", timed by " + l.binding).c_str());
+    std::printf("                  jerk <= %.4g m/s^3%s, body rate <= %.4g rad/s%s; proven for all t\n",
+                l.proven_max_jerk, limit(l.max_jerk, "").c_str(), l.proven_max_body_rate,
+                limit(l.max_body_rate, "").c_str());
   }
   if (o.record.certificate) {
     const auto& c = *o.record.certificate;

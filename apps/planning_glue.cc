@@ -38,6 +38,11 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
                       "Acceleration limit (m/s^2, norm), proven for all t (default: none beyond the thrust)");
   command->add_option("--max-tilt", flags->max_tilt,
                       "Tilt limit (degrees from vertical), proven for all t (default: none beyond the thrust)");
+  command->add_option("--max-jerk", flags->max_jerk,
+                      "Jerk limit (m/s^3, norm), proven for all t (default: none)");
+  command->add_option("--max-body-rate", flags->max_body_rate,
+                      "Body-rate limit (rad/s), proven for all t through the jerk and the thrust floor "
+                      "(|omega| <= |jerk| / thrust; default: none)");
   command->add_option("--thrust-margin", flags->thrust_margin,
                       "Fraction of the rotors' collective thrust range kept free at each end for "
                       "attitude control; the rest bounds |a + g| for all t")

@@ -246,6 +246,8 @@ io::RestSplitChecks SplitChecksOf(const io::TrajectoryRecord& record,
     c.limits.min_thrust = record.limits->min_thrust;
     c.limits.max_thrust = record.limits->max_thrust;
     c.limits.max_tilt = record.limits->max_tilt;
+    c.limits.max_jerk = record.limits->max_jerk;
+    c.limits.max_body_rate = record.limits->max_body_rate;
   }
   return c;
 }

@@ -107,6 +107,10 @@ LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& r, const std::s
   rec.proven_min_thrust = r.min_thrust;
   rec.proven_max_thrust = r.max_thrust;
   rec.proven_max_tilt = r.max_tilt;
+  rec.max_jerk = r.limits.max_jerk;
+  rec.max_body_rate = r.limits.max_body_rate;
+  rec.proven_max_jerk = r.max_jerk;
+  rec.proven_max_body_rate = r.max_body_rate;
   return rec;
 }
 

@@ -308,12 +308,16 @@ std::string FormatTrajectoryJson(const TrajectoryRecord& record) {
                       {"min_thrust_m_s2", l.min_thrust},
                       {"max_thrust_m_s2", limit(l.max_thrust)},
                       {"max_tilt_rad", limit(l.max_tilt)},
+                      {"max_jerk_m_s3", limit(l.max_jerk)},
+                      {"max_body_rate_rad_s", limit(l.max_body_rate)},
                       {"binding", l.binding},
                       {"proven", {{"max_speed_m_s", l.proven_max_speed},
                                   {"max_acceleration_m_s2", l.proven_max_acceleration},
                                   {"min_thrust_m_s2", l.proven_min_thrust},
                                   {"max_thrust_m_s2", l.proven_max_thrust},
-                                  {"max_tilt_rad", l.proven_max_tilt}}}};
+                                  {"max_tilt_rad", l.proven_max_tilt},
+                                  {"max_jerk_m_s3", limit(l.proven_max_jerk)},
+                                  {"max_body_rate_rad_s", limit(l.proven_max_body_rate)}}}};
   }
   root["planner"] = record.planner;
   if (!record.regions.empty()) {
@@ -506,6 +510,8 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
     lim.min_thrust = r.OptionalNumber(l, "limits", "min_thrust_m_s2", 0.0);
     lim.max_thrust = r.OptionalNumber(l, "limits", "max_thrust_m_s2", kNone);
     lim.max_tilt = r.OptionalNumber(l, "limits", "max_tilt_rad", kNone);
+    lim.max_jerk = r.OptionalNumber(l, "limits", "max_jerk_m_s3", kNone);
+    lim.max_body_rate = r.OptionalNumber(l, "limits", "max_body_rate_rad_s", kNone);
     lim.binding = r.String(l, "limits", "binding", "");
     if (l.contains("proven") && !l["proven"].is_null()) {
       const Json& p = r.Object(l, "limits", "proven");
@@ -514,6 +520,8 @@ TrajectoryRecord ParseTrajectoryJson(std::string_view text, std::string_view sou
       lim.proven_min_thrust = r.OptionalNumber(p, "limits.proven", "min_thrust_m_s2", 0.0);
       lim.proven_max_thrust = r.OptionalNumber(p, "limits.proven", "max_thrust_m_s2", 0.0);
       lim.proven_max_tilt = r.OptionalNumber(p, "limits.proven", "max_tilt_rad", 0.0);
+      lim.proven_max_jerk = r.OptionalNumber(p, "limits.proven", "max_jerk_m_s3", kNone);
+      lim.proven_max_body_rate = r.OptionalNumber(p, "limits.proven", "max_body_rate_rad_s", kNone);
     }
     record.limits = std::move(lim);
   }

@@ -66,6 +66,9 @@ struct LimitsRecord {
   double min_thrust{0.0};
   double max_thrust{std::numeric_limits<double>::infinity()};
   double max_tilt{std::numeric_limits<double>::infinity()};
+  /** m/s^3 and rad/s (written since the jerk and body-rate limits; absent: none). */
+  double max_jerk{std::numeric_limits<double>::infinity()};
+  double max_body_rate{std::numeric_limits<double>::infinity()};
   /** The limit that set the timing ("max_speed", ...), or "" (e.g. a timing the user gave). */
   std::string binding;
   double proven_max_speed{0.0};
@@ -73,6 +76,10 @@ struct LimitsRecord {
   double proven_min_thrust{0.0};
   double proven_max_thrust{0.0};
   double proven_max_tilt{0.0};
+  /** Proven maxima of the jerk and the body rate; +infinity when unknown (files written before
+  them, null in the file). */
+  double proven_max_jerk{std::numeric_limits<double>::infinity()};
+  double proven_max_body_rate{std::numeric_limits<double>::infinity()};
 };
 
 /** One free-space region, as drawn by the report: {x : A x <= b} (metres, rows unit) and its

@@ -89,6 +89,8 @@ void ValidateDynamicLimits(const DynamicLimits& l) {
   positive(l.max_speed, "max_speed");
   positive(l.max_acceleration, "max_acceleration");
   positive(l.max_thrust, "max_thrust");
+  positive(l.max_jerk, "max_jerk");
+  positive(l.max_body_rate, "max_body_rate");
   if (std::isnan(l.max_tilt) || !(l.max_tilt > 0.0)) {
     throw std::invalid_argument("DynamicLimits::max_tilt is " + Num(l.max_tilt) +
                                 "; expected an angle in (0, pi/2] radians (or infinity)");
@@ -105,6 +107,11 @@ void ValidateDynamicLimits(const DynamicLimits& l) {
     throw std::invalid_argument("DynamicLimits::min_thrust is " + Num(l.min_thrust) +
                                 " m/s^2, at or above gravity " + Num(l.gravity) +
                                 ": the vehicle could not hold hover");
+  }
+  if (std::isfinite(l.max_body_rate) && !(l.min_thrust > 0.0)) {
+    throw std::invalid_argument("DynamicLimits::max_body_rate is " + Num(l.max_body_rate) +
+                                " rad/s but min_thrust is 0: the body rate is bounded through the "
+                                "thrust floor (|omega_xy| <= |j| / |f|), which needs min_thrust > 0");
   }
   if (l.max_thrust <= l.gravity) {
     throw std::invalid_argument("DynamicLimits::max_thrust is " + Num(l.max_thrust) +
@@ -169,6 +176,23 @@ DynamicLimitsReport ProveDynamicLimits(const trajectory::PiecewisePolynomial& tr
     // The angle moves by at most allowance / |f|; |f| >= the proven floor.
     const double floor = std::max(r.min_thrust, 1e-9);
     r.max_tilt = std::max(r.max_tilt, ProvenMaximum(F, tilt, tolerance, 1.0 / floor));
+    if (d >= 3) {
+      const Eigen::MatrixXd J = trajectory::BernsteinDerivative(P, 3) / (T * T * T);
+      const double js = std::max(1.0, MaxRowNorm(J));
+      r.max_jerk = std::max(r.max_jerk, ProvenMaximum(J, norm, tolerance * js, 1.0));
+    }
+    if (trajectory.dim() >= 4 && d >= 1) {
+      const Eigen::MatrixXd Y = trajectory::BernsteinDerivative(trajectory.control_points(j).col(3), 1) / T;
+      const double ys = std::max(1.0, Y.cwiseAbs().maxCoeff());
+      r.max_yaw_rate = std::max(r.max_yaw_rate, ProvenMaximum(Y, norm, tolerance * ys, 1.0));
+    }
+  }
+  // |omega| <= sqrt((|j| / |f|)^2 + psi'^2), each bound rigorous, rounded up.
+  if (r.min_thrust > 0.0) {
+    const double xy = r.max_jerk / r.min_thrust;
+    r.max_body_rate = std::hypot(xy, r.max_yaw_rate) * (1.0 + 4 * kUnit);
+  } else {
+    r.max_body_rate = r.max_jerk > 0.0 || r.max_yaw_rate > 0.0 ? kInf : 0.0;
   }
   std::ostringstream out;
   std::string exceeded;
@@ -186,11 +210,16 @@ DynamicLimitsReport ProveDynamicLimits(const trajectory::PiecewisePolynomial& tr
                                                " m/s^2 is below min_thrust " + Num(limits.min_thrust));
   check(r.max_tilt <= limits.max_tilt, "tilt up to " + Num(r.max_tilt) +
                                            " rad exceeds max_tilt " + Num(limits.max_tilt));
+  check(r.max_jerk <= limits.max_jerk, "jerk up to " + Num(r.max_jerk) + " m/s^3 exceeds max_jerk " +
+                                          Num(limits.max_jerk));
+  check(r.max_body_rate <= limits.max_body_rate, "body rate up to " + Num(r.max_body_rate) +
+                                                     " rad/s exceeds max_body_rate " + Num(limits.max_body_rate));
   r.within = exceeded.empty();
   if (r.within) {
     out << "within limits: speed <= " << Num(r.max_speed) << " m/s, acceleration <= "
         << Num(r.max_acceleration) << " m/s^2, thrust in [" << Num(r.min_thrust) << ", "
-        << Num(r.max_thrust) << "] m/s^2, tilt <= " << Num(r.max_tilt) << " rad";
+        << Num(r.max_thrust) << "] m/s^2, tilt <= " << Num(r.max_tilt) << " rad, jerk <= "
+        << Num(r.max_jerk) << " m/s^3, body rate <= " << Num(r.max_body_rate) << " rad/s";
   } else {
     out << "limit exceeded: " << exceeded;
   }
@@ -214,6 +243,8 @@ std::string Exceeded(const DynamicLimitsReport& r) {
   if (r.max_thrust > l.max_thrust) return "max_thrust";
   if (r.min_thrust < l.min_thrust) return "min_thrust";
   if (r.max_tilt > l.max_tilt) return "max_tilt";
+  if (r.max_jerk > l.max_jerk) return "max_jerk";
+  if (r.max_body_rate > l.max_body_rate) return "max_body_rate";
   return "";
 }
 
@@ -225,7 +256,8 @@ UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajec
   const DynamicLimitsReport unit = ProveDynamicLimits(trajectory, limits, tolerance);
   const bool any = std::isfinite(limits.max_speed) || std::isfinite(limits.max_acceleration) ||
                    std::isfinite(limits.max_thrust) || limits.min_thrust > 0.0 ||
-                   std::isfinite(limits.max_tilt);
+                   std::isfinite(limits.max_tilt) || std::isfinite(limits.max_jerk) ||
+                   std::isfinite(limits.max_body_rate);
   if (!any) {
     out.trajectory = trajectory;
     out.report = unit;
@@ -242,18 +274,24 @@ UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajec
     if (ka > k) out.binding = "max_acceleration";
     k = std::max(k, ka);
   }
+  if (std::isfinite(limits.max_jerk) && unit.max_jerk > 0.0) {
+    const double kj = std::cbrt(unit.max_jerk / limits.max_jerk);
+    if (kj > k) out.binding = "max_jerk";
+    k = std::max(k, kj);
+  }
   if (!(k > 0.0)) k = 1.0;
   auto prove = [&](double scale) { return ProveDynamicLimits(Scaled(trajectory, scale), limits, tolerance); };
   DynamicLimitsReport at = prove(k);
   // The bounds are recomputed at each scale: nudge past rounding where the exact law binds.
   for (int nudge = 0; nudge < 8 && !Exceeded(at).empty() &&
-                      (Exceeded(at) == "max_speed" || Exceeded(at) == "max_acceleration");
+                      (Exceeded(at) == "max_speed" || Exceeded(at) == "max_acceleration" ||
+                       Exceeded(at) == "max_jerk");
        ++nudge) {
     k *= 1.0 + 1e-9 * (1 << nudge);
     at = prove(k);
   }
   if (!at.within) {
-    // Thrust or tilt: grow until they hold, then bisect back.
+    // Thrust, tilt or body rate: grow until they hold, then bisect back.
     out.binding = Exceeded(at);
     double lo = k, hi = 2.0 * k;
     DynamicLimitsReport at_hi = prove(hi);

@@ -4,7 +4,14 @@ Dynamic limits of a flat-output trajectory and their proof for all t. The limits
 position's derivatives in physical time and on the mass-normalized collective thrust vector
 f(t) = a(t) + g e_z of a quadrotor (differential flatness: the thrust axis is f / |f|):
     |v(t)| <= max_speed,   |a(t)| <= max_acceleration,
-    min_thrust <= |f(t)| <= max_thrust,   tilt(t) = angle(f(t), e_z) <= max_tilt.
+    min_thrust <= |f(t)| <= max_thrust,   tilt(t) = angle(f(t), e_z) <= max_tilt,
+    |j(t)| <= max_jerk,   |omega(t)| <= max_body_rate.
+The body rate follows from the jerk: f z_b = a + g e_z, so j = d/dt (|f| z_b) = |f|' z_b +
+|f| omega x z_b, and the roll and pitch rates (the part of omega normal to z_b) have norm
+|j - (j.z_b) z_b| / |f| <= |j| / |f|; the yaw rate of the body is r = psi' (z_w . z_b) (Mellinger
+and Kumar, ICRA 2011, eq. 7), |r| <= |psi'|. So |omega| <= sqrt((max|j| / min|f|)^2 +
+max|psi'|^2), with psi the fourth output (0 when there is none): a rigorous bound from the proven
+jerk maximum, thrust floor and yaw-rate maximum.
 ProveDynamicLimits() bounds each quantity over every piece by Bernstein subdivision of the
 squared norms (polynomials in s whose Bernstein coefficients bound them: convex hull property),
 refining the sub-interval of the largest bound until it is within `tolerance` of a value the
@@ -30,12 +37,19 @@ struct DynamicLimits {
   double max_thrust{std::numeric_limits<double>::infinity()};
   /** Angle between the thrust axis and the vertical, radians, in (0, pi/2]. */
   double max_tilt{std::numeric_limits<double>::infinity()};
+  /** Jerk (norm of the third derivative of the position), m/s^3, > 0. */
+  double max_jerk{std::numeric_limits<double>::infinity()};
+  /** Body rate |omega| (rad/s, > 0), bounded through the jerk and the thrust floor as the file
+  comment says; a finite limit needs min_thrust > 0 (without a thrust floor no jerk bound limits
+  the rate). */
+  double max_body_rate{std::numeric_limits<double>::infinity()};
   /** m/s^2, > 0. */
   double gravity{9.81};
 };
 
 /** @throws std::invalid_argument naming the field if a limit is NaN or out of its range (a
-thrust floor at or above g cannot hold hover; a ceiling at or below g cannot either). */
+thrust floor at or above g cannot hold hover; a ceiling at or below g cannot either; a finite
+max_body_rate without a positive min_thrust). */
 void ValidateDynamicLimits(const DynamicLimits& limits);
 
 /** Proven extremes of one trajectory (first three outputs: position). */
@@ -49,6 +63,12 @@ struct DynamicLimitsReport {
   double max_tilt{0.0};
   /** Rigorous lower bound over all t of |f|. */
   double min_thrust{0.0};
+  /** Rigorous upper bounds over all t of |j| (m/s^3), of |psi'| (rad/s; 0 without a yaw
+  output) and of |omega| (rad/s: sqrt((max_jerk / min_thrust)^2 + max_yaw_rate^2); +infinity
+  when the proven thrust floor is 0). */
+  double max_jerk{0.0};
+  double max_yaw_rate{0.0};
+  double max_body_rate{0.0};
   /** The limits checked. */
   DynamicLimits limits;
   /** "within limits: ..." or the first limit exceeded with its bound. */
@@ -71,15 +91,15 @@ struct UniformRetime {
   /** The proof for the retimed trajectory (report.within is true). */
   DynamicLimitsReport report;
   /** The limit that sets the scale: "max_speed", "max_acceleration", "max_thrust",
-  "min_thrust" or "max_tilt" (empty when no finite limit binds: the trajectory is returned as
+  "min_thrust", "max_tilt", "max_jerk" or "max_body_rate" (empty when no finite limit binds: the trajectory is returned as
   it is). */
   std::string binding;
 };
 
 /** The smallest time scale k (durations times k) at which ProveDynamicLimits() finds the
-trajectory within `limits`: speed and acceleration bounds scale exactly as 1/k and 1/k^2, so k
-starts where both hold; thrust and tilt tend to g e_z as k grows (within any valid limits), so k is
-then doubled until they hold and bisected back to 1e-6 relative. Without a finite limit the
+trajectory within `limits`: speed, acceleration and jerk bounds scale exactly as 1/k, 1/k^2 and
+1/k^3, so k starts where they hold; thrust and tilt tend to g e_z and the body rate to 0 as k
+grows (within any valid limits), so k is then doubled until they hold and bisected back to 1e-6 relative. Without a finite limit the
 trajectory is returned unscaled.
 @throws std::invalid_argument as ProveDynamicLimits(). */
 [[nodiscard]] UniformRetime FastestUniformRetime(const trajectory::PiecewisePolynomial& trajectory,

@@ -292,6 +292,14 @@ DynamicLimits DynamicLimitsOf(const PlanSettings& s) {
     }
     l.max_tilt = *s.max_tilt * M_PI / 180.0;
   }
+  if (s.max_jerk) {
+    positive(*s.max_jerk, "max_jerk", "m/s^3");
+    l.max_jerk = *s.max_jerk;
+  }
+  if (s.max_body_rate) {
+    positive(*s.max_body_rate, "max_body_rate", "rad/s");
+    l.max_body_rate = *s.max_body_rate;
+  }
   if (!(s.thrust_margin >= 0.0 && s.thrust_margin < 0.5)) {
     throw PlanSettingsError("thrust_margin", "expected a fraction in [0, 0.5) of the rotors' thrust "
                                              "range, got " + std::to_string(s.thrust_margin));

@@ -116,6 +116,10 @@ struct PlanSettings {
   double max_speed{1.0};
   std::optional<double> max_acceleration;
   std::optional<double> max_tilt;
+  /** Jerk limit (m/s^3, > 0) and body-rate limit (rad/s, > 0; bounded through the jerk and the
+  thrust floor, DynamicLimits::max_body_rate); unset: none (the plans of earlier versions). */
+  std::optional<double> max_jerk;
+  std::optional<double> max_body_rate;
   /** The vehicle's mass-normalized collective thrust range (m/s^2) with every rotor at its
   least and its greatest speed, and gravity: by default the paper's Crazyflie
   (model::CollectiveThrustRange of the default model::VehicleParameters; callers with a vehicle
@@ -157,7 +161,7 @@ not one of its names (checked in that order). */
 
 /** The dynamic limits of `settings` (the speed limit is settings.speed, up to the proof's
 tolerance, when a peak speed is asked for). @throws PlanSettingsError naming the member
-(max_speed, max_acceleration, max_tilt, thrust_margin; "vehicle" when the thrust range with the
+(max_speed, max_acceleration, max_tilt, max_jerk, max_body_rate, thrust_margin; "vehicle" when the thrust range with the
 margin cannot hold hover). */
 [[nodiscard]] DynamicLimits DynamicLimitsOf(const PlanSettings& settings);
 

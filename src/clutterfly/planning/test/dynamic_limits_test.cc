@@ -219,5 +219,135 @@ TEST(DynamicLimitsTest, BadLimitsNameTheField) {
   EXPECT_EQ(message(DynamicLimits()), "(no exception)");
 }
 
+/** The jerk and the body rate by dense sampling, the body rate without the library's formula:
+the rate at which the thrust axis z_b = f / |f| turns, by central differences of z_b in time
+(|dz_b/dt| = |omega x z_b|, the roll and pitch rates), and the yaw output's rate likewise. */
+struct SampledRates {
+  double jerk{0}, axis_rate{0}, yaw_rate{0};
+};
+SampledRates SampleRates(const trajectory::PiecewisePolynomial& t, double g, int n = 4000) {
+  SampledRates s;
+  auto axis = [&](int j, double u) {
+    const Eigen::Vector3d f = t.EvaluatePiece(j, u, 2).head<3>() + Eigen::Vector3d(0, 0, g);
+    return Eigen::Vector3d(f / f.norm());
+  };
+  for (int j = 0; j < t.num_pieces(); ++j) {
+    const double T = t.duration(j);
+    const double h = 1e-5;
+    for (int k = 0; k <= n; ++k) {
+      const double u = static_cast<double>(k) / n;
+      s.jerk = std::max(s.jerk, t.EvaluatePiece(j, u, 3).head<3>().norm());
+      const double lo = std::max(0.0, u - h), hi = std::min(1.0, u + h);
+      s.axis_rate = std::max(s.axis_rate, (axis(j, hi) - axis(j, lo)).norm() / ((hi - lo) * T));
+      if (t.dim() >= 4) s.yaw_rate = std::max(s.yaw_rate, std::abs(t.EvaluatePiece(j, u, 1)(3)));
+    }
+  }
+  return s;
+}
+
+TEST(DynamicLimitsTest, ProvenJerkAndBodyRateBoundDenseSamplesAndTheTurningOfTheThrustAxis) {
+  // Issue 14 item 2: the proven jerk maximum brackets dense samples (from below) and the third
+  // derivative's control points (from above); the proven body rate bounds the rate at which the
+  // sampled thrust axis turns (finite differences, no flatness formula), with a yaw output too.
+  std::mt19937 rng(23);
+  DynamicLimits none;
+  for (int trial = 0; trial < 24; ++trial) {
+    auto t = RandomChain(rng, 1 + trial % 4, 3 + trial % 5, 0.1);
+    if (trial % 2 == 1) {
+      // A yaw output: a random polynomial of the same degree.
+      std::vector<Eigen::MatrixXd> cps = t.all_control_points();
+      std::normal_distribution<double> n(0.0, 0.5);
+      for (auto& P : cps) {
+        Eigen::MatrixXd Q(P.rows(), 4);
+        Q.leftCols(3) = P;
+        for (int i = 0; i < Q.rows(); ++i) Q(i, 3) = n(rng);
+        P = Q;
+      }
+      t = trajectory::PiecewisePolynomial(t.durations(), cps);
+    }
+    const DynamicLimitsReport r = ProveDynamicLimits(t, none, 1e-9);
+    const SampledRates s = SampleRates(t, none.gravity);
+    // Hull of the jerk's control points: d (d-1) (d-2) times the third differences over T^3.
+    double hull = 0.0;
+    for (int j = 0; j < t.num_pieces(); ++j) {
+      const Eigen::MatrixXd& P = t.control_points(j);
+      const int d = static_cast<int>(P.rows()) - 1;
+      const double T = t.duration(j);
+      for (int i = 0; i + 3 <= d; ++i) {
+        const Eigen::Vector3d third =
+            (P.row(i + 3) - 3 * P.row(i + 2) + 3 * P.row(i + 1) - P.row(i)).head<3>().transpose();
+        hull = std::max(hull, d * (d - 1) * (d - 2) * third.norm() / (T * T * T));
+      }
+    }
+    EXPECT_GE(r.max_jerk, s.jerk - 1e-12) << trial;
+    EXPECT_LE(r.max_jerk, hull * (1 + 1e-9) + 1e-12) << trial;
+    EXPECT_NEAR(r.max_jerk, s.jerk, 1e-3 * std::max(1.0, s.jerk)) << trial;
+    ASSERT_GT(r.min_thrust, 0.0) << trial;
+    EXPECT_GE(r.max_body_rate, s.axis_rate * (1 - 1e-6)) << trial;
+    EXPECT_GE(r.max_body_rate, s.yaw_rate * (1 - 1e-6)) << trial;
+    EXPECT_GE(r.max_yaw_rate, s.yaw_rate - 1e-12) << trial;
+    EXPECT_NEAR(r.max_body_rate, std::hypot(r.max_jerk / r.min_thrust, r.max_yaw_rate), 1e-12 * r.max_body_rate)
+        << trial;
+  }
+}
+
+TEST(DynamicLimitsTest, JerkAndBodyRateLimitsBindAndTimeTheRetime) {
+  // x(s) = s^3 on one unit piece (jerk 6 at unit time; 6 / k^3 at time scale k), at rest at
+  // the start. A jerk limit of 0.75 gives k = 2 exactly; a body-rate limit is met by bisection
+  // and the retimed trajectory's turning thrust axis (sampled) stays below it.
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(4, 3);
+  P(3, 0) = 1.0;
+  const trajectory::PiecewisePolynomial unit({1.0}, {P});
+  DynamicLimits jerk;
+  jerk.max_jerk = 0.75;
+  const DynamicLimitsReport at_unit = ProveDynamicLimits(unit, jerk, 1e-9);
+  EXPECT_NEAR(at_unit.max_jerk, 6.0, 1e-8);
+  EXPECT_FALSE(at_unit.within);
+  EXPECT_NE(at_unit.summary.find("max_jerk"), std::string::npos);
+  const UniformRetime a = FastestUniformRetime(unit, jerk);
+  EXPECT_EQ(a.binding, "max_jerk");
+  EXPECT_NEAR(a.scale, 2.0, 1e-8);
+  EXPECT_TRUE(a.report.within);
+  DynamicLimits rate;
+  rate.min_thrust = 5.0;
+  rate.max_body_rate = 0.05;
+  EXPECT_NE(ProveDynamicLimits(unit, rate).summary.find("max_body_rate"), std::string::npos);
+  const UniformRetime b = FastestUniformRetime(unit, rate);
+  EXPECT_EQ(b.binding, "max_body_rate");
+  EXPECT_TRUE(b.report.within);
+  EXPECT_LE(b.report.max_body_rate, 0.05);
+  EXPECT_LE(SampleRates(b.trajectory, rate.gravity).axis_rate, 0.05);
+  // The rate at 1 % faster breaks the limit: the bisection found the binding scale.
+  std::vector<Eigen::MatrixXd> cps = b.trajectory.all_control_points();
+  const trajectory::PiecewisePolynomial faster({b.trajectory.total_duration() * 0.99}, cps);
+  EXPECT_FALSE(ProveDynamicLimits(faster, rate).within);
+}
+
+TEST(DynamicLimitsTest, BadJerkAndBodyRateLimitsNameTheField) {
+  auto message = [](const DynamicLimits& l) {
+    try {
+      ValidateDynamicLimits(l);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no exception)");
+  };
+  DynamicLimits l;
+  l.max_jerk = 0.0;
+  EXPECT_NE(message(l).find("max_jerk"), std::string::npos);
+  l = DynamicLimits();
+  l.max_jerk = std::nan("");
+  EXPECT_NE(message(l).find("max_jerk"), std::string::npos);
+  l = DynamicLimits();
+  l.min_thrust = 5.0;
+  l.max_body_rate = -1.0;
+  EXPECT_NE(message(l).find("max_body_rate"), std::string::npos);
+  l = DynamicLimits();
+  l.max_body_rate = 3.0;  // no thrust floor: the rate cannot be bounded through the jerk
+  EXPECT_NE(message(l).find("needs min_thrust > 0"), std::string::npos);
+  l.min_thrust = 5.0;
+  EXPECT_EQ(message(l), "(no exception)");
+}
+
 }  // namespace
 }  // namespace clutterfly::planning
