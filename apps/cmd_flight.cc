@@ -2,6 +2,8 @@
 // commands that take a trajectory file.
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -16,7 +18,10 @@
 #include "clutterfly/io/lcm_messages.h"
 #include "clutterfly/io/monomial_pieces.h"
 #include "clutterfly/io/poly4d.h"
+#include "clutterfly/io/plan_record.h"
 #include "clutterfly/io/sampled_csv.h"
+#include "clutterfly/planning/pipeline.h"
+#include "clutterfly/planning/time_allocation.h"
 #include "clutterfly/report/report_builder.h"
 #include "clutterfly/simulation/max_speed.h"
 #include "commands.h"
@@ -198,11 +203,149 @@ void AddSimulateCommand(CLI::App& root, std::vector<Command>* commands) {
   }});
 }
 
+namespace {
+
+// Issue 14 item 4: the fastest time-optimal plan of the same route and assignment that the
+// flights fly, searched over a family of limits (planning::ScaledLimits of the vehicle's own
+// envelope and the top limits given), the durations re-allocated for every candidate.
+struct LimitsSearch {
+  /** Why the search did not run ("" when it did). */
+  std::string not_run;
+  bool found{false};
+  /** The shortest passing candidate. */
+  planning::FixedAssignmentRetime best;
+  simulation::MaxSpeedCandidate best_flights;
+  double best_scale{0.0};
+  /** The failing scale just above it (0 if none). */
+  double failing_scale{0.0};
+  double failing_duration{0.0};
+  planning::DynamicLimits top;
+  struct Candidate {
+    double scale{0.0};
+    bool certified{false};
+    bool allocated{false};
+    double duration{0.0};
+    simulation::MaxSpeedCandidate flights;
+    std::string binding;
+    std::string problem;
+  };
+  std::vector<Candidate> candidates;
+};
+
+LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment::Environment& env,
+                          const model::VehicleParameters& vehicle, const planning::DynamicLimits& top,
+                          const simulation::MaxSpeedOptions& o,
+                          const simulation::ObstacleClearance& clearance, double tolerance,
+                          Progress& progress) {
+  LimitsSearch out;
+  out.top = top;
+  if (record.regions.empty() || record.piece_regions.size() != static_cast<size_t>(record.trajectory.num_pieces())) {
+    out.not_run = "the file has no regions or piece regions (a Crazyswarm CSV, or a JSON written without them)";
+    return out;
+  }
+  const io::RestSplitChecks checks = SplitChecksOf(record, env);
+  const std::vector<Eigen::Vector3d> waypoints =
+      record.environment ? record.environment->waypoints : std::vector<Eigen::Vector3d>{};
+  planning::ChainSpec spec;
+  try {
+    spec = planning::ChainSpecOfTrajectory(record.trajectory, waypoints, 1e-6);
+  } catch (const std::invalid_argument& e) {
+    out.not_run = e.what();
+    return out;
+  }
+  planning::CertificateOptions co;
+  co.margin = checks.certificate_margin;
+  planning::TimeAllocationOptions ta;
+  ta.time_weight = 0.0;  // time-optimal
+  ta.polish.margin = 1e-6;  // the planner's (PlannerOptions::margin)
+  int evaluation = 0;
+  auto evaluate = [&](double scale) {
+    LimitsSearch::Candidate c;
+    c.scale = scale;
+    const planning::DynamicLimits limits = planning::ScaledLimits(top, scale);
+    planning::FixedAssignmentRetime rt = planning::RetimeFixedAssignment(
+        record.trajectory, spec, checks.piece_regions, checks.regions, checks.inflated_obstacles, checks.bounds,
+        limits, co, ta);
+    c.certified = rt.ok;
+    c.allocated = rt.allocated;
+    c.duration = rt.trajectory.empty() ? 0.0 : rt.trajectory.total_duration();
+    c.binding = rt.binding;
+    progress.Finish();
+    progress.Note(fmt::format("limits x{:.3f}: {:.3f} s ({}{})", scale, c.duration,
+                              rt.allocated ? "allocated" : "uniform", rt.ok ? "" : ", not certified"));
+    if (!rt.ok) {
+      c.problem = "not certified: " + (rt.certificate.certified ? rt.proof.summary : rt.certificate.summary);
+      c.flights.reason = "not certified";
+    } else {
+      c.flights = simulation::EvaluateDuration(
+          rt.trajectory, vehicle, c.duration, o, &clearance,
+          [&](int, double, int done, int total) { progress.Fraction(done, total, fmt::format("{}/{} runs", done, total)); },
+          evaluation);
+      c.problem = c.flights.passed ? "" : c.flights.reason;
+    }
+    ++evaluation;
+    const bool passed = rt.ok && c.flights.passed;
+    if (passed && (!out.found || c.duration < out.best.trajectory.total_duration())) {
+      out.found = true;
+      out.best = std::move(rt);
+      out.best_flights = c.flights;
+      out.best_scale = scale;
+    }
+    out.candidates.push_back(c);
+    return passed;
+  };
+  // The whole envelope first; then halving until a scale passes; then bisection (in log s)
+  // between the passing and the failing scale until their durations, or the scales, are within
+  // `tolerance` (the allocation is local: its duration need not be continuous in s).
+  constexpr double kMinScale = 1.0 / 16;
+  constexpr int kMaxEvaluations = 16;
+  double pass = 0.0, fail = 0.0;
+  double pass_duration = 0.0, fail_duration = 0.0;
+  if (evaluate(1.0)) return out;
+  fail = 1.0;
+  fail_duration = out.candidates.back().duration;
+  for (double s = 0.5; s >= kMinScale; s /= 2) {
+    if (evaluate(s)) {
+      pass = s;
+      pass_duration = out.candidates.back().duration;
+      break;
+    }
+    fail = s;
+    fail_duration = out.candidates.back().duration;
+  }
+  if (pass == 0.0) return out;
+  while (static_cast<int>(out.candidates.size()) < kMaxEvaluations && pass_duration > 0.0 &&
+         (pass_duration - fail_duration) > tolerance * pass_duration && fail / pass > 1.0 + tolerance) {
+    const double mid = std::sqrt(pass * fail);
+    if (evaluate(mid)) {
+      pass = mid;
+      pass_duration = out.candidates.back().duration;
+    } else {
+      fail = mid;
+      fail_duration = out.candidates.back().duration;
+    }
+  }
+  out.failing_scale = fail;
+  out.failing_duration = fail_duration;
+  return out;
+}
+
+nlohmann::ordered_json LimitsJson(const planning::DynamicLimits& l) {
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  return {{"max_speed_m_s", num(l.max_speed)}, {"max_acceleration_m_s2", num(l.max_acceleration)},
+          {"min_thrust_m_s2", l.min_thrust}, {"max_thrust_m_s2", num(l.max_thrust)},
+          {"max_tilt_rad", num(l.max_tilt)}, {"max_jerk_m_s3", num(l.max_jerk)},
+          {"max_body_rate_rad_s", num(l.max_body_rate)}};
+}
+
+}  // namespace
+
 void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
   auto* cmd = root.add_subcommand(
       "maxspeed",
-      "Find the fastest uniform retiming that seeded Monte-Carlo flights fly within the error "
-      "bound, unsaturated and without contact; exits 6 if even the slowest candidate fails");
+      "Find the fastest plan of the same route that seeded Monte-Carlo flights fly within the error "
+      "bound, unsaturated and without contact: time-optimal plans under scaled limits (durations "
+      "re-allocated, certified, proven) and the uniform retime of the plan; exits 6 if nothing passes");
   struct Args {
     CommonFlags common;
     EnvironmentSource env;
@@ -216,6 +359,9 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     std::string vehicle_file;
     std::string out;
     std::string controller{"tvlqr"};
+    std::string search{"limits"};
+    planning::PlanSettings limits;
+    std::optional<double> max_speed;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("TRAJ", a->traj, "Trajectory: clutterfly JSON (from plan) or Crazyswarm CSV")->required();
@@ -227,14 +373,48 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores); results do not depend on it")->capture_default_str();
   cmd->add_flag("--ideal", a->ideal, "No sensor noise, latency, dropouts or battery sag");
   cmd->add_option("--vehicle", a->vehicle_file, "Vehicle parameters YAML (default: the paper's Crazyflie)");
-  cmd->add_option("--out", a->out, "Write the trajectory retimed to the maximum speed (JSON)");
+  cmd->add_option("--out", a->out, "Write the fastest passing plan (JSON)");
   AddControllerFlag(cmd, &a->controller);
+  cmd->add_option("--search", a->search,
+                  "'limits' (default): time-optimal plans under scaled limits, and the uniform retime "
+                  "beside them; 'uniform': the uniform retime only")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"limits", "uniform"}));
+  cmd->add_option("--max-speed", a->max_speed, "Top speed limit of the limits search (m/s; default: none)");
+  cmd->add_option("--max-acceleration", a->limits.max_acceleration, "Top acceleration limit (m/s^2; default: none)");
+  cmd->add_option("--max-tilt", a->limits.max_tilt, "Tilt limit (degrees; default: none beyond the thrust)");
+  cmd->add_option("--max-jerk", a->limits.max_jerk, "Top jerk limit (m/s^3; default: none)");
+  cmd->add_option("--max-body-rate", a->limits.max_body_rate, "Top body-rate limit (rad/s; default: none)");
+  cmd->add_option("--thrust-margin", a->limits.thrust_margin,
+                  "Fraction of the rotors' thrust range kept free at each end")->capture_default_str();
   AddCommonFlags(cmd, &a->common);
   commands->push_back({"maxspeed", cmd, [a]() {
     Progress progress(a->common.quiet);
     io::TrajectoryRecord record = ReadTrajectoryFile(a->traj);
     const auto env = EnvironmentFor(record, a->env, false);
     const auto vehicle = LoadVehicleFlag(a->vehicle_file);
+    // The top limits: the vehicle's thrust envelope (less the margin) and the limits given.
+    planning::DynamicLimits top;
+    {
+      planning::PlanSettings s = a->limits;
+      const model::ThrustRange range = model::CollectiveThrustRange(vehicle);
+      s.vehicle_min_thrust = range.min;
+      s.vehicle_max_thrust = range.max;
+      s.gravity = vehicle.gravity;
+      s.max_speed = a->max_speed.value_or(1.0);
+      try {
+        top = planning::DynamicLimitsOf(s);
+        if (!a->max_speed) top.max_speed = std::numeric_limits<double>::infinity();
+        planning::ValidateDynamicLimits(top);
+      } catch (const planning::PlanSettingsError& e) {
+        std::string flag = "--" + e.field();
+        std::replace(flag.begin(), flag.end(), '_', '-');
+        if (e.field() == "vehicle") flag = a->vehicle_file.empty() ? "the default Crazyflie" : "--vehicle " + a->vehicle_file;
+        throw std::invalid_argument(flag + ": " + e.detail());
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("the limits: ") + e.what());
+      }
+    }
     std::optional<simulation::ObstacleClearance> clearance;
     if (env) clearance.emplace(env->obstacles, env->vehicle_radius);
     simulation::MaxSpeedOptions o;
@@ -245,6 +425,17 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     o.threads = a->threads;
     o.controller = ControllerOf(a->controller);
     if (a->ideal) o.simulation = simulation::SimulationOptions::Ideal();
+    LimitsSearch limits;
+    if (a->search == "uniform") {
+      limits.not_run = "--search uniform";
+    } else if (!env) {
+      limits.not_run = "no environment (the file records none and no --env was given)";
+    } else {
+      progress.Stage(fmt::format("searching the limits: time-optimal plans under scaled limits ({} runs per "
+                                 "candidate, error bound {})", a->runs, Metres(a->max_error)));
+      limits = SearchLimits(record, *env, vehicle, top, o, *clearance, a->tolerance, progress);
+      progress.Finish();
+    }
     progress.Stage(fmt::format("searching the maximum speed ({} runs per candidate, error bound {})",
                                a->runs, Metres(a->max_error)));
     int last_evaluation = -1;
@@ -266,11 +457,30 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
       case simulation::MaxSpeedStatus::kLowerBoundReached: status = "lower_bound_reached"; break;
       case simulation::MaxSpeedStatus::kEvaluationLimit: status = "evaluation_limit"; break;
     }
-    if (!a->out.empty() && result.duration > 0.0) {
+    const double limits_duration = limits.found ? limits.best.trajectory.total_duration() : 0.0;
+    const bool limits_best = limits.found && (result.duration <= 0.0 || limits_duration < result.duration);
+    if (!a->out.empty() && (limits_best || result.duration > 0.0)) {
       io::TrajectoryRecord retimed = record;
-      retimed.trajectory = record.trajectory.ScaledToDuration(result.duration);
-      retimed.planner["retimed_for_max_speed"] = true;
-      retimed.planner["max_speed_duration_s"] = result.duration;
+      if (limits_best) {
+        const planning::FixedAssignmentRetime& b = limits.best;
+        retimed.trajectory = b.trajectory;
+        retimed.limits = io::LimitsRecordOf(b.proof, b.binding);
+        io::CertificateRecord cert;
+        cert.status = "certified";
+        cert.min_margin = b.certificate.min_face_slack;
+        cert.pieces_checked = b.certificate.pieces_checked;
+        cert.faces_checked = b.certificate.faces_checked;
+        cert.message = b.certificate.summary;
+        retimed.certificate = cert;
+        retimed.planner["retimed_for_max_speed"] = "limits";
+        retimed.planner["max_speed_limits_scale"] = limits.best_scale;
+        retimed.planner["max_speed_time_allocation"] = b.allocated;
+        retimed.planner["max_speed_duration_s"] = limits_duration;
+      } else {
+        retimed.trajectory = record.trajectory.ScaledToDuration(result.duration);
+        retimed.planner["retimed_for_max_speed"] = true;
+        retimed.planner["max_speed_duration_s"] = result.duration;
+      }
       io::WriteTrajectoryJson(a->out, retimed);
     }
     if (a->common.json) {
@@ -293,31 +503,89 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
                  {"max_error_m", a->max_error},
                  {"runs", a->runs},
                  {"candidates", candidates}};
+      Json ls;
+      if (!limits.not_run.empty()) {
+        ls = {{"run", false}, {"why_not", limits.not_run}};
+      } else {
+        Json lc = Json::array();
+        for (const auto& c : limits.candidates) {
+          lc.push_back({{"scale", c.scale}, {"certified", c.certified}, {"allocated", c.allocated},
+                        {"duration_s", c.duration}, {"passed", c.certified && c.flights.passed},
+                        {"failed_runs", c.flights.failed_runs}, {"worst_max_error_m", c.flights.worst_max_error},
+                        {"mean_rms_error_m", c.flights.mean_rms_error},
+                        {"worst_saturation_time_s", c.flights.worst_saturation_time},
+                        {"binding", c.binding}, {"reason", c.problem}});
+        }
+        ls = {{"run", true}, {"found", limits.found}, {"top_limits", LimitsJson(limits.top)}, {"candidates", lc}};
+        if (limits.found) {
+          const planning::FixedAssignmentRetime& b = limits.best;
+          ls["scale"] = limits.best_scale;
+          ls["limits"] = LimitsJson(b.proof.limits);
+          ls["duration_s"] = limits_duration;
+          ls["allocated"] = b.allocated;
+          ls["peak_speed_m_s"] = b.proof.max_speed;
+          ls["proven"] = {{"max_speed_m_s", b.proof.max_speed}, {"max_acceleration_m_s2", b.proof.max_acceleration},
+                          {"min_thrust_m_s2", b.proof.min_thrust}, {"max_thrust_m_s2", b.proof.max_thrust},
+                          {"max_tilt_rad", b.proof.max_tilt}, {"max_jerk_m_s3", b.proof.max_jerk},
+                          {"max_body_rate_rad_s", std::isfinite(b.proof.max_body_rate) ? Json(b.proof.max_body_rate) : Json(nullptr)}};
+          ls["worst_max_error_m"] = limits.best_flights.worst_max_error;
+          ls["mean_rms_error_m"] = limits.best_flights.mean_rms_error;
+          ls["failing_scale"] = limits.failing_scale;
+          ls["failing_duration_s"] = limits.failing_duration;
+          if (result.duration > 0.0) {
+            ls["time_saved_s"] = result.duration - limits_duration;
+            ls["duration_over_uniform"] = limits_duration / result.duration;
+          }
+        }
+      }
+      j["limits_search"] = ls;
+      j["best"] = limits_best ? "limits" : (result.duration > 0.0 ? "uniform" : "none");
       if (a->controller != "tvlqr") j["controller"] = a->controller;
       PrintJson(j);
-    } else if (result.duration > 0.0) {
-      std::printf("maximum speed %.2f m/s: %.3f s for the trajectory (planned %.3f s at %.2f m/s)\n",
-                  result.peak_speed, result.duration, record.trajectory.total_duration(),
-                  record.trajectory.PeakSpeed());
-      if (a->controller != "tvlqr") std::printf("  controller %s (on board)\n", a->controller.c_str());
-      std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s\n",
-                  a->runs, Metres(a->max_error).c_str(), Metres(result.best.worst_max_error).c_str());
-      if (result.failing_duration > 0.0) {
-        std::string reason;
-        for (const auto& c : result.candidates) {
-          if (c.duration == result.failing_duration) reason = c.reason;
+    } else {
+      if (limits.found) {
+        const planning::FixedAssignmentRetime& b = limits.best;
+        std::printf("fastest plan within scaled limits: %.3f s, proven peak speed %.2f m/s (limits x%.3f of the "
+                    "top limits, %s)\n",
+                    limits_duration, b.proof.max_speed, limits.best_scale,
+                    b.allocated ? "durations re-allocated" : "the uniform timing was faster");
+        std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s, mean RMS %s\n",
+                    a->runs, Metres(a->max_error).c_str(), Metres(limits.best_flights.worst_max_error).c_str(),
+                    Metres(limits.best_flights.mean_rms_error).c_str());
+        if (result.duration > 0.0) {
+          std::printf("  against the uniform retime of the plan: %.3f s saved (%.1f %%)\n",
+                      result.duration - limits_duration, 100 * (result.duration - limits_duration) / result.duration);
         }
-        std::printf("  %.3f s fails (%s)\n", result.failing_duration, reason.c_str());
+      } else if (limits.not_run.empty()) {
+        std::printf("no plan within scaled limits down to x%.4g flies within the bounds\n", 1.0 / 16);
+      } else {
+        std::printf("limits search not run: %s\n", limits.not_run.c_str());
       }
-      if (result.status != simulation::MaxSpeedStatus::kFound) std::printf("  search status: %s\n", status);
-      if (!a->out.empty()) std::printf("  wrote %s\n", a->out.c_str());
+      if (result.duration > 0.0) {
+        std::printf("uniform retime: maximum speed %.2f m/s: %.3f s for the trajectory (planned %.3f s at %.2f m/s)\n",
+                    result.peak_speed, result.duration, record.trajectory.total_duration(),
+                    record.trajectory.PeakSpeed());
+        if (a->controller != "tvlqr") std::printf("  controller %s (on board)\n", a->controller.c_str());
+        std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s\n",
+                    a->runs, Metres(a->max_error).c_str(), Metres(result.best.worst_max_error).c_str());
+        if (result.failing_duration > 0.0) {
+          std::string reason;
+          for (const auto& c : result.candidates) {
+            if (c.duration == result.failing_duration) reason = c.reason;
+          }
+          std::printf("  %.3f s fails (%s)\n", result.failing_duration, reason.c_str());
+        }
+        if (result.status != simulation::MaxSpeedStatus::kFound) std::printf("  search status: %s\n", status);
+      }
+      if (!a->out.empty() && (limits_best || result.duration > 0.0)) std::printf("  wrote %s\n", a->out.c_str());
     }
-    if (result.status == simulation::MaxSpeedStatus::kNeverPasses) {
+    if (result.status == simulation::MaxSpeedStatus::kNeverPasses && !limits.found) {
       throw CommandError(kFlightFailed,
                          fmt::format("no duration up to {:.1f} s flies within the bounds ({} runs, "
-                                     "error bound {})",
+                                     "error bound {}){}",
                                      o.max_duration_factor * record.trajectory.total_duration(),
-                                     a->runs, Metres(a->max_error)));
+                                     a->runs, Metres(a->max_error),
+                                     limits.not_run.empty() ? ", nor any plan within scaled limits" : ""));
     }
     return kSuccess;
   }});

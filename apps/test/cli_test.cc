@@ -562,5 +562,114 @@ TEST(CliTest, ControllerFlagFliesOnBoardAndRejectsUnknownNames) {
   }
 }
 
+// Issue 14 item 2: jerk and body-rate limits, proven and recorded; bad values name the flag; a
+// timing they forbid is infeasible naming the limit.
+TEST(CliTest, JerkAndBodyRateLimitsAreProvenAndRecorded) {
+  TempDir dir;
+  const CliRun free = RunCli("plan forest --json --quiet");
+  ASSERT_EQ(free.exit_code, 0) << free.err;
+  const auto f = nlohmann::json::parse(free.out);
+  const double free_jerk = f["limits"]["proven_max_jerk_m_s3"].get<double>();
+  ASSERT_GT(free_jerk, 0.0);
+  const std::string limit_text = std::to_string(free_jerk / 8);
+  const double limit = std::stod(limit_text);
+  const CliRun jerk = RunCli("plan forest --max-jerk " + limit_text + " --json --quiet --out " + dir.File("j.json"));
+  ASSERT_EQ(jerk.exit_code, 0) << jerk.err;
+  const auto j = nlohmann::json::parse(jerk.out);
+  EXPECT_EQ(j["limits"]["binding"], "max_jerk");
+  EXPECT_LE(j["limits"]["proven_max_jerk_m_s3"].get<double>(), limit);
+  EXPECT_GT(j["duration_s"].get<double>(), f["duration_s"].get<double>());
+  // The file records the limit and its proof; the trajectory read back is within it (proven
+  // again here) and its sampled jerk is below it.
+  const io::TrajectoryRecord rec = io::ReadTrajectoryJson(dir.File("j.json"));
+  ASSERT_TRUE(rec.limits);
+  EXPECT_DOUBLE_EQ(rec.limits->max_jerk, limit);
+  planning::DynamicLimits l;
+  l.max_jerk = limit;
+  EXPECT_TRUE(planning::ProveDynamicLimits(rec.trajectory, l, 1e-9).within);
+  const CliRun rate = RunCli("plan forest --max-body-rate 0.5 --json --quiet");
+  ASSERT_EQ(rate.exit_code, 0) << rate.err;
+  const auto r = nlohmann::json::parse(rate.out);
+  EXPECT_EQ(r["limits"]["binding"], "max_body_rate");
+  EXPECT_LE(r["limits"]["proven_max_body_rate_rad_s"].get<double>(), 0.5);
+  for (const std::string& bad : {std::string("--max-jerk -1"), std::string("--max-jerk nan"),
+                                 std::string("--max-body-rate 0"), std::string("--max-body-rate nan")}) {
+    const CliRun run = RunCli("plan forest --quiet " + bad);
+    EXPECT_EQ(run.exit_code, 2) << bad << ": " << run.err;
+    EXPECT_THAT(run.err, HasSubstr(bad.substr(0, bad.find(' ')))) << bad;
+    const CliRun ms = RunCli("maxspeed " + Move() + " --quiet " + bad);
+    EXPECT_EQ(ms.exit_code, 2) << bad << ": " << ms.err;
+    EXPECT_THAT(ms.err, HasSubstr(bad.substr(0, bad.find(' ')))) << bad;
+  }
+  // A thrust floor that cannot hold hover: the vehicle named, exit 2.
+  const CliRun hover = RunCli("maxspeed " + Move() + " --quiet --thrust-margin 0.49");
+  EXPECT_EQ(hover.exit_code, 2) << hover.err;
+  EXPECT_THAT(hover.err, HasSubstr("could not hold hover"));
+  const CliRun forced = RunCli("plan forest --quiet --max-speed 10 --duration 2 --max-jerk 0.5 --out " + dir.File("x.json"));
+  EXPECT_EQ(forced.exit_code, 3) << forced.err;
+  EXPECT_THAT(forced.err, HasSubstr("max_jerk"));
+  EXPECT_FALSE(std::filesystem::exists(dir.File("x.json")));
+}
+
+// Issue 14 item 4: maxspeed searches the limits (time-optimal plans of the same assignment under
+// scaled limits, certified, flown) beside the uniform retime, and writes the faster one.
+TEST(CliTest, MaxSpeedSearchesTheLimitsAndBeatsTheUniformRetime) {
+  TempDir dir;
+  const std::string field = StaggeredWalls(dir, 0.0);
+  const CliRun plan = RunCli("plan " + field + " --radius 0.07 --bounds 0,0,0,3,1.3,1 --start 0.3,0.65,0.5 "
+                             "--goal 2.7,0.65,0.5 --quiet --out " + dir.File("t.json"));
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  const CliRun run = RunCli("maxspeed " + dir.File("t.json") + " --runs 1 --ideal --tolerance 0.1 --json --quiet --out " +
+                            dir.File("fast.json"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto j = nlohmann::json::parse(run.out);
+  const auto& ls = j["limits_search"];
+  ASSERT_TRUE(ls["run"].get<bool>()) << ls.dump();
+  ASSERT_TRUE(ls["found"].get<bool>()) << ls.dump();
+  const double best = ls["duration_s"].get<double>();
+  // The answer is the shortest passing candidate; every failing one was faster still.
+  for (const auto& c : ls["candidates"]) {
+    if (c["passed"].get<bool>()) {
+      EXPECT_GE(c["duration_s"].get<double>(), best * (1 - 1e-12));
+    }
+  }
+  ASSERT_GT(j["duration_s"].get<double>(), 0.0);
+  EXPECT_NEAR(ls["time_saved_s"].get<double>(), j["duration_s"].get<double>() - best, 1e-9);
+  EXPECT_LT(best, j["duration_s"].get<double>()) << "the limits search found nothing faster than the uniform retime";
+  EXPECT_EQ(j["best"], "limits");
+  // The plan written: certified and within its recorded limits (proven again here), of the
+  // same route, and it flies as the search said (simulate, the same seed and noise).
+  const io::TrajectoryRecord rec = io::ReadTrajectoryJson(dir.File("fast.json"));
+  ASSERT_TRUE(rec.certificate && rec.certificate->certified());
+  ASSERT_TRUE(rec.limits);
+  planning::DynamicLimits l;
+  l.max_speed = rec.limits->max_speed;
+  l.max_acceleration = rec.limits->max_acceleration;
+  l.min_thrust = rec.limits->min_thrust;
+  l.max_thrust = rec.limits->max_thrust;
+  l.max_tilt = rec.limits->max_tilt;
+  l.max_jerk = rec.limits->max_jerk;
+  l.max_body_rate = rec.limits->max_body_rate;
+  EXPECT_TRUE(planning::ProveDynamicLimits(rec.trajectory, l, 1e-9).within);
+  EXPECT_NEAR(rec.trajectory.total_duration(), best, 1e-9);
+  const io::TrajectoryRecord original = io::ReadTrajectoryJson(dir.File("t.json"));
+  EXPECT_EQ(rec.piece_regions, original.piece_regions);
+  EXPECT_LT((rec.trajectory.Evaluate(rec.trajectory.total_duration()) - original.trajectory.Evaluate(
+                 original.trajectory.total_duration())).head<3>().norm(), 1e-6);
+  const CliRun fly = RunCli("simulate " + dir.File("fast.json") + " --ideal --max-error 0.05 --json --quiet");
+  EXPECT_EQ(fly.exit_code, 0) << fly.err;
+  EXPECT_NEAR(nlohmann::json::parse(fly.out)["worst_max_error_m"].get<double>(), ls["worst_max_error_m"].get<double>(),
+              1e-9);
+  // --search uniform is today's search alone; a CSV has no regions: the limits search says why.
+  const CliRun uniform = RunCli("maxspeed " + dir.File("t.json") + " --runs 1 --ideal --search uniform --json --quiet");
+  ASSERT_EQ(uniform.exit_code, 0) << uniform.err;
+  const auto u = nlohmann::json::parse(uniform.out);
+  EXPECT_FALSE(u["limits_search"]["run"].get<bool>());
+  EXPECT_DOUBLE_EQ(u["duration_s"].get<double>(), j["duration_s"].get<double>());
+  const CliRun csv = RunCli("maxspeed " + Move() + " --runs 1 --ideal --json --quiet");
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_FALSE(nlohmann::json::parse(csv.out)["limits_search"]["run"].get<bool>());
+}
+
 }  // namespace
 }  // namespace clutterfly::cli

@@ -13,6 +13,13 @@
 #include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
+namespace {
+std::string Number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
+  return buffer;
+}
+}  // namespace
 
 std::string ToString(BindingLimit limit) {
   switch (limit) {
@@ -23,6 +30,7 @@ std::string ToString(BindingLimit limit) {
     case BindingLimit::kMaxThrust: return "max_thrust";
     case BindingLimit::kMinThrust: return "min_thrust";
     case BindingLimit::kTilt: return "max_tilt";
+    case BindingLimit::kJerk: return "max_jerk";
     case BindingLimit::kSeveral: return "several limits together";
   }
   return "unknown";
@@ -381,7 +389,7 @@ class BernsteinChainProgram {
         hint_slack_(hint_slack),
         physical_cost_(physical_cost) {
     const int d = spec_.degree;
-    for (int order = 1; order <= 2; ++order) {
+    for (int order = 1; order <= 3; ++order) {
       // Stacked de Casteljau maps of the derivative's control points onto its sub-intervals.
       const int m = d - order + 1;
       Eigen::MatrixXd split = Eigen::MatrixXd::Identity(std::max(m, 1), std::max(m, 1));
@@ -559,8 +567,10 @@ class BernsteinChainProgram {
       cones.push_back(std::move(c));
     };
     const double grav = limits.gravity;
+    const double jerk = JerkLimit(limits);
     for (int j = 0; j < N; ++j) {
-      for (int order = 1; order <= 2; ++order) {
+      for (int order = 1; order <= 3; ++order) {
+        if (order == 3 && !std::isfinite(jerk)) continue;
         const Eigen::MatrixXd D = derivative_[order - 1] * basis.piece_map(j) / std::pow(T[j], order);
         for (Eigen::Index i = 0; i < D.rows(); ++i) {
           std::vector<std::vector<std::pair<int, double>>> x(3);
@@ -571,6 +581,10 @@ class BernsteinChainProgram {
           }
           if (order == 1) {
             if (std::isfinite(limits.max_speed)) cone(limits.max_speed, keep_ * limits.max_speed, {}, x, Eigen::Vector3d::Zero());
+            continue;
+          }
+          if (order == 3) {
+            cone(jerk, keep_ * jerk, {}, x, Eigen::Vector3d::Zero());
             continue;
           }
           if (std::isfinite(limits.max_acceleration)) {
@@ -644,7 +658,7 @@ class BernsteinChainProgram {
     return out;
   }
 
-  /** Solution::utilization of a chain, each limit apart (index: BindingLimit's kSpeed..kTilt,
+  /** Solution::utilization of a chain, each limit apart (index: BindingLimit's kSpeed..kJerk,
   minus 2) or all together (`which` -1). */
   std::vector<double> Utilization(const std::vector<Eigen::MatrixXd>& control_points, const std::vector<double>& T,
                                   const DynamicLimits& limits, int which = -1) const {
@@ -684,9 +698,22 @@ class BernsteinChainProgram {
           }
         }
       }
+      const double jerk = JerkLimit(limits);
+      if ((which < 0 || which == 5) && std::isfinite(jerk)) {
+        const Eigen::MatrixXd J = derivative_[2] * control_points[j].leftCols(3) / (T[j] * T[j] * T[j]);
+        worst = std::max(worst, std::cbrt(J.rowwise().norm().maxCoeff() / jerk));
+      }
       out[j] = worst;
     }
     return out;
+  }
+
+  /** The jerk bound the program imposes: max_jerk, and max_body_rate times the thrust floor
+  (|omega| <= |j| / |f| for a chain without yaw, |f| >= min_thrust; dynamic_limits.h). */
+  static double JerkLimit(const DynamicLimits& limits) {
+    double jerk = limits.max_jerk;
+    if (std::isfinite(limits.max_body_rate)) jerk = std::min(jerk, limits.max_body_rate * limits.min_thrust);
+    return jerk;
   }
 
  private:
@@ -696,9 +723,9 @@ class BernsteinChainProgram {
   double keep_;
   double hint_slack_;
   bool physical_cost_;
-  /** Control points of the first and second derivatives (of the sub-intervals) of a piece on
+  /** Control points of the first, second and third derivatives (of the sub-intervals) of a piece on
   s in [0, 1], as maps of its Bernstein control points. */
-  Eigen::MatrixXd derivative_[2];
+  Eigen::MatrixXd derivative_[3];
 };
 
 /** The descent stops once the trust radius on the pieces' shortening falls below this (log T). */
@@ -812,8 +839,8 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
     int count = 0;
     result.binding_limit = BindingLimit::kSeveral;
     const BindingLimit kinds[] = {BindingLimit::kSpeed, BindingLimit::kAcceleration, BindingLimit::kMaxThrust,
-                                  BindingLimit::kMinThrust, BindingLimit::kTilt};
-    for (int which = 0; which < 5; ++which) {
+                                  BindingLimit::kMinThrust, BindingLimit::kTilt, BindingLimit::kJerk};
+    for (int which = 0; which < 6; ++which) {
       const std::vector<double> u = program.Utilization(shape.control_points, T0, lim, which);
       if (*std::max_element(u.begin(), u.end()) > alpha_max) {
         named += (named.empty() ? "" : ", ") + ToString(kinds[which]);
@@ -909,6 +936,122 @@ TimeAllocationResult AllocateTime(const ChainSpec& spec, const std::vector<geome
     return AllocateTimeBySosSearch(spec, regions, options);
   }
   return AllocateTimeByBernsteinDescent(spec, regions, options);
+}
+
+ChainSpec ChainSpecOfTrajectory(const trajectory::PiecewisePolynomial& trajectory,
+                                const std::vector<Eigen::Vector3d>& waypoints, double tolerance) {
+  if (trajectory.empty() || trajectory.dim() < 3) {
+    throw std::invalid_argument("ChainSpecOfTrajectory: expected a trajectory with at least one piece and 3 outputs");
+  }
+  ChainSpec spec;
+  spec.num_pieces = trajectory.num_pieces();
+  spec.degree = trajectory.degree();
+  spec.continuity_order = spec.degree - 1;
+  spec.cost_derivative = std::min(spec.degree, 4);
+  auto breakpoint = [&](int k) -> Eigen::Vector3d {
+    return k < spec.num_pieces ? Eigen::Vector3d(trajectory.control_points(k).row(0).head<3>().transpose())
+                               : Eigen::Vector3d(trajectory.control_points(k - 1).bottomRows(1).leftCols(3).transpose());
+  };
+  BreakpointConstraint start;
+  start.breakpoint = 0;
+  start.position = breakpoint(0);
+  spec.constraints.push_back(start);
+  int last = 0;
+  for (size_t i = 0; i < waypoints.size(); ++i) {
+    int found = -1;
+    for (int k = last + 1; k < spec.num_pieces && found < 0; ++k) {
+      if ((breakpoint(k) - waypoints[i]).norm() <= tolerance) found = k;
+    }
+    if (found < 0) {
+      throw std::invalid_argument("ChainSpecOfTrajectory: waypoint " + std::to_string(i + 1) + " (" +
+                                  Number(waypoints[i].x()) + ", " + Number(waypoints[i].y()) + ", " +
+                                  Number(waypoints[i].z()) + ") is at no breakpoint of the trajectory after breakpoint " +
+                                  std::to_string(last));
+    }
+    BreakpointConstraint w;
+    w.breakpoint = found;
+    w.position = waypoints[i];
+    spec.constraints.push_back(w);
+    last = found;
+  }
+  BreakpointConstraint goal;
+  goal.breakpoint = spec.num_pieces;
+  goal.position = breakpoint(spec.num_pieces);
+  spec.constraints.push_back(goal);
+  return spec;
+}
+
+DynamicLimits ScaledLimits(const DynamicLimits& top, double s) {
+  ValidateDynamicLimits(top);
+  if (!(s > 0.0 && s <= 1.0)) {
+    throw std::invalid_argument("ScaledLimits: the scale must be in (0, 1], got " + Number(s));
+  }
+  DynamicLimits l = top;
+  l.max_speed = s * top.max_speed;
+  l.max_acceleration = s * s * top.max_acceleration;
+  l.max_thrust = top.gravity + s * s * (top.max_thrust - top.gravity);
+  l.min_thrust = top.gravity - s * s * (top.gravity - top.min_thrust);
+  l.max_jerk = s * s * s * top.max_jerk;
+  l.max_body_rate = s * top.max_body_rate;
+  return l;
+}
+
+FixedAssignmentRetime RetimeFixedAssignment(const trajectory::PiecewisePolynomial& plan, const ChainSpec& spec,
+                                            const std::vector<int>& piece_regions,
+                                            const std::vector<geometry::HPolytope>& regions,
+                                            const std::vector<environment::Obstacle>& inflated_obstacles,
+                                            const Eigen::AlignedBox3d& bounds, const DynamicLimits& limits,
+                                            const CertificateOptions& certificate, TimeAllocationOptions options) {
+  if (static_cast<int>(piece_regions.size()) != plan.num_pieces() || spec.num_pieces != plan.num_pieces()) {
+    throw std::invalid_argument("RetimeFixedAssignment: piece_regions and spec must have one entry per piece (" +
+                                std::to_string(plan.num_pieces()) + ")");
+  }
+  std::vector<geometry::HPolytope> piece_polytopes;
+  for (int r : piece_regions) {
+    if (r < 0 || r >= static_cast<int>(regions.size())) {
+      throw std::invalid_argument("RetimeFixedAssignment: piece region " + std::to_string(r) + " out of range");
+    }
+    piece_polytopes.push_back(regions[static_cast<size_t>(r)]);
+  }
+  FixedAssignmentRetime out;
+  UniformRetime uniform = FastestUniformRetime(plan, limits);
+  out.uniform_duration = uniform.trajectory.total_duration();
+  options.limits = limits;
+  options.polish.hint = plan.all_control_points();
+  std::optional<UniformRetime> allocated;
+  const TimeAllocationResult a = AllocateTime(spec, piece_polytopes, options);
+  out.message = a.message;
+  if (a.status == SolveStatus::kFeasible && !a.control_points.empty()) {
+    UniformRetime r = FastestUniformRetime(trajectory::PiecewisePolynomial(a.durations, a.control_points), limits);
+    if (r.trajectory.total_duration() < out.uniform_duration) {
+      allocated = std::move(r);
+    } else {
+      out.message = "allocation not faster than the uniform timing (" + Number(r.trajectory.total_duration()) +
+                    " s against " + Number(out.uniform_duration) + " s)";
+    }
+  } else {
+    out.message = "allocation " + ToString(a.status) + " (" + ToString(a.binding_limit) + "): " + a.message;
+  }
+  if (allocated) {
+    CertificateReport c = CertifyTrajectory(allocated->trajectory, piece_regions, regions, inflated_obstacles, bounds,
+                                            certificate);
+    if (c.certified && allocated->report.within) {
+      out.ok = true;
+      out.allocated = true;
+      out.trajectory = std::move(allocated->trajectory);
+      out.proof = std::move(allocated->report);
+      out.binding = std::move(allocated->binding);
+      out.certificate = std::move(c);
+      return out;
+    }
+    out.message = "the allocated chain failed its certificate (" + c.summary + ")";
+  }
+  out.certificate = CertifyTrajectory(uniform.trajectory, piece_regions, regions, inflated_obstacles, bounds, certificate);
+  out.ok = out.certificate.certified && uniform.report.within;
+  out.trajectory = std::move(uniform.trajectory);
+  out.proof = std::move(uniform.report);
+  out.binding = std::move(uniform.binding);
+  return out;
 }
 
 }  // namespace clutterfly::planning

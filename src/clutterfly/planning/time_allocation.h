@@ -14,8 +14,11 @@ piece is inside for all t), and the limits on the control points of the velocity
 acceleration in physical time (of each piece, or of its 2^limit_subdivisions halves by de
 Casteljau, which tightens the hull): |V_i| <= max_speed, |A_i| <= max_acceleration,
 |A_i + g e_z| <= max_thrust (cones), A_i,z + g >= min_thrust (linear), |A_i,xy| <=
-tan(max_tilt) (A_i,z + g) (a cone): each set is convex, so the limits hold for all t, as in
-ChainProgram::AddDynamicLimits. It is a sufficient condition for what the SOS polish allows;
+tan(max_tilt) (A_i,z + g) (a cone), and on the third derivative's |J_i| <= min(max_jerk,
+max_body_rate * min_thrust) (a cone; the chain has no yaw and |omega| <= |j| / |f|,
+dynamic_limits.h): each set is convex, so the limits hold for all t, as in
+ChainProgram::AddDynamicLimits (which has no jerk: kSosCompassSearch leaves jerk and body rate
+to the uniform retime after it). It is a sufficient condition for what the SOS polish allows;
 both are proven again on the result by the planner's certificate and ProveDynamicLimits.
  1. Initial shape: the unit-time chain without limits; piece j gets
     T0_j = max(v_j / max_speed, sqrt(a_j / a_budget)) from its largest velocity and
@@ -65,7 +68,11 @@ Every step is deterministic. */
 
 #include <Eigen/Core>
 
+#include <Eigen/Geometry>
+
+#include "clutterfly/environment/environment.h"
 #include "clutterfly/geometry/hpolytope.h"
+#include "clutterfly/planning/certificate.h"
 #include "clutterfly/planning/chain_spec.h"
 #include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/polish.h"
@@ -81,6 +88,7 @@ enum class BindingLimit {
   kMaxThrust,     ///< DynamicLimits::max_thrust
   kMinThrust,     ///< DynamicLimits::min_thrust
   kTilt,          ///< DynamicLimits::max_tilt
+  kJerk,          ///< DynamicLimits::max_jerk, or max_body_rate through it
   kSeveral,       ///< no single limit relaxed makes it feasible
 };
 std::string ToString(BindingLimit limit);
@@ -165,5 +173,60 @@ a spec.cost_derivative < 1, or an option out of its documented range (the messag
 [[nodiscard]] TimeAllocationResult AllocateTime(const ChainSpec& spec,
                                                 const std::vector<geometry::HPolytope>& regions,
                                                 const TimeAllocationOptions& options = {});
+
+/** The chain of a planned trajectory, for re-timing it with its assignment fixed: the degree of
+`trajectory`, continuity C^(d-1) and the cost derivative min(d, 4) (the planner's chain), at rest
+at its first and last points, and each of `waypoints`, in order, at the first breakpoint after
+the previous one's where the trajectory passes within `tolerance` metres of it (the planner puts
+every waypoint at a breakpoint). Durations empty.
+@throws std::invalid_argument on an empty trajectory, fewer than 3 outputs, or a waypoint at no
+breakpoint (the message names it). */
+[[nodiscard]] ChainSpec ChainSpecOfTrajectory(const trajectory::PiecewisePolynomial& trajectory,
+                                              const std::vector<Eigen::Vector3d>& waypoints,
+                                              double tolerance = 1e-6);
+
+/** A family of limits that generalizes the uniform time scale: for s in (0, 1], what every
+trajectory within `top` satisfies once slowed uniformly by 1/s, and nothing more:
+    max_speed s v,  max_acceleration s^2 a,  thrust in [g - s^2 (g - f_min), g + s^2 (f_max - g)],
+    max_tilt unchanged (s^2 |a_xy| <= tan(theta) (s^2 a_z + g) follows from the limit at s = 1),
+    max_jerk s^3 j,  max_body_rate s w  (dynamic_limits.h).
+An allocation under ScaledLimits(top, s) can therefore always be at least as fast as the uniform
+retime by 1/s of one under `top`; s = 1 is `top`.
+@throws std::invalid_argument unless 0 < s <= 1; as ValidateDynamicLimits(top). */
+[[nodiscard]] DynamicLimits ScaledLimits(const DynamicLimits& top, double s);
+
+/** A planned chain re-timed with its assignment (regions, pieces' region sequence) fixed. */
+struct FixedAssignmentRetime {
+  /** True when `trajectory` is certified in its regions and proven within the limits. */
+  bool ok{false};
+  trajectory::PiecewisePolynomial trajectory;
+  /** True when the allocation (AllocateTime) gave `trajectory`; false when the uniform retime
+  of the given chain was faster (or the allocation failed or was not certified). */
+  bool allocated{false};
+  /** The proven fastest uniform timing of the given chain within the limits (seconds): what
+  the allocation is compared against. */
+  double uniform_duration{0.0};
+  DynamicLimitsReport proof;
+  /** The limit that set the final uniform scale (FastestUniformRetime::binding). */
+  std::string binding;
+  CertificateReport certificate;
+  /** The allocation's message (why it was not kept, when it was not). */
+  std::string message;
+};
+
+/** Re-times `plan` (any timing; its control points are the chain's start) under `limits`:
+AllocateTime(spec, the regions of piece_regions, options with these limits, the plan as the
+hint), the allocated chain's fastest uniform timing within the limits proven
+(FastestUniformRetime, so the proof holds exactly whatever the program's conservatism), and
+kept when it is faster than the fastest uniform timing of `plan` itself and passes
+CertifyTrajectory() against the same regions, obstacles and bounds; otherwise the uniform
+timing of `plan`, certified the same way. Deterministic.
+@throws std::invalid_argument as AllocateTime(), CertifyTrajectory() and ProveDynamicLimits(). */
+[[nodiscard]] FixedAssignmentRetime RetimeFixedAssignment(
+    const trajectory::PiecewisePolynomial& plan, const ChainSpec& spec,
+    const std::vector<int>& piece_regions, const std::vector<geometry::HPolytope>& regions,
+    const std::vector<environment::Obstacle>& inflated_obstacles, const Eigen::AlignedBox3d& bounds,
+    const DynamicLimits& limits, const CertificateOptions& certificate = {},
+    TimeAllocationOptions options = {});
 
 }  // namespace clutterfly::planning

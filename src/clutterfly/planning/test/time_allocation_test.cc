@@ -311,7 +311,149 @@ TEST(TimeAllocationTest, BindingLimitNames) {
   EXPECT_EQ(ToString(BindingLimit::kMaxThrust), "max_thrust");
   EXPECT_EQ(ToString(BindingLimit::kMinThrust), "min_thrust");
   EXPECT_EQ(ToString(BindingLimit::kTilt), "max_tilt");
+  EXPECT_EQ(ToString(BindingLimit::kJerk), "max_jerk");
   EXPECT_EQ(ToString(BindingLimit::kSeveral), "several limits together");
+}
+
+// --- jerk and body rate (issue 14 item 2) ---
+
+/** Largest jerk norm by dense sampling (independent of the program's control points). */
+double SampledJerk(const trajectory::PiecewisePolynomial& t, int n = 4000) {
+  double m = 0.0;
+  for (int j = 0; j < t.num_pieces(); ++j) {
+    for (int k = 0; k <= n; ++k) m = std::max(m, t.EvaluatePiece(j, static_cast<double>(k) / n, 3).head<3>().norm());
+  }
+  return m;
+}
+
+TEST(BernsteinTimeAllocationTest, JerkAndBodyRateLimitsHoldAndCostTime) {
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = 1.0;
+  o.limits.min_thrust = 6.0;
+  o.limits.max_thrust = 14.0;
+  const TimeAllocationResult free = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(free.status, SolveStatus::kFeasible) << free.message;
+  const double free_jerk = SampledJerk(trajectory::PiecewisePolynomial(free.durations, free.control_points));
+  // A jerk limit at a third of what the unconstrained allocation uses: it holds when sampled,
+  // the proof agrees, and the allocation is slower.
+  TimeAllocationOptions j = o;
+  j.limits.max_jerk = free_jerk / 3;
+  const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), j);
+  ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+  const trajectory::PiecewisePolynomial traj(r.durations, r.control_points);
+  EXPECT_LE(SampledJerk(traj), j.limits.max_jerk);
+  const DynamicLimitsReport proof = ProveDynamicLimits(traj, j.limits);
+  EXPECT_TRUE(proof.within) << proof.summary;
+  EXPECT_GT(Total(r.durations), Total(free.durations));
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  EXPECT_TRUE(CertifyTrajectory(traj, c.piece_regions, c.regions, {}, bounds).certified);
+  // A body-rate limit is imposed through the jerk: |omega| <= |j| / min_thrust.
+  TimeAllocationOptions w = o;
+  w.limits.max_body_rate = 0.5;
+  const TimeAllocationResult b = AllocateTime(c.spec, PieceRegions(c), w);
+  ASSERT_EQ(b.status, SolveStatus::kFeasible) << b.message;
+  const trajectory::PiecewisePolynomial bt(b.durations, b.control_points);
+  const DynamicLimitsReport bp = ProveDynamicLimits(bt, w.limits);
+  EXPECT_TRUE(bp.within) << bp.summary;
+  EXPECT_LE(SampledJerk(bt), 0.5 * w.limits.min_thrust);
+}
+
+TEST(BernsteinTimeAllocationTest, ImpossibleJerkLimitIsInfeasibleAndNamed) {
+  // A rest-to-rest quintic over D = 1 m (the one piece is fixed by its ends): jerk
+  // 60 D (1 - 6 s + 6 s^2) / T^3, largest 60 D / T^3 at the ends; at most 0.01 m/s^3 needs
+  // T >= 18.2 s: infeasible within 10 s, feasible within 100 s.
+  TimeAllocationOptions o;
+  o.limits.max_speed = 2.0;
+  o.limits.max_jerk = 0.01;
+  o.max_total_duration = 10.0;
+  const TimeAllocationResult r = AllocateTime(OnePiece(5, {1, 0, 0}), FreeSpace(1), o);
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible);
+  EXPECT_EQ(r.binding_limit, BindingLimit::kJerk);
+  EXPECT_THAT(r.message, HasSubstr("relaxing max_jerk alone helps"));
+  o.max_total_duration = 100.0;
+  const TimeAllocationResult slow = AllocateTime(OnePiece(5, {1, 0, 0}), FreeSpace(1), o);
+  ASSERT_EQ(slow.status, SolveStatus::kFeasible) << slow.message;
+  EXPECT_GT(slow.durations[0], std::cbrt(60.0 / 0.01));
+}
+
+// --- re-timing a planned chain with its assignment fixed (maxspeed, issue 14 item 4) ---
+
+TEST(FixedAssignmentRetimeTest, ChainSpecOfTrajectoryFindsTheWaypointsBreakpoints) {
+  const Corridor c = MakeCorridor();
+  const PolishResult p = SolveSosPolish(c.spec, PieceRegions(c), PolishOptions{});
+  ASSERT_EQ(p.status, SolveStatus::kOptimal) << p.message;
+  const trajectory::PiecewisePolynomial plan(std::vector<double>(6, 1.0), p.control_points);
+  const ChainSpec spec = ChainSpecOfTrajectory(plan, {{1, 0, 0}, {1, 1, 0}});
+  ASSERT_EQ(spec.constraints.size(), 4u);
+  EXPECT_EQ(spec.constraints[1].breakpoint, 2);
+  EXPECT_EQ(spec.constraints[2].breakpoint, 4);
+  EXPECT_EQ(spec.constraints[3].breakpoint, 6);
+  EXPECT_LT((spec.constraints[3].position - Eigen::Vector3d(2, 1, 0)).norm(), 1e-6);
+  EXPECT_EQ(spec.degree, plan.degree());
+  EXPECT_EQ(spec.continuity_order, plan.degree() - 1);
+  try {
+    (void)ChainSpecOfTrajectory(plan, {{1, 1, 0}, {1, 0, 0}});  // out of order
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("waypoint 2"));
+  }
+}
+
+TEST(FixedAssignmentRetimeTest, ScaledLimitsHoldEveryUniformlySlowedTrajectory) {
+  // The family generalizes the uniform time scale: a chain within the top limits, slowed by
+  // 1/s, is proven within ScaledLimits(top, s) for every s (an independent proof per s).
+  const Corridor c = MakeCorridor();
+  const PolishResult p = SolveSosPolish(c.spec, PieceRegions(c), PolishOptions{});
+  ASSERT_EQ(p.status, SolveStatus::kOptimal);
+  DynamicLimits top;
+  top.max_speed = 2.0;
+  top.max_acceleration = 6.0;
+  top.min_thrust = 5.0;
+  top.max_thrust = 15.0;
+  top.max_tilt = 0.5;
+  top.max_jerk = 40.0;
+  top.max_body_rate = 6.0;
+  const UniformRetime fast = FastestUniformRetime(trajectory::PiecewisePolynomial(std::vector<double>(6, 1.0), p.control_points), top);
+  ASSERT_TRUE(fast.report.within);
+  for (double s : {1.0, 0.8, 0.5, 0.2}) {
+    std::vector<double> T = fast.trajectory.durations();
+    for (double& t : T) t /= s;
+    const DynamicLimits l = ScaledLimits(top, s);
+    const DynamicLimitsReport r = ProveDynamicLimits(trajectory::PiecewisePolynomial(T, p.control_points), l, 1e-9);
+    EXPECT_TRUE(r.within) << s << ": " << r.summary;
+  }
+  EXPECT_THROW((void)ScaledLimits(top, 0.0), std::invalid_argument);
+  EXPECT_THROW((void)ScaledLimits(top, 1.5), std::invalid_argument);
+}
+
+TEST(FixedAssignmentRetimeTest, RetimedChainIsCertifiedWithinLimitsAndNoSlowerThanUniform) {
+  const Corridor c = MakeCorridor();
+  const PolishResult p = SolveSosPolish(c.spec, PieceRegions(c), PolishOptions{});
+  ASSERT_EQ(p.status, SolveStatus::kOptimal);
+  const trajectory::PiecewisePolynomial plan(std::vector<double>(6, 1.0), p.control_points);
+  DynamicLimits l;
+  l.max_speed = 1.0;
+  l.min_thrust = 6.0;
+  l.max_thrust = 14.0;
+  l.max_jerk = 20.0;
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  const FixedAssignmentRetime r = RetimeFixedAssignment(plan, ChainSpecOfTrajectory(plan, {{1, 0, 0}, {1, 1, 0}}),
+                                                        c.piece_regions, c.regions, {}, bounds, l, {}, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_TRUE(r.allocated) << r.message;
+  // Independent checks: the certificate again, the limits again, and the uniform timing.
+  EXPECT_TRUE(CertifyTrajectory(r.trajectory, c.piece_regions, c.regions, {}, bounds).certified);
+  EXPECT_TRUE(ProveDynamicLimits(r.trajectory, l, 1e-9).within);
+  EXPECT_LE(SampledJerk(r.trajectory), l.max_jerk);
+  EXPECT_NEAR(r.uniform_duration, FastestUniformRetime(plan, l).trajectory.total_duration(), 1e-9);
+  EXPECT_LT(r.trajectory.total_duration(), r.uniform_duration);
+  // The waypoints are kept.
+  EXPECT_LT((r.trajectory.Evaluate(r.trajectory.durations()[0] + r.trajectory.durations()[1]).head<3>() -
+             Eigen::Vector3d(1, 0, 0)).norm(), 1e-6);
 }
 
 }  // namespace
