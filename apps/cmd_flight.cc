@@ -222,6 +222,8 @@ struct LimitsSearch {
   planning::DynamicLimits top;
   struct Candidate {
     double scale{0.0};
+    /** The rung's top body rate (rad/s; infinity: none). */
+    double top_body_rate{std::numeric_limits<double>::infinity()};
     bool certified{false};
     bool allocated{false};
     double duration{0.0};
@@ -259,10 +261,12 @@ LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment:
   ta.time_weight = 0.0;  // time-optimal
   ta.polish.margin = 1e-6;  // the planner's (PlannerOptions::margin)
   int evaluation = 0;
+  planning::DynamicLimits rung_top = top;
   auto evaluate = [&](double scale) {
     LimitsSearch::Candidate c;
     c.scale = scale;
-    const planning::DynamicLimits limits = planning::ScaledLimits(top, scale);
+    c.top_body_rate = rung_top.max_body_rate;
+    const planning::DynamicLimits limits = planning::ScaledLimits(rung_top, scale);
     planning::FixedAssignmentRetime rt = planning::RetimeFixedAssignment(
         record.trajectory, spec, checks.piece_regions, checks.regions, checks.inflated_obstacles, checks.bounds,
         limits, co, ta);
@@ -271,7 +275,8 @@ LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment:
     c.duration = rt.trajectory.empty() ? 0.0 : rt.trajectory.total_duration();
     c.binding = rt.binding;
     progress.Finish();
-    progress.Note(fmt::format("limits x{:.3f}: {:.3f} s ({}{})", scale, c.duration,
+    progress.Note(fmt::format("limits x{:.3f} (top body rate {:.3g} rad/s): {:.3f} s ({}{})", scale,
+                              rung_top.max_body_rate, c.duration,
                               rt.allocated ? "allocated" : "uniform", rt.ok ? "" : ", not certified"));
     if (!rt.ok) {
       c.problem = "not certified: " + (rt.certificate.certified ? rt.proof.summary : rt.certificate.summary);
@@ -290,34 +295,81 @@ LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment:
       out.best = std::move(rt);
       out.best_flights = c.flights;
       out.best_scale = scale;
+      out.top = rung_top;
     }
     out.candidates.push_back(c);
     return passed;
   };
-  // The whole envelope first; then halving until a scale passes; then bisection (in log s)
-  // between the passing and the failing scale until their durations, or the scales, are within
-  // `tolerance` (the allocation is local: its duration need not be continuous in s).
+  // One rung: the whole envelope first; then halving until a scale passes; then bisection (in
+  // log s) between the passing and the failing scale until their durations, or the scales, are
+  // within `tolerance` (the allocation is local: its duration need not be continuous in s).
+  // Returns true when s = 1 passed.
   constexpr double kMinScale = 1.0 / 16;
   constexpr int kMaxEvaluations = 16;
-  double pass = 0.0, fail = 0.0;
-  double pass_duration = 0.0, fail_duration = 0.0;
-  if (evaluate(1.0)) return out;
-  fail = 1.0;
-  fail_duration = out.candidates.back().duration;
-  for (double s = 0.5; s >= kMinScale; s /= 2) {
-    if (evaluate(s)) {
-      pass = s;
+  auto search_rung = [&]() {
+    const size_t first = out.candidates.size();
+    auto evaluations_of_rung = [&]() { return static_cast<int>(out.candidates.size() - first); };
+    double pass = 0.0, fail = 0.0;
+    double pass_duration = 0.0, fail_duration = 0.0;
+    if (evaluate(1.0)) return true;
+    fail = 1.0;
+    fail_duration = out.candidates.back().duration;
+    for (double s = 0.5; s >= kMinScale; s /= 2) {
+      if (evaluate(s)) {
+        pass = s;
+        pass_duration = out.candidates.back().duration;
+        break;
+      }
+      fail = s;
+      fail_duration = out.candidates.back().duration;
+    }
+    if (pass == 0.0) return false;
+    while (evaluations_of_rung() < kMaxEvaluations && pass_duration > 0.0 &&
+           (pass_duration - fail_duration) > tolerance * pass_duration && fail / pass > 1.0 + tolerance) {
+      const double mid = std::sqrt(pass * fail);
+      if (evaluate(mid)) {
+        pass = mid;
+        pass_duration = out.candidates.back().duration;
+      } else {
+        fail = mid;
+        fail_duration = out.candidates.back().duration;
+      }
+    }
+    if (out.found && out.top.max_body_rate == rung_top.max_body_rate && out.best_scale == pass) {
+      out.failing_scale = fail;
+      out.failing_duration = fail_duration;
+    }
+    return false;
+  };
+  // First axis: the scale s of every limit together (the top limits as given).
+  rung_top = top;
+  if (search_rung() || std::isfinite(top.max_body_rate) || !(top.min_thrust > 0.0)) return out;
+  // Second axis, when no --max-body-rate was given: the body rate alone, the other limits at the
+  // top (s = 1): 16 rad/s halved until it passes (down to 1 rad/s), then bisection in log w
+  // between the passing and the failing rate until their durations, or the rates, are within
+  // `tolerance`.
+  auto at_rate = [&](double w) {
+    rung_top = top;
+    rung_top.max_body_rate = w;
+    return evaluate(1.0);
+  };
+  double pass = 0.0, fail = std::numeric_limits<double>::infinity();
+  double pass_duration = 0.0, fail_duration = out.candidates.front().duration;
+  for (double w = 16.0; w >= 1.0; w /= 2) {
+    if (at_rate(w)) {
+      pass = w;
       pass_duration = out.candidates.back().duration;
       break;
     }
-    fail = s;
+    fail = w;
     fail_duration = out.candidates.back().duration;
   }
-  if (pass == 0.0) return out;
-  while (static_cast<int>(out.candidates.size()) < kMaxEvaluations && pass_duration > 0.0 &&
-         (pass_duration - fail_duration) > tolerance * pass_duration && fail / pass > 1.0 + tolerance) {
+  if (pass == 0.0 || !std::isfinite(fail)) return out;
+  for (int i = 0; i < kMaxEvaluations && (pass_duration - fail_duration) > tolerance * pass_duration &&
+                  fail / pass > 1.0 + tolerance;
+       ++i) {
     const double mid = std::sqrt(pass * fail);
-    if (evaluate(mid)) {
+    if (at_rate(mid)) {
       pass = mid;
       pass_duration = out.candidates.back().duration;
     } else {
@@ -325,8 +377,6 @@ LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment:
       fail_duration = out.candidates.back().duration;
     }
   }
-  out.failing_scale = fail;
-  out.failing_duration = fail_duration;
   return out;
 }
 
@@ -509,7 +559,9 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
       } else {
         Json lc = Json::array();
         for (const auto& c : limits.candidates) {
-          lc.push_back({{"scale", c.scale}, {"certified", c.certified}, {"allocated", c.allocated},
+          lc.push_back({{"scale", c.scale},
+                      {"top_body_rate_rad_s", std::isfinite(c.top_body_rate) ? Json(c.top_body_rate) : Json(nullptr)},
+                      {"certified", c.certified}, {"allocated", c.allocated},
                         {"duration_s", c.duration}, {"passed", c.certified && c.flights.passed},
                         {"failed_runs", c.flights.failed_runs}, {"worst_max_error_m", c.flights.worst_max_error},
                         {"mean_rms_error_m", c.flights.mean_rms_error},
