@@ -597,16 +597,22 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     } else {
       if (limits.found) {
         const planning::FixedAssignmentRetime& b = limits.best;
+        const std::string rate = std::isfinite(limits.top.max_body_rate)
+                                     ? fmt::format(", top body rate {:.3g} rad/s", limits.top.max_body_rate)
+                                     : std::string();
         std::printf("fastest plan within scaled limits: %.3f s, proven peak speed %.2f m/s (limits x%.3f of the "
-                    "top limits, %s)\n",
-                    limits_duration, b.proof.max_speed, limits.best_scale,
+                    "top limits%s, %s)\n",
+                    limits_duration, b.proof.max_speed, limits.best_scale, rate.c_str(),
                     b.allocated ? "durations re-allocated" : "the uniform timing was faster");
         std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s, mean RMS %s\n",
                     a->runs, Metres(a->max_error).c_str(), Metres(limits.best_flights.worst_max_error).c_str(),
                     Metres(limits.best_flights.mean_rms_error).c_str());
-        if (result.duration > 0.0) {
+        if (result.duration > 0.0 && limits_duration <= result.duration) {
           std::printf("  against the uniform retime of the plan: %.3f s saved (%.1f %%)\n",
                       result.duration - limits_duration, 100 * (result.duration - limits_duration) / result.duration);
+        } else if (result.duration > 0.0) {
+          std::printf("  the uniform retime of the plan is faster, by %.3f s (%.1f %%): it is the answer\n",
+                      limits_duration - result.duration, 100 * (limits_duration - result.duration) / result.duration);
         }
       } else if (limits.not_run.empty()) {
         std::printf("no plan within scaled limits down to x%.4g flies within the bounds\n", 1.0 / 16);
