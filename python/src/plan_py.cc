@@ -208,7 +208,8 @@ void DefinePlan(py::module_& m) {
            const std::string& branching, double time_limit, double gap, int max_regions, double coverage,
            const py::object& regions_arg, int threads, double tracking_margin, double require_margin,
            double max_speed, std::optional<double> max_acceleration, std::optional<double> max_tilt,
-           double thrust_margin, bool time_allocation, double time_weight,
+           double thrust_margin, std::optional<double> max_jerk, std::optional<double> max_body_rate,
+           bool time_allocation, double time_weight,
            const std::string& time_allocation_method, const py::object& progress, bool raise_on_failure) {
           if (duration && speed) throw std::invalid_argument("plan: give duration or speed, not both");
           environment::Environment env = EnvironmentOf(env_arg);
@@ -231,6 +232,8 @@ void DefinePlan(py::module_& m) {
           settings.max_acceleration = max_acceleration;
           settings.max_tilt = max_tilt;
           settings.thrust_margin = thrust_margin;
+          settings.max_jerk = max_jerk;
+          settings.max_body_rate = max_body_rate;
           settings.time_allocation = time_allocation;
           settings.time_weight = time_weight;
           settings.time_allocation_method = time_allocation_method;
@@ -303,7 +306,8 @@ void DefinePlan(py::module_& m) {
         py::arg("coverage") = 0.8, py::arg("regions") = py::none(), py::arg("threads") = 0,
         py::arg("tracking_margin") = 0.01, py::arg("require_margin") = 0.0, py::arg("max_speed") = 1.0,
         py::arg("max_acceleration") = py::none(), py::arg("max_tilt") = py::none(),
-        py::arg("thrust_margin") = 0.2, py::arg("time_allocation") = false, py::arg("time_weight") = 0.0,
+        py::arg("thrust_margin") = 0.2, py::arg("max_jerk") = py::none(), py::arg("max_body_rate") = py::none(),
+        py::arg("time_allocation") = false, py::arg("time_weight") = 0.0,
         py::arg("time_allocation_method") = "descent", py::arg("progress") = py::none(),
         py::arg("raise_on_failure") = false,
         R"doc(Plans a certified trajectory, as `clutterfly plan` does (docs/cli.md): IRIS regions,
@@ -311,7 +315,8 @@ the mixed-integer assignment of pieces to regions, the polish, the independent c
 the certified plan timed uniformly: the fastest timing whose speed, acceleration, thrust and tilt
 are proven within max_speed (m/s, default 1), max_acceleration (m/s^2), max_tilt (degrees) and
 the default Crazyflie's thrust range less thrust_margin, or to `duration` (s) or a peak `speed`
-(m/s) with the limits proven (a timing outside them is infeasible).
+(m/s) with the limits proven (a timing outside them is infeasible). max_jerk (m/s^3) and
+max_body_rate (rad/s): the CLI's --max-jerk and --max-body-rate (default none).
 
 environment: a course name, a YAML or URDF path, or a clutterfly.Environment.
 start, goal (3 numbers), via (N x 3), bounds (6 numbers), radius (m), seeds (N x 3, extra IRIS

@@ -46,6 +46,8 @@ def assert_same_trajectory(a, b):
     ("strings", {"speed": 1.5}),
     ("walls", {"duration": 4.0, "pieces": 9}),
     ("forest", {"time_allocation": True}),
+    ("forest", {"max_body_rate": 6.0, "time_allocation": True}),
+    ("strings", {"max_jerk": 60.0}),
     (str(SOURCE_DIR / "data/courses/forest.urdf"), URDF_ARGS),
     (str(SOURCE_DIR / "data/courses/forest.urdf"), dict(URDF_ARGS, tracking_margin=0.0, mode="paper")),
 ])
