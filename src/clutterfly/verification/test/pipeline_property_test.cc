@@ -11,7 +11,9 @@
 // it (TimePlan under the default PlanSettings' limits: 1 m/s, the Crazyflie's thrust range less
 // its margin) and its limits are checked twice: the proof (ProveDynamicLimits) and dense
 // sampling of speed, thrust and tilt; with CLUTTERFLY_PROPERTY_TIME_ALLOCATION=1 the pieces'
-// durations are allocated (PlannerOptions::time_allocation) before that timing. (issue 14)
+// durations are allocated (PlannerOptions::time_allocation) before that timing; with
+// CLUTTERFLY_PROPERTY_BODY_RATE=W (rad/s) a body-rate limit joins the limits, and the samples
+// check the roll and pitch rate |j - (j.z_b) z_b| / |f| against it too. (issue 14)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -43,6 +45,7 @@ struct LimitsTally {
   int sampled_violations{0};
   double worst_sampled_speed_ratio{0.0};
   double worst_sampled_thrust_ratio{0.0};
+  double worst_sampled_rate_ratio{0.0};
 };
 LimitsTally g_limits;
 
@@ -63,6 +66,13 @@ void SampleLimits(const trajectory::PiecewisePolynomial& t, const planning::Dyna
           f.norm() < l.min_thrust * (1 - 1e-9)) {
         bad = true;
       }
+      if (std::isfinite(l.max_body_rate)) {
+        const Eigen::Vector3d j = t.Position(tt, 3);
+        const Eigen::Vector3d z = f.normalized();
+        const double rate = (j - j.dot(z) * z).norm() / f.norm();
+        g_limits.worst_sampled_rate_ratio = std::max(g_limits.worst_sampled_rate_ratio, rate / l.max_body_rate);
+        if (rate > l.max_body_rate * (1 + 1e-9)) bad = true;
+      }
     }
     t0 += T;
   }
@@ -73,7 +83,8 @@ PlannerAnswer PlanWithPipeline(const environment::Environment& env) {
   environment::ValidateEnvironment(env);  // throws std::invalid_argument: an explained failure
   const bool limits = EnvInt("CLUTTERFLY_PROPERTY_LIMITS", 0) != 0;
   const bool allocate = EnvInt("CLUTTERFLY_PROPERTY_TIME_ALLOCATION", 0) != 0;
-  const planning::PlanSettings settings;
+  planning::PlanSettings settings;
+  if (const char* rate = std::getenv("CLUTTERFLY_PROPERTY_BODY_RATE")) settings.max_body_rate = std::atof(rate);
   planning::PipelineOptions po;
   if (allocate) {
     planning::TimeAllocationOptions ta;
@@ -113,9 +124,10 @@ TEST(PipelinePropertyTest, NoReturnedTrajectoryPenetratesAndEveryFailureIsExplai
   for (const auto& [status, n] : report.failure_statuses) std::printf("  %s: %d\n", status.c_str(), n);
   if (g_limits.timed > 0) {
     std::printf("limits: timed %d (allocated %d), proof violations %d, sampled violations %d, "
-                "largest sampled speed / limit %.9f, thrust / ceiling %.9f\n",
+                "largest sampled speed / limit %.9f, thrust / ceiling %.9f, body rate / limit %.9f\n",
                 g_limits.timed, g_limits.allocated, g_limits.proof_violations, g_limits.sampled_violations,
-                g_limits.worst_sampled_speed_ratio, g_limits.worst_sampled_thrust_ratio);
+                g_limits.worst_sampled_speed_ratio, g_limits.worst_sampled_thrust_ratio,
+                g_limits.worst_sampled_rate_ratio);
   }
   EXPECT_EQ(g_limits.proof_violations, 0);
   EXPECT_EQ(g_limits.sampled_violations, 0);
