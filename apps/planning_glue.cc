@@ -55,6 +55,9 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
                       "With --time-allocation: 'descent' (second-order cone programs) or 'sos-search' "
                       "(SOS polishes, slower; the first method)")
       ->capture_default_str();
+  command->add_flag("--time-allocation-split", flags->time_allocation_split,
+                    "With --time-allocation: split every piece in two first (the same path, each half "
+                    "in its piece's region): twice the pieces, often shorter durations, a larger program");
   command->add_option("--time-weight", flags->time_weight,
                       "With --time-allocation: weight of the snap cost against the total time")
       ->capture_default_str();

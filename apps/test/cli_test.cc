@@ -671,5 +671,31 @@ TEST(CliTest, MaxSpeedSearchesTheLimitsAndBeatsTheUniformRetime) {
   EXPECT_FALSE(nlohmann::json::parse(csv.out)["limits_search"]["run"].get<bool>());
 }
 
+// The allocation over split pieces: twice the pieces, each recorded in its piece's region,
+// certified, within the proven limits, and on walls faster than without the split (one piece per
+// region is what held walls back, bench/results/limits.md).
+TEST(CliTest, TimeAllocationSplitDoublesThePiecesAndIsFasterOnWalls) {
+  TempDir dir;
+  const CliRun whole = RunCli("plan walls --time-allocation --json --quiet");
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  const CliRun split = RunCli("plan walls --time-allocation --time-allocation-split --json --quiet --out " +
+                              dir.File("s.json"));
+  ASSERT_EQ(split.exit_code, 0) << split.err;
+  const auto w = nlohmann::json::parse(whole.out);
+  const auto s = nlohmann::json::parse(split.out);
+  EXPECT_EQ(s["pieces"].get<int>(), 2 * w["pieces"].get<int>());
+  EXPECT_EQ(s["certificate"]["status"], "certified");
+  EXPECT_LT(s["duration_s"].get<double>(), w["duration_s"].get<double>());
+  EXPECT_LE(s["limits"]["proven_max_speed_m_s"].get<double>(), 1.0);
+  const auto& wr = w["piece_regions"];
+  const auto& sr = s["piece_regions"];
+  ASSERT_EQ(sr.size(), 2 * wr.size());
+  for (size_t j = 0; j < sr.size(); ++j) EXPECT_EQ(sr[j], wr[j / 2]) << j;
+  // The file reads back and its pieces fly (the certificate is checked again by export's split
+  // machinery elsewhere; here the record's own consistency).
+  const io::TrajectoryRecord rec = io::ReadTrajectoryJson(dir.File("s.json"));
+  EXPECT_EQ(static_cast<int>(rec.piece_regions.size()), rec.trajectory.num_pieces());
+}
+
 }  // namespace
 }  // namespace clutterfly::cli

@@ -262,6 +262,7 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
                               "'" + s.time_allocation_method + "', expected 'descent' or 'sos-search'");
     }
     ta.time_weight = s.time_weight;
+    ta.split_pieces = s.time_allocation_split;
     ta.limits = DynamicLimitsOf(s);
     po.planner.time_allocation = ta;
   }

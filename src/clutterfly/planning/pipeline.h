@@ -137,6 +137,9 @@ struct PlanSettings {
   /** How the durations are searched: "descent" (TimeAllocationMethod::kBernsteinDescent) or
   "sos-search" (kSosCompassSearch). */
   std::string time_allocation_method{"descent"};
+  /** Split every polished piece in two before the allocation (TimeAllocationOptions::
+  split_pieces): twice the pieces, often shorter durations, a larger program. */
+  bool time_allocation_split{false};
 };
 
 /** A PlanSettings member out of range: field() is the member's name ("time_limit"), detail()

@@ -274,6 +274,9 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
   std::vector<double> durations(candidate.size(), 1.0);
   const std::vector<Eigen::MatrixXd> unit_candidate = candidate;
   double allocated_snap = 0.0;
+  // The region of each returned piece: the assignment's, or its split (TimeAllocationOptions::
+  // split_pieces) when the allocation is kept.
+  std::vector<int> piece_assignment = assignment;
   if (options.time_allocation) {
     TimeAllocationStatistics& ta = result.stats.time_allocation;
     ta.requested = true;
@@ -311,6 +314,10 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
       if (keep) {
         candidate = allocated.control_points;
         durations = allocated.durations;
+        if (!allocated.piece_of.empty()) {
+          piece_assignment.clear();
+          for (int j : allocated.piece_of) piece_assignment.push_back(assignment[static_cast<size_t>(j)]);
+        }
         ta.allocated = true;
         allocated_snap = allocated.snap;
         for (double d : durations) ta.duration += d;
@@ -327,7 +334,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
   CertificateOptions co;
   co.margin = options.certificate_margin;
   trajectory::PiecewisePolynomial traj(durations, candidate);
-  CertificateReport report = CertifyTrajectory(traj, assignment, polytopes,
+  CertificateReport report = CertifyTrajectory(traj, piece_assignment, polytopes,
                                                problem.inflated_obstacles, problem.bounds, co);
   if (!report.certified && result.stats.time_allocation.allocated) {
     // The allocated chain failed; the polished unit-time chain may still pass.
@@ -337,6 +344,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     result.stats.time_allocation.allocated = false;
     result.stats.time_allocation.message =
         "its chain failed the certificate (" + report.summary + "); unit pieces kept";
+    piece_assignment = assignment;
     if (second.certified) {
       traj = unit;
       report = second;
@@ -357,7 +365,7 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
   }
   result.stats.certificate_seconds = Since(t2);
   result.certificate = report;
-  result.piece_regions = assignment;
+  result.piece_regions = piece_assignment;
   if (!report.certified) {
     result.status = PlanStatus::kCertificateFailed;
     result.message = "CERTIFICATE FAILED, no trajectory returned: " + report.summary;

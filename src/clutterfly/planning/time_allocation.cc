@@ -932,6 +932,35 @@ TimeAllocationResult AllocateTime(const ChainSpec& spec, const std::vector<geome
     throw std::invalid_argument("AllocateTime: regions has " + std::to_string(regions.size()) +
                                 " entries; expected spec.num_pieces = " + std::to_string(spec.num_pieces));
   }
+  if (options.split_pieces) {
+    // Every piece in two halves at s = 1/2: breakpoint k becomes 2k, each half in its piece's
+    // region, the hint split by de Casteljau (the same path, C-infinity at the new breakpoints).
+    ChainSpec split = spec;
+    split.num_pieces = 2 * spec.num_pieces;
+    split.durations.clear();
+    for (BreakpointConstraint& c : split.constraints) c.breakpoint *= 2;
+    std::vector<geometry::HPolytope> halves_regions;
+    for (const geometry::HPolytope& r : regions) {
+      halves_regions.push_back(r);
+      halves_regions.push_back(r);
+    }
+    TimeAllocationOptions o = options;
+    o.split_pieces = false;
+    if (static_cast<int>(options.polish.hint.size()) == spec.num_pieces) {
+      o.polish.hint.clear();
+      for (const Eigen::MatrixXd& h : options.polish.hint) {
+        const trajectory::BernsteinSplit halves = trajectory::SplitBernstein(h, 0.5);
+        o.polish.hint.push_back(halves.left);
+        o.polish.hint.push_back(halves.right);
+      }
+    } else {
+      o.polish.hint.clear();
+    }
+    TimeAllocationResult r = AllocateTime(split, halves_regions, o);
+    r.piece_of.clear();
+    for (int j = 0; j < spec.num_pieces; ++j) r.piece_of.insert(r.piece_of.end(), {j, j});
+    return r;
+  }
   if (options.method == TimeAllocationMethod::kSosCompassSearch) {
     return AllocateTimeBySosSearch(spec, regions, options);
   }

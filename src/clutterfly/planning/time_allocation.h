@@ -127,7 +127,12 @@ struct TimeAllocationOptions {
   double min_step{0.02};
   /** Seconds (> 0): no allocation with a longer total duration is tried; a problem whose limits
   need more is reported infeasible. */
-  double max_total_duration{1000.0};
+  double max_total_duration{1000.0};  /** Split every piece in two at s = 1/2 before the search (de Casteljau: the same path, each
+  half in its piece's region, the hint split the same way): twice the pieces and the durations,
+  room for a piece to accelerate and brake within the limits (one piece per region is what kept
+  walls slower than GCOPTER, bench/results/limits.md). The result then has 2 N pieces and
+  TimeAllocationResult::piece_of maps them to the spec's. */
+  bool split_pieces{false};
 };
 
 struct TimeAllocationResult {
@@ -163,6 +168,9 @@ struct TimeAllocationResult {
   bool converged{false};
   BindingLimit binding_limit{BindingLimit::kNone};
   std::string message;
+  /** With TimeAllocationOptions::split_pieces: the spec's piece each result piece came from
+  (0, 0, 1, 1, ...); empty otherwise (one result piece per spec piece). */
+  std::vector<int> piece_of;
 };
 
 /** Allocates the durations of the pieces of `spec` (its durations are ignored) in `regions`

@@ -456,5 +456,38 @@ TEST(FixedAssignmentRetimeTest, RetimedChainIsCertifiedWithinLimitsAndNoSlowerTh
              Eigen::Vector3d(1, 0, 0)).norm(), 1e-6);
 }
 
+TEST(BernsteinTimeAllocationTest, SplitPiecesKeepTheirRegionsAndTheLimits) {
+  // Every piece in two halves (TimeAllocationOptions::split_pieces): twice the pieces, each in
+  // its piece's region (checked by the certificate with the mapped regions), the waypoints at the
+  // doubled breakpoints, within the limits (proven again), and not slower than without the split.
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = 1.0;
+  o.limits.min_thrust = 6.0;
+  o.limits.max_thrust = 14.0;
+  const TimeAllocationResult whole = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(whole.status, SolveStatus::kFeasible) << whole.message;
+  EXPECT_TRUE(whole.piece_of.empty());
+  o.split_pieces = true;
+  const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+  ASSERT_EQ(r.durations.size(), 12u);
+  ASSERT_EQ(r.piece_of.size(), 12u);
+  std::vector<int> regions;
+  for (size_t j = 0; j < 12; ++j) {
+    EXPECT_EQ(r.piece_of[j], static_cast<int>(j / 2));
+    regions.push_back(c.piece_regions[static_cast<size_t>(r.piece_of[j])]);
+  }
+  const trajectory::PiecewisePolynomial traj(r.durations, r.control_points);
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  EXPECT_TRUE(CertifyTrajectory(traj, regions, c.regions, {}, bounds).certified);
+  EXPECT_TRUE(ProveDynamicLimits(traj, o.limits).within);
+  const double t4 = r.durations[0] + r.durations[1] + r.durations[2] + r.durations[3];
+  EXPECT_LT((traj.Evaluate(t4).head<3>() - Eigen::Vector3d(1, 0, 0)).norm(), 1e-6);
+  EXPECT_LE(Total(r.durations), Total(whole.durations) * (1 + 1e-9));
+  RecordProperty("durations_whole_split", std::to_string(Total(whole.durations)) + " " + std::to_string(Total(r.durations)));
+}
+
 }  // namespace
 }  // namespace clutterfly::planning
