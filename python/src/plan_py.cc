@@ -210,7 +210,8 @@ void DefinePlan(py::module_& m) {
            double max_speed, std::optional<double> max_acceleration, std::optional<double> max_tilt,
            double thrust_margin, std::optional<double> max_jerk, std::optional<double> max_body_rate,
            bool time_allocation, double time_weight,
-           const std::string& time_allocation_method, const py::object& progress, bool raise_on_failure) {
+           const std::string& time_allocation_method, bool time_allocation_split, const py::object& progress,
+           bool raise_on_failure) {
           if (duration && speed) throw std::invalid_argument("plan: give duration or speed, not both");
           environment::Environment env = EnvironmentOf(env_arg);
           ApplyMission(&env, start, goal, via, bounds, radius, seeds);
@@ -237,6 +238,7 @@ void DefinePlan(py::module_& m) {
           settings.time_allocation = time_allocation;
           settings.time_weight = time_weight;
           settings.time_allocation_method = time_allocation_method;
+          settings.time_allocation_split = time_allocation_split;
           planning::PipelineOptions po = planning::PipelineOptionsOf(settings);
           (void)planning::DynamicLimitsOf(settings);  // bad limits fail before the long work
           regions::RegionSet given;
@@ -308,7 +310,8 @@ void DefinePlan(py::module_& m) {
         py::arg("max_acceleration") = py::none(), py::arg("max_tilt") = py::none(),
         py::arg("thrust_margin") = 0.2, py::arg("max_jerk") = py::none(), py::arg("max_body_rate") = py::none(),
         py::arg("time_allocation") = false, py::arg("time_weight") = 0.0,
-        py::arg("time_allocation_method") = "descent", py::arg("progress") = py::none(),
+        py::arg("time_allocation_method") = "descent", py::arg("time_allocation_split") = false,
+        py::arg("progress") = py::none(),
         py::arg("raise_on_failure") = false,
         R"doc(Plans a certified trajectory, as `clutterfly plan` does (docs/cli.md): IRIS regions,
 the mixed-integer assignment of pieces to regions, the polish, the independent certificate, and
@@ -327,7 +330,8 @@ RegionSet, instead of growing them), threads (0: all cores), tracking_margin (m)
 (m): as the CLI's flags, with its defaults.
 time_allocation (bool), time_weight, time_allocation_method ('descent' or 'sos-search'): the
 CLI's --time-allocation, --time-weight and --time-allocation-method (the pieces' durations as
-decisions under the same limits, proven the same way).
+decisions under the same limits, proven the same way); time_allocation_split (bool): the CLI's
+--time-allocation-split.
 progress: called with a dict {'stage': 'regions', 'regions', 'coverage', 'connected'} while
 growing regions, and {'stage': 'assignment', 'nodes', 'gap', 'lower_bound', 'incumbent',
 'elapsed' (s)} during the branch-and-bound (planning::PlanProgress); it runs with the GIL held, an exception it

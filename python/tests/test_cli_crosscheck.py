@@ -48,6 +48,7 @@ def assert_same_trajectory(a, b):
     ("forest", {"time_allocation": True}),
     ("forest", {"max_body_rate": 6.0, "time_allocation": True}),
     ("strings", {"max_jerk": 60.0}),
+    ("strings", {"time_allocation": True, "time_allocation_split": True}),
     (str(SOURCE_DIR / "data/courses/forest.urdf"), URDF_ARGS),
     (str(SOURCE_DIR / "data/courses/forest.urdf"), dict(URDF_ARGS, tracking_margin=0.0, mode="paper")),
 ])
