@@ -20,14 +20,21 @@ find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 
 clutterfly_add_module(environment
   SOURCES environment.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
+          resource_paths.cc sdf_loader.cc
           mission.cc random_fields.cc "${courses_cc}"
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
+# SDFormat worlds (sdf_loader.cc).
+target_link_libraries(clutterfly_environment PRIVATE sdformat12::sdformat12)
 
 clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc
           test/mission_test.cc test/random_fields_test.cc
+  DEPS clutterfly::environment)
+# package://, model:// and SDFormat worlds (resource_paths.cc, sdf_loader.cc, urdf_loader.cc).
+clutterfly_add_test(environment_sdf_test
+  SOURCES test/resource_paths_test.cc test/sdf_loader_test.cc test/urdf_loader_test.cc
   DEPS clutterfly::environment)
 
 # Geometry benchmarks live here: they run over environments (courses, random fields).

@@ -94,6 +94,10 @@ Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOp
     return LoadYamlEnvironment(course_name_or_path, options);
   }
   if (extension == ".urdf") return LoadUrdfEnvironment(course_name_or_path, options);
+  // SDFormat worlds and models (sdf_loader.cc).
+  if (extension == ".sdf" || extension == ".world") {
+    return LoadSdfEnvironment(course_name_or_path, options);
+  }
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
                               CourseNames() + ") nor a .yaml, .yml or .urdf file");
 }

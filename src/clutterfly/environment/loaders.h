@@ -48,13 +48,17 @@ relative mesh paths are resolved against `base_directory`. */
                                                const std::string& base_directory = ".",
                                                const LoadOptions& options = {});
 
-/** Reads every link's <collision> geometry (box, cylinder along local z, sphere, mesh) placed by
-its <origin> and the chain of fixed joints from the root link (usually "world"). Mission fields
-get the defaults of FillMissionDefaults(). Obstacle names: the link name, with "_<i>" appended
-when a link has several collision elements.
+/** Reads every link's <collision> geometry (box, cylinder along local z, sphere, mesh), or its
+<visual> geometry when the link has no <collision>, placed by its <origin> and the chain of
+joints from the root link (usually "world") at the zero configuration: every joint, fixed or
+not, contributes its <origin> (revolute, continuous and prismatic joints at position 0, planar
+and floating joints at zero displacement; the robot as drawn). Mesh filenames are resolved by
+ResolveResourceUri() (package://, model://, file://, relative to the URDF's folder) and read by
+LoadMeshObstacles(). Mission fields get the defaults of FillMissionDefaults(). Obstacle names:
+the link name, with "_<i>" appended when a link has several collision (or visual) elements.
 @throws std::invalid_argument "FILE[:LINE]: ELEMENT: ..." for malformed XML (with line), an
-invalid URDF (urdfdom's message), a non-fixed joint, a mesh that cannot be read (package://
-URIs are not supported), non-positive sizes, degenerate hulls. */
+invalid URDF (urdfdom's message), a URI that resolves to nothing (the package or file missing,
+with the folders searched), a mesh that cannot be read, non-positive sizes, degenerate hulls. */
 [[nodiscard]] Environment LoadUrdfEnvironment(const std::string& path,
                                               const LoadOptions& options = {});
 
@@ -63,6 +67,38 @@ URIs are not supported), non-positive sizes, degenerate hulls. */
                                                const std::string& source_name,
                                                const std::string& base_directory = ".",
                                                const LoadOptions& options = {});
+
+/** Reads an SDFormat file (.sdf or .world) through libsdformat: the first <world>, or the file's
+<model> when it has no world. Every link's <collision> geometry of every model, nested models
+and <include>d models (model:// and package:// URIs found by ResolveResourceUri()) included,
+static or not, is placed in the world frame as the file poses it (SDFormat's frame semantics:
+relative_to, nested frames; links where the file puts them, i.e. joints at their initial
+position). Box, cylinder (along local z), sphere, capsule and ellipsoid become containing
+polytopes (as in primitives.h), meshes go through LoadMeshObstacles() with their <scale>; a
+plane becomes a kPlaneSlabThickness thick box under the plane, reaching kPlaneSlabMargin beyond
+the default bounds of the other obstacles on every side (those bounds do not count it);
+heightmaps are refused. Links without collision elements are skipped (SDFormat worlds carry
+collision geometry wherever something is solid). Mission fields get the defaults of
+FillMissionDefaults(). Obstacle names: "MODEL::...::LINK::COLLISION" (SDFormat's scoped names).
+@throws std::invalid_argument "FILE[:LINE]: ..." for every error libsdformat reports (malformed
+XML, schema violations, an unknown model), a URI that resolves to nothing (the folders searched),
+a file with neither world nor model, non-positive sizes, heightmaps, unreadable meshes. */
+[[nodiscard]] Environment LoadSdfEnvironment(const std::string& path,
+                                             const LoadOptions& options = {});
+
+/** As LoadSdfEnvironment() on text; `source_name` names it in messages and becomes `name`;
+relative URIs are resolved against `base_directory`. */
+[[nodiscard]] Environment ParseSdfEnvironment(const std::string& text,
+                                              const std::string& source_name,
+                                              const std::string& base_directory = ".",
+                                              const LoadOptions& options = {});
+
+/** Thickness (metres) of the box an SDFormat <plane> becomes, below the plane. */
+inline constexpr double kPlaneSlabThickness = 0.5;
+
+/** How far (metres) the box of an SDFormat <plane> reaches beyond the default bounds of the other
+obstacles, on every side, so that bounds set with --bounds a little wider still have the floor. */
+inline constexpr double kPlaneSlabMargin = 10.0;
 
 /** A built-in course. */
 struct CourseInfo {
@@ -78,7 +114,8 @@ struct CourseInfo {
 @throws std::invalid_argument if there is no such course (the message lists them). */
 [[nodiscard]] const std::string& BuiltinCourseYaml(const std::string& name);
 
-/** Loads a built-in course by name, or a file by path: ".yaml"/".yml" as YAML, ".urdf" as URDF.
+/** Loads a built-in course by name, or a file by path: ".yaml"/".yml" as YAML, ".urdf" as URDF,
+".sdf"/".world" as SDFormat.
 @throws std::invalid_argument as the loaders, or if the argument is neither a course name nor a
 file with one of those extensions. `options` (validated by ValidateLoadOptions()) are recorded
 in the result's `load_options`. */

@@ -1,4 +1,5 @@
-// URDF input through urdfdom: every link's collision geometry placed by the fixed-joint chain.
+// URDF input through urdfdom: every link's collision geometry (its visual geometry when it has
+// no collision element) placed by the joint chain at the zero configuration.
 
 #include <filesystem>
 #include <fstream>
@@ -8,44 +9,23 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <console_bridge/console.h>
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Geometry>
 
+#include "clutterfly/environment/console_capture.h"
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/primitives.h"
+#include "clutterfly/environment/resource_paths.h"
 #include "clutterfly/environment/text.h"
 
 namespace clutterfly::environment {
 namespace {
-
-// urdfdom reports problems through console_bridge, which prints by default. While parsing, a
-// handler collects them for the exception message instead (console_bridge's handler is global,
-// hence the lock).
-class CollectingHandler : public console_bridge::OutputHandler {
- public:
-  void log(const std::string& text, console_bridge::LogLevel level, const char* /*filename*/,
-           int /*line*/) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
-      errors_ += (errors_.empty() ? "" : "; ") + text;
-    }
-  }
-  /** Error-level messages ("; "-separated). */
-  const std::string& errors() const { return errors_; }
-
- private:
-  std::string errors_;
-};
-
-std::mutex& ConsoleMutex() {
-  static std::mutex mutex;
-  return mutex;
-}
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
   double x = 0, y = 0, z = 0, w = 1;
@@ -92,17 +72,11 @@ class UrdfReader {
     urdf::ModelInterfaceSharedPtr model;
     std::string messages;
     {
-      const std::lock_guard<std::mutex> lock(ConsoleMutex());
-      CollectingHandler handler;
-      console_bridge::useOutputHandler(&handler);
-      try {
-        model = urdf::parseURDF(text);
-      } catch (...) {
-        console_bridge::restorePreviousOutputHandler();
-        throw;
-      }
-      console_bridge::restorePreviousOutputHandler();
-      messages = handler.errors();
+      // urdfdom prints through console_bridge: collect its messages for the exception instead.
+      const std::lock_guard<std::mutex> lock(internal::ConsoleBridgeMutex());
+      const internal::ConsoleCapture capture;
+      model = urdf::parseURDF(text);
+      messages = capture.errors();
     }
     // urdfdom drops some bad elements (an unknown geometry, an unreadable number) with an
     // error message but still returns a model: any error rejects the file.
@@ -127,16 +101,33 @@ class UrdfReader {
     for (const std::string& link_name : link_order) {
       const urdf::LinkConstSharedPtr link = model->getLink(link_name);
       if (!link) continue;
-      std::vector<urdf::CollisionSharedPtr> collisions = link->collision_array;
-      if (collisions.empty() && link->collision) collisions.push_back(link->collision);
-      if (collisions.empty()) continue;
+      // Collision geometry is what the robot's owner says is solid; a link without any (many
+      // descriptions ship only visuals, crazyflie_description among them) falls back to its
+      // visual geometry, so that nothing drawn is left out of the obstacles.
+      std::vector<std::pair<urdf::Pose, urdf::GeometrySharedPtr>> shapes;
+      const char* kind = "collision";
+      for (const urdf::CollisionSharedPtr& c : link->collision_array) {
+        if (c) shapes.emplace_back(c->origin, c->geometry);
+      }
+      if (shapes.empty() && link->collision) {
+        shapes.emplace_back(link->collision->origin, link->collision->geometry);
+      }
+      if (shapes.empty()) {
+        kind = "visual";
+        for (const urdf::VisualSharedPtr& v : link->visual_array) {
+          if (v) shapes.emplace_back(v->origin, v->geometry);
+        }
+        if (shapes.empty() && link->visual) {
+          shapes.emplace_back(link->visual->origin, link->visual->geometry);
+        }
+      }
+      if (shapes.empty()) continue;
       const Eigen::Isometry3d T_world_link = LinkPose(link);
-      for (std::size_t i = 0; i < collisions.size(); ++i) {
+      for (std::size_t i = 0; i < shapes.size(); ++i) {
         const std::string name =
-            collisions.size() == 1 ? link_name : link_name + "_" + std::to_string(i);
-        for (Obstacle& o : MakeCollision(link_name, i, name,
-                                         T_world_link * ToIsometry(collisions[i]->origin),
-                                         collisions[i]->geometry)) {
+            shapes.size() == 1 ? link_name : link_name + "_" + std::to_string(i);
+        for (Obstacle& o : MakeShape(link_name, kind, i, name,
+                                     T_world_link * ToIsometry(shapes[i].first), shapes[i].second)) {
           env.obstacles.push_back(std::move(o));
         }
       }
@@ -151,17 +142,15 @@ class UrdfReader {
     return it == link_lines_.end() ? 0 : it->second;
   }
 
+  // The link's pose in the root link's frame with every joint at position 0 (the robot as drawn):
+  // a revolute, continuous, prismatic, planar or floating joint at zero displacement is its
+  // <origin>, as for a fixed joint (URDF's joint frame is the child link's frame at q = 0).
   Eigen::Isometry3d LinkPose(const urdf::LinkConstSharedPtr& link) const {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     urdf::LinkConstSharedPtr current = link;
     int depth = 0;
     while (current && current->parent_joint) {
       const urdf::JointConstSharedPtr& joint = current->parent_joint;
-      if (joint->type != urdf::Joint::FIXED) {
-        const auto it = joint_lines_.find(joint->name);
-        Fail(it == joint_lines_.end() ? 0 : it->second, "joint '" + joint->name + "'",
-             "is not fixed; expected only fixed joints (obstacle courses are static)");
-      }
       T = ToIsometry(joint->parent_to_joint_origin_transform) * T;
       current = current->getParent();
       if (++depth > 100000) Fail(LinkLine(link->name), "link '" + link->name + "'", "joint cycle");
@@ -169,10 +158,12 @@ class UrdfReader {
     return T;
   }
 
-  std::vector<Obstacle> MakeCollision(const std::string& link_name, std::size_t index,
-                                      const std::string& name,
-                         const Eigen::Isometry3d& T, const urdf::GeometrySharedPtr& geometry) const {
-    const std::string element = "link '" + link_name + "' collision " + std::to_string(index);
+  std::vector<Obstacle> MakeShape(const std::string& link_name, const char* kind,
+                                  std::size_t index, const std::string& name,
+                                  const Eigen::Isometry3d& T,
+                                  const urdf::GeometrySharedPtr& geometry) const {
+    std::string element = "link '";
+    element.append(link_name).append("' ").append(kind).append(" ").append(std::to_string(index));
     const int line = LinkLine(link_name);
     if (!geometry) Fail(line, element, "no geometry; expected box, cylinder, sphere or mesh");
     try {
@@ -211,19 +202,15 @@ class UrdfReader {
         }
         case urdf::Geometry::MESH: {
           const auto& mesh = static_cast<const urdf::Mesh&>(*geometry);
-          std::string file = mesh.filename;
-          if (file.rfind("package://", 0) == 0) {
-            Fail(line, element, "mesh '" + file + "': package:// URIs are not supported; expected "
-                                "a path relative to the URDF file or file://");
-          }
-          if (file.rfind("file://", 0) == 0) file = file.substr(7);
-          std::filesystem::path path(file);
-          if (path.is_relative()) path = std::filesystem::path(base_) / path;
+          std::string where = source_;
+          if (line > 0) where.append(":").append(std::to_string(line));
+          where.append(": ").append(element).append(" mesh");
+          const std::string path = ResolveResourceUri(mesh.filename, base_, options_, where);
           const Eigen::Vector3d scale(mesh.scale.x, mesh.scale.y, mesh.scale.z);
           if (!scale.allFinite() || !(scale.array() > 0.0).all()) {
             Fail(line, element, "mesh scale is " + FormatVector(scale) + "; expected entries > 0");
           }
-          return LoadMeshObstacles(name, path.string(), T, scale, options_);
+          return LoadMeshObstacles(name, path, T, scale, options_);
         }
       }
     } catch (const std::invalid_argument& e) {

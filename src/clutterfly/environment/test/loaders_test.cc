@@ -245,28 +245,7 @@ TEST(BadInput, MalformedUrdf) {
   EXPECT_THAT([] { (void)LoadEnvironment(WriteFile("norobot.urdf", "<world/>\n")); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("norobot.urdf:1: document: no <robot> element")));
-  // A moving joint: obstacle courses are static.
-  EXPECT_THAT(
-      [] {
-        (void)LoadEnvironment(WriteFile(
-            "moving.urdf",
-            "<robot name=\"r\">\n  <link name=\"a\"/>\n  <link name=\"b\">\n    <collision><geometry>"
-            "<sphere radius=\"0.1\"/></geometry></collision>\n  </link>\n"
-            "  <joint name=\"hinge\" type=\"revolute\">\n    <parent link=\"a\"/><child link=\"b\"/>\n"
-            "    <axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1\" effort=\"1\" velocity=\"1\"/>\n"
-            "  </joint>\n</robot>\n"));
-      },
-      ::testing::ThrowsMessage<std::invalid_argument>(
-          HasSubstr("moving.urdf:6: joint 'hinge': is not fixed; expected only fixed joints")));
-  EXPECT_THAT(
-      [] {
-        (void)LoadEnvironment(WriteFile(
-            "package.urdf",
-            "<robot name=\"r\">\n  <link name=\"m\">\n    <collision><geometry><mesh "
-            "filename=\"package://x/y.stl\"/></geometry></collision>\n  </link>\n</robot>\n"));
-      },
-      ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(
-          "package.urdf:2: link 'm' collision 0: mesh 'package://x/y.stl': package:// URIs are not supported")));
+  // Moving joints (read at position 0) and package:// meshes: urdf_loader_test.cc.
 }
 
 TEST(BadInput, UnknownGeometry) {
