@@ -40,6 +40,16 @@ if(CLUTTERFLY_BUILD_TESTS)
 endif()
 
 if(CLUTTERFLY_BUILD_TESTS)
+  # URDF package:// meshes and SDFormat worlds through the binary (exit 2, the folders searched).
+  clutterfly_add_test(robot_files_cli_test
+    SOURCES test/robot_files_cli_test.cc test/run_cli.cc
+    DEPS nlohmann_json::nlohmann_json)
+  target_compile_definitions(robot_files_cli_test PRIVATE CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>"
+    CLUTTERFLY_HAVE_PLANNER=$<BOOL:$<TARGET_EXISTS:clutterfly::planning>>)
+  add_dependencies(robot_files_cli_test clutterfly)
+endif()
+
+if(CLUTTERFLY_BUILD_TESTS)
   # The demo's report in headless Chromium (label "browser"; scripts/setup.sh installs chromium).
   find_package(PNG REQUIRED)
   add_executable(browser_test test/browser_test.cc test/run_cli.cc)

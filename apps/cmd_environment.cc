@@ -101,7 +101,8 @@ void AddEnvCommand(CLI::App& root, std::vector<Command>* commands) {
   AddEnvironmentFlags(show, &args->env);
   AddCommonFlags(show, &args->common);
   commands->push_back({"env show", show, [args]() {
-    environment::Environment env = environment::LoadEnvironment(args->spec);
+    environment::Environment env =
+        environment::LoadEnvironment(args->spec, ParseLoadOptions(args->env));
     environment::ApplyOverrides(ParseOverrides(args->env), &env);
     const auto summary = environment::SummarizeEnvironment(env);
     std::string problem;

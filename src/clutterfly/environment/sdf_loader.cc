@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <sdf/sdf.hh>
+#include <tinyxml.h>
 
 #include <Eigen/Geometry>
 
@@ -44,6 +45,11 @@ Eigen::Isometry3d ToIsometry(const ignition::math::Pose3d& pose) {
 
 Eigen::Vector3d ToEigen(const ignition::math::Vector3d& v) { return {v.X(), v.Y(), v.Z()}; }
 
+// libsdformat's file name for what was parsed from a string.
+bool IsDataString(const std::string& path) {
+  return path.empty() || path == "data-string" || path == "<data-string>";
+}
+
 // A plane geometry, kept until the other obstacles' bounds are known.
 struct PendingPlane {
   std::string name;
@@ -57,6 +63,7 @@ class SdfReader {
       : source_(std::move(source)), base_(std::move(base)), options_(std::move(options)) {}
 
   Environment Parse(const std::string* text) {
+    CheckXml(text);
     sdf::Root root;
     sdf::Errors errors;
     {
@@ -100,6 +107,23 @@ class SdfReader {
   }
 
  private:
+  // Malformed XML with its line and column (libsdformat only says it cannot read the file).
+  void CheckXml(const std::string* text) const {
+    TiXmlDocument xml;
+    if (text != nullptr) {
+      xml.Parse(text->c_str());
+    } else {
+      xml.LoadFile(source_.c_str());
+    }
+    if (xml.Error()) {
+      // TinyXML gives row 0 for what it found missing at the end of the file.
+      const std::string where = xml.ErrorRow() > 0 ? ":" + std::to_string(xml.ErrorRow()) + ":" +
+                                                         std::to_string(xml.ErrorCol())
+                                                   : std::string(" (at the end)");
+      throw std::invalid_argument(source_ + where + ": malformed XML: " + xml.ErrorDesc());
+    }
+  }
+
   [[noreturn]] void Fail(const std::string& element, const std::string& message) const {
     throw std::invalid_argument(source_ + ": " + element + ": " + message);
   }
@@ -108,7 +132,7 @@ class SdfReader {
   // libsdformat only reports "unable to find", the resolver's message says where it looked.
   std::string Find(const std::string& uri) {
     try {
-      const std::string path = ResolveResourceUri(uri, base_, options_, "include");
+      const std::string path = ResolveResourceUri(uri, base_, options_, "<include>");
       std::error_code error;
       const fs::path absolute = fs::absolute(path, error);
       return error ? path : absolute.string();
@@ -119,16 +143,23 @@ class SdfReader {
   }
 
   [[noreturn]] void ThrowErrors(const sdf::Errors& errors) const {
+    // libsdformat reports a bad element and then each element around it ("Error reading
+    // element <box>", "<geometry>", ...): the first error is the one that says what is wrong.
     std::string message;
     for (const sdf::Error& e : errors) {
+      if (!message.empty()) break;
       std::string where = e.FilePath() ? *e.FilePath() : source_;
-      if (where == "data-string" || where.empty()) where = source_;
+      if (IsDataString(where)) where = source_;
       if (e.LineNumber()) where += ":" + std::to_string(*e.LineNumber());
-      message += (message.empty() ? "" : "\n") + where + ": " + e.Message();
+      std::string text = e.Message();
+      for (char& c : text) {
+        if (c == '\n' || c == '\r') c = ' ';
+      }
+      message += (message.empty() ? "" : "; ") + where + ": " + text;
     }
     if (!find_error_.empty()) {
       // The first error is the one that names the include; the resolver says why.
-      message += "\n" + find_error_;
+      message += "; " + find_error_;
     }
     if (message.rfind(source_, 0) != 0) message = source_ + ": " + message;
     throw std::invalid_argument(message);
@@ -244,7 +275,7 @@ class SdfReader {
           // A relative URI is relative to the SDFormat file that holds the mesh (an included
           // model's model.sdf), which libsdformat records.
           std::string base = base_;
-          if (!mesh.FilePath().empty() && mesh.FilePath() != "data-string") {
+          if (!IsDataString(mesh.FilePath())) {
             base = fs::path(mesh.FilePath()).parent_path().string();
             if (base.empty()) base = ".";
           }

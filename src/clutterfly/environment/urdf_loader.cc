@@ -64,8 +64,6 @@ class UrdfReader {
       if (e->ValueStr() == "link") {
         link_lines_[name] = e->Row();
         link_order.emplace_back(name);
-      } else if (e->ValueStr() == "joint") {
-        joint_lines_[name] = e->Row();
       }
     }
 
@@ -226,7 +224,6 @@ class UrdfReader {
   std::string base_;
   LoadOptions options_;
   std::map<std::string, int> link_lines_;
-  std::map<std::string, int> joint_lines_;
 };
 
 }  // namespace

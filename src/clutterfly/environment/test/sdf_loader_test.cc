@@ -255,13 +255,13 @@ TEST_F(SdfWorld, BadInput) {
   const std::string broken = (fs::path(dir_.path()) / "broken.world").string();
   Write(broken, "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\">\n  <world name=\"w\">\n");
   EXPECT_THAT([&] { (void)LoadEnvironment(broken); },
-              ThrowsMessage<std::invalid_argument>(HasSubstr(broken + ": ")));
+              ThrowsMessage<std::invalid_argument>(AllOf(HasSubstr(broken + ":"), HasSubstr("malformed XML"))));
   // Schema errors: a box without a size value that parses.
   EXPECT_THAT([&] {
     (void)ParseSdfEnvironment("<sdf version=\"1.8\"><world name=\"w\"><model name=\"m\"><link name=\"l\">"
                               "<collision name=\"c\"><geometry><box><size>1 x 1</size></box></geometry>"
                               "</collision></link></model></world></sdf>", "schema.sdf");
-  }, ThrowsMessage<std::invalid_argument>(HasSubstr("schema.sdf")));
+  }, ThrowsMessage<std::invalid_argument>(AllOf(HasSubstr("schema.sdf:1: "), HasSubstr("<size>"))));
   // A mesh URI into a model that has no such file.
   EXPECT_THAT([&] {
     (void)ParseSdfEnvironment("<sdf version=\"1.8\"><world name=\"w\"><model name=\"m\"><link name=\"l\">"
