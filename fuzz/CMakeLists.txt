@@ -31,6 +31,7 @@ endfunction()
 
 clutterfly_add_fuzzer(fuzz_yaml_environment SOURCE fuzz_yaml_environment.cc DEPS clutterfly::environment)
 clutterfly_add_fuzzer(fuzz_urdf_environment SOURCE fuzz_urdf_environment.cc DEPS clutterfly::environment)
+clutterfly_add_fuzzer(fuzz_sdf_environment SOURCE fuzz_sdf_environment.cc DEPS clutterfly::environment)
 clutterfly_add_fuzzer(fuzz_trajectory_json SOURCE fuzz_trajectory_json.cc DEPS clutterfly::io)
 clutterfly_add_fuzzer(fuzz_crazyswarm_csv SOURCE fuzz_crazyswarm_csv.cc DEPS clutterfly::io)
 clutterfly_add_fuzzer(fuzz_poly4d SOURCE fuzz_poly4d.cc DEPS clutterfly::io)

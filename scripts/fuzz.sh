@@ -68,7 +68,7 @@ run_target() {
   mkdir -p "$run" "$artifacts" "$seed"
   local dict=()
   case "$short" in
-    yaml_environment|vehicle_yaml|urdf_environment|trajectory_json|regions_json) dict=(-dict="$here/fuzz/dict/$short.dict") ;;
+    yaml_environment|vehicle_yaml|urdf_environment|sdf_environment|trajectory_json|regions_json) dict=(-dict="$here/fuzz/dict/$short.dict") ;;
     crazyswarm_csv|sampled_csv) dict=(-dict="$here/fuzz/dict/csv.dict") ;;
   esac
   echo "fuzz: $target for ${seconds}s (log $log)" >&2

@@ -80,7 +80,12 @@ class SdfReader {
         config.AddURIPath("model://", folder);
       }
       config.SetFindCallback([this](const std::string& uri) { return Find(uri); });
-      errors = text != nullptr ? root.LoadSdfString(*text, config) : root.Load(source_, config);
+      try {
+        errors = text != nullptr ? root.LoadSdfString(*text, config) : root.Load(source_, config);
+      } catch (const sdf::Exception& e) {
+        // libsdformat's own exceptions (not std::exception) for what its asserts reject.
+        throw std::invalid_argument(source_ + ": libsdformat: " + e.GetErrorStr());
+      }
     }
     if (!errors.empty()) ThrowErrors(errors);
 
