@@ -76,7 +76,8 @@ relative_to, nested frames; links where the file puts them, i.e. joints at their
 position). Box, cylinder (along local z), sphere, capsule and ellipsoid become containing
 polytopes (as in primitives.h), meshes go through LoadMeshObstacles() with their <scale>; a
 plane becomes a kPlaneSlabThickness thick box under the plane, reaching kPlaneSlabMargin beyond
-the default bounds of the other obstacles on every side (those bounds do not count it);
+the default bounds on every side (the default bounds are the other obstacles', extended to reach
+the plane's point nearest their centre, plus kDefaultBoundsMargin, when they do not);
 heightmaps are refused. Links without collision elements are skipped (SDFormat worlds carry
 collision geometry wherever something is solid). Mission fields get the defaults of
 FillMissionDefaults(). Obstacle names: "MODEL::...::LINK::COLLISION" (SDFormat's scoped names).
