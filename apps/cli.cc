@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -105,9 +106,11 @@ environment::LoadOptions ParseLoadOptions(const EnvironmentFlags& flags,
     return value;
   };
   if (!flags.package_paths.empty()) {
-    std::vector<std::string> paths = flags.package_paths;
-    for (const std::string& p : paths) {
+    // Absolute, so that a plan's record still finds them from another working directory.
+    std::vector<std::string> paths;
+    for (const std::string& p : flags.package_paths) {
       if (p.empty()) throw std::invalid_argument("--package-path: an empty folder name");
+      paths.push_back(std::filesystem::absolute(p).lexically_normal().string());
     }
     paths.insert(paths.end(), o.package_paths.begin(), o.package_paths.end());
     o.package_paths = std::move(paths);
