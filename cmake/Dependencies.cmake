@@ -8,6 +8,8 @@ find_package(CLI11 REQUIRED)
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 # Bonmin (EPL): used only as an independent oracle in tests, never in the product.
 pkg_check_modules(BONMIN IMPORTED_TARGET bonmin)
+# OctoMap (BSD): writes the .bt/.ot trees the map reader is tested against (and the benchmark map).
+find_package(octomap REQUIRED)
 
 if(CLUTTERFLY_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -21,6 +21,8 @@ if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 packages+=(chromium chromium-driver libpng-dev)
 # OMPL's pkg-config file links boost's dev symlinks (libompl-dev does not pull them in);
 # clang and libFuzzer for the fuzz targets (scripts/fuzz.sh).
+# OctoMap: the oracle of the .bt/.ot reader's tests and the writer of the benchmark's building map.
+packages+=(liboctomap-dev)
 packages+=(libboost-serialization-dev libboost-filesystem-dev libboost-system-dev clang libclang-rt-14-dev)
 
 missing=()

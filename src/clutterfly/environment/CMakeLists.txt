@@ -21,6 +21,7 @@ find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 clutterfly_add_module(environment
   SOURCES environment.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
           mission.cc random_fields.cc "${courses_cc}"
+          occupancy.cc point_cloud.cc octomap_map.cc
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
@@ -37,3 +38,13 @@ clutterfly_add_benchmark(geometry_bench
 clutterfly_add_benchmark(environment_bench
   SOURCES ${PROJECT_SOURCE_DIR}/bench/environment_bench.cc
   DEPS clutterfly::environment)
+
+# Point clouds and OctoMap maps (occupancy.h, point_cloud.h, octomap_map.h): liboctomap writes
+# the trees the reader is checked against, and the building map for the benchmarks.
+clutterfly_add_test(maps_test
+  SOURCES test/occupancy_test.cc test/point_cloud_test.cc test/octomap_map_test.cc
+  DEPS clutterfly::environment octomap)
+if(CLUTTERFLY_BUILD_BENCHMARKS)
+  add_executable(octomap_from_cloud ${PROJECT_SOURCE_DIR}/bench/octomap_from_cloud.cc)
+  target_link_libraries(octomap_from_cloud PRIVATE clutterfly::environment octomap)
+endif()

@@ -12,6 +12,8 @@
 #include "clutterfly/environment/builtin_courses.h"
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/environment/mission.h"
+#include "clutterfly/environment/octomap_map.h"
+#include "clutterfly/environment/point_cloud.h"
 
 namespace clutterfly::environment {
 namespace {
@@ -94,8 +96,15 @@ Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOp
     return LoadYamlEnvironment(course_name_or_path, options);
   }
   if (extension == ".urdf") return LoadUrdfEnvironment(course_name_or_path, options);
+  // Point clouds and occupancy maps (point_cloud.h, octomap_map.h). A .ply with faces is a mesh.
+  if (extension == ".pcd" || (extension == ".ply" && IsPlyPointCloud(course_name_or_path))) {
+    return LoadPointCloudEnvironment(course_name_or_path, options);
+  }
+  if (extension == ".bt" || extension == ".ot") {
+    return LoadOctoMapEnvironment(course_name_or_path, options);
+  }
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
-                              CourseNames() + ") nor a .yaml, .yml or .urdf file");
+                              CourseNames() + ") nor a .yaml, .yml, .urdf, .pcd, .ply (point cloud), .bt or .ot file");
 }
 
 Environment LoadValidEnvironment(const std::string& course_name_or_path,
