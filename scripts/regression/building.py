@@ -10,8 +10,14 @@ so that reading it at --voxel VOXEL gives back exactly these voxels).
 The route of the benchmark runs from the first south room (x in [0, 5]) to the last north room
 (x in [35, 40]): START = 2.5,4.5,1.5 and GOAL = 37.5,15.5,1.5 are kept free of furniture.
 
-usage: /usr/bin/python3 scripts/regression/building.py OUT.pcd [VOXEL_M=0.1] [SEED=1]
-Prints the number of occupied voxels. Needs numpy."""
+With YAW_DEG != 0 or NOISE_M > 0 the cloud looks like a scan instead: only the surface voxels
+of the solids (those with a free neighbour) are sampled, 8 points each (so that no voxel of the
+rotated grid inside a wall is missed), the building is turned by YAW_DEG about its centre
+(20, 10) (its walls then cross the voxel grid at an angle, as a scan's do) and every point gets
+Gaussian noise of NOISE_M; START and GOAL are turned with it (printed).
+
+usage: /usr/bin/python3 scripts/regression/building.py OUT.pcd [VOXEL_M=0.1] [SEED=1] [YAW_DEG=0] [NOISE_M=0]
+Prints the number of occupied voxels (or points) and the route. Needs numpy."""
 import sys
 
 import numpy as np
@@ -19,6 +25,8 @@ import numpy as np
 out = sys.argv[1]
 h = float(sys.argv[2]) if len(sys.argv) > 2 else 0.1
 rng = np.random.default_rng(int(sys.argv[3]) if len(sys.argv) > 3 else 1)
+yaw = np.radians(float(sys.argv[4])) if len(sys.argv) > 4 else 0.0
+noise = float(sys.argv[5]) if len(sys.argv) > 5 else 0.0
 LX, LY, LZ = 40.0, 20.0, 3.0
 nx, ny, nz = (int(round(v / h)) for v in (LX, LY, LZ))
 solid = np.zeros((nx, ny, nz), dtype=bool)
@@ -95,8 +103,24 @@ for p in (START, GOAL):
 for lo, hi in free_keep:
     box(lo, hi, False)
 
-idx = np.argwhere(solid)
-points = ((idx + rng.uniform(0.05, 0.95, size=idx.shape)) * h).astype(np.float32)
+if yaw == 0.0 and noise == 0.0:
+    idx = np.argwhere(solid)
+    points = ((idx + rng.uniform(0.05, 0.95, size=idx.shape)) * h).astype(np.float32)
+    route = (START, GOAL)
+else:
+    inner = solid.copy()
+    inner[1:-1, 1:-1, 1:-1] = (solid[1:-1, 1:-1, 1:-1] & solid[:-2, 1:-1, 1:-1] & solid[2:, 1:-1, 1:-1]
+                               & solid[1:-1, :-2, 1:-1] & solid[1:-1, 2:, 1:-1]
+                               & solid[1:-1, 1:-1, :-2] & solid[1:-1, 1:-1, 2:])
+    idx = np.argwhere(solid & ~inner).astype(np.float64)
+    offsets = np.array([[a, b, c] for a in (0.25, 0.75) for b in (0.25, 0.75) for c in (0.25, 0.75)])
+    local = ((idx[:, None, :] + offsets[None, :, :]).reshape(-1, 3)) * h
+    local += rng.normal(0.0, noise, size=local.shape) if noise > 0 else 0.0
+    c, s_ = np.cos(yaw), np.sin(yaw)
+    turn = lambda p: np.stack([20 + c * (p[..., 0] - 20) - s_ * (p[..., 1] - 10),
+                               10 + s_ * (p[..., 0] - 20) + c * (p[..., 1] - 10), p[..., 2]], axis=-1)
+    points = turn(local).astype(np.float32)
+    route = tuple(tuple(float(v) for v in turn(np.array(p))) for p in (START, GOAL))
 header = (
     "# .PCD v0.7 - a voxelized building floor (scripts/regression/building.py)\n"
     "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
@@ -104,4 +128,5 @@ header = (
 with open(out, "wb") as f:
     f.write(header.encode())
     f.write(points.astype("<f4").tobytes())
-print(f"{out}: {len(points)} occupied voxels of {h} m in {nx} x {ny} x {nz}")
+print(f"{out}: {len(points)} points of {int(solid.sum())} occupied voxels of {h} m in {nx} x {ny} x {nz}; "
+      "route --start {:.3f},{:.3f},{:.3f} --goal {:.3f},{:.3f},{:.3f}".format(*route[0], *route[1]))

@@ -47,4 +47,6 @@ clutterfly_add_test(maps_test
 if(CLUTTERFLY_BUILD_BENCHMARKS)
   add_executable(octomap_from_cloud ${PROJECT_SOURCE_DIR}/bench/octomap_from_cloud.cc)
   target_link_libraries(octomap_from_cloud PRIVATE clutterfly::environment octomap)
+  add_executable(maps_bench ${PROJECT_SOURCE_DIR}/bench/maps_bench.cc)
+  target_link_libraries(maps_bench PRIVATE clutterfly::environment)
 endif()
