@@ -47,3 +47,6 @@ if(TARGET clutterfly::io AND TARGET clutterfly::regions)
   target_link_libraries(fuzz_make_corpus PRIVATE clutterfly::io clutterfly::regions)
   set_target_properties(fuzz_make_corpus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
 endif()
+# Point clouds and OctoMap maps (environment/point_cloud.h, octomap_map.h).
+clutterfly_add_fuzzer(fuzz_point_cloud SOURCE fuzz_point_cloud.cc DEPS clutterfly::environment)
+clutterfly_add_fuzzer(fuzz_octomap SOURCE fuzz_octomap.cc DEPS clutterfly::environment)

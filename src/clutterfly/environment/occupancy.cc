@@ -18,7 +18,7 @@ OccupancyGrid MakeGrid(const std::string& what, double voxel_size, const Eigen::
     std::ostringstream message;
     message << what << ": the map's block is " << size.x() << " x " << size.y() << " x "
             << size.z() << " = " << cells << " cells at " << voxel_size << " m; more than "
-            << kMaxGridCells << ": use a larger --voxel or crop the map";
+            << kMaxGridCells << ": crop the map, or for a point cloud use a larger --voxel";
     throw std::invalid_argument(message.str());
   }
   OccupancyGrid grid;

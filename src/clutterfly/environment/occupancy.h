@@ -55,7 +55,7 @@ struct OccupancyGrid {
 
 /** A grid of `size` cells, all `fill`.
 @throws std::invalid_argument naming `what` if a size entry is < 1 or the grid would exceed
-kMaxGridCells ("... cells at VOXEL m; more than ...: use a larger --voxel"). */
+kMaxGridCells ("... cells at VOXEL m; more than ...: crop the map, or for a point cloud use a larger --voxel"). */
 [[nodiscard]] OccupancyGrid MakeGrid(const std::string& what, double voxel_size,
                                      const Eigen::Vector3d& origin, const Eigen::Vector3i& size,
                                      Cell fill);
