@@ -33,4 +33,5 @@ clutterfly_add_test(report_test
     test/polytope_mesh_test.cc
     test/report_test.cc
     test/sample_report.cc
+    test/report_boxes_test.cc
   DEPS clutterfly::report clutterfly::geometry)

@@ -240,6 +240,16 @@ std::string ReportDataJson(const ReportData& data) {
     m["name"] = o.name;
     scene["obstacles"].push_back(std::move(m));
   }
+  // Instanced boxes: xmin, ymin, zmin, xmax, ymax, zmax per box, one flat array.
+  if (!s.obstacle_boxes.empty()) {
+    std::vector<double> flat;
+    flat.reserve(6 * s.obstacle_boxes.size());
+    for (const Eigen::AlignedBox3d& b : s.obstacle_boxes) {
+      for (int k = 0; k < 3; ++k) flat.push_back(Round(b.min()[k], 9));
+      for (int k = 0; k < 3; ++k) flat.push_back(Round(b.max()[k], 9));
+    }
+    scene["boxes"] = std::move(flat);
+  }
   scene["inflated"] = Json::array();
   for (const auto& o : s.inflated_obstacles) {
     Json m = Mesh(o.mesh);

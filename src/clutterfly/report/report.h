@@ -39,6 +39,10 @@ struct ReportScene {
   std::vector<ReportBody> obstacles;
   /** The same obstacles inflated by the vehicle radius (what the planner avoids). */
   std::vector<ReportBody> inflated_obstacles;
+  /** Axis-aligned box obstacles of large scenes (maps: 10^3 to 10^6 boxes), drawn as one
+  instanced mesh instead of one mesh each; not in `obstacles`. Inflated, each is the box grown
+  by vehicle_radius on every side (face shifting of a box, as the planner inflates it). */
+  std::vector<Eigen::AlignedBox3d> obstacle_boxes;
   std::vector<ReportRegion> regions;
   Eigen::Vector3d start{0, 0, 0};
   Eigen::Vector3d goal{0, 0, 0};

@@ -15,6 +15,11 @@ Fills ReportData from the pipeline's results: the environment, the trajectory fi
 
 namespace clutterfly::report {
 
+/** From this many obstacles on, BuildReport() puts the axis-aligned boxes among them into
+ReportScene::obstacle_boxes (one instanced mesh in the page, 6 numbers each in the file) instead
+of a triangle mesh each; smaller scenes keep a named mesh per obstacle. */
+inline constexpr std::size_t kInstancedBoxesFrom = 1000;
+
 /** What a report is made from. Pointers are not owned and must outlive BuildReport(). */
 struct ReportInputs {
   std::string title;

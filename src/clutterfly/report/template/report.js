@@ -34,6 +34,43 @@ function geometryOf(mesh) {
   return g;
 }
 
+// One triangle mesh of many (the same format as geometryOf() takes).
+function mergedMesh(bodies) {
+  let nv = 0;
+  let nt = 0;
+  for (const b of bodies) { nv += b.vertices.length; nt += b.triangles.length; }
+  const vertices = new Float32Array(nv);
+  const triangles = new Uint32Array(nt);
+  let v = 0;
+  let t = 0;
+  for (const b of bodies) {
+    const base = v / 3;
+    vertices.set(b.vertices, v);
+    for (let i = 0; i < b.triangles.length; ++i) triangles[t + i] = b.triangles[i] + base;
+    v += b.vertices.length;
+    t += b.triangles.length;
+  }
+  return { vertices, triangles: new THREE.BufferAttribute(triangles, 1) };
+}
+
+// Axis-aligned boxes (xmin, ymin, zmin, xmax, ymax, zmax each) grown by `grow`: one instanced
+// unit cube, so 10^5 boxes are one draw call.
+function boxInstances(flat, grow, material) {
+  const n = flat.length / 6;
+  const mesh = new THREE.InstancedMesh(new THREE.BoxGeometry(1, 1, 1), material, n);
+  const m = new THREE.Matrix4();
+  for (let i = 0; i < n; ++i) {
+    const o = 6 * i;
+    m.makeScale(flat[o + 3] - flat[o] + 2 * grow, flat[o + 4] - flat[o + 1] + 2 * grow,
+                flat[o + 5] - flat[o + 2] + 2 * grow);
+    m.setPosition((flat[o] + flat[o + 3]) / 2, (flat[o + 1] + flat[o + 4]) / 2, (flat[o + 2] + flat[o + 5]) / 2);
+    mesh.setMatrixAt(i, m);
+  }
+  mesh.instanceMatrix.needsUpdate = true;
+  mesh.computeBoundingSphere();
+  return mesh;
+}
+
 function regionColor(i) {
   return new THREE.Color().setHSL((0.58 + i * 0.618034) % 1.0, 0.75, 0.6);
 }
@@ -144,26 +181,35 @@ function buildScene() {
   axes.position.copy(lo);
   frame.add(axes);
 
-  const obstacles = layer('obstacles', 'Obstacles (' + s.obstacles.length + ')', COLORS.obstacle, true);
+  const boxes = s.boxes || [];
+  const boxCount = boxes.length / 6;
+  const obstacles = layer('obstacles', 'Obstacles (' + (s.obstacles.length + boxCount) + ')', COLORS.obstacle, true);
   const obstacleMaterial = new THREE.MeshStandardMaterial({ color: COLORS.obstacle, roughness: 0.7,
                                                            metalness: 0.1, flatShading: true });
-  for (const o of s.obstacles) {
-    const g = geometryOf(o);
-    const m = new THREE.Mesh(g, obstacleMaterial);
-    m.name = o.name;
-    obstacles.add(m);
-    obstacles.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 25),
-      new THREE.LineBasicMaterial({ color: '#f8fafc', transparent: true, opacity: 0.35 })));
-  }
-
   const inflation = layer('inflation', 'Inflation by the vehicle radius', COLORS.inflation, true);
   const inflationMaterial = new THREE.MeshStandardMaterial({ color: COLORS.inflation, transparent: true,
     opacity: 0.10, depthWrite: false, side: THREE.DoubleSide, flatShading: true });
-  for (const o of s.inflated) {
-    const g = geometryOf(o);
-    inflation.add(new THREE.Mesh(g, inflationMaterial));
-    inflation.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 25),
-      new THREE.LineBasicMaterial({ color: COLORS.inflation, transparent: true, opacity: 0.12 })));
+  // Many obstacles (maps): one merged geometry, no edges; few: a named mesh each, with edges.
+  const merge = s.obstacles.length > 200;
+  const addBodies = (group, bodies, material, edgeColor, edgeOpacity) => {
+    if (merge) {
+      if (bodies.length > 0) group.add(new THREE.Mesh(geometryOf(mergedMesh(bodies)), material));
+      return;
+    }
+    for (const o of bodies) {
+      const g = geometryOf(o);
+      const m = new THREE.Mesh(g, material);
+      m.name = o.name;
+      group.add(m);
+      group.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 25),
+        new THREE.LineBasicMaterial({ color: edgeColor, transparent: true, opacity: edgeOpacity })));
+    }
+  };
+  addBodies(obstacles, s.obstacles, obstacleMaterial, '#f8fafc', 0.35);
+  addBodies(inflation, s.inflated, inflationMaterial, COLORS.inflation, 0.12);
+  if (boxCount > 0) {
+    obstacles.add(boxInstances(boxes, 0.0, obstacleMaterial));
+    inflation.add(boxInstances(boxes, s.vehicle_radius, inflationMaterial));
   }
 
   // Regions: the ones the plan uses are shown, the others (often many) on demand.
