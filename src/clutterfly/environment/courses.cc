@@ -104,7 +104,8 @@ Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOp
     return LoadOctoMapEnvironment(course_name_or_path, options);
   }
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
-                              CourseNames() + ") nor a .yaml, .yml, .urdf, .pcd, .ply (point cloud), .bt or .ot file");
+                              CourseNames() +
+                              ") nor a .yaml, .yml, .urdf, .pcd, .ply (point cloud), .bt or .ot file");
 }
 
 Environment LoadValidEnvironment(const std::string& course_name_or_path,

@@ -243,11 +243,11 @@ Eigen::Matrix3Xd ParsePcdPoints(const std::string& bytes, const std::string& sou
   }
   if (width < 0 && points < 0) Fail(source, "neither WIDTH nor POINTS in the header");
   if (width < 0) width = points;
-  if (points < 0) points = width * height;
-  if (height < 1 && points > 0) Fail(source, "HEIGHT is 0");
   if (width > 0 && height > 0 && width > std::numeric_limits<std::int64_t>::max() / height) {
     Fail(source, "WIDTH x HEIGHT overflows");
   }
+  if (points < 0) points = width * height;
+  if (height < 1 && points > 0) Fail(source, "HEIGHT is 0");
   if (points != width * height) {
     Fail(source, "POINTS is " + std::to_string(points) + " but WIDTH x HEIGHT is " +
                      std::to_string(width * height));
@@ -321,10 +321,10 @@ Eigen::Matrix3Xd ParsePcdPoints(const std::string& bytes, const std::string& sou
     }
   } else {
     if (record <= 0 && points > 0) Fail(source, "the fields have no bytes");
-    const std::int64_t total = points * record;
     if (record > 0 && points > std::numeric_limits<std::int64_t>::max() / record) {
       Fail(source, "POINTS x record size overflows");
     }
+    const std::int64_t total = points * record;
     std::string block;
     const unsigned char* base = nullptr;
     const std::size_t available = bytes.size() - pos;
@@ -553,7 +553,7 @@ Eigen::Matrix3Xd ParsePlyPoints(const std::string& bytes, const std::string& sou
           if (prop.is_list) {
             if (pos + prop.count_scalar.size > bytes.size()) Fail(source, "truncated: the data ends at " + where);
             const double count = ReadScalar(data + pos, prop.count_scalar, big);
-            if (count < 0) Fail(source, where + ": a negative list length");
+            if (count < 0 || count > 1e15) Fail(source, where + ": list length " + std::to_string(count));
             n = static_cast<std::int64_t>(count);
             pos += prop.count_scalar.size;
           }

@@ -186,7 +186,7 @@ TEST(Courses, ListAndLookup) {
   EXPECT_THAT([] { (void)LoadEnvironment("jungle"); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("'jungle' is neither a built-in course (forest, walls, poles11, strings) "
-                            "nor a .yaml, .yml or .urdf file")));
+                            "nor a .yaml, .yml, .urdf, .pcd, .ply (point cloud), .bt or .ot file")));
   EXPECT_THAT([] { (void)LoadEnvironment("/nonexistent/course.yaml"); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("/nonexistent/course.yaml: cannot open file")));
