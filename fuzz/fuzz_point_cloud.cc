@@ -27,8 +27,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!fuzz::ParsesOrRejects([&] { grid = environment::VoxelizePoints("fuzz", points, voxel); })) {
     return 0;
   }
+  // Up to rounding (the block's corners are computed as origin + h * cells).
+  const Eigen::AlignedBox3d block = grid.Box();
+  const double slack = 1e-9 * (1.0 + points.cwiseAbs().maxCoeff());
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    fuzz::Require(grid.Box().contains(points.col(i)), "every point lies in the grid's block");
+    fuzz::Require(((points.col(i).array() >= block.min().array() - slack) &&
+                   (points.col(i).array() <= block.max().array() + slack)).all(),
+                  "every point lies in the grid's block");
   }
   const auto boxes = environment::MergeOccupiedCells(grid, true);
   std::vector<char> covered(grid.cells.size(), 0);

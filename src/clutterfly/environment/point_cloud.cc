@@ -629,8 +629,14 @@ OccupancyGrid VoxelizePoints(const std::string& what, const Eigen::Matrix3Xd& po
   OccupancyGrid grid = MakeGrid(what, voxel_size, voxel_size * key_lo.cast<double>(),
                                 extent.cast<int>().matrix(), Cell::kFree);
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
-    const Eigen::Vector3i c =
-        ((points.col(i).array() / voxel_size).floor().cast<int>().matrix() - key_lo);
+    Eigen::Vector3i c = (points.col(i).array() / voxel_size).floor().cast<int>().matrix();
+    // p / h rounds: step to the cell whose [k h, (k + 1) h) (as computed) holds the point.
+    for (int k = 0; k < 3; ++k) {
+      const double p = points(k, i);
+      if (p < c[k] * voxel_size && c[k] > key_lo[k]) --c[k];
+      if (p >= (c[k] + 1) * voxel_size && c[k] - key_lo[k] + 1 < grid.size[k]) ++c[k];
+    }
+    c -= key_lo;
     grid.cells[static_cast<std::size_t>(grid.Index(c.x(), c.y(), c.z()))] = Cell::kOccupied;
   }
   return grid;
