@@ -474,7 +474,7 @@ void BM_SegmentNearRoute_Smoke(benchmark::State& state) {
 }
 BENCHMARK(BM_SegmentNearRoute_Smoke)->Unit(benchmark::kMillisecond);
 
-// ---- (f) a building floor from scripts/regression/building.py (file named by the environment
+// ---- (f) a building floor from scripts/regression/building_yaml.py (file named by the environment
 // variable CLUTTERFLY_BUILDING; skipped without it) ----
 
 struct Building {
@@ -513,7 +513,7 @@ const Building* LoadBuilding() {
 void BM_SegmentBuilding(benchmark::State& state) {
   const Building* b = LoadBuilding();
   if (b == nullptr) {
-    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building.py");
+    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building_yaml.py");
     for (auto _ : state) {
     }
     return;
@@ -546,7 +546,7 @@ BENCHMARK(BM_SegmentBuilding)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->It
 void BM_GridBuilding(benchmark::State& state) {
   const Building* b = LoadBuilding();
   if (b == nullptr) {
-    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building.py");
+    state.SkipWithError("set CLUTTERFLY_BUILDING to a file written by scripts/regression/building_yaml.py");
     for (auto _ : state) {
     }
     return;

@@ -23,6 +23,7 @@ clutterfly_add_module(environment
           resource_paths.cc sdf_loader.cc
           mission.cc random_fields.cc "${courses_cc}"
           inflation.cc
+          occupancy.cc point_cloud.cc octomap_map.cc
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
@@ -50,3 +51,15 @@ clutterfly_add_benchmark(environment_bench
 clutterfly_add_benchmark(inflation_bench
   SOURCES ${PROJECT_SOURCE_DIR}/bench/inflation_bench.cc
   DEPS clutterfly::environment clutterfly::geometry)
+
+# Point clouds and OctoMap maps (occupancy.h, point_cloud.h, octomap_map.h): liboctomap writes
+# the trees the reader is checked against, and the building map for the benchmarks.
+clutterfly_add_test(maps_test
+  SOURCES test/occupancy_test.cc test/point_cloud_test.cc test/octomap_map_test.cc
+  DEPS clutterfly::environment octomap)
+if(CLUTTERFLY_BUILD_BENCHMARKS)
+  add_executable(octomap_from_cloud ${PROJECT_SOURCE_DIR}/bench/octomap_from_cloud.cc)
+  target_link_libraries(octomap_from_cloud PRIVATE clutterfly::environment octomap)
+  add_executable(maps_bench ${PROJECT_SOURCE_DIR}/bench/maps_bench.cc)
+  target_link_libraries(maps_bench PRIVATE clutterfly::environment)
+endif()

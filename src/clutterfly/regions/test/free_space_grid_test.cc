@@ -160,7 +160,7 @@ TEST(FreeSpaceGridTest, RandomScenesProofIsSoundAndPathsAreFree) {
   EXPECT_GT(paths, 40);
 }
 
-// A building floor of 40 x 20 x 3 m as in scripts/regression/building.py (boxes, not voxels):
+// A building floor of 40 x 20 x 3 m as in scripts/regression/building_yaml.py (boxes, not voxels):
 // a corridor along x, eight rooms a side, each with a door 0.9 m wide and 2.1 m high; with
 // `close_first_door` the south-west room's door is walled up. Walls 0.3 m thick (as inflated
 // walls are).
