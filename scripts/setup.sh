@@ -13,6 +13,7 @@ packages=(
   libompl-dev libfcl-dev libccd-dev
   libsdp-dev libdsdp-dev coinor-libbonmin-dev coinor-libipopt-dev
   libceres-dev
+  libassimp-dev zlib1g-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-venv python3-matplotlib
 )
 # Node.js and npm: only when the machine has none (some images ship a newer one).

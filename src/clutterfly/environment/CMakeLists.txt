@@ -24,10 +24,13 @@ clutterfly_add_module(environment
   DEPS clutterfly::geometry)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
+# Meshes (mesh_obstacles.cc): assimp, and zlib for 3MF's unit.
+target_link_libraries(clutterfly_environment PRIVATE assimp::assimp ZLIB::ZLIB)
 
 clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc
           test/mission_test.cc test/random_fields_test.cc
+          test/mesh_obstacles_test.cc
   DEPS clutterfly::environment)
 
 # Geometry benchmarks live here: they run over environments (courses, random fields).

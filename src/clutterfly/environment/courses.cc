@@ -11,6 +11,7 @@
 
 #include "clutterfly/environment/builtin_courses.h"
 #include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/mission.h"
 
 namespace clutterfly::environment {
@@ -94,8 +95,11 @@ Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOp
     return LoadYamlEnvironment(course_name_or_path, options);
   }
   if (extension == ".urdf") return LoadUrdfEnvironment(course_name_or_path, options);
+  // Mesh files (mesh_obstacles.h): the whole file is the environment.
+  if (IsMeshExtension(extension)) return LoadMeshEnvironment(course_name_or_path, options);
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
-                              CourseNames() + ") nor a .yaml, .yml or .urdf file");
+                              CourseNames() + ") nor a .yaml, .yml or .urdf file, nor a mesh (.obj, .dae, .ply, .gltf, .glb, "
+                              ".stl, .3mf, .off, .fbx)");
 }
 
 Environment LoadValidEnvironment(const std::string& course_name_or_path,

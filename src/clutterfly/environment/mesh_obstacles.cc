@@ -1,10 +1,363 @@
 #include "clutterfly/environment/mesh_obstacles.h"
 
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
 #include <stdexcept>
+#include <unordered_map>
 
-#include "clutterfly/environment/primitives.h"
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <zlib.h>
+
+#include "clutterfly/environment/loaders.h"
 
 namespace clutterfly::environment {
+namespace {
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+[[noreturn]] void Fail(const std::string& source, const std::string& problem) {
+  throw std::invalid_argument(source + ": " + problem);
+}
+
+std::uint32_t Le32(const std::vector<std::uint8_t>& b, std::size_t at) {
+  return static_cast<std::uint32_t>(b[at]) | (static_cast<std::uint32_t>(b[at + 1]) << 8) |
+         (static_cast<std::uint32_t>(b[at + 2]) << 16) |
+         (static_cast<std::uint32_t>(b[at + 3]) << 24);
+}
+std::uint16_t Le16(const std::vector<std::uint8_t>& b, std::size_t at) {
+  return static_cast<std::uint16_t>(b[at] | (b[at + 1] << 8));
+}
+
+/** The first 64 KiB of the text of the first *.model entry of a zip archive (3MF's model part),
+or "" if there is none or it cannot be read. Reads the central directory, then inflates. */
+std::string ThreeMfModelHead(const std::vector<std::uint8_t>& zip) {
+  const std::size_t n = zip.size();
+  if (n < 22) return "";
+  std::size_t eocd = std::string::npos;
+  for (std::size_t i = n - 22 + 1; i-- > 0 && n - i <= 22 + 65535;) {
+    if (Le32(zip, i) == 0x06054b50u) {
+      eocd = i;
+      break;
+    }
+  }
+  if (eocd == std::string::npos) return "";
+  const std::size_t entries = Le16(zip, eocd + 10);
+  std::size_t at = Le32(zip, eocd + 16);
+  for (std::size_t e = 0; e < entries; ++e) {
+    if (at + 46 > n || Le32(zip, at) != 0x02014b50u) return "";
+    const int method = Le16(zip, at + 10);
+    const std::size_t compressed = Le32(zip, at + 20);
+    const std::size_t name_len = Le16(zip, at + 28);
+    const std::size_t extra_len = Le16(zip, at + 30);
+    const std::size_t comment_len = Le16(zip, at + 32);
+    const std::size_t local = Le32(zip, at + 42);
+    if (at + 46 + name_len > n) return "";
+    const std::string name(zip.begin() + static_cast<std::ptrdiff_t>(at + 46),
+                           zip.begin() + static_cast<std::ptrdiff_t>(at + 46 + name_len));
+    at += 46 + name_len + extra_len + comment_len;
+    if (Lower(name).size() < 6 || Lower(name).substr(Lower(name).size() - 6) != ".model") continue;
+    if (local + 30 > n || Le32(zip, local) != 0x04034b50u) return "";
+    const std::size_t data = local + 30 + Le16(zip, local + 26) + Le16(zip, local + 28);
+    if (data > n || compressed > n - data) return "";
+    const std::size_t limit = 65536;
+    if (method == 0) {
+      return std::string(zip.begin() + static_cast<std::ptrdiff_t>(data),
+                         zip.begin() + static_cast<std::ptrdiff_t>(data + std::min(compressed, limit)));
+    }
+    if (method != 8) return "";
+    std::string out(limit, '\0');
+    z_stream z{};
+    if (inflateInit2(&z, -MAX_WBITS) != Z_OK) return "";
+    z.next_in = const_cast<Bytef*>(zip.data() + data);
+    z.avail_in = static_cast<uInt>(compressed);
+    z.next_out = reinterpret_cast<Bytef*>(out.data());
+    z.avail_out = static_cast<uInt>(limit);
+    const int rc = inflate(&z, Z_SYNC_FLUSH);
+    const std::size_t produced = limit - z.avail_out;
+    inflateEnd(&z);
+    if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) return "";
+    out.resize(produced);
+    return out;
+  }
+  return "";
+}
+
+/** Metres per unit of a 3MF file (its <model unit="...">; millimetres when absent). */
+double ThreeMfUnit(const std::vector<std::uint8_t>& bytes, const std::string& source) {
+  const std::string head = ThreeMfModelHead(bytes);
+  if (head.empty()) Fail(source, "cannot read the 3MF model part (3D/*.model) to find its unit");
+  const std::size_t model = head.find("<model");
+  if (model == std::string::npos) Fail(source, "3MF model part has no <model> element");
+  const std::size_t close = head.find('>', model);
+  const std::string tag = head.substr(model, close == std::string::npos ? 4096 : close - model);
+  const std::size_t u = tag.find(" unit=");
+  if (u == std::string::npos) return 1e-3;
+  const char quote = u + 6 < tag.size() ? tag[u + 6] : '"';
+  const std::size_t end = tag.find(quote, u + 7);
+  const std::string unit = Lower(tag.substr(u + 7, end == std::string::npos ? 0 : end - u - 7));
+  static const std::map<std::string, double> kUnits = {
+      {"micron", 1e-6}, {"millimeter", 1e-3}, {"centimeter", 1e-2},
+      {"inch", 0.0254}, {"foot", 0.3048},     {"meter", 1.0}};
+  const auto it = kUnits.find(unit);
+  if (it == kUnits.end()) {
+    Fail(source, "3MF unit '" + unit +
+                     "' is unknown; expected micron, millimeter, centimeter, inch, foot or meter");
+  }
+  return it->second;
+}
+
+/** Welds points closer than `tol` (grid hashing with the 27 neighbouring cells). */
+class Welder {
+ public:
+  explicit Welder(double tol) : tol_(tol) {}
+  int Add(const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = p / tol_;
+    const Eigen::Array3d f = q.array().floor();
+    const std::array<long long, 3> key = {static_cast<long long>(f[0]),
+                                          static_cast<long long>(f[1]),
+                                          static_cast<long long>(f[2])};
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(Key({key[0] + dx, key[1] + dy, key[2] + dz}));
+          if (it == cells_.end()) continue;
+          for (int v : it->second) {
+            if ((points_[static_cast<std::size_t>(v)] - p).norm() <= tol_) return v;
+          }
+        }
+      }
+    }
+    const int id = static_cast<int>(points_.size());
+    points_.push_back(p);
+    cells_[Key(key)].push_back(id);
+    return id;
+  }
+  const std::vector<Eigen::Vector3d>& points() const { return points_; }
+
+ private:
+  static std::string Key(const std::array<long long, 3>& k) {
+    return std::to_string(k[0]) + "," + std::to_string(k[1]) + "," + std::to_string(k[2]);
+  }
+  double tol_;
+  std::vector<Eigen::Vector3d> points_;
+  std::unordered_map<std::string, std::vector<int>> cells_;
+};
+
+struct RawTriangle {
+  std::array<Eigen::Vector3d, 3> p;
+  int name;
+};
+
+void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent,
+             std::vector<std::string>* names, std::vector<RawTriangle>* out, int depth) {
+  if (depth > 256) return;  // a cycle or a pathological file: assimp validates, this bounds it
+  const aiMatrix4x4 transform = parent * node->mTransformation;
+  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+    if (node->mMeshes[m] >= scene->mNumMeshes) continue;
+    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+    const std::string node_name = node->mName.C_Str();
+    names->push_back(node_name.empty() || node_name == "RootNode" ? mesh->mName.C_Str()
+                                                                  : node_name);
+    const int name = static_cast<int>(names->size()) - 1;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      RawTriangle t;
+      t.name = name;
+      bool valid = true;
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= mesh->mNumVertices) {
+          valid = false;
+          break;
+        }
+        const aiVector3D v = transform * mesh->mVertices[face.mIndices[k]];
+        t.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(v.x, v.y, v.z);
+      }
+      if (valid) out->push_back(t);
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) {
+    Collect(scene, node->mChildren[c], transform, names, out, depth + 1);
+  }
+}
+
+[[noreturn]] void FailImport(const Assimp::Importer& importer, const std::string& source,
+                             const std::string& extension) {
+  const std::string error = importer.GetErrorString();
+  // assimp's validation refuses a mesh without faces: for a PLY that is a point cloud.
+  if (extension == "ply" && error.find("contains no faces") != std::string::npos) {
+    Fail(source, "has no faces; point clouds: see --voxel");
+  }
+  Fail(source, "cannot read the mesh: " + error);
+}
+
+constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_ValidateDataStructure;
+
+MeshFile FromScene(const aiScene* scene, const std::string& source, const std::string& extension,
+                   double unit_scale) {
+  std::string format;
+  if (scene->mMetaData != nullptr) {
+    aiString value;
+    if (scene->mMetaData->Get("SourceAsset_Format", value)) format = Lower(value.C_Str());
+  }
+  const bool y_up = format.find("collada") != std::string::npos ||
+                    format.find("gltf") != std::string::npos || extension == "dae" ||
+                    extension == "gltf" || extension == "glb";
+  MeshFile file;
+  std::vector<RawTriangle> raw;
+  if (scene->mRootNode != nullptr) {
+    Collect(scene, scene->mRootNode, aiMatrix4x4(), &file.names, &raw, 0);
+  }
+  int faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += static_cast<int>(scene->mMeshes[m]->mNumFaces);
+  if (raw.empty()) {
+    if (faces == 0 && (extension == "ply" || format.find("stanford") != std::string::npos)) {
+      Fail(source, "has no faces; point clouds: see --voxel");
+    }
+    Fail(source, "has no triangle (an empty mesh, or points and lines only); expected a closed "
+                 "triangle mesh");
+  }
+  Eigen::AlignedBox3d box;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    for (Eigen::Vector3d& p : raw[i].p) {
+      if (y_up) p = Eigen::Vector3d(p.x(), -p.z(), p.y());
+      p *= unit_scale;
+      if (!p.allFinite()) {
+        Fail(source, "triangle " + std::to_string(i) + " has a vertex that is not finite (" +
+                         std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
+                         std::to_string(p.z()) + "); expected finite coordinates");
+      }
+      box.extend(p);
+    }
+  }
+  const double size = box.diagonal().norm();
+  if (!(size > 0.0) || !std::isfinite(size)) Fail(source, "all vertices coincide; expected a solid");
+  Welder welder(1e-9 * size);
+  for (const RawTriangle& t : raw) {
+    Eigen::Vector3i ids;
+    for (int k = 0; k < 3; ++k) ids[k] = welder.Add(t.p[static_cast<std::size_t>(k)]);
+    if (ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2]) continue;
+    file.mesh.triangles.push_back(ids);
+    file.triangle_name.push_back(t.name);
+  }
+  if (file.mesh.triangles.empty()) Fail(source, "every triangle is degenerate; expected a solid");
+  file.mesh.vertices.resize(3, static_cast<Eigen::Index>(welder.points().size()));
+  for (std::size_t i = 0; i < welder.points().size(); ++i) {
+    file.mesh.vertices.col(static_cast<Eigen::Index>(i)) = welder.points()[i];
+  }
+  return file;
+}
+
+double CheckedScale(double mesh_scale, const std::string& source) {
+  if (!(mesh_scale > 0.0) || !std::isfinite(mesh_scale)) {
+    Fail(source, "mesh scale " + std::to_string(mesh_scale) + " is not a number > 0");
+  }
+  return mesh_scale;
+}
+
+bool HasOwnUnit(const std::string& extension) {
+  return extension == "dae" || extension == "gltf" || extension == "glb" || extension == "3mf";
+}
+
+std::string ExtensionOf(const std::string& path) {
+  std::string e = Lower(std::filesystem::path(path).extension().string());
+  return e.empty() ? e : e.substr(1);
+}
+
+}  // namespace
+
+MeshFile ReadMeshFile(const std::string& path, double mesh_scale) {
+  CheckedScale(mesh_scale, path);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    Fail(path, std::filesystem::exists(path, ec) ? "is not a regular file" : "no such file");
+  }
+  const std::string extension = ExtensionOf(path);
+  double unit = HasOwnUnit(extension) ? 1.0 : mesh_scale;
+  if (extension == "3mf") {
+    std::ifstream in(path, std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                          std::istreambuf_iterator<char>());
+    unit = ThreeMfUnit(bytes, path);
+  }
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(path, kImportFlags);
+  if (scene == nullptr) FailImport(importer, path, extension);
+  return FromScene(scene, path, extension, unit);
+}
+
+MeshFile ReadMeshBuffer(const std::uint8_t* data, std::size_t size, const std::string& extension,
+                        const std::string& source_name, double mesh_scale) {
+  CheckedScale(mesh_scale, source_name);
+  const std::string ext = Lower(extension);
+  if (size == 0) Fail(source_name, "is empty");
+  double unit = HasOwnUnit(ext) ? 1.0 : mesh_scale;
+  if (ext == "3mf") unit = ThreeMfUnit(std::vector<std::uint8_t>(data, data + size), source_name);
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, ext.c_str());
+  if (scene == nullptr) FailImport(importer, source_name, ext);
+  return FromScene(scene, source_name, ext, unit);
+}
+
+std::vector<Obstacle> MeshToObstacles(const std::string& name, const geometry::TriangleMesh& mesh,
+                                      const std::string& source_name, const LoadOptions& options,
+                                      MeshDecompositionStats* stats) {
+  geometry::ConvexDecompositionOptions decomposition;
+  decomposition.tolerance = options.decomposition_tolerance;
+  std::vector<Eigen::Matrix3Xd> pieces;
+  MeshDecompositionStats local;
+  const std::vector<geometry::TriangleMesh> components = geometry::ConnectedComponents(mesh);
+  int open = 0;
+  for (const geometry::TriangleMesh& component : components) {
+    open += geometry::CountOpenEdges(component);
+  }
+  if (open > 0) {
+    Fail(source_name, "mesh '" + name + "' is not closed: " + std::to_string(open) +
+                          " open edges (edges of an odd number of triangles); expected closed "
+                          "surfaces (solids) only");
+  }
+  for (const std::vector<int>& group : geometry::GroupIntoSolids(components)) {
+    std::vector<const geometry::TriangleMesh*> surfaces;
+    for (int c : group) surfaces.push_back(&components[static_cast<std::size_t>(c)]);
+    const geometry::TriangleMesh solid = geometry::MergeMeshes(surfaces);
+    geometry::ConvexDecomposition d;
+    try {
+      d = geometry::DecomposeConvex(solid, decomposition);
+    } catch (const std::invalid_argument& e) {
+      Fail(source_name, "mesh '" + name + "': " + e.what());
+    }
+    ++local.components;
+    local.max_excess = std::max(local.max_excess, d.max_excess);
+    local.capped_components += d.capped ? 1 : 0;
+    for (Eigen::Matrix3Xd& p : d.pieces) pieces.push_back(std::move(p));
+  }
+  local.pieces = static_cast<int>(pieces.size());
+  if (stats != nullptr) *stats = local;
+  std::vector<Obstacle> obstacles;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const std::string piece_name = pieces.size() == 1 ? name : name + "_" + std::to_string(k);
+    try {
+      obstacles.push_back(MakeObstacle(piece_name, pieces[k]));
+    } catch (const std::invalid_argument& e) {
+      Fail(source_name, e.what());
+    }
+  }
+  return obstacles;
+}
 
 std::vector<Obstacle> LoadMeshObstacles(const std::string& name, const std::string& path,
                                         const Eigen::Isometry3d& pose,
@@ -12,20 +365,52 @@ std::vector<Obstacle> LoadMeshObstacles(const std::string& name, const std::stri
   if (!scale.allFinite() || !(scale.array() > 0.0).all()) {
     throw std::invalid_argument("obstacle '" + name + "': mesh scale entries must be > 0");
   }
-  Eigen::Matrix3Xd points;
   try {
-    points = ReadStlVertices(path);
+    MeshFile file = ReadMeshFile(path, options.mesh_scale);
+    Eigen::Matrix3Xd& v = file.mesh.vertices;
+    for (Eigen::Index j = 0; j < v.cols(); ++j) v.col(j) = pose * v.col(j).cwiseProduct(scale);
+    return MeshToObstacles(name, file.mesh, path, options);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("obstacle '" + name + "': " + e.what());
   }
-  for (Eigen::Index j = 0; j < points.cols(); ++j) {
-    points.col(j) = pose * (options.mesh_scale * points.col(j)).cwiseProduct(scale);
+}
+
+bool IsMeshExtension(const std::string& extension) {
+  static const char* const kExtensions[] = {".obj", ".dae", ".ply", ".gltf", ".glb",
+                                            ".stl", ".3mf", ".off", ".fbx"};
+  const std::string e = Lower(extension);
+  return std::any_of(std::begin(kExtensions), std::end(kExtensions),
+                     [&](const char* k) { return e == k; });
+}
+
+Environment LoadMeshEnvironment(const std::string& path, const LoadOptions& options) {
+  ValidateLoadOptions(options);
+  const MeshFile file = ReadMeshFile(path, options.mesh_scale);
+  Environment env;
+  env.name = path;
+  env.load_options = options;
+  std::vector<int> first;
+  const std::vector<geometry::TriangleMesh> components =
+      geometry::ConnectedComponents(file.mesh, &first);
+  std::map<std::string, int> used;
+  for (const std::vector<int>& group : geometry::GroupIntoSolids(components)) {
+    std::vector<const geometry::TriangleMesh*> surfaces;
+    for (int c : group) surfaces.push_back(&components[static_cast<std::size_t>(c)]);
+    const std::size_t c = static_cast<std::size_t>(group.front());
+    const int name_index = file.triangle_name[static_cast<std::size_t>(first[c])];
+    std::string base = file.names[static_cast<std::size_t>(name_index)];
+    for (char& ch : base) {
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+    }
+    if (base.empty()) base = "mesh" + std::to_string(name_index);
+    const int n = used[base]++;
+    if (n > 0) base += "-" + std::to_string(n);
+    for (Obstacle& o : MeshToObstacles(base, geometry::MergeMeshes(surfaces), path, options)) {
+      env.obstacles.push_back(std::move(o));
+    }
   }
-  try {
-    return {MakeObstacle(name, points)};
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(std::string(e.what()) + " (mesh " + path + ")");
-  }
+  FillMissionDefaults(&env, false, false, false, false);
+  return env;
 }
 
 }  // namespace clutterfly::environment

@@ -628,6 +628,73 @@ std::vector<TriangleMesh> ConnectedComponents(const TriangleMesh& mesh,
   return components;
 }
 
+std::vector<std::vector<int>> GroupIntoSolids(const std::vector<TriangleMesh>& components) {
+  const std::size_t n = components.size();
+  std::vector<Eigen::AlignedBox3d> boxes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < components[i].vertices.cols(); ++j) {
+      boxes[i].extend(components[i].vertices.col(j));
+    }
+  }
+  // inside[i][j]: component i lies inside component j.
+  std::vector<std::vector<bool>> inside(n, std::vector<bool>(n, false));
+  std::vector<int> depth(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Index nv = components[i].vertices.cols();
+    if (nv == 0) continue;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j || !boxes[j].contains(boxes[i])) continue;
+      // Up to 16 vertices spread over the component vote; those on j's surface abstain.
+      int in = 0;
+      int out = 0;
+      const Eigen::Index step = std::max<Eigen::Index>(1, nv / 16);
+      for (Eigen::Index v = 0; v < nv; v += step) {
+        const double w = std::abs(WindingNumber(components[j], components[i].vertices.col(v)));
+        if (w > 0.5 + 1e-6) ++in;
+        if (w < 0.5 - 1e-6) ++out;
+      }
+      if (in > out) {
+        inside[i][j] = true;
+        ++depth[i];
+      }
+    }
+  }
+  std::vector<std::vector<int>> solids;
+  std::vector<int> solid_of(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (depth[i] % 2 != 0) continue;
+    solid_of[i] = static_cast<int>(solids.size());
+    solids.push_back({static_cast<int>(i)});
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (depth[i] % 2 == 0) continue;
+    // The innermost container: the one of depth depth[i] - 1.
+    for (std::size_t j = 0; j < n; ++j) {
+      if (inside[i][j] && depth[j] == depth[i] - 1 && solid_of[j] >= 0) {
+        solids[static_cast<std::size_t>(solid_of[j])].push_back(static_cast<int>(i));
+        break;
+      }
+    }
+  }
+  return solids;
+}
+
+TriangleMesh MergeMeshes(const std::vector<const TriangleMesh*>& meshes) {
+  TriangleMesh out;
+  Eigen::Index total = 0;
+  for (const TriangleMesh* m : meshes) total += m->vertices.cols();
+  out.vertices.resize(3, total);
+  Eigen::Index at = 0;
+  for (const TriangleMesh* m : meshes) {
+    out.vertices.middleCols(at, m->vertices.cols()) = m->vertices;
+    for (const Eigen::Vector3i& t : m->triangles) {
+      out.triangles.push_back(t + Eigen::Vector3i::Constant(static_cast<int>(at)));
+    }
+    at += m->vertices.cols();
+  }
+  return out;
+}
+
 double SignedVolume(const TriangleMesh& mesh) {
   double six_v = 0.0;
   for (const Eigen::Vector3i& t : mesh.triangles) {

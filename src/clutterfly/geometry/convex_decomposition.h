@@ -54,6 +54,18 @@ with its own vertices, in the order of their first triangle (its index into mesh
 [[nodiscard]] std::vector<TriangleMesh> ConnectedComponents(
     const TriangleMesh& mesh, std::vector<int>* first_triangle = nullptr);
 
+/** Groups closed surface components (ConnectedComponents()) into solids: a component inside an
+odd number of others is a cavity of the innermost one containing it (the wall of a hollow room
+is an outer and an inner surface that share no vertex); the rest each start a solid. Returns the
+component indices of each solid, its outer surface first. Containment is judged by the winding
+numbers of up to 16 of the component's vertices, by majority (vertices on the other surface, as
+where a table touches the floor, abstain). */
+[[nodiscard]] std::vector<std::vector<int>> GroupIntoSolids(
+    const std::vector<TriangleMesh>& components);
+
+/** The union of the meshes' triangles over their concatenated vertices. */
+[[nodiscard]] TriangleMesh MergeMeshes(const std::vector<const TriangleMesh*>& meshes);
+
 /** Signed volume enclosed (m^3; positive for an outward-oriented closed mesh). */
 [[nodiscard]] double SignedVolume(const TriangleMesh& mesh);
 

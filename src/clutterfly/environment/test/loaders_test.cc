@@ -369,8 +369,8 @@ TEST(BadInput, DegenerateHull) {
                            "obstacles:\n  - {name: sheet, type: mesh, file: flat.stl}\n");
       },
       ::testing::ThrowsMessage<std::invalid_argument>(
-          AllOf(HasSubstr("flatmesh.yaml:2:5: obstacles[0] ('sheet'): degenerate hull"),
-                HasSubstr("flat.stl"))));
+          AllOf(HasSubstr("flatmesh.yaml:2:5: obstacles[0] ('sheet'): "),
+                HasSubstr("flat.stl: mesh 'sheet' is not closed: 3 open edges"))));
 }
 
 TEST(BadInput, ObstacleEntirelyOutsideBounds) {
@@ -457,7 +457,7 @@ TEST(BadInput, OtherYamlMistakes) {
         (void)LoadYamlText("nomesh.yaml", "obstacles:\n  - {name: m, type: mesh, file: nothere.stl}\n");
       },
       ::testing::ThrowsMessage<std::invalid_argument>(
-          AllOf(HasSubstr("nomesh.yaml:2:5: obstacles[0] ('m'): "), HasSubstr("nothere.stl: cannot open STL file"))));
+          AllOf(HasSubstr("nomesh.yaml:2:5: obstacles[0] ('m'): "), HasSubstr("nothere.stl: no such file"))));
 }
 
 }  // namespace

@@ -220,6 +220,27 @@ TEST(ConvexDecomposition, MeshHelpersAgainstTheBoxes) {
   EXPECT_EQ(parts[1].triangles.size(), table.mesh.triangles.size());
 }
 
+TEST(ConvexDecomposition, HollowRoomIsTwoSurfacesOfOneSolid) {
+  // The room's outer surface and its cavity (both rooms, joined through the door) share no
+  // vertex; the cavity lies inside the outer surface, so both belong to one solid. A table
+  // placed inside the cavity is a solid of its own (inside two surfaces).
+  const CellSolid room = Room();
+  const CellSolid table = Table();
+  std::vector<TriangleMesh> components = ConnectedComponents(room.mesh);
+  ASSERT_EQ(components.size(), 2u);
+  components.push_back(table.mesh);
+  const std::vector<std::vector<int>> solids = GroupIntoSolids(components);
+  ASSERT_EQ(solids.size(), 2u);
+  EXPECT_EQ(solids[0].size(), 2u);
+  EXPECT_EQ(solids[1], std::vector<int>{2});
+  const TriangleMesh merged = MergeMeshes({&components[0], &components[1]});
+  double volume = 0.0;
+  for (const Eigen::AlignedBox3d& b : room.boxes) volume += b.volume();
+  EXPECT_NEAR(SignedVolume(merged), volume, 1e-9);
+  EXPECT_NEAR(WindingNumber(merged, Eigen::Vector3d(0.7, 0.8, 0.6)), 0.0, 1e-9);
+  EXPECT_NEAR(WindingNumber(merged, Eigen::Vector3d(1.45, 0.2, 0.6)), 1.0, 1e-9);
+}
+
 TEST(ConvexDecomposition, ConvexComponentStaysOneHull) {
   // A box of 2 x 2 x 2 cells (24 squares, 48 triangles) is convex: one piece, the box itself.
   std::set<std::array<int, 3>> filled;

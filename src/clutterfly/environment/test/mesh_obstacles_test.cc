@@ -1,0 +1,197 @@
+// Mesh files through assimp (environment/mesh_obstacles.h): formats, units, up axes, node
+// transforms, the decomposition of a mesh environment, bad input.
+#include "clutterfly/environment/mesh_obstacles.h"
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/primitives.h"
+#include "clutterfly/testing/test_utils.h"
+
+namespace clutterfly::environment {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+const std::string kMeshes = std::string(CLUTTERFLY_DATA_DIR) + "/meshes/";
+
+std::string Write(const testing::TempDirectory& dir, const std::string& name,
+                  const std::string& text) {
+  const std::string path = dir.File(name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+/** The vertex positions, rounded to 1e-6 m, as a set. */
+std::set<std::array<long long, 3>> VertexSet(const Eigen::Matrix3Xd& v) {
+  std::set<std::array<long long, 3>> s;
+  for (Eigen::Index j = 0; j < v.cols(); ++j) {
+    s.insert({std::llround(v(0, j) * 1e6), std::llround(v(1, j) * 1e6), std::llround(v(2, j) * 1e6)});
+  }
+  return s;
+}
+
+/** The L-shaped block of data/meshes/ell.*, as the generator defines it: x in [0, 0.4],
+y in [0, 0.2], z in [0, 0.3], the notch x > 0.1, z > 0.1 empty. Every grid point of xs x ys x zs
+outside the notch's open interior and not inside the solid is a vertex. */
+std::set<std::array<long long, 3>> EllVertices() {
+  std::set<std::array<long long, 3>> s;
+  for (double x : {0.0, 0.1, 0.4}) {
+    for (double y : {0.0, 0.2}) {
+      for (double z : {0.0, 0.1, 0.3}) {
+        if (x > 0.15 && z > 0.15) continue;  // in the notch
+        s.insert({std::llround(x * 1e6), std::llround(y * 1e6), std::llround(z * 1e6)});
+      }
+    }
+  }
+  return s;
+}
+
+TEST(MeshFiles, EveryFormatReadsToTheSameSolidInMetresZUp) {
+  // OBJ, STL, PLY in metres as they are; the DAE in centimetres, Z_UP, under a translated node;
+  // the GLB y up under a translated node; the 3MF in millimetres.
+  for (const char* ext : {"obj", "stl", "ply", "dae", "glb", "3mf"}) {
+    SCOPED_TRACE(ext);
+    const MeshFile file = ReadMeshFile(kMeshes + "ell." + ext, 1.0);
+    EXPECT_EQ(VertexSet(file.mesh.vertices), EllVertices());
+    EXPECT_EQ(file.mesh.vertices.cols(), 16);
+    EXPECT_EQ(file.mesh.triangles.size(), 28u);
+    EXPECT_EQ(geometry::CountOpenEdges(file.mesh), 0);
+    // Outward oriented in every format, and the notch where it belongs (an axis turned the wrong
+    // way would move it or flip the volume's sign).
+    EXPECT_NEAR(geometry::SignedVolume(file.mesh), 0.4 * 0.2 * 0.1 + 0.1 * 0.2 * 0.2, 1e-7);
+    EXPECT_NEAR(geometry::WindingNumber(file.mesh, Eigen::Vector3d(0.3, 0.1, 0.2)), 0.0, 1e-9);
+    EXPECT_NEAR(geometry::WindingNumber(file.mesh, Eigen::Vector3d(0.05, 0.1, 0.25)), 1.0, 1e-9);
+    EXPECT_NEAR(geometry::WindingNumber(file.mesh, Eigen::Vector3d(0.3, 0.1, 0.05)), 1.0, 1e-9);
+  }
+}
+
+TEST(MeshFiles, AssimpAgreesWithTheHandWrittenStlReader) {
+  const Eigen::Matrix3Xd own = ReadStlVertices(kMeshes + "ell.stl");
+  EXPECT_EQ(VertexSet(ReadMeshFile(kMeshes + "ell.stl", 1.0).mesh.vertices), VertexSet(own));
+}
+
+TEST(MeshFiles, MeshScaleOnlyForFormatsWithoutUnits) {
+  for (const char* ext : {"obj", "stl", "ply"}) {
+    const MeshFile file = ReadMeshFile(kMeshes + "ell." + ext, 2.5);
+    EXPECT_NEAR(file.mesh.vertices.row(0).maxCoeff(), 1.0, 1e-6) << ext;
+  }
+  for (const char* ext : {"dae", "glb", "3mf"}) {
+    const MeshFile file = ReadMeshFile(kMeshes + "ell." + ext, 2.5);
+    EXPECT_NEAR(file.mesh.vertices.row(0).maxCoeff(), 0.4, 1e-6) << ext;
+  }
+}
+
+TEST(MeshFiles, ConvexComponentStaysOneObstacleAndLoadMeshObstaclesPlacesIt) {
+  // The ell is not convex: its pieces cover it, and the notch stays free.
+  LoadOptions options;
+  const Eigen::Isometry3d pose =
+      Eigen::Translation3d(1, 2, 3) * Eigen::Isometry3d(RotationFromRpy(Eigen::Vector3d(0, 0, 0)));
+  const std::vector<Obstacle> pieces =
+      LoadMeshObstacles("ell", kMeshes + "ell.obj", pose, Eigen::Vector3d(1, 1, 1), options);
+  ASSERT_EQ(pieces.size(), 2u);
+  EXPECT_EQ(pieces[0].name, "ell_0");
+  double volume = 0.0;
+  for (const Obstacle& o : pieces) {
+    volume += o.hull.Volume();
+    EXPECT_GT(o.halfspaces.A().rows(), 0);
+    const Eigen::Vector3d notch(1.3, 2.1, 3.2);
+    EXPECT_GT((o.halfspaces.A() * notch - o.halfspaces.b()).maxCoeff(), 0.0);
+  }
+  EXPECT_NEAR(volume, 0.4 * 0.2 * 0.1 + 0.1 * 0.2 * 0.2, 1e-7);
+  // A box (convex) is one obstacle with its own name.
+  testing::TempDirectory dir;
+  const std::string cube = Write(dir, "cube.obj",
+                                 "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+                                 "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                                 "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+  const std::vector<Obstacle> one =
+      LoadMeshObstacles("box", cube, Eigen::Isometry3d::Identity(), Eigen::Vector3d(2, 1, 1), options);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].name, "box");
+  EXPECT_NEAR(one[0].hull.Volume(), 2.0, 1e-6);
+}
+
+TEST(MeshEnvironment, RoomAndTableAsMeshes) {
+  const Environment env = LoadEnvironment(kMeshes + "room.obj");
+  std::size_t room = 0;
+  std::size_t table = 0;
+  for (const Obstacle& o : env.obstacles) {
+    room += o.name.rfind("room_", 0) == 0 ? 1 : 0;
+    table += o.name.rfind("table_", 0) == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(room + table, env.obstacles.size());
+  EXPECT_GE(room, 7u);   // floor, ceiling, 4 walls, the divider in at least one piece
+  EXPECT_GE(table, 5u);  // a top and four legs, at least
+  // Bounds around the meshes (x in [-0.1, 3.1], ...) grown by the default margin.
+  EXPECT_NEAR(env.bounds.min().x(), -0.1 - kDefaultBoundsMargin, 1e-6);
+  EXPECT_NEAR(env.bounds.max().z(), 1.3 + kDefaultBoundsMargin, 1e-6);
+  // The door, the rooms and the space under the table are outside every piece.
+  for (const Eigen::Vector3d& x :
+       {Eigen::Vector3d(1.45, 0.8, 0.45), Eigen::Vector3d(0.7, 0.8, 0.6),
+        Eigen::Vector3d(2.4, 0.8, 0.25), Eigen::Vector3d(2.4, 0.8, 0.45)}) {
+    for (const Obstacle& o : env.obstacles) {
+      EXPECT_GT((o.halfspaces.A() * x - o.halfspaces.b()).maxCoeff(), 0.0) << o.name << " at " << x.transpose();
+    }
+  }
+  // A coarser tolerance never gives more pieces here, and is recorded.
+  LoadOptions coarse;
+  coarse.decomposition_tolerance = 0.2;
+  const Environment c = LoadEnvironment(kMeshes + "room.obj", coarse);
+  EXPECT_LE(c.obstacles.size(), env.obstacles.size());
+  EXPECT_EQ(c.load_options.decomposition_tolerance, 0.2);
+}
+
+TEST(MeshBadInput, ClearErrorsNamingTheFile) {
+  testing::TempDirectory dir;
+  EXPECT_THAT([&] { (void)LoadEnvironment(kMeshes + "open_box.obj"); },
+              ::testing::ThrowsMessage<std::invalid_argument>(AllOf(
+                  HasSubstr("open_box.obj: mesh 'open_box' is not closed: 4 open edges"),
+                  HasSubstr("expected closed surfaces"))));
+  EXPECT_THAT([&] { (void)LoadEnvironment(kMeshes + "no_faces.ply"); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("no_faces.ply: has no faces; point clouds: see --voxel")));
+  EXPECT_THAT([&] { (void)LoadEnvironment(dir.File("missing.obj")); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("missing.obj: no such file")));
+  const std::string empty = Write(dir, "empty.stl", "");
+  EXPECT_THAT([&] { (void)LoadEnvironment(empty); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty.stl: ")));
+  const std::string junk = Write(dir, "junk.glb", "this is not a glTF file at all");
+  EXPECT_THAT([&] { (void)LoadEnvironment(junk); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("junk.glb: cannot read the mesh: ")));
+  const std::string nan = Write(dir, "nan.obj",
+                                "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
+  EXPECT_THAT([&] { (void)LoadEnvironment(nan); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  AllOf(HasSubstr("nan.obj: "), HasSubstr("not finite"))));
+  const std::string lines = Write(dir, "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\n");
+  EXPECT_THAT([&] { (void)LoadEnvironment(lines); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("lines.obj: ")));
+  LoadOptions bad;
+  bad.mesh_scale = -1.0;
+  EXPECT_THAT([&] { (void)ReadMeshFile(kMeshes + "ell.obj", bad.mesh_scale); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("mesh scale")));
+}
+
+TEST(MeshBadInput, BuffersAsTheFuzzerFeedsThem) {
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
+  const MeshFile file = ReadMeshBuffer(reinterpret_cast<const std::uint8_t*>(obj.data()),
+                                       obj.size(), "obj", "buffer.obj", 1.0);
+  EXPECT_EQ(file.mesh.triangles.size(), 4u);
+  EXPECT_NEAR(geometry::SignedVolume(file.mesh), 1.0 / 6.0, 1e-12);
+  EXPECT_THAT([] { (void)ReadMeshBuffer(nullptr, 0, "obj", "empty.obj", 1.0); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("empty.obj: is empty")));
+}
+
+}  // namespace
+}  // namespace clutterfly::environment
