@@ -84,7 +84,7 @@ void AddEnvironmentFlags(CLI::App* command, EnvironmentFlags* flags) {
                       "GAZEBO_MODEL_PATH, SDF_PATH); repeat for more")
       ->allow_extra_args(false);
   command->add_option("--mesh-scale", flags->mesh_scale,
-                      "Scale of mesh files without units (OBJ, PLY, STL, 3MF), e.g. 0.001 for mm");
+                      "Scale of mesh files without units (OBJ, PLY, STL), e.g. 0.001 for mm");
   command->add_option("--decomposition-tolerance", flags->decomposition_tolerance,
                       "Metres by which the convex pieces of a non-convex mesh may exceed it "
                       "(default 0.02)");

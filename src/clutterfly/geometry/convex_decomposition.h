@@ -14,8 +14,10 @@ Algorithm (hierarchical splitting by planes):
     segments of the cell's edges whose ends are clip points or cell vertices inside the solid.
  2. The part's concavity is estimated as the largest distance from a point of its hull to the
     solid (0 inside the solid, else the distance to the surface), over samples on the hull's
-    facets and on a lattice inside it, spaced s = max(tolerance / 2, (hull volume /
-    max_samples)^(1/3)). A part whose estimate is at most the tolerance is final.
+    facets (about max_samples) and on a lattice inside it, spaced s = max(tolerance / 2,
+    (bounding-box volume / max_samples)^(1/3)); distances and inside tests (ray parity) go
+    through a bounding-volume hierarchy of the triangles. A part whose estimate is at most the
+    tolerance, or whose bounding box is smaller than it, is final.
  3. Otherwise the part is clipped by the best of a set of candidate planes (the three axes and
     up to three dominant face normals of the part, each at up to 16 vertex positions and the
     middle): the plane that minimizes the sum of the two sides' hull volumes; among planes
