@@ -54,3 +54,12 @@ if(CLUTTERFLY_BUILD_TESTS)
   add_test(NAME browser COMMAND browser_test)
   set_tests_properties(browser PROPERTIES LABELS browser TIMEOUT 600)
 endif()
+
+if(CLUTTERFLY_BUILD_TESTS AND TARGET clutterfly::planning)
+  # plan on a mesh file (data/meshes/room.obj): through a door, under a table.
+  clutterfly_add_test(mesh_cli_test
+    SOURCES test/mesh_cli_test.cc test/run_cli.cc
+    DEPS clutterfly::io)
+  target_compile_definitions(mesh_cli_test PRIVATE CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>")
+  add_dependencies(mesh_cli_test clutterfly)
+endif()

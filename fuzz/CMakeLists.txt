@@ -38,6 +38,8 @@ clutterfly_add_fuzzer(fuzz_sampled_csv SOURCE fuzz_sampled_csv.cc DEPS clutterfl
 clutterfly_add_fuzzer(fuzz_lcm_trajectory SOURCE fuzz_lcm_trajectory.cc DEPS clutterfly::io)
 clutterfly_add_fuzzer(fuzz_vehicle_yaml SOURCE fuzz_vehicle_yaml.cc DEPS clutterfly::model)
 clutterfly_add_fuzzer(fuzz_regions_json SOURCE fuzz_regions_json.cc DEPS clutterfly::regions)
+# Meshes (assimp) and their convex decomposition.
+clutterfly_add_fuzzer(fuzz_mesh SOURCE fuzz_mesh.cc DEPS clutterfly::environment)
 
 # Writes the seed corpus of the generated formats (JSON, CSV, poly4d, LCM); not a fuzzer.
 if(TARGET clutterfly::io AND TARGET clutterfly::regions)

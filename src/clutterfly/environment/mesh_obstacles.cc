@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
+#include <cstdlib>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -161,10 +163,28 @@ struct RawTriangle {
   int name;
 };
 
-void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent,
+/** The double nearest the shortest decimal that reads back as `f`: assimp stores coordinates as
+floats, and a text file's "1.3" comes back as 1.3, not 1.29999995. */
+double Widen(float f) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), f);
+  if (result.ec != std::errc()) return static_cast<double>(f);
+  *result.ptr = '\0';
+  return std::strtod(buffer, nullptr);
+}
+
+Eigen::Matrix4d Widen(const aiMatrix4x4& m) {
+  Eigen::Matrix4d out;
+  for (unsigned r = 0; r < 4; ++r) {
+    for (unsigned c = 0; c < 4; ++c) out(r, c) = Widen(m[r][c]);
+  }
+  return out;
+}
+
+void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& parent,
              std::vector<std::string>* names, std::vector<RawTriangle>* out, int depth) {
   if (depth > 256) return;  // a cycle or a pathological file: assimp validates, this bounds it
-  const aiMatrix4x4 transform = parent * node->mTransformation;
+  const Eigen::Matrix4d transform = parent * Widen(node->mTransformation);
   for (unsigned m = 0; m < node->mNumMeshes; ++m) {
     if (node->mMeshes[m] >= scene->mNumMeshes) continue;
     const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
@@ -183,8 +203,10 @@ void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
           valid = false;
           break;
         }
-        const aiVector3D v = transform * mesh->mVertices[face.mIndices[k]];
-        t.p[static_cast<std::size_t>(k)] = Eigen::Vector3d(v.x, v.y, v.z);
+        const aiVector3D& v = mesh->mVertices[face.mIndices[k]];
+        t.p[static_cast<std::size_t>(k)] =
+            transform.block<3, 3>(0, 0) * Eigen::Vector3d(Widen(v.x), Widen(v.y), Widen(v.z)) +
+            transform.block<3, 1>(0, 3);
       }
       if (valid) out->push_back(t);
     }
@@ -220,7 +242,7 @@ MeshFile FromScene(const aiScene* scene, const std::string& source, const std::s
   MeshFile file;
   std::vector<RawTriangle> raw;
   if (scene->mRootNode != nullptr) {
-    Collect(scene, scene->mRootNode, aiMatrix4x4(), &file.names, &raw, 0);
+    Collect(scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &file.names, &raw, 0);
   }
   int faces = 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += static_cast<int>(scene->mMeshes[m]->mNumFaces);

@@ -83,7 +83,7 @@ TEST(MeshFiles, AssimpAgreesWithTheHandWrittenStlReader) {
 TEST(MeshFiles, MeshScaleOnlyForFormatsWithoutUnits) {
   for (const char* ext : {"obj", "stl", "ply"}) {
     const MeshFile file = ReadMeshFile(kMeshes + "ell." + ext, 2.5);
-    EXPECT_NEAR(file.mesh.vertices.row(0).maxCoeff(), 1.0, 1e-6) << ext;
+    EXPECT_NEAR(file.mesh.vertices.row(0).maxCoeff(), 1.0, 1e-12) << ext;
   }
   for (const char* ext : {"dae", "glb", "3mf"}) {
     const MeshFile file = ReadMeshFile(kMeshes + "ell." + ext, 2.5);
@@ -133,8 +133,8 @@ TEST(MeshEnvironment, RoomAndTableAsMeshes) {
   EXPECT_GE(room, 7u);   // floor, ceiling, 4 walls, the divider in at least one piece
   EXPECT_GE(table, 5u);  // a top and four legs, at least
   // Bounds around the meshes (x in [-0.1, 3.1], ...) grown by the default margin.
-  EXPECT_NEAR(env.bounds.min().x(), -0.1 - kDefaultBoundsMargin, 1e-6);
-  EXPECT_NEAR(env.bounds.max().z(), 1.3 + kDefaultBoundsMargin, 1e-6);
+  EXPECT_NEAR(env.bounds.min().x(), -0.1 - kDefaultBoundsMargin, 1e-12);
+  EXPECT_NEAR(env.bounds.max().z(), 1.3 + kDefaultBoundsMargin, 1e-12);
   // The door, the rooms and the space under the table are outside every piece.
   for (const Eigen::Vector3d& x :
        {Eigen::Vector3d(1.45, 0.8, 0.45), Eigen::Vector3d(0.7, 0.8, 0.6),
