@@ -182,7 +182,8 @@ Eigen::Matrix4d Widen(const aiMatrix4x4& m) {
 }
 
 void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& parent,
-             std::vector<std::string>* names, std::vector<RawTriangle>* out, int depth) {
+             const std::string& source, std::vector<std::string>* names,
+             std::vector<RawTriangle>* out, int depth) {
   if (depth > 256) return;  // a cycle or a pathological file: assimp validates, this bounds it
   const Eigen::Matrix4d transform = parent * Widen(node->mTransformation);
   for (unsigned m = 0; m < node->mNumMeshes; ++m) {
@@ -204,6 +205,12 @@ void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& pa
           break;
         }
         const aiVector3D& v = mesh->mVertices[face.mIndices[k]];
+        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+          Fail(source, "mesh '" + names->back() + "' vertex " +
+                           std::to_string(face.mIndices[k]) + " is not finite (" +
+                           std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
+                           std::to_string(v.z) + "); expected finite coordinates");
+        }
         t.p[static_cast<std::size_t>(k)] =
             transform.block<3, 3>(0, 0) * Eigen::Vector3d(Widen(v.x), Widen(v.y), Widen(v.z)) +
             transform.block<3, 1>(0, 3);
@@ -212,7 +219,7 @@ void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& pa
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c) {
-    Collect(scene, node->mChildren[c], transform, names, out, depth + 1);
+    Collect(scene, node->mChildren[c], transform, source, names, out, depth + 1);
   }
 }
 
@@ -242,7 +249,7 @@ MeshFile FromScene(const aiScene* scene, const std::string& source, const std::s
   MeshFile file;
   std::vector<RawTriangle> raw;
   if (scene->mRootNode != nullptr) {
-    Collect(scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &file.names, &raw, 0);
+    Collect(scene, scene->mRootNode, Eigen::Matrix4d::Identity(), source, &file.names, &raw, 0);
   }
   int faces = 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += static_cast<int>(scene->mMeshes[m]->mNumFaces);
