@@ -414,12 +414,19 @@ class Decomposer {
       }
     }
     const Eigen::Vector3d lo = box.min();
-    const Eigen::Array3i count =
-        ((box.max() - lo) / s).array().ceil().cast<int>().max(1).min(4096);
+    // A thin part's volume says little about its lattice: coarsen until it has at most
+    // 8 max_samples points (bounded: each step multiplies the spacing by 1.25).
+    double spacing = s;
+    Eigen::Array3d cells = ((box.max() - lo) / spacing).array().ceil().max(1.0);
+    for (int step = 0; step < 200 && cells.prod() > 8.0 * options_.max_samples; ++step) {
+      spacing *= 1.25;
+      cells = ((box.max() - lo) / spacing).array().ceil().max(1.0);
+    }
+    const Eigen::Array3i count = cells.min(4096.0).cast<int>();
     for (int i = 0; i < count.x(); ++i) {
       for (int j = 0; j < count.y(); ++j) {
         for (int k = 0; k < count.z(); ++k) {
-          const Eigen::Vector3d x = lo + s * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+          const Eigen::Vector3d x = lo + spacing * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
           bool in_hull = true;
           for (const HullFacet& f : hull.facets) {
             if (f.normal.dot(x) > f.offset) {
