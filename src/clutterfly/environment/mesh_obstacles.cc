@@ -233,6 +233,16 @@ void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& pa
   Fail(source, "cannot read the mesh: " + error);
 }
 
+/** assimp 5.2.5's PLY reader never returns on a header without its end_header line (found by
+fuzz_mesh): refuse such a header before assimp sees it. */
+void CheckPlyHeader(const char* data, std::size_t size, const std::string& source) {
+  const std::string head(data, std::min<std::size_t>(size, 65536));
+  if (head.rfind("ply", 0) != 0) Fail(source, "is not a PLY file (it does not start with 'ply')");
+  if (head.find("end_header") == std::string::npos) {
+    Fail(source, "PLY header has no end_header line in its first 64 KiB");
+  }
+}
+
 constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                   aiProcess_ValidateDataStructure;
 
@@ -323,6 +333,12 @@ MeshFile ReadMeshFile(const std::string& path, double mesh_scale) {
                                           std::istreambuf_iterator<char>());
     unit = ThreeMfUnit(bytes, path);
   }
+  if (extension == "ply") {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(65536, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    CheckPlyHeader(head.data(), static_cast<std::size_t>(in.gcount()), path);
+  }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
   if (scene == nullptr) FailImport(importer, path, extension);
@@ -336,6 +352,7 @@ MeshFile ReadMeshBuffer(const std::uint8_t* data, std::size_t size, const std::s
   if (size == 0) Fail(source_name, "is empty");
   double unit = HasOwnUnit(ext) ? 1.0 : mesh_scale;
   if (ext == "3mf") unit = ThreeMfUnit(std::vector<std::uint8_t>(data, data + size), source_name);
+  if (ext == "ply") CheckPlyHeader(reinterpret_cast<const char*>(data), size, source_name);
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, ext.c_str());
   if (scene == nullptr) FailImport(importer, source_name, ext);

@@ -177,6 +177,13 @@ TEST(MeshBadInput, ClearErrorsNamingTheFile) {
   const std::string lines = Write(dir, "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\nl 2 3\n");
   EXPECT_THAT([&] { (void)LoadEnvironment(lines); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("lines.obj: ")));
+  // Found by fuzz_mesh: assimp 5.2.5 never returns on a PLY header without end_header.
+  const std::string hang = Write(dir, "hang.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                 "propertyblendery\nproperty float z\nend_head0.3\n0 0 0.3\n");
+  EXPECT_THAT([&] { (void)LoadEnvironment(hang); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("hang.ply: PLY header has no end_header line")));
   LoadOptions bad;
   bad.mesh_scale = -1.0;
   EXPECT_THAT([&] { (void)ReadMeshFile(kMeshes + "ell.obj", bad.mesh_scale); },
