@@ -193,13 +193,15 @@ void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& pa
     names->push_back(node_name.empty() || node_name == "RootNode" ? mesh->mName.C_Str()
                                                                   : node_name);
     const int name = static_cast<int>(names->size()) - 1;
+    // Polygons are fanned from their first corner here rather than by aiProcess_Triangulate
+    // (whose ai_assert aborts on some malformed PLY files, found by fuzz_mesh). A fan keeps the
+    // polygon's edges and its winding number; points and lines are skipped.
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      RawTriangle t;
-      t.name = name;
+      if (face.mNumIndices < 3 || face.mIndices == nullptr) continue;
+      std::vector<Eigen::Vector3d> corners;
       bool valid = true;
-      for (int k = 0; k < 3; ++k) {
+      for (unsigned k = 0; k < face.mNumIndices && valid; ++k) {
         if (face.mIndices[k] >= mesh->mNumVertices) {
           valid = false;
           break;
@@ -211,11 +213,17 @@ void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& pa
                            std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
                            std::to_string(v.z) + "); expected finite coordinates");
         }
-        t.p[static_cast<std::size_t>(k)] =
-            transform.block<3, 3>(0, 0) * Eigen::Vector3d(Widen(v.x), Widen(v.y), Widen(v.z)) +
-            transform.block<3, 1>(0, 3);
+        corners.push_back(transform.block<3, 3>(0, 0) *
+                              Eigen::Vector3d(Widen(v.x), Widen(v.y), Widen(v.z)) +
+                          transform.block<3, 1>(0, 3));
       }
-      if (valid) out->push_back(t);
+      if (!valid) continue;
+      for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
+        RawTriangle t;
+        t.name = name;
+        t.p = {corners[0], corners[k], corners[k + 1]};
+        out->push_back(t);
+      }
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c) {
@@ -243,8 +251,7 @@ void CheckPlyHeader(const char* data, std::size_t size, const std::string& sourc
   }
 }
 
-constexpr unsigned kImportFlags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                  aiProcess_ValidateDataStructure;
+constexpr unsigned kImportFlags = aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure;
 
 MeshFile FromScene(const aiScene* scene, const std::string& source, const std::string& extension,
                    double unit_scale) {
