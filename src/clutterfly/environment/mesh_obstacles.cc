@@ -97,8 +97,64 @@ std::string ThreeMfModelHead(const std::vector<std::uint8_t>& zip) {
   return "";
 }
 
+/** "" if every entry of the zip archive inflates to its size and CRC, else what is wrong. assimp
+5.2.5's zip reader aborts (ai_assert) on an entry whose CRC fails (found by fuzz_mesh), so
+archives are checked before assimp sees them. */
+std::string CheckZip(const std::vector<std::uint8_t>& zip) {
+  const std::size_t n = zip.size();
+  if (n < 22) return "too short for a zip archive";
+  std::size_t eocd = std::string::npos;
+  for (std::size_t i = n - 22 + 1; i-- > 0 && n - i <= 22 + 65535;) {
+    if (Le32(zip, i) == 0x06054b50u) {
+      eocd = i;
+      break;
+    }
+  }
+  if (eocd == std::string::npos) return "no end of central directory";
+  const std::size_t entries = Le16(zip, eocd + 10);
+  std::size_t at = Le32(zip, eocd + 16);
+  std::size_t total = 0;
+  for (std::size_t e = 0; e < entries; ++e) {
+    if (at + 46 > n || Le32(zip, at) != 0x02014b50u) return "a broken central directory";
+    const int method = Le16(zip, at + 10);
+    const std::uint32_t crc = Le32(zip, at + 16);
+    const std::size_t compressed = Le32(zip, at + 20);
+    const std::size_t size = Le32(zip, at + 24);
+    const std::size_t local = Le32(zip, at + 42);
+    at += 46 + Le16(zip, at + 28) + Le16(zip, at + 30) + Le16(zip, at + 32);
+    total += size;
+    if (total > (std::size_t{1} << 30)) return "more than 1 GiB uncompressed";
+    if (local + 30 > n || Le32(zip, local) != 0x04034b50u) return "a broken local header";
+    const std::size_t data = local + 30 + Le16(zip, local + 26) + Le16(zip, local + 28);
+    if (data > n || compressed > n - data) return "an entry beyond the end of the file";
+    std::vector<std::uint8_t> out(size);
+    if (method == 0) {
+      if (compressed != size) return "a stored entry whose sizes disagree";
+      std::copy(zip.begin() + static_cast<std::ptrdiff_t>(data),
+                zip.begin() + static_cast<std::ptrdiff_t>(data + size), out.begin());
+    } else if (method == 8) {
+      z_stream z{};
+      if (inflateInit2(&z, -MAX_WBITS) != Z_OK) return "zlib failed";
+      z.next_in = const_cast<Bytef*>(zip.data() + data);
+      z.avail_in = static_cast<uInt>(compressed);
+      z.next_out = out.data();
+      z.avail_out = static_cast<uInt>(size);
+      const int rc = inflate(&z, Z_FINISH);
+      const std::size_t produced = size - z.avail_out;
+      inflateEnd(&z);
+      if (rc != Z_STREAM_END || produced != size) return "an entry that does not inflate";
+    } else {
+      return "an entry compressed by method " + std::to_string(method);
+    }
+    if (crc32(0L, out.data(), static_cast<uInt>(out.size())) != crc) return "an entry whose CRC fails";
+  }
+  return "";
+}
+
 /** Metres per unit of a 3MF file (its <model unit="...">; millimetres when absent). */
 double ThreeMfUnit(const std::vector<std::uint8_t>& bytes, const std::string& source) {
+  const std::string zip_problem = CheckZip(bytes);
+  if (!zip_problem.empty()) Fail(source, "is not a valid 3MF (zip) archive: " + zip_problem);
   const std::string head = ThreeMfModelHead(bytes);
   if (head.empty()) Fail(source, "cannot read the 3MF model part (3D/*.model) to find its unit");
   const std::size_t model = head.find("<model");
