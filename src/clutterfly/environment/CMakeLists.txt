@@ -29,11 +29,13 @@ target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
 # SDFormat worlds (sdf_loader.cc).
 target_link_libraries(clutterfly_environment PRIVATE sdformat12::sdformat12)
+# Meshes (mesh_obstacles.cc): assimp, and zlib for 3MF's unit.
+target_link_libraries(clutterfly_environment PRIVATE assimp::assimp ZLIB::ZLIB)
 
 clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc
           test/mission_test.cc test/random_fields_test.cc
-          test/inflation_test.cc
+          test/inflation_test.cc test/mesh_obstacles_test.cc
   DEPS clutterfly::environment)
 # package://, model:// and SDFormat worlds (resource_paths.cc, sdf_loader.cc, urdf_loader.cc).
 clutterfly_add_test(environment_sdf_test

@@ -11,6 +11,7 @@
 
 #include "clutterfly/environment/builtin_courses.h"
 #include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/mission.h"
 #include "clutterfly/environment/octomap_map.h"
 #include "clutterfly/environment/point_cloud.h"
@@ -107,9 +108,13 @@ Environment LoadEnvironment(const std::string& course_name_or_path, const LoadOp
   if (extension == ".bt" || extension == ".ot") {
     return LoadOctoMapEnvironment(course_name_or_path, options);
   }
+  // Mesh files (mesh_obstacles.h): the whole file is the environment.
+  if (IsMeshExtension(extension)) return LoadMeshEnvironment(course_name_or_path, options);
   throw std::invalid_argument("'" + course_name_or_path + "' is neither a built-in course (" +
                               CourseNames() +
-                              ") nor a .yaml, .yml, .urdf, .sdf, .world, .pcd, .ply (point cloud), .bt or .ot file");
+                              ") nor a .yaml, .yml, .urdf, .sdf or .world file, a point cloud or "
+                              "occupancy map (.pcd, .ply without faces, .bt, .ot) nor a mesh (.obj, "
+                              ".dae, .ply, .gltf, .glb, .stl, .3mf, .off, .fbx)");
 }
 
 Environment LoadValidEnvironment(const std::string& course_name_or_path,
