@@ -35,7 +35,7 @@ struct LoadOptions {
   (colon-separated). */
   std::vector<std::string> package_paths;
   /** Factor (> 0) applied to the coordinates of mesh files whose format carries no unit (OBJ,
-  PLY, STL, 3MF); formats with units (COLLADA's <unit>, glTF's metres) are converted to metres
+  PLY, STL, OFF); formats with units (COLLADA's <unit>, glTF's metres, 3MF's unit) are converted to metres
   and not scaled again. A mesh's own scale in URDF/SDF/YAML multiplies it. */
   double mesh_scale{1.0};
   /** Largest distance (metres, > 0) by which the convex pieces of a non-convex mesh may reach
