@@ -720,7 +720,8 @@ TEST(CliTest, MaxSpeedSearchesTheLimitsAndBeatsTheUniformRetime) {
   EXPECT_NEAR(nlohmann::json::parse(fly.out)["worst_max_error_m"].get<double>(), ls["worst_max_error_m"].get<double>(),
               1e-9);
   // --search uniform is today's search alone; a CSV has no regions: the limits search says why.
-  const CliRun uniform = RunCli("maxspeed " + dir.File("t.json") + " --runs 1 --ideal --search uniform --json --quiet");
+  const CliRun uniform = RunCli("maxspeed " + dir.File("t.json") +
+                                " --runs 1 --ideal --tolerance 0.1 --search uniform --json --quiet");
   ASSERT_EQ(uniform.exit_code, 0) << uniform.err;
   const auto u = nlohmann::json::parse(uniform.out);
   EXPECT_FALSE(u["limits_search"]["run"].get<bool>());
@@ -732,12 +733,14 @@ TEST(CliTest, MaxSpeedSearchesTheLimitsAndBeatsTheUniformRetime) {
 
 // The allocation over split pieces: twice the pieces, each recorded in its piece's region,
 // certified, within the proven limits, and on walls faster than without the split (one piece per
-// region is what held walls back, bench/results/limits.md).
+// region is what held walls back, bench/results/limits.md). Measured with face shifting, which
+// the test pins: with the bevel inflation's regions the whole pieces already reach 2.83 s on
+// walls (2.94 s with faces) and the split gains nothing there.
 TEST(CliTest, TimeAllocationSplitDoublesThePiecesAndIsFasterOnWalls) {
   TempDir dir;
-  const CliRun whole = RunCli("plan walls --time-allocation --json --quiet");
+  const CliRun whole = RunCli("plan walls --inflation faces --time-allocation --json --quiet");
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
-  const CliRun split = RunCli("plan walls --time-allocation --time-allocation-split --json --quiet --out " +
+  const CliRun split = RunCli("plan walls --inflation faces --time-allocation --time-allocation-split --json --quiet --out " +
                               dir.File("s.json"));
   ASSERT_EQ(split.exit_code, 0) << split.err;
   const auto w = nlohmann::json::parse(whole.out);

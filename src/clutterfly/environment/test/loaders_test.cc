@@ -186,7 +186,9 @@ TEST(Courses, ListAndLookup) {
   EXPECT_THAT([] { (void)LoadEnvironment("jungle"); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("'jungle' is neither a built-in course (forest, walls, poles11, strings) "
-                            "nor a .yaml, .yml, .urdf, .pcd, .ply (point cloud), .bt or .ot file")));
+                            "nor a .yaml, .yml, .urdf, .sdf or .world file, a point cloud or "
+                            "occupancy map (.pcd, .ply without faces, .bt, .ot) nor a mesh (.obj, "
+                            ".dae, .ply, .gltf, .glb, .stl, .3mf, .off, .fbx)")));
   EXPECT_THAT([] { (void)LoadEnvironment("/nonexistent/course.yaml"); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("/nonexistent/course.yaml: cannot open file")));

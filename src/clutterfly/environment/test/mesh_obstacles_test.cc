@@ -157,9 +157,14 @@ TEST(MeshBadInput, ClearErrorsNamingTheFile) {
               ::testing::ThrowsMessage<std::invalid_argument>(AllOf(
                   HasSubstr("open_box.obj: mesh 'open_box' is not closed: 4 open edges"),
                   HasSubstr("expected closed surfaces"))));
-  EXPECT_THAT([&] { (void)LoadEnvironment(kMeshes + "no_faces.ply"); },
+  // A face-less PLY named as a mesh is refused; as the environment it is a point cloud.
+  EXPECT_THAT([&] {
+    (void)LoadMeshObstacles("cloud", kMeshes + "no_faces.ply", Eigen::Isometry3d::Identity(),
+                            Eigen::Vector3d::Ones(), LoadOptions{});
+  },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("no_faces.ply: has no faces; point clouds: see --voxel")));
+  EXPECT_FALSE(LoadEnvironment(kMeshes + "no_faces.ply").obstacles.empty());
   EXPECT_THAT([&] { (void)LoadEnvironment(dir.File("missing.obj")); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("missing.obj: no such file")));
   const std::string empty = Write(dir, "empty.stl", "");
