@@ -13,6 +13,18 @@ namespace clutterfly::planning {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/** True if some face a.x <= b of `region` has every point of `vertices` strictly beyond it,
+a.v >= b + 1e-9 (1 + |b|): then the hull of the points, the obstacle, lies outside the region. */
+bool SeparatedByAFace(const geometry::HPolytope& region, const Eigen::Matrix3Xd& vertices) {
+  if (vertices.cols() == 0) return false;
+  for (int f = 0; f < region.num_faces(); ++f) {
+    const double b = region.b()[f];
+    const double lowest = (region.A().row(f) * vertices).minCoeff();
+    if (lowest >= b + 1e-9 * (1.0 + std::abs(b))) return true;
+  }
+  return false;
+}
 constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
 /** Allowance (metres) on the exact minimum from root finding, and on the bounds check. */
 constexpr double kRoundOff = 1e-9;
@@ -135,6 +147,9 @@ CertificateReport CertifyTrajectory(const trajectory::PiecewisePolynomial& traje
       ++report.region_obstacle_pairs_checked;
       // Separated by an axis plane: disjoint.
       if (!obstacle_boxes[k].intersects(region_box)) continue;
+      // A face of the region with every vertex of the obstacle's hull beyond it separates them
+      // (IRIS puts such a face between a region and each obstacle); else the LP decides.
+      if (SeparatedByAFace(region, o.hull.vertices())) continue;
       if (region.Intersects(o.halfspaces, options.overlap_tolerance)) {
         CertificateViolation v;
         v.kind = CertificateViolation::Kind::kRegionObstacle;

@@ -156,6 +156,15 @@ TEST(CertificateTest, RejectsATrajectoryPushedOneMillimetreThroughAFace) {
   EXPECT_FALSE(overlap.certified);
   EXPECT_EQ(overlap.violations[0].kind, CertificateViolation::Kind::kRegionObstacle);
   EXPECT_EQ(overlap.violations[0].obstacle, "cube");
+  // Moved 1 mm beyond the region's face y <= 1 (a face separates them): certified; 1 um inside
+  // the face: the LP finds the overlap.
+  for (const double gap : {1e-3, -1e-6}) {
+    Eigen::Matrix3Xd V = cube.hull.vertices();
+    V.row(1).array() += 1.0 + gap - V.row(1).minCoeff();
+    const CertificateReport r =
+        CertifyTrajectory(inside, {0}, {box}, {environment::MakeObstacle("moved", V)}, bounds);
+    EXPECT_EQ(r.certified, gap > 0) << "gap " << gap;
+  }
   // A region that leaves the bounds as well.
   const Eigen::AlignedBox3d small(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.9, 1, 1));
   const CertificateReport out = CertifyTrajectory(inside, {0}, {box}, {}, small);
