@@ -67,9 +67,11 @@ trajectory::PiecewisePolynomial Translated(const trajectory::PiecewisePolynomial
   return trajectory::PiecewisePolynomial(traj.durations(), std::move(points));
 }
 
-// The pipeline in the frame `environment` is given in.
+// The pipeline in the frame `environment` is given in. `inflated`, when given, are its obstacles
+// already inflated (in that frame); else they are inflated here.
 PipelineResult PlanInFrame(const environment::Environment& environment,
-                           const PipelineOptions& options);
+                           const PipelineOptions& options,
+                           std::vector<environment::Obstacle>* inflated = nullptr);
 
 }  // namespace
 
@@ -95,9 +97,15 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& world,
                                 std::to_string(options.tracking_margin));
   }
   // The world certificate checks the regions against the true obstacles inflated in the world
-  // frame (not the local inflation translated back), so no translation enters that check.
+  // frame (not the local inflation translated back), so no translation enters that check. The
+  // local frame plans with these translated (planes and vertices moved; the same sets up to
+  // rounding), not inflated a second time.
+  const auto inflation_start = std::chrono::steady_clock::now();
   std::vector<environment::Obstacle> world_inflated = environment::InflateObstacles(
       world.obstacles, world.vehicle_radius + options.tracking_margin, options.inflation);
+  std::vector<environment::Obstacle> local_inflated = Translated(world_inflated, -origin);
+  const double inflation_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - inflation_start).count();
   // Seeds in an obstacle or outside the bounds are named in world coordinates, as the user
   // gave them (the segmentation would name the local ones).
   if (options.regions == nullptr) {
@@ -118,13 +126,15 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& world,
   }
   PipelineResult out;
   try {
-    out = PlanInFrame(Translated(world, -origin), local_options);
+    out = PlanInFrame(Translated(world, -origin), local_options, &local_inflated);
   } catch (const std::invalid_argument& e) {
     char frame[160];
     std::snprintf(frame, sizeof(frame), " (planning in the local frame: world = local + (%.9g, %.9g, %.9g))",
                   origin.x(), origin.y(), origin.z());
     throw std::invalid_argument(e.what() + std::string(frame));
   }
+  out.inflation_seconds += inflation_seconds;
+  out.total_seconds += inflation_seconds;
   const auto t0 = std::chrono::steady_clock::now();
   out.frame_origin = origin;
   out.inflated_obstacles = std::move(world_inflated);
@@ -158,7 +168,8 @@ PipelineResult PlanThroughEnvironment(const environment::Environment& world,
 namespace {
 
 PipelineResult PlanInFrame(const environment::Environment& environment,
-                           const PipelineOptions& options) {
+                           const PipelineOptions& options,
+                           std::vector<environment::Obstacle>* inflated) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   PipelineResult out;
@@ -167,8 +178,12 @@ PipelineResult PlanInFrame(const environment::Environment& environment,
                                 "distance >= 0 (metres), got " +
                                 std::to_string(options.tracking_margin));
   }
-  out.inflated_obstacles = environment::InflateObstacles(
-      environment.obstacles, environment.vehicle_radius + options.tracking_margin, options.inflation);
+  out.inflated_obstacles =
+      inflated != nullptr
+          ? std::move(*inflated)
+          : environment::InflateObstacles(environment.obstacles,
+                                          environment.vehicle_radius + options.tracking_margin,
+                                          options.inflation);
   const auto t1 = Clock::now();
   out.inflation_seconds = std::chrono::duration<double>(t1 - t0).count();
   if (options.regions != nullptr) {
