@@ -204,7 +204,8 @@ std::vector<Vector3d> BevelDirections(const Obstacle& obstacle, double max_angle
 namespace {
 
 /** The corners (lo, hi) of `obstacle` if it is an axis-aligned box: eight vertices and six faces
-whose unit normals are +-e_x, +-e_y, +-e_z to 1e-12, one for each; nullopt otherwise. */
+whose unit normals are +-e_x, +-e_y, +-e_z to 1e-12, one for each; nullopt otherwise. The box
+[lo, hi] contains the obstacle (its faces' offsets, widened to the hull's extremes). */
 std::optional<std::pair<Vector3d, Vector3d>> AxisAlignedBox(const Obstacle& obstacle) {
   const geometry::HPolytope& H = obstacle.halfspaces;
   if (H.num_faces() != 6 || obstacle.hull.num_vertices() != 8) return std::nullopt;
@@ -225,6 +226,11 @@ std::optional<std::pair<Vector3d, Vector3d>> AxisAlignedBox(const Obstacle& obst
     bound = a[axis] > 0 ? H.b()[k] : -H.b()[k];
   }
   if (!lo.allFinite() || !hi.allFinite() || !(lo.array() < hi.array()).all()) return std::nullopt;
+  // The box returned contains the hull whatever the 1e-12 above allowed: its corners are the
+  // hull's extremes, so the inflation of this box contains the obstacle's.
+  const Eigen::Matrix3Xd& V = obstacle.hull.vertices();
+  lo = lo.cwiseMin(V.rowwise().minCoeff());
+  hi = hi.cwiseMax(V.rowwise().maxCoeff());
   return std::make_pair(lo, hi);
 }
 
@@ -286,8 +292,8 @@ Obstacle InflateBoxFromTemplate(const BoxTemplate& t, const std::string& name, c
   return inflated;
 }
 
-/** Face shifting of the axis-aligned box [lo, hi]: the box [lo - r, hi + r], its six planes in
-the obstacle's order. */
+/** Face shifting of the axis-aligned box [lo, hi]: the box [lo - r, hi + r] (planes and
+corners). */
 Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const Vector3d& hi,
                            double radius) {
   Eigen::Matrix3Xd V(3, 8);
@@ -296,7 +302,8 @@ Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const V
   }
   Obstacle inflated;
   inflated.name = obstacle.name;
-  inflated.halfspaces = obstacle.halfspaces.Inflated(radius);
+  inflated.halfspaces = geometry::HPolytope::FromBox(
+      Eigen::AlignedBox3d(lo - Vector3d::Constant(radius), hi + Vector3d::Constant(radius)));
   inflated.hull = geometry::VPolytope(std::move(V));
   return inflated;
 }
