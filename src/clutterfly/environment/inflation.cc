@@ -292,8 +292,8 @@ Obstacle InflateBoxFromTemplate(const BoxTemplate& t, const std::string& name, c
   return inflated;
 }
 
-/** Face shifting of the axis-aligned box [lo, hi]: the box [lo - r, hi + r] (planes and
-corners). */
+/** Face shifting of the axis-aligned box [lo, hi] (AxisAlignedBox() of `obstacle`): the box
+[lo - r, hi + r], its planes in the obstacle's face order. */
 Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const Vector3d& hi,
                            double radius) {
   Eigen::Matrix3Xd V(3, 8);
@@ -302,8 +302,21 @@ Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const V
   }
   Obstacle inflated;
   inflated.name = obstacle.name;
-  inflated.halfspaces = geometry::HPolytope::FromBox(
-      Eigen::AlignedBox3d(lo - Vector3d::Constant(radius), hi + Vector3d::Constant(radius)));
+  // The obstacle's faces in its order (callers match them one to one), as exact axis planes
+  // at the grown box's offsets.
+  const geometry::HPolytope& H = obstacle.halfspaces;
+  Eigen::MatrixX3d A = Eigen::MatrixX3d::Zero(6, 3);
+  Eigen::VectorXd b(6);
+  for (int k = 0; k < 6; ++k) {
+    int axis = 0;
+    for (int i = 1; i < 3; ++i) {
+      if (std::abs(H.A()(k, i)) > std::abs(H.A()(k, axis))) axis = i;
+    }
+    const bool upper = H.A()(k, axis) > 0;
+    A(k, axis) = upper ? 1.0 : -1.0;
+    b[k] = (upper ? hi[axis] : -lo[axis]) + radius;
+  }
+  inflated.halfspaces = geometry::HPolytope(std::move(A), std::move(b));
   inflated.hull = geometry::VPolytope(std::move(V));
   return inflated;
 }
