@@ -19,7 +19,7 @@ file(GENERATE OUTPUT "${courses_cc}" CONTENT "${content}")
 find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 
 clutterfly_add_module(environment
-  SOURCES environment.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
+  SOURCES environment.cc axis_aligned_box.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
           resource_paths.cc sdf_loader.cc
           mission.cc random_fields.cc "${courses_cc}"
           inflation.cc

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "clutterfly/environment/axis_aligned_box.h"
 #include "clutterfly/environment/text.h"
 
 namespace clutterfly::environment {
@@ -203,36 +204,6 @@ std::vector<Vector3d> BevelDirections(const Obstacle& obstacle, double max_angle
 
 namespace {
 
-/** The corners (lo, hi) of `obstacle` if it is an axis-aligned box: eight vertices and six faces
-whose unit normals are +-e_x, +-e_y, +-e_z to 1e-12, one for each; nullopt otherwise. The box
-[lo, hi] contains the obstacle (its faces' offsets, widened to the hull's extremes). */
-std::optional<std::pair<Vector3d, Vector3d>> AxisAlignedBox(const Obstacle& obstacle) {
-  const geometry::HPolytope& H = obstacle.halfspaces;
-  if (H.num_faces() != 6 || obstacle.hull.num_vertices() != 8) return std::nullopt;
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  Vector3d lo = Vector3d::Constant(kNaN), hi = Vector3d::Constant(kNaN);
-  for (int k = 0; k < 6; ++k) {
-    const Vector3d a = H.A().row(k).transpose();
-    int axis = -1;
-    for (int i = 0; i < 3; ++i) {
-      if (std::abs(std::abs(a[i]) - 1.0) <= 1e-12) axis = i;
-    }
-    if (axis < 0) return std::nullopt;
-    for (int i = 0; i < 3; ++i) {
-      if (i != axis && std::abs(a[i]) > 1e-12) return std::nullopt;
-    }
-    double& bound = a[axis] > 0 ? hi[axis] : lo[axis];
-    if (!std::isnan(bound)) return std::nullopt;  // two faces on one side
-    bound = a[axis] > 0 ? H.b()[k] : -H.b()[k];
-  }
-  if (!lo.allFinite() || !hi.allFinite() || !(lo.array() < hi.array()).all()) return std::nullopt;
-  // The box returned contains the hull whatever the 1e-12 above allowed: its corners are the
-  // hull's extremes, so the inflation of this box contains the obstacle's.
-  const Eigen::Matrix3Xd& V = obstacle.hull.vertices();
-  lo = lo.cwiseMin(V.rowwise().minCoeff());
-  hi = hi.cwiseMax(V.rowwise().maxCoeff());
-  return std::make_pair(lo, hi);
-}
 
 /** The general construction of InflateObstacle() (no shortcut). */
 Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options);
@@ -292,7 +263,7 @@ Obstacle InflateBoxFromTemplate(const BoxTemplate& t, const std::string& name, c
   return inflated;
 }
 
-/** Face shifting of the axis-aligned box [lo, hi] (AxisAlignedBox() of `obstacle`): the box
+/** Face shifting of the axis-aligned box [lo, hi] (AxisAlignedBoxOf() of `obstacle`): the box
 [lo - r, hi + r], its planes in the obstacle's face order. */
 Obstacle InflateBoxByFaces(const Obstacle& obstacle, const Vector3d& lo, const Vector3d& hi,
                            double radius) {
@@ -328,8 +299,8 @@ Obstacle InflateObstacle(const Obstacle& obstacle, double radius, const Inflatio
   ValidateInflationOptions(options);
   if (radius == 0.0) return obstacle;
   if (options.method == InflationMethod::kFaces) {
-    if (const auto box = AxisAlignedBox(obstacle)) {
-      return InflateBoxByFaces(obstacle, box->first, box->second, radius);
+    if (const auto box = AxisAlignedBoxOf(obstacle)) {
+      return InflateBoxByFaces(obstacle, box->min(), box->max(), radius);
     }
   }
   return InflateGeneral(obstacle, radius, options);
@@ -394,11 +365,11 @@ std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, d
   std::optional<BoxTemplate> box_template;
   for (const Obstacle& obstacle : obstacles) {
     if (radius > 0.0 && options.method == InflationMethod::kBevel) {
-      if (const auto box = AxisAlignedBox(obstacle)) {
+      if (const auto box = AxisAlignedBoxOf(obstacle)) {
         if (!box_template) box_template = MakeBoxTemplate(radius, options);
         if (box_template->usable) {
-          inflated.push_back(InflateBoxFromTemplate(*box_template, obstacle.name, box->first,
-                                                    box->second, radius));
+          inflated.push_back(InflateBoxFromTemplate(*box_template, obstacle.name, box->min(),
+                                                    box->max(), radius));
           continue;
         }
       }

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "clutterfly/environment/axis_aligned_box.h"
 #include "clutterfly/environment/inflation.h"
 #include "clutterfly/io/plan_record.h"
 #include "clutterfly/flatness/flatness.h"
@@ -62,32 +63,6 @@ std::string Label(std::string key) {
   }
   std::replace(key.begin(), key.end(), '_', ' ');
   return key;
-}
-
-// An obstacle whose faces are the 6 axis planes of its 8 vertices' bounding box.
-bool IsAxisAlignedBox(const environment::Obstacle& o) {
-  if (o.hull.num_vertices() != 8 || o.halfspaces.num_faces() != 6) return false;
-  const Eigen::AlignedBox3d box = o.hull.BoundingBox();
-  int faces = 0;  // bit 2 axis + (normal < 0): each of the 6 once
-  for (int f = 0; f < 6; ++f) {
-    const Eigen::Vector3d a = o.halfspaces.A().row(f).transpose();
-    int axis = 0;
-    if (a.cwiseAbs().maxCoeff(&axis) < 1.0 - 1e-12) return false;
-    const double offset = a[axis] > 0 ? box.max()[axis] : -box.min()[axis];
-    if (std::abs(o.halfspaces.b()[f] - offset) > 1e-12 * (1.0 + std::abs(offset))) return false;
-    faces |= 1 << (2 * axis + (a[axis] < 0 ? 1 : 0));
-  }
-  int corners = 0;  // bit (which corner): each of the 8 once
-  for (int v = 0; v < 8; ++v) {
-    const Eigen::Vector3d p = o.hull.vertices().col(v);
-    int corner = 0;
-    for (int k = 0; k < 3; ++k) {
-      if (p[k] == box.max()[k]) corner |= 1 << k;
-      else if (p[k] != box.min()[k]) return false;
-    }
-    corners |= 1 << corner;
-  }
-  return faces == 63 && corners == 255;
 }
 
 ReportBody BodyOf(const environment::Obstacle& o) {
@@ -173,8 +148,10 @@ ReportData BuildReport(const ReportInputs& in) {
   std::vector<environment::Obstacle> meshed;
   const bool instance_boxes = env.obstacles.size() >= kInstancedBoxesFrom;
   for (const auto& o : env.obstacles) {
-    if (instance_boxes && IsAxisAlignedBox(o)) {
-      s.obstacle_boxes.push_back(o.hull.BoundingBox());
+    const std::optional<Eigen::AlignedBox3d> box =
+        instance_boxes ? environment::AxisAlignedBoxOf(o) : std::nullopt;
+    if (box) {
+      s.obstacle_boxes.push_back(*box);
     } else {
       s.obstacles.push_back(BodyOf(o));
       if (instance_boxes) meshed.push_back(o);
