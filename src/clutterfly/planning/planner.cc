@@ -407,7 +407,8 @@ PlannerOptions ResolveDefaults(const PlannerOptions& options) {
 PlanResult PlanTrajectory(const PlanningProblem& problem, const PlannerOptions& requested) {
   const PlannerOptions options = ResolveDefaults(requested);
   PlanResult result = PlanWithLayout(problem, options);
-  if (options.num_pieces != 0 || options.extra_piece_retries <= 0) return result;
+  // With --pieces N given, "no assignment" is a proof for that N: kInfeasible stands.
+  if (options.num_pieces != 0) return result;
   // With the piece count chosen automatically, "no assignment" may only mean too few pieces for
   // the chain to bend through the regions (seen in the scaling study: four fields with 4 pieces
   // planned optimally with 2 more per leg). Try more before calling it infeasible; a disconnected

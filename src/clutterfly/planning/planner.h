@@ -69,8 +69,9 @@ struct PlannerOptions {
   paper's mode needs more pieces per leg to find a chain through the same regions). */
   std::optional<int> extra_pieces_per_leg;
   /** With num_pieces == 0: if no assignment exists (the region graph being connected), plan
-  again with twice the extra pieces per leg, up to this many times; if none has an assignment
-  the status is kRouteNotConnected (not kInfeasible: no proof for other piece counts). Each try
+  again with twice the extra pieces per leg, up to this many times (0: not at all); if none has
+  an assignment the status is kRouteNotConnected (not kInfeasible: no proof for other piece
+  counts). With num_pieces given, no assignment is kInfeasible (a proof for that count). Each try
   has the full time_limit; stats.assignment_seconds sums them. */
   int extra_piece_retries{3};
   /** Branch-and-bound stopping gap (relative). */

@@ -209,6 +209,90 @@ TEST(PlannerTest, UnreachableGoalIsInfeasibleNotATimeOut) {
   EXPECT_THROW((void)PlanTrajectory(problem), std::invalid_argument);
 }
 
+// Regions from boxes, for the piece-count tests below.
+regions::RegionSet BoxRegions(const std::vector<Eigen::AlignedBox3d>& boxes,
+                              double min_overlap_depth) {
+  std::vector<regions::Region> rs;
+  for (const auto& b : boxes) {
+    regions::Region r;
+    r.polytope = geometry::HPolytope::FromBox(b);
+    rs.push_back(r);
+  }
+  return regions::RegionSet(rs, min_overlap_depth);
+}
+
+TEST(PlannerTest, NoChainOverAConnectedRegionGraphIsRouteNotConnected) {
+  // Two boxes overlapping by 2 mm in x: adjacent for a graph built with an overlap depth of
+  // 0.5 mm, but no point lies in both with a 1 cm control-point margin, so no chain of pieces
+  // exists for any piece count (by hand: a junction must satisfy x <= 1.002 - 0.01 and
+  // x >= 1 + 0.01). The planner cannot prove that from its search, so it must not answer
+  // "infeasible" (exit 3 means proven): it tries more pieces, then says route_not_connected.
+  const regions::RegionSet set = BoxRegions(
+      {Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(1.002, 1, 1)),
+       Eigen::AlignedBox3d(Vector3d(1, 0, 0), Vector3d(2, 1, 1))},
+      5e-4);
+  ASSERT_TRUE(set.Overlap(0, 1));
+  PlanningProblem problem;
+  problem.start = Vector3d(0.5, 0.5, 0.5);
+  problem.goal = Vector3d(1.5, 0.5, 0.5);
+  problem.regions = &set;
+  problem.bounds = Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(2, 1, 1));
+  PlannerOptions o;
+  o.polish = false;
+  o.margin = 0.01;
+  const PlanResult r = PlanTrajectory(problem, o);
+  EXPECT_EQ(r.status, PlanStatus::kRouteNotConnected) << r.message;
+  EXPECT_EQ(r.disconnection, Disconnection::kNone);
+  EXPECT_EQ(r.stats.assignment.piece_retries, o.extra_piece_retries);
+  EXPECT_TRUE(r.trajectory.empty());
+  // Pieces 3, 4, 6 and 10 (a shortest region path of 2, plus 1, 2, 4 and 8 extra): all named.
+  EXPECT_NE(r.message.find("tried 3, 4, 6, 10 pieces"), std::string::npos) << r.message;
+  // Without retries: the same status (still no proof).
+  o.extra_piece_retries = 0;
+  EXPECT_EQ(PlanTrajectory(problem, o).status, PlanStatus::kRouteNotConnected);
+  // With the piece count given, "no assignment" is a proof for that count: infeasible.
+  o.num_pieces = 4;
+  EXPECT_EQ(PlanTrajectory(problem, o).status, PlanStatus::kInfeasible);
+}
+
+TEST(PlannerTest, MorePiecesBendThroughAHairpin) {
+  // A hairpin corridor of three 0.1 m boxes: out along y, across, and back. Four pieces (the
+  // shortest region path of 3 plus 1) have no Bernstein chain through the turn; the retry with
+  // two extra pieces per leg plans it. Checked independently: the trajectory stays in the union
+  // of the boxes at dense samples and ends at the goal.
+  const double w = 0.1, len = 2.0;
+  const std::vector<Eigen::AlignedBox3d> boxes = {
+      Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(len + w, w, w)),
+      Eigen::AlignedBox3d(Vector3d(len, 0, 0), Vector3d(len + w, 3 * w, w)),
+      Eigen::AlignedBox3d(Vector3d(0, 2 * w, 0), Vector3d(len + w, 3 * w, w))};
+  const regions::RegionSet set = BoxRegions(boxes, 1e-6);
+  PlanningProblem problem;
+  problem.start = Vector3d(0.5 * w, 0.5 * w, 0.5 * w);
+  problem.goal = Vector3d(0.5 * w, 2.5 * w, 0.5 * w);
+  problem.regions = &set;
+  problem.bounds = Eigen::AlignedBox3d(Vector3d(0, 0, 0), Vector3d(len + w, 3 * w, w));
+  PlannerOptions o;
+  o.polish = false;
+  o.extra_piece_retries = 0;
+  const PlanResult first = PlanTrajectory(problem, o);
+  ASSERT_EQ(first.status, PlanStatus::kRouteNotConnected) << first.message;
+  EXPECT_EQ(first.stats.num_pieces, 4);
+  o.extra_piece_retries = 3;
+  const PlanResult r = PlanTrajectory(problem, o);
+  ASSERT_EQ(r.status, PlanStatus::kOptimal) << r.message;
+  EXPECT_GE(r.stats.assignment.piece_retries, 1);
+  EXPECT_GT(r.stats.num_pieces, 4);
+  EXPECT_TRUE(r.certificate.certified) << r.certificate.summary;
+  const trajectory::PiecewisePolynomial& traj = r.trajectory;
+  EXPECT_LT((traj.Position(traj.total_duration()) - problem.goal).norm(), 1e-6);
+  for (int i = 0; i <= 4000; ++i) {
+    const Vector3d p = traj.Position(traj.total_duration() * i / 4000.0);
+    bool inside = false;
+    for (const auto& b : boxes) inside = inside || b.exteriorDistance(p) <= 1e-9;
+    ASSERT_TRUE(inside) << "sample " << i << " at " << p.transpose();
+  }
+}
+
 TEST(PlannerTest, PaperModeAgreesOnTheForestCourse) {
   const environment::Environment env = environment::LoadEnvironment("forest");
   PipelineOptions tight;
