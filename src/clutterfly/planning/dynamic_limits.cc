@@ -187,10 +187,16 @@ DynamicLimitsReport ProveDynamicLimits(const trajectory::PiecewisePolynomial& tr
       r.max_yaw_rate = std::max(r.max_yaw_rate, ProvenMaximum(Y, norm, tolerance * ys, 1.0));
     }
   }
-  // |omega| <= sqrt((|j| / |f|)^2 + psi'^2), each bound rigorous, rounded up.
-  if (r.min_thrust > 0.0) {
+  // |omega|^2 = |dz_b/dt|^2 + r^2 with |dz_b/dt| <= W = max|j| / min|f| and, in the flatness
+  // map's heading convention (x_b along y_c x z_b), |r| <= max|psi'| / cos(tilt) + W tan(tilt)
+  // (header); each bound rigorous, rounded up. No bound once the tilt may reach pi/2.
+  if (r.min_thrust > 0.0 && r.max_tilt < M_PI / 2) {
     const double xy = r.max_jerk / r.min_thrust;
-    r.max_body_rate = std::hypot(xy, r.max_yaw_rate) * (1.0 + 4 * kUnit);
+    const double c = std::cos(r.max_tilt), t = std::tan(r.max_tilt);
+    const double yaw = r.max_yaw_rate / c + xy * t;
+    r.max_body_rate = std::hypot(xy, yaw) * (1.0 + 16 * kUnit);
+  } else if (r.min_thrust > 0.0 && r.max_jerk == 0.0 && r.max_yaw_rate == 0.0) {
+    r.max_body_rate = 0.0;
   } else {
     r.max_body_rate = r.max_jerk > 0.0 || r.max_yaw_rate > 0.0 ? kInf : 0.0;
   }

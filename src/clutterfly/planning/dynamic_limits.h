@@ -8,10 +8,15 @@ f(t) = a(t) + g e_z of a quadrotor (differential flatness: the thrust axis is f 
     |j(t)| <= max_jerk,   |omega(t)| <= max_body_rate.
 The body rate follows from the jerk: f z_b = a + g e_z, so j = d/dt (|f| z_b) = |f|' z_b +
 |f| omega x z_b, and the roll and pitch rates (the part of omega normal to z_b) have norm
-|j - (j.z_b) z_b| / |f| <= |j| / |f|; the yaw rate of the body is r = psi' (z_w . z_b) (Mellinger
-and Kumar, ICRA 2011, eq. 7), |r| <= |psi'|. So |omega| <= sqrt((max|j| / min|f|)^2 +
-max|psi'|^2), with psi the fourth output (0 when there is none): a rigorous bound from the proven
-jerk maximum, thrust floor and yaw-rate maximum.
+|j - (j.z_b) z_b| / |f| <= |j| / |f| =: W. The body's yaw rate r = omega . z_b depends on the
+heading convention; in the flatness map's (flatness/flatness.h: x_b = u / |u|, u = y_c x z_b,
+y_c = (-sin psi, cos psi, 0); ZYX Euler angles, r = psi' cos(pitch) cos(roll) - pitch' sin(roll))
+it is r = y_b . du/dt / |u| = psi' (z_w . z_b) / |u|^2 + alpha (z_b . y_c) / |u| with
+alpha = x_b . dz_b/dt, so |r| <= |psi'| / cos(tilt) + W tan(tilt), using |u|^2 = 1 - (z_b . y_c)^2
+>= cos^2(tilt). It is not psi' (z_w . z_b) (Mellinger and Kumar's formula for their x_c
+convention): with psi constant a rolled vehicle that pitches yaws in its own frame. So
+|omega| <= sqrt(W^2 + (max|psi'| / cos(theta) + W tan(theta))^2), theta the proven maximum tilt,
+psi the fourth output (0 when there is none): rigorous, and infinite once theta may reach pi/2.
 ProveDynamicLimits() bounds each quantity over every piece by Bernstein subdivision of the
 squared norms (polynomials in s whose Bernstein coefficients bound them: convex hull property),
 refining the sub-interval of the largest bound until it is within `tolerance` of a value the
@@ -64,8 +69,9 @@ struct DynamicLimitsReport {
   /** Rigorous lower bound over all t of |f|. */
   double min_thrust{0.0};
   /** Rigorous upper bounds over all t of |j| (m/s^3), of |psi'| (rad/s; 0 without a yaw
-  output) and of |omega| (rad/s: sqrt((max_jerk / min_thrust)^2 + max_yaw_rate^2); +infinity
-  when the proven thrust floor is 0). */
+  output) and of |omega| (rad/s: sqrt(W^2 + (max_yaw_rate / cos(max_tilt) + W tan(max_tilt))^2),
+  W = max_jerk / min_thrust (file comment); +infinity when the proven thrust floor is 0 or the
+  proven tilt reaches pi/2). */
   double max_jerk{0.0};
   double max_yaw_rate{0.0};
   double max_body_rate{0.0};

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 namespace clutterfly::planning {
@@ -245,6 +246,38 @@ SampledRates SampleRates(const trajectory::PiecewisePolynomial& t, double g, int
   return s;
 }
 
+/** |omega_B| by dense sampling, without the library's formula: the attitude of the flatness
+map's heading convention (z_b = f / |f|, x_b along y_c x z_b, y_c = (-sin psi, cos psi, 0),
+y_b = z_b x x_b) written here, and omega from R^T dR/dt by central differences. */
+double SampledBodyRate(const trajectory::PiecewisePolynomial& t, double g, int n = 4000) {
+  auto attitude = [&](int j, double u) {
+    const Eigen::VectorXd p2 = t.EvaluatePiece(j, u, 2);
+    const Eigen::Vector3d f = p2.head<3>() + Eigen::Vector3d(0, 0, g);
+    const double psi = t.dim() >= 4 ? t.EvaluatePiece(j, u, 0)(3) : 0.0;
+    const Eigen::Vector3d zb = f.normalized();
+    const Eigen::Vector3d yc(-std::sin(psi), std::cos(psi), 0.0);
+    const Eigen::Vector3d xb = yc.cross(zb).normalized();
+    Eigen::Matrix3d R;
+    R << xb, zb.cross(xb), zb;
+    return R;
+  };
+  double best = 0.0;
+  for (int j = 0; j < t.num_pieces(); ++j) {
+    const double T = t.duration(j);
+    const double h = 1e-5;
+    for (int k = 0; k <= n; ++k) {
+      const double u = static_cast<double>(k) / n;
+      const double lo = std::max(0.0, u - h), hi = std::min(1.0, u + h);
+      const Eigen::Matrix3d W =
+          attitude(j, u).transpose() * (attitude(j, hi) - attitude(j, lo)) / ((hi - lo) * T);
+      const Eigen::Vector3d omega(0.5 * (W(2, 1) - W(1, 2)), 0.5 * (W(0, 2) - W(2, 0)),
+                                  0.5 * (W(1, 0) - W(0, 1)));
+      best = std::max(best, omega.norm());
+    }
+  }
+  return best;
+}
+
 TEST(DynamicLimitsTest, ProvenJerkAndBodyRateBoundDenseSamplesAndTheTurningOfTheThrustAxis) {
   // Issue 14 item 2: the proven jerk maximum brackets dense samples (from below) and the third
   // derivative's control points (from above); the proven body rate bounds the rate at which the
@@ -286,9 +319,47 @@ TEST(DynamicLimitsTest, ProvenJerkAndBodyRateBoundDenseSamplesAndTheTurningOfThe
     EXPECT_GE(r.max_body_rate, s.axis_rate * (1 - 1e-6)) << trial;
     EXPECT_GE(r.max_body_rate, s.yaw_rate * (1 - 1e-6)) << trial;
     EXPECT_GE(r.max_yaw_rate, s.yaw_rate - 1e-12) << trial;
-    EXPECT_NEAR(r.max_body_rate, std::hypot(r.max_jerk / r.min_thrust, r.max_yaw_rate), 1e-12 * r.max_body_rate)
-        << trial;
+    if (r.max_tilt < M_PI / 2) {
+      const double w = r.max_jerk / r.min_thrust;
+      EXPECT_NEAR(r.max_body_rate,
+                  std::hypot(w, r.max_yaw_rate / std::cos(r.max_tilt) + w * std::tan(r.max_tilt)),
+                  1e-12 * r.max_body_rate)
+          << trial;
+      EXPECT_GE(r.max_body_rate, SampledBodyRate(t, none.gravity) * (1 - 1e-6)) << trial;
+    } else {
+      EXPECT_TRUE(std::isinf(r.max_body_rate)) << trial;
+    }
   }
+}
+
+TEST(DynamicLimitsTest, BodyRateBoundHoldsForARolledVehicleThatPitches) {
+  // a = (2 (t - 1/2), g, 0) on t in [0, 1], yaw 0: rolled by about 45 degrees (a_y = g) while
+  // the pitch turns at a constant jerk (2, 0, 0). At t = 1/2 the thrust axis turns at exactly
+  // W = max|j| / min|f| = 2 / (sqrt(2) g), and in the flatness map's heading convention the
+  // body also yaws at r = W tan(roll) = W, so |omega| = sqrt(2) W there: a bound of W alone (the
+  // body's yaw rate taken as psi' (z_w . z_b) = 0) would be broken by 41 %.
+  const double g = DynamicLimits().gravity;
+  // Monomials of the cubic p(t) = (2 (t - 1/2)^3 / 6, g t^2 / 2, 0) in t, to Bernstein form.
+  const Eigen::Vector4d px(-1.0 / 24, 0.25, -0.5, 1.0 / 3);  // (t - 1/2)^3 / 3
+  const Eigen::Vector4d py(0, 0, g / 2, 0);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(4, 3);
+  const double binom[4][4] = {{1, 0, 0, 0}, {1, 1, 0, 0}, {1, 2, 1, 0}, {1, 3, 3, 1}};
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k <= i; ++k) {
+      P(i, 0) += binom[i][k] / binom[3][k] * px(k);
+      P(i, 1) += binom[i][k] / binom[3][k] * py(k);
+    }
+  }
+  const trajectory::PiecewisePolynomial t({1.0}, {P});
+  ASSERT_NEAR(t.EvaluatePiece(0, 0.5, 2)(1), g, 1e-12);
+  ASSERT_NEAR(t.EvaluatePiece(0, 0.5, 3)(0), 2.0, 1e-12);
+  const DynamicLimitsReport r = ProveDynamicLimits(t, DynamicLimits(), 1e-9);
+  const double w = r.max_jerk / r.min_thrust;
+  EXPECT_NEAR(w, 2.0 / (std::sqrt(2.0) * g), 1e-6);
+  const double sampled = SampledBodyRate(t, g);
+  EXPECT_GT(sampled, 1.4 * w);  // the yaw part is real
+  EXPECT_GE(r.max_body_rate, sampled * (1 - 1e-6));
+  EXPECT_LE(r.max_body_rate, 1.05 * sampled);  // and the bound is close here
 }
 
 TEST(DynamicLimitsTest, JerkAndBodyRateLimitsBindAndTimeTheRetime) {
