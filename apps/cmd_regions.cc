@@ -52,6 +52,7 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
     if (!(a->tracking_margin >= 0.0) || !std::isfinite(a->tracking_margin)) {
       throw std::invalid_argument("--tracking-margin: expected a distance >= 0 in metres");
     }
+    if (a->threads < 0) throw std::invalid_argument("--threads: expected 0 (all cores) or a positive count");
     environment::InflationOptions inflation;
     inflation.method = environment::ParseInflationMethod(a->inflation);
     inflation.tolerance = a->inflation_tolerance;
@@ -66,6 +67,7 @@ void AddRegionsCommand(CLI::App& root, std::vector<Command>* commands) {
     o.max_regions = a->max_regions;
     o.coverage_target = a->coverage;
     o.num_threads = a->threads;
+    inflation.num_threads = a->threads;  // the inflation's workers too (same result)
     o.progress = [&progress, &o](const regions::SegmentationProgress& p) {
       progress.Fraction(p.coverage, o.coverage_target,
                         fmt::format("{} regions, {:.0f} % covered{}", p.regions, 100 * p.coverage,

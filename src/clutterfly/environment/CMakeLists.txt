@@ -24,7 +24,7 @@ clutterfly_add_module(environment
           mission.cc random_fields.cc "${courses_cc}"
           inflation.cc
           occupancy.cc point_cloud.cc octomap_map.cc
-  DEPS clutterfly::geometry)
+  DEPS clutterfly::geometry Threads::Threads)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
 # SDFormat worlds (sdf_loader.cc).

@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
+#include <exception>
 #include <limits>
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <string>
+#include <thread>
 #include <utility>
 
 #include "clutterfly/environment/axis_aligned_box.h"
@@ -108,6 +113,10 @@ void ValidateInflationOptions(const InflationOptions& options) {
                                 "; expected a fraction of the radius in [" +
                                 FormatNumber(kMinInflationTolerance) + ", " +
                                 FormatNumber(kMaxInflationTolerance) + "]");
+  }
+  if (options.num_threads < 0) {
+    throw std::invalid_argument("inflation num_threads is " + std::to_string(options.num_threads) +
+                                "; expected >= 0 (0: all cores)");
   }
 }
 
@@ -358,23 +367,50 @@ std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, d
                                        const InflationOptions& options) {
   CheckRadius(radius);
   ValidateInflationOptions(options);
-  std::vector<Obstacle> inflated;
-  inflated.reserve(obstacles.size());
+  std::vector<Obstacle> inflated(obstacles.size());
   // Axis-aligned boxes (occupancy maps give 10^5 and more) share one template per call: O(1)
   // each instead of a hull computation.
   std::optional<BoxTemplate> box_template;
-  for (const Obstacle& obstacle : obstacles) {
+  std::vector<std::size_t> general;  // the obstacles that take a hull computation each
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const Obstacle& obstacle = obstacles[i];
     if (radius > 0.0 && options.method == InflationMethod::kBevel) {
       if (const auto box = AxisAlignedBoxOf(obstacle)) {
         if (!box_template) box_template = MakeBoxTemplate(radius, options);
         if (box_template->usable) {
-          inflated.push_back(InflateBoxFromTemplate(*box_template, obstacle.name, box->min(),
-                                                    box->max(), radius));
+          inflated[i] = InflateBoxFromTemplate(*box_template, obstacle.name, box->min(),
+                                               box->max(), radius);
           continue;
         }
       }
     }
-    inflated.push_back(InflateObstacle(obstacle, radius, options));
+    general.push_back(i);
+  }
+  // The rest independently on the workers, each stored at its index; the error of the lowest
+  // index is rethrown, as a serial loop would throw it.
+  std::vector<std::exception_ptr> errors(general.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t k = next++; k < general.size(); k = next++) {
+      try {
+        inflated[general[k]] = InflateObstacle(obstacles[general[k]], radius, options);
+      } catch (...) {
+        errors[k] = std::current_exception();
+      }
+    }
+  };
+  constexpr std::size_t kMinPerThread = 8;  // a hull takes 0.05 to 0.5 ms, a thread's start ~0.05
+  int threads = options.num_threads > 0
+                    ? options.num_threads
+                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  threads = static_cast<int>(
+      std::min<std::size_t>(static_cast<std::size_t>(threads), general.size() / kMinPerThread));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
   }
   return inflated;
 }

@@ -79,6 +79,9 @@ struct InflationOptions {
   point of the inflated polytope is within radius * (1 + eps) of the obstacle); in
   [kMinInflationTolerance, kMaxInflationTolerance]. Unused by faces. */
   double tolerance{0.15};
+  /** Worker threads of InflateObstacles() (0: all cores; >= 0). The obstacles are inflated
+  independently and stored by index, so the result does not depend on it. */
+  int num_threads{0};
 };
 
 inline constexpr double kMinInflationTolerance = 0.01;
@@ -106,7 +109,11 @@ hold the planes (unit normals), hull the vertices (qhull). radius 0 returns the 
                                        const InflationOptions& options = {});
 
 /** Every obstacle inflated as InflateObstacle() does (the two-argument form in environment.h uses
-the default options: bevel). @throws as InflateObstacle(). */
+the default options: bevel). Axis-aligned boxes (bevel) share one template; the other obstacles
+(a hull computation each) are spread over options.num_threads workers, one per 8 of them at
+most, each result stored at its obstacle's index: the same output for any thread count.
+@throws as InflateObstacle() (for several failing obstacles, the error of the lowest index), or
+std::invalid_argument if options.num_threads is negative. */
 [[nodiscard]] std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles,
                                                      double radius, const InflationOptions& options);
 

@@ -266,6 +266,7 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
   po.segmentation.max_regions = s.max_regions;
   po.segmentation.coverage_target = s.coverage;
   po.segmentation.num_threads = s.threads;
+  po.inflation.num_threads = s.threads;  // the inflation's workers (the result does not depend on it)
   po.planner.formulation = s.mode == "paper" ? Formulation::kPaper : Formulation::kTight;
   po.planner.num_pieces = s.pieces;
   po.planner.threads = s.threads;

@@ -4,6 +4,7 @@
 // and bounds those that do (within r (1 + tolerance)).
 
 #include "clutterfly/environment/inflation.h"
+#include "clutterfly/environment/axis_aligned_box.h"
 
 #include <cmath>
 #include <random>
@@ -270,6 +271,51 @@ TEST(BevelInflation, AxisAlignedBoxShortcutMatchesTheGeneralConstruction) {
                                   Eigen::Vector3d(0.1, 0.2, 0.3));
   EXPECT_TRUE(SameColumns(InflateObstacles({turned}, 0.1, {})[0].hull.vertices(),
                           InflateObstacle(turned, 0.1).hull.vertices(), 1e-12));
+}
+
+TEST(BevelInflation, ObstaclesOnSeveralThreadsEqualOneAtATime) {
+  // 12 rounds of the random shapes (hulls, rotated boxes, poles, strings, balls) moved apart,
+  // with axis-aligned boxes (the template path) between them: every thread count gives, at
+  // every index, exactly what InflateObstacle() gives for that obstacle alone.
+  std::mt19937 rng(11);
+  std::vector<Obstacle> field;
+  for (int round = 0; round < 12; ++round) {
+    const Eigen::Vector3d shift(3.0 * round, 0.5 * (round % 3), 0.0);
+    for (Obstacle o : Shapes(rng)) {
+      o = MakeObstacle(o.name + "_" + std::to_string(round), o.hull.vertices().colwise() + shift);
+      field.push_back(std::move(o));
+    }
+    field.push_back(MakeBox("aabb_" + std::to_string(round), shift + Eigen::Vector3d(0, 2, 0),
+                            Eigen::Vector3d(0.2, 0.3, 0.4), Eigen::Vector3d::Zero()));
+  }
+  const double radius = 0.05;
+  for (const InflationMethod method : {InflationMethod::kBevel, InflationMethod::kFaces}) {
+    InflationOptions options;
+    options.method = method;
+    std::vector<Obstacle> alone;
+    for (const Obstacle& o : field) {
+      alone.push_back(AxisAlignedBoxOf(o) && method == InflationMethod::kBevel
+                          ? InflateObstacles({o}, radius, options)[0]  // the template, 1 obstacle
+                          : InflateObstacle(o, radius, options));
+    }
+    for (const int threads : {1, 2, 8, 0}) {
+      options.num_threads = threads;
+      const std::vector<Obstacle> all = InflateObstacles(field, radius, options);
+      ASSERT_EQ(all.size(), field.size());
+      for (std::size_t i = 0; i < field.size(); ++i) {
+        SCOPED_TRACE(field[i].name + ", " + std::to_string(threads) + " threads");
+        EXPECT_EQ(all[i].name, field[i].name);
+        EXPECT_EQ(all[i].hull.vertices(), alone[i].hull.vertices());
+        EXPECT_EQ(all[i].halfspaces.A(), alone[i].halfspaces.A());
+        EXPECT_EQ(all[i].halfspaces.b(), alone[i].halfspaces.b());
+      }
+    }
+  }
+  InflationOptions bad;
+  bad.num_threads = -1;
+  EXPECT_THAT([&] { (void)InflateObstacles(field, radius, bad); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  HasSubstr("inflation num_threads is -1; expected >= 0")));
 }
 
 TEST(BevelInflation, DirectionsAreUnitAndStartWithTheFaceNormals) {
