@@ -700,7 +700,16 @@ double ObstacleSet::ClearanceBound(const Eigen::Vector3d& p) const {
         const int j = tree_.items()[k];
         const double sphere = (p - centers_[j]).norm() - radii_[j];
         if (sphere >= clearance) continue;
-        clearance = std::min(clearance, std::max(sphere, halfspaces_[j].MaxViolation(p)));
+        // max(sphere, largest face violation), the faces scanned until the running maximum
+        // reaches the clearance so far (then this term cannot lower it): the same minimum as
+        // the full scan. Each violation is computed as HPolytope::MaxViolation does (a.p - b).
+        const Eigen::MatrixX3d& A = halfspaces_[j].A();
+        const Eigen::VectorXd& b = halfspaces_[j].b();
+        double term = sphere;
+        for (Eigen::Index l = 0; l < A.rows() && term < clearance; ++l) {
+          term = std::max(term, A(l, 0) * p(0) + A(l, 1) * p(1) + A(l, 2) * p(2) - b(l));
+        }
+        clearance = std::min(clearance, term);
       }
       continue;
     }

@@ -185,9 +185,21 @@ class Segmenter {
           parent_[Find(k)] = Find(id);
         }
       }
+      // Coverage and each uncovered sample's region clearance (the least largest face
+      // violation over the regions): the faces are scanned until the running maximum reaches
+      // the sample's clearance so far (> 0 while uncovered; the minimum is then unchanged and
+      // the sample stays uncovered), each violation computed as HPolytope::MaxViolation does,
+      // without its temporary vector: the same values as the full scan.
+      const Eigen::MatrixX3d& A = r.polytope.A();
+      const Eigen::VectorXd& b = r.polytope.b();
       for (size_t s = 0; s < samples_.size(); ++s) {
         if (covered_[s]) continue;
-        const double v = r.polytope.MaxViolation(samples_[s]);
+        const Vector3d& x = samples_[s];
+        const double limit = region_clearance_[s];
+        double v = -kInf;
+        for (Eigen::Index l = 0; l < A.rows() && v < limit; ++l) {
+          v = std::max(v, A(l, 0) * x(0) + A(l, 1) * x(1) + A(l, 2) * x(2) - b(l));
+        }
         if (v <= 0.0) {
           covered_[s] = 1;
           ++num_covered_;
