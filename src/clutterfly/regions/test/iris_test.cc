@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "clutterfly/geometry/closest_point.h"
 #include "clutterfly/geometry/vpolytope.h"
 #include "clutterfly/regions/iris.h"
 #include "clutterfly/testing/test_utils.h"
@@ -352,10 +353,14 @@ TEST(SpatialIndexTest, ContainmentAndClearanceAgreeWithBruteForce) {
     if (trial % 10 == 0) p = set.vertices(trial % set.size()).col(0);  // on a boundary
     int inside = -1;
     double clearance = std::numeric_limits<double>::infinity();
+    double distance = std::numeric_limits<double>::infinity();  // exact (Wolfe), every 5th point
     for (int j = 0; j < set.size(); ++j) {
       const double viol = set.halfspaces(j).MaxViolation(p);
       if (inside < 0 && viol <= 1e-12) inside = j;
       clearance = std::min(clearance, std::max((p - set.center(j)).norm() - set.radius(j), viol));
+      if (trial % 5 == 0) {
+        distance = std::min(distance, geometry::ClosestPointInHull(set.vertices(j), p).distance);
+      }
     }
     EXPECT_EQ(set.ObstacleContaining(p), inside) << trial;
     const double bound = set.ClearanceBound(p);
@@ -363,6 +368,10 @@ TEST(SpatialIndexTest, ContainmentAndClearanceAgreeWithBruteForce) {
       EXPECT_EQ(bound, clearance) << trial;
     } else {
       EXPECT_LE(bound, 0.0) << trial;
+    }
+    // A lower bound on the exact distance to the nearest obstacle's hull.
+    if (trial % 5 == 0) {
+      EXPECT_LE(bound, distance + 1e-12) << trial;
     }
   }
 }
