@@ -23,6 +23,7 @@
 #include "clutterfly/planning/pipeline.h"
 #include "clutterfly/planning/time_allocation.h"
 #include "clutterfly/report/report_builder.h"
+#include "clutterfly/simulation/limits_search.h"
 #include "clutterfly/simulation/max_speed.h"
 #include "commands.h"
 #include "workflow.h"
@@ -205,181 +206,6 @@ void AddSimulateCommand(CLI::App& root, std::vector<Command>* commands) {
 
 namespace {
 
-// Issue 14 item 4: the fastest time-optimal plan of the same route and assignment that the
-// flights fly, searched over a family of limits (planning::ScaledLimits of the vehicle's own
-// envelope and the top limits given), the durations re-allocated for every candidate.
-struct LimitsSearch {
-  /** Why the search did not run ("" when it did). */
-  std::string not_run;
-  bool found{false};
-  /** The shortest passing candidate. */
-  planning::FixedAssignmentRetime best;
-  simulation::MaxSpeedCandidate best_flights;
-  double best_scale{0.0};
-  /** The failing scale just above it (0 if none). */
-  double failing_scale{0.0};
-  double failing_duration{0.0};
-  planning::DynamicLimits top;
-  struct Candidate {
-    double scale{0.0};
-    /** The rung's top body rate (rad/s; infinity: none). */
-    double top_body_rate{std::numeric_limits<double>::infinity()};
-    bool certified{false};
-    bool allocated{false};
-    double duration{0.0};
-    simulation::MaxSpeedCandidate flights;
-    std::string binding;
-    std::string problem;
-  };
-  std::vector<Candidate> candidates;
-};
-
-LimitsSearch SearchLimits(const io::TrajectoryRecord& record, const environment::Environment& env,
-                          const model::VehicleParameters& vehicle, const planning::DynamicLimits& top,
-                          const simulation::MaxSpeedOptions& o,
-                          const simulation::ObstacleClearance& clearance, double tolerance,
-                          Progress& progress) {
-  LimitsSearch out;
-  out.top = top;
-  if (record.regions.empty() || record.piece_regions.size() != static_cast<size_t>(record.trajectory.num_pieces())) {
-    out.not_run = "the file has no regions or piece regions (a Crazyswarm CSV, or a JSON written without them)";
-    return out;
-  }
-  const io::RestSplitChecks checks = SplitChecksOf(record, env);
-  const std::vector<Eigen::Vector3d> waypoints =
-      record.environment ? record.environment->waypoints : std::vector<Eigen::Vector3d>{};
-  planning::ChainSpec spec;
-  try {
-    spec = planning::ChainSpecOfTrajectory(record.trajectory, waypoints, 1e-6);
-  } catch (const std::invalid_argument& e) {
-    out.not_run = e.what();
-    return out;
-  }
-  planning::CertificateOptions co;
-  co.margin = checks.certificate_margin;
-  planning::TimeAllocationOptions ta;
-  ta.time_weight = 0.0;  // time-optimal
-  ta.polish.margin = 1e-6;  // the planner's (PlannerOptions::margin)
-  int evaluation = 0;
-  planning::DynamicLimits rung_top = top;
-  auto evaluate = [&](double scale) {
-    LimitsSearch::Candidate c;
-    c.scale = scale;
-    c.top_body_rate = rung_top.max_body_rate;
-    const planning::DynamicLimits limits = planning::ScaledLimits(rung_top, scale);
-    planning::FixedAssignmentRetime rt = planning::RetimeFixedAssignment(
-        record.trajectory, spec, checks.piece_regions, checks.regions, checks.inflated_obstacles, checks.bounds,
-        limits, co, ta);
-    c.certified = rt.ok;
-    c.allocated = rt.allocated;
-    c.duration = rt.trajectory.empty() ? 0.0 : rt.trajectory.total_duration();
-    c.binding = rt.binding;
-    progress.Finish();
-    progress.Note(fmt::format("limits x{:.3f} (top body rate {:.3g} rad/s): {:.3f} s ({}{})", scale,
-                              rung_top.max_body_rate, c.duration,
-                              rt.allocated ? "allocated" : "uniform", rt.ok ? "" : ", not certified"));
-    if (!rt.ok) {
-      c.problem = "not certified: " + (rt.certificate.certified ? rt.proof.summary : rt.certificate.summary);
-      c.flights.reason = "not certified";
-    } else {
-      c.flights = simulation::EvaluateDuration(
-          rt.trajectory, vehicle, c.duration, o, &clearance,
-          [&](int, double, int done, int total) { progress.Fraction(done, total, fmt::format("{}/{} runs", done, total)); },
-          evaluation);
-      c.problem = c.flights.passed ? "" : c.flights.reason;
-    }
-    ++evaluation;
-    const bool passed = rt.ok && c.flights.passed;
-    if (passed && (!out.found || c.duration < out.best.trajectory.total_duration())) {
-      out.found = true;
-      out.best = std::move(rt);
-      out.best_flights = c.flights;
-      out.best_scale = scale;
-      out.top = rung_top;
-    }
-    out.candidates.push_back(c);
-    return passed;
-  };
-  // One rung: the whole envelope first; then halving until a scale passes; then bisection (in
-  // log s) between the passing and the failing scale until their durations, or the scales, are
-  // within `tolerance` (the allocation is local: its duration need not be continuous in s).
-  // Returns true when s = 1 passed.
-  constexpr double kMinScale = 1.0 / 16;
-  constexpr int kMaxEvaluations = 16;
-  auto search_rung = [&]() {
-    const size_t first = out.candidates.size();
-    auto evaluations_of_rung = [&]() { return static_cast<int>(out.candidates.size() - first); };
-    double pass = 0.0, fail = 0.0;
-    double pass_duration = 0.0, fail_duration = 0.0;
-    if (evaluate(1.0)) return true;
-    fail = 1.0;
-    fail_duration = out.candidates.back().duration;
-    for (double s = 0.5; s >= kMinScale; s /= 2) {
-      if (evaluate(s)) {
-        pass = s;
-        pass_duration = out.candidates.back().duration;
-        break;
-      }
-      fail = s;
-      fail_duration = out.candidates.back().duration;
-    }
-    if (pass == 0.0) return false;
-    while (evaluations_of_rung() < kMaxEvaluations && pass_duration > 0.0 &&
-           (pass_duration - fail_duration) > tolerance * pass_duration && fail / pass > 1.0 + tolerance) {
-      const double mid = std::sqrt(pass * fail);
-      if (evaluate(mid)) {
-        pass = mid;
-        pass_duration = out.candidates.back().duration;
-      } else {
-        fail = mid;
-        fail_duration = out.candidates.back().duration;
-      }
-    }
-    if (out.found && out.top.max_body_rate == rung_top.max_body_rate && out.best_scale == pass) {
-      out.failing_scale = fail;
-      out.failing_duration = fail_duration;
-    }
-    return false;
-  };
-  // First axis: the scale s of every limit together (the top limits as given).
-  rung_top = top;
-  if (search_rung() || std::isfinite(top.max_body_rate) || !(top.min_thrust > 0.0)) return out;
-  // Second axis, when no --max-body-rate was given: the body rate alone, the other limits at the
-  // top (s = 1): 16 rad/s halved until it passes (down to 1 rad/s), then bisection in log w
-  // between the passing and the failing rate until their durations, or the rates, are within
-  // `tolerance`.
-  auto at_rate = [&](double w) {
-    rung_top = top;
-    rung_top.max_body_rate = w;
-    return evaluate(1.0);
-  };
-  double pass = 0.0, fail = std::numeric_limits<double>::infinity();
-  double pass_duration = 0.0, fail_duration = out.candidates.front().duration;
-  for (double w = 16.0; w >= 1.0; w /= 2) {
-    if (at_rate(w)) {
-      pass = w;
-      pass_duration = out.candidates.back().duration;
-      break;
-    }
-    fail = w;
-    fail_duration = out.candidates.back().duration;
-  }
-  if (pass == 0.0 || !std::isfinite(fail)) return out;
-  for (int i = 0; i < kMaxEvaluations && (pass_duration - fail_duration) > tolerance * pass_duration &&
-                  fail / pass > 1.0 + tolerance;
-       ++i) {
-    const double mid = std::sqrt(pass * fail);
-    if (at_rate(mid)) {
-      pass = mid;
-      pass_duration = out.candidates.back().duration;
-    } else {
-      fail = mid;
-      fail_duration = out.candidates.back().duration;
-    }
-  }
-  return out;
-}
-
 nlohmann::ordered_json LimitsJson(const planning::DynamicLimits& l) {
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
   return {{"max_speed_m_s", num(l.max_speed)}, {"max_acceleration_m_s2", num(l.max_acceleration)},
@@ -445,25 +271,17 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     const auto vehicle = LoadVehicleFlag(a->vehicle_file);
     // The top limits: the vehicle's thrust envelope (less the margin) and the limits given.
     planning::DynamicLimits top;
-    {
+    try {
       planning::PlanSettings s = a->limits;
-      const model::ThrustRange range = model::CollectiveThrustRange(vehicle);
-      s.vehicle_min_thrust = range.min;
-      s.vehicle_max_thrust = range.max;
-      s.gravity = vehicle.gravity;
       s.max_speed = a->max_speed.value_or(1.0);
-      try {
-        top = planning::DynamicLimitsOf(s);
-        if (!a->max_speed) top.max_speed = std::numeric_limits<double>::infinity();
-        planning::ValidateDynamicLimits(top);
-      } catch (const planning::PlanSettingsError& e) {
-        std::string flag = "--" + e.field();
-        std::replace(flag.begin(), flag.end(), '_', '-');
-        if (e.field() == "vehicle") flag = a->vehicle_file.empty() ? "the default Crazyflie" : "--vehicle " + a->vehicle_file;
-        throw std::invalid_argument(flag + ": " + e.detail());
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(std::string("the limits: ") + e.what());
-      }
+      top = simulation::MaxSpeedTopLimits(s, a->max_speed.has_value(), vehicle);
+    } catch (const planning::PlanSettingsError& e) {
+      std::string flag = "--" + e.field();
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      if (e.field() == "vehicle") flag = a->vehicle_file.empty() ? "the default Crazyflie" : "--vehicle " + a->vehicle_file;
+      throw std::invalid_argument(flag + ": " + e.detail());
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("the limits: ") + e.what());
     }
     std::optional<simulation::ObstacleClearance> clearance;
     if (env) clearance.emplace(env->obstacles, env->vehicle_radius);
@@ -475,31 +293,54 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     o.threads = a->threads;
     o.controller = ControllerOf(a->controller);
     if (a->ideal) o.simulation = simulation::SimulationOptions::Ideal();
-    LimitsSearch limits;
+    // The limits search needs the plan's regions and an environment; the CLI's reasons when not.
+    std::string not_run;
     if (a->search == "uniform") {
-      limits.not_run = "--search uniform";
+      not_run = "--search uniform";
     } else if (!env) {
-      limits.not_run = "no environment (the file records none and no --env was given)";
-    } else {
-      progress.Stage(fmt::format("searching the limits: time-optimal plans under scaled limits ({} runs per "
-                                 "candidate, error bound {})", a->runs, Metres(a->max_error)));
-      limits = SearchLimits(record, *env, vehicle, top, o, *clearance, a->tolerance, progress);
-      progress.Finish();
+      not_run = "no environment (the file records none and no --env was given)";
+    } else if (record.regions.empty() ||
+               record.piece_regions.size() != static_cast<size_t>(record.trajectory.num_pieces())) {
+      not_run = "the file has no regions or piece regions (a Crazyswarm CSV, or a JSON written without them)";
     }
-    progress.Stage(fmt::format("searching the maximum speed ({} runs per candidate, error bound {})",
-                               a->runs, Metres(a->max_error)));
-    int last_evaluation = -1;
-    const auto result = simulation::FindMaxSpeed(
-        record.trajectory, vehicle, o, clearance ? &*clearance : nullptr,
-        [&](int evaluation, double duration, int done, int total) {
-          if (evaluation != last_evaluation) {
-            last_evaluation = evaluation;
-            progress.Finish();
-            progress.Note(fmt::format("candidate {}: {:.3f} s", evaluation + 1, duration));
+    std::optional<simulation::PlanChecks> checks;
+    if (not_run.empty()) checks = io::PlanChecksOf(record, *env);
+    simulation::LimitsSearchOptions lo;
+    lo.flights = o;
+    lo.top = top;
+    lo.search_limits = not_run.empty();
+    const simulation::LimitsSearchResult limits = simulation::SearchLimits(
+        record.trajectory, checks ? &*checks : nullptr, vehicle, lo, clearance ? &*clearance : nullptr,
+        [&](const simulation::LimitsSearchEvent& e) {
+          using Kind = simulation::LimitsSearchEvent::Kind;
+          switch (e.kind) {
+            case Kind::kLimitsStarted:
+              progress.Stage(fmt::format("searching the limits: time-optimal plans under scaled limits ({} runs "
+                                         "per candidate, error bound {})", a->runs, Metres(a->max_error)));
+              break;
+            case Kind::kLimitsCandidate:
+              progress.Finish();
+              progress.Note(fmt::format("limits x{:.3f} (top body rate {:.3g} rad/s): {:.3f} s ({}{})", e.scale,
+                                        e.top_body_rate, e.duration, e.allocated ? "allocated" : "uniform",
+                                        e.certified ? "" : ", not certified"));
+              break;
+            case Kind::kUniformStarted:
+              progress.Finish();
+              progress.Stage(fmt::format("searching the maximum speed ({} runs per candidate, error bound {})",
+                                         a->runs, Metres(a->max_error)));
+              break;
+            case Kind::kUniformCandidate:
+              progress.Finish();
+              progress.Note(fmt::format("candidate {}: {:.3f} s", e.evaluation + 1, e.duration));
+              break;
+            case Kind::kRuns:
+              progress.Fraction(e.done, e.total, fmt::format("{}/{} runs", e.done, e.total));
+              break;
           }
-          progress.Fraction(done, total, fmt::format("{}/{} runs", done, total));
         });
     progress.Finish();
+    if (not_run.empty() && !limits.limits_run) not_run = limits.not_run;
+    const simulation::MaxSpeedResult& result = limits.uniform;
     const char* status = "found";
     switch (result.status) {
       case simulation::MaxSpeedStatus::kFound: status = "found"; break;
@@ -507,8 +348,8 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
       case simulation::MaxSpeedStatus::kLowerBoundReached: status = "lower_bound_reached"; break;
       case simulation::MaxSpeedStatus::kEvaluationLimit: status = "evaluation_limit"; break;
     }
-    const double limits_duration = limits.found ? limits.best.trajectory.total_duration() : 0.0;
-    const bool limits_best = limits.found && (result.duration <= 0.0 || limits_duration < result.duration);
+    const double limits_duration = limits.duration();
+    const bool limits_best = limits.choice == simulation::LimitsSearchChoice::kLimits;
     if (!a->out.empty() && (limits_best || result.duration > 0.0)) {
       io::TrajectoryRecord retimed = record;
       if (limits_best) {
@@ -523,11 +364,11 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
         cert.message = b.certificate.summary;
         retimed.certificate = cert;
         retimed.planner["retimed_for_max_speed"] = "limits";
-        retimed.planner["max_speed_limits_scale"] = limits.best_scale;
+        retimed.planner["max_speed_limits_scale"] = limits.scale;
         retimed.planner["max_speed_time_allocation"] = b.allocated;
         retimed.planner["max_speed_duration_s"] = limits_duration;
       } else {
-        retimed.trajectory = record.trajectory.ScaledToDuration(result.duration);
+        retimed.trajectory = limits.trajectory;  // the uniform retime to result.duration
         retimed.planner["retimed_for_max_speed"] = true;
         retimed.planner["max_speed_duration_s"] = result.duration;
       }
@@ -554,8 +395,8 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
                  {"runs", a->runs},
                  {"candidates", candidates}};
       Json ls;
-      if (!limits.not_run.empty()) {
-        ls = {{"run", false}, {"why_not", limits.not_run}};
+      if (!not_run.empty()) {
+        ls = {{"run", false}, {"why_not", not_run}};
       } else {
         Json lc = Json::array();
         for (const auto& c : limits.candidates) {
@@ -571,7 +412,7 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
         ls = {{"run", true}, {"found", limits.found}, {"top_limits", LimitsJson(limits.top)}, {"candidates", lc}};
         if (limits.found) {
           const planning::FixedAssignmentRetime& b = limits.best;
-          ls["scale"] = limits.best_scale;
+          ls["scale"] = limits.scale;
           ls["limits"] = LimitsJson(b.proof.limits);
           ls["duration_s"] = limits_duration;
           ls["allocated"] = b.allocated;
@@ -602,7 +443,7 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
                                      : std::string();
         std::printf("fastest plan within scaled limits: %.3f s, proven peak speed %.2f m/s (limits x%.3f of the "
                     "top limits%s, %s)\n",
-                    limits_duration, b.proof.max_speed, limits.best_scale, rate.c_str(),
+                    limits_duration, b.proof.max_speed, limits.scale, rate.c_str(),
                     b.allocated ? "durations re-allocated" : "the uniform timing was faster");
         std::printf("  every one of %d runs within %s, unsaturated, no contact; worst error %s, mean RMS %s\n",
                     a->runs, Metres(a->max_error).c_str(), Metres(limits.best_flights.worst_max_error).c_str(),
@@ -614,10 +455,10 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
           std::printf("  the uniform retime of the plan is faster, by %.3f s (%.1f %%): it is the answer\n",
                       limits_duration - result.duration, 100 * (limits_duration - result.duration) / result.duration);
         }
-      } else if (limits.not_run.empty()) {
+      } else if (not_run.empty()) {
         std::printf("no plan within scaled limits down to x%.4g flies within the bounds\n", 1.0 / 16);
       } else {
-        std::printf("limits search not run: %s\n", limits.not_run.c_str());
+        std::printf("limits search not run: %s\n", not_run.c_str());
       }
       if (result.duration > 0.0) {
         std::printf("uniform retime: maximum speed %.2f m/s: %.3f s for the trajectory (planned %.3f s at %.2f m/s)\n",
@@ -643,7 +484,7 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
                                      "error bound {}){}",
                                      o.max_duration_factor * record.trajectory.total_duration(),
                                      a->runs, Metres(a->max_error),
-                                     limits.not_run.empty() ? ", nor any plan within scaled limits" : ""));
+                                     not_run.empty() ? ", nor any plan within scaled limits" : ""));
     }
     return kSuccess;
   }});

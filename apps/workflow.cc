@@ -233,28 +233,7 @@ io::RestSplitChecks SplitChecksOf(const io::TrajectoryRecord& record,
                                   "written by 'clutterfly plan' (its regions and the region of every "
                                   "piece); this file has none");
   }
-  io::RestSplitChecks c;
-  c.piece_regions = record.piece_regions;
-  for (const io::RegionRecord& r : record.regions) c.regions.emplace_back(r.A, r.b);
-  auto number = [&record](const char* key) {
-    const auto it = record.planner.find(key);
-    return it != record.planner.end() && it->is_number() ? it->get<double>() : 0.0;
-  };
-  // The inflation the plan was certified with (face shifting for files written before the key).
-  c.inflated_obstacles = environment::InflateObstacles(
-      env.obstacles, env.vehicle_radius + number("tracking_margin_m"), io::InflationOfPlanner(record.planner));
-  c.bounds = env.bounds;
-  c.certificate_margin = number("required_margin_m");
-  if (record.limits) {
-    c.limits.max_speed = record.limits->max_speed;
-    c.limits.max_acceleration = record.limits->max_acceleration;
-    c.limits.min_thrust = record.limits->min_thrust;
-    c.limits.max_thrust = record.limits->max_thrust;
-    c.limits.max_tilt = record.limits->max_tilt;
-    c.limits.max_jerk = record.limits->max_jerk;
-    c.limits.max_body_rate = record.limits->max_body_rate;
-  }
-  return c;
+  return io::RestSplitChecksOf(record, env);
 }
 
 std::vector<std::string> EncodeFirmwareFiles(const trajectory::PiecewisePolynomial& trajectory,

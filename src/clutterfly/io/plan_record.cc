@@ -152,4 +152,46 @@ LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& r, const std::s
   return rec;
 }
 
+RestSplitChecks RestSplitChecksOf(const TrajectoryRecord& record, const environment::Environment& env) {
+  if (record.regions.empty() || record.piece_regions.size() != static_cast<size_t>(record.trajectory.num_pieces())) {
+    throw std::invalid_argument("the trajectory record has no regions or not one piece region per piece (" +
+                                std::to_string(record.piece_regions.size()) + " for " +
+                                std::to_string(record.trajectory.num_pieces()) + " pieces)");
+  }
+  RestSplitChecks c;
+  c.piece_regions = record.piece_regions;
+  for (const RegionRecord& r : record.regions) c.regions.emplace_back(r.A, r.b);
+  auto number = [&record](const char* key) {
+    const auto it = record.planner.find(key);
+    return it != record.planner.end() && it->is_number() ? it->get<double>() : 0.0;
+  };
+  // The inflation the plan was certified with (face shifting for files written before the key).
+  c.inflated_obstacles = environment::InflateObstacles(
+      env.obstacles, env.vehicle_radius + number("tracking_margin_m"), InflationOfPlanner(record.planner));
+  c.bounds = env.bounds;
+  c.certificate_margin = number("required_margin_m");
+  if (record.limits) {
+    c.limits.max_speed = record.limits->max_speed;
+    c.limits.max_acceleration = record.limits->max_acceleration;
+    c.limits.min_thrust = record.limits->min_thrust;
+    c.limits.max_thrust = record.limits->max_thrust;
+    c.limits.max_tilt = record.limits->max_tilt;
+    c.limits.max_jerk = record.limits->max_jerk;
+    c.limits.max_body_rate = record.limits->max_body_rate;
+  }
+  return c;
+}
+
+simulation::PlanChecks PlanChecksOf(const TrajectoryRecord& record, const environment::Environment& env) {
+  RestSplitChecks c = RestSplitChecksOf(record, env);
+  simulation::PlanChecks out;
+  out.piece_regions = std::move(c.piece_regions);
+  out.regions = std::move(c.regions);
+  out.inflated_obstacles = std::move(c.inflated_obstacles);
+  out.bounds = c.bounds;
+  out.certificate_margin = c.certificate_margin;
+  if (record.environment) out.waypoints = record.environment->waypoints;
+  return out;
+}
+
 }  // namespace clutterfly::io

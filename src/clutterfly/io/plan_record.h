@@ -10,8 +10,10 @@ JSON. */
 
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/environment/inflation.h"
+#include "clutterfly/io/firmware_parts.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/planning/pipeline.h"
+#include "clutterfly/simulation/limits_search.h"
 
 namespace clutterfly::io {
 
@@ -61,5 +63,21 @@ names or not a tolerance in range. */
 /** The record of a timing's limits and their proof (`binding`: the limit that set it, or ""). */
 [[nodiscard]] LimitsRecord LimitsRecordOf(const planning::DynamicLimitsReport& proof,
                                           const std::string& binding);
+
+/** What proves a re-timing or a split of the plan in `record` safe (RestSplitChecks): its regions
+and piece regions, the obstacles of `environment` inflated by its radius plus the tracking margin
+the file records (with the inflation it records), the margin its certificate required, and the
+recorded limits (none if the file records none). The one reading of a plan's checks, for the
+CLI's splits and maxspeed and for Python.
+@throws std::invalid_argument if the record has no regions or not one piece region per piece;
+as InflationOfPlanner(). */
+[[nodiscard]] RestSplitChecks RestSplitChecksOf(const TrajectoryRecord& record,
+                                                const environment::Environment& environment);
+
+/** RestSplitChecksOf() with the via points the file records: what simulation::SearchLimits()
+certifies every re-timing with (`clutterfly maxspeed`, clutterfly.max_speed in Python).
+@throws as RestSplitChecksOf(). */
+[[nodiscard]] simulation::PlanChecks PlanChecksOf(const TrajectoryRecord& record,
+                                                  const environment::Environment& environment);
 
 }  // namespace clutterfly::io
