@@ -126,6 +126,9 @@ TEST(BrowserTest, DemoReportRendersInHeadlessChromium) {
     ASSERT_NE(at, std::string::npos) << id;
     EXPECT_NE(dom.find("main-svg", at), std::string::npos) << id << " has no plotly SVG";
   }
+  // The demo's plan has no jerk or body-rate limit: those panels are not drawn.
+  EXPECT_EQ(Attribute(dom, "data-limit-panels").find("jerk"), std::string::npos);
+  EXPECT_EQ(Attribute(dom, "data-limit-panels").find("body rate"), std::string::npos);
   // No script error caught by the page, none in Chromium's console log.
   const std::regex errors_re("<pre id=\"report-errors\">([^<]*)</pre>");
   std::smatch m;
@@ -152,6 +155,37 @@ TEST(BrowserTest, DemoReportRendersInHeadlessChromium) {
   EXPECT_GT(scene_colours, 50);
   std::filesystem::copy_file(shot, std::string(CLUTTERFLY_SCREENSHOT),
                              std::filesystem::copy_options::overwrite_existing);
+}
+
+// Issue 14: a plan limited in jerk and body rate gets those panels in the limits plot, drawn by
+// plotly (their axis titles are in its SVG), beside speed, acceleration, thrust and tilt.
+TEST(BrowserTest, JerkAndBodyRatePanelsAreDrawnWhenLimited) {
+  if (!CLUTTERFLY_HAVE_PLANNER) GTEST_SKIP() << "built without the planning module";
+  if (!std::filesystem::exists(kChromium)) {
+    GTEST_SKIP() << "no " << kChromium << " (scripts/setup.sh installs Debian's chromium)";
+  }
+  TempDir dir;
+  const CliRun plan = RunCli("plan forest --max-jerk 30 --max-body-rate 6 --quiet --out '" + dir.File("t.json") + "'");
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  const CliRun report = RunCli("report '" + dir.File("t.json") + "' --no-sim --quiet -o '" + dir.File("r.html") + "'");
+  ASSERT_EQ(report.exit_code, 0) << report.err;
+  const std::string dom =
+      RunChromium("--virtual-time-budget=20000 --dump-dom 'file://" + dir.File("r.html") + "'",
+                  dir.File("profile-dom"), dir.File("chromium-dom.log"));
+  ASSERT_THAT(dom, HasSubstr("<body")) << Slurp(dir.File("chromium-dom.log"));
+  EXPECT_EQ(Attribute(dom, "data-ready"), "1");
+  EXPECT_EQ(Attribute(dom, "data-limit-panels"),
+            "speed [m/s]|acceleration [m/s²]|thrust |a + g| [m/s²]|tilt [deg]|jerk [m/s³]|body rate [rad/s]");
+  const size_t at = dom.find("id=\"plot-limits\"");
+  ASSERT_NE(at, std::string::npos);
+  const size_t svg = dom.find("main-svg", at);
+  ASSERT_NE(svg, std::string::npos) << "the limits plot has no plotly SVG";
+  EXPECT_NE(dom.find(">jerk [m/s³]<", svg), std::string::npos) << "no jerk axis drawn";
+  EXPECT_NE(dom.find(">body rate [rad/s]<", svg), std::string::npos) << "no body-rate axis drawn";
+  const std::regex errors_re("<pre id=\"report-errors\">([^<]*)</pre>");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(dom, m, errors_re));
+  EXPECT_EQ(m[1].str(), "") << "script errors in the page";
 }
 
 }  // namespace

@@ -34,4 +34,5 @@ clutterfly_add_test(report_test
     test/report_test.cc
     test/sample_report.cc
     test/report_boxes_test.cc
+    test/report_limits_test.cc
   DEPS clutterfly::report clutterfly::geometry)

@@ -294,6 +294,12 @@ std::string ReportDataJson(const ReportData& data) {
                                   std::to_string(l.thrust.size()) + " thrusts and " +
                                   std::to_string(l.tilt_deg.size()) + " tilts; expected one each per time");
     }
+    if ((!l.jerk.empty() && l.jerk.size() != n) || (!l.body_rate.empty() && l.body_rate.size() != n)) {
+      throw std::invalid_argument("report limits: " + std::to_string(n) + " times but " +
+                                  std::to_string(l.jerk.size()) + " jerks and " +
+                                  std::to_string(l.body_rate.size()) +
+                                  " body rates; expected one each per time, or none");
+    }
     auto bound = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
     j["limits"] = {{"t", Series(l.t, 7)},
                    {"speed", Series(l.speed, 6)},
@@ -310,6 +316,13 @@ std::string ReportDataJson(const ReportData& data) {
                    {"proven_min_thrust", l.proven_min_thrust},
                    {"proven_max_thrust", l.proven_max_thrust},
                    {"proven_max_tilt_deg", l.proven_max_tilt_deg},
+                   // Drawn only when the limit is set: the series, or null.
+                   {"jerk", l.jerk.empty() ? Json(nullptr) : Series(l.jerk, 6)},
+                   {"body_rate", l.body_rate.empty() ? Json(nullptr) : Series(l.body_rate, 6)},
+                   {"max_jerk", bound(l.max_jerk)},
+                   {"max_body_rate", bound(l.max_body_rate)},
+                   {"proven_max_jerk", bound(l.proven_max_jerk)},
+                   {"proven_max_body_rate", bound(l.proven_max_body_rate)},
                    {"binding", l.binding}};
   } else {
     j["limits"] = nullptr;

@@ -6,6 +6,7 @@ This header holds the plain data the page shows and the renderer; report_builder
 data from the pipeline's results. The page and its embedded JSON: docs/report.md. */
 
 #include <optional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -74,7 +75,9 @@ struct ReportRotors {
 
 /** The planned trajectory's speed, acceleration, mass-normalized collective thrust |a + g e_z|
 and tilt over time against the dynamic limits it was timed under, with their proven extremes
-(trajectory JSON version 2 `limits`, issue 14). Infinite limits are not drawn. */
+(trajectory JSON version 2 `limits`, issue 14). Infinite limits are not drawn. The jerk |j| and
+the body rate |omega_B| (the flatness map's, flatness::FlatStateAt()) are sampled, and drawn,
+only when their limit is set (finite); their series are empty otherwise. */
 struct ReportLimits {
   std::vector<double> t;
   /** m/s, m/s^2, m/s^2, degrees; one per time. */
@@ -82,6 +85,9 @@ struct ReportLimits {
   std::vector<double> acceleration;
   std::vector<double> thrust;
   std::vector<double> tilt_deg;
+  /** m/s^3 and rad/s; one per time, or empty when the limit is not set. */
+  std::vector<double> jerk;
+  std::vector<double> body_rate;
   double max_speed{0.0};
   double max_acceleration{0.0};
   double min_thrust{0.0};
@@ -92,6 +98,12 @@ struct ReportLimits {
   double proven_min_thrust{0.0};
   double proven_max_thrust{0.0};
   double proven_max_tilt_deg{0.0};
+  /** Jerk (m/s^3) and body-rate (rad/s) limits and their proven maxima; infinity: none (not
+  drawn) or unknown (no proven mark). */
+  double max_jerk{std::numeric_limits<double>::infinity()};
+  double max_body_rate{std::numeric_limits<double>::infinity()};
+  double proven_max_jerk{std::numeric_limits<double>::infinity()};
+  double proven_max_body_rate{std::numeric_limits<double>::infinity()};
   /** The limit that set the timing ("max_speed", ...; "" for a timing the user gave). */
   std::string binding;
 };

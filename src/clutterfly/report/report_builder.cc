@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 #include "clutterfly/environment/axis_aligned_box.h"
 #include "clutterfly/environment/inflation.h"
 #include "clutterfly/io/plan_record.h"
+#include "clutterfly/flatness/flat_outputs.h"
 #include "clutterfly/flatness/flatness.h"
 #include "clutterfly/geometry/hpolytope.h"
 #include "clutterfly/geometry/vpolytope.h"
@@ -85,11 +87,17 @@ ReportTrack SampleTrack(const trajectory::PiecewisePolynomial& traj, double rate
 }
 
 /** The plan's speed, acceleration, thrust and tilt, sampled, beside its limits and proven
-extremes (gravity 9.81 m/s^2, as planning::DynamicLimits' default). */
-ReportLimits LimitsOf(const trajectory::PiecewisePolynomial& traj, const io::LimitsRecord& l, double rate_hz) {
+extremes (gravity 9.81 m/s^2, as planning::DynamicLimits' default); the jerk and the body rate
+too where their limit is set (ReportLimits). */
+ReportLimits LimitsOf(const trajectory::PiecewisePolynomial& traj, const io::LimitsRecord& l, double rate_hz,
+                      const model::VehicleParameters& vehicle) {
   constexpr double kGravity = 9.81;
   constexpr double kDeg = 180.0 / M_PI;
   ReportLimits r;
+  const bool jerk = std::isfinite(l.max_jerk);
+  const bool body_rate = std::isfinite(l.max_body_rate);
+  std::optional<flatness::FlatOutputSampler> sampler;
+  if (body_rate) sampler.emplace(traj);
   const double T = traj.total_duration();
   const int n = std::max(2, static_cast<int>(std::ceil(T * rate_hz)) + 1);
   for (int i = 0; i < n; ++i) {
@@ -101,6 +109,19 @@ ReportLimits LimitsOf(const trajectory::PiecewisePolynomial& traj, const io::Lim
     r.acceleration.push_back(a.norm());
     r.thrust.push_back(f.norm());
     r.tilt_deg.push_back(std::atan2(f.head<2>().norm(), f.z()) * kDeg);
+    const Eigen::Vector3d j = traj.Position(time, 3);
+    if (jerk) r.jerk.push_back(j.norm());
+    if (body_rate) {
+      // The body rate the attitude loop is commanded: the flatness map's omega_B. Where the map
+      // is singular (an Euler-angle singularity), the roll and pitch rates alone,
+      // |j - (j.z_b) z_b| / |f| (planning/dynamic_limits.h).
+      try {
+        r.body_rate.push_back(flatness::FlatStateAt(*sampler, time, vehicle).w_B.norm());
+      } catch (const std::domain_error&) {
+        const Eigen::Vector3d z_b = f.normalized();
+        r.body_rate.push_back((j - j.dot(z_b) * z_b).norm() / f.norm());
+      }
+    }
   }
   r.max_speed = l.max_speed;
   r.max_acceleration = l.max_acceleration;
@@ -112,6 +133,10 @@ ReportLimits LimitsOf(const trajectory::PiecewisePolynomial& traj, const io::Lim
   r.proven_min_thrust = l.proven_min_thrust;
   r.proven_max_thrust = l.proven_max_thrust;
   r.proven_max_tilt_deg = l.proven_max_tilt * kDeg;
+  r.max_jerk = l.max_jerk;
+  r.max_body_rate = l.max_body_rate;
+  r.proven_max_jerk = l.proven_max_jerk;
+  r.proven_max_body_rate = l.proven_max_body_rate;
   r.binding = l.binding;
   return r;
 }
@@ -357,7 +382,7 @@ ReportData BuildReport(const ReportInputs& in) {
     }
   }
   for (const auto& r : in.extra_statistics) d.statistics.push_back(r);
-  if (plan.limits) d.limits = LimitsOf(planned, *plan.limits, in.plan_rate_hz);
+  if (plan.limits) d.limits = LimitsOf(planned, *plan.limits, in.plan_rate_hz, in.vehicle);
   return d;
 }
 

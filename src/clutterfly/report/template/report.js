@@ -435,6 +435,10 @@ function limitsPlot() {
     ['thrust |a + g| [m/s²]', l.thrust, [l.max_thrust, l.min_thrust], l.proven_max_thrust],
     ['tilt [deg]', l.tilt_deg, [l.max_tilt_deg], l.proven_max_tilt_deg],
   ];
+  // Jerk and body rate: only when the trajectory was limited in them (the series are null
+  // otherwise).
+  if (l.jerk) rows.push(['jerk [m/s³]', l.jerk, [l.max_jerk], l.proven_max_jerk]);
+  if (l.body_rate) rows.push(['body rate [rad/s]', l.body_rate, [l.max_body_rate], l.proven_max_body_rate]);
   const traces = [];
   const layout = baseLayout();
   layout.grid = { rows: rows.length, columns: 1, pattern: 'independent', roworder: 'top to bottom' };
@@ -448,10 +452,16 @@ function limitsPlot() {
       traces.push({ x: [t0, t1], y: [value, value], mode: 'lines', name: 'limit', xaxis: 'x' + axis,
                     yaxis: 'y' + axis, line: { color: '#dc2626', dash: 'dash', width: 1.5 }, hoverinfo: 'skip' });
     }
-    traces.push({ x: [t0, t1], y: [proven, proven], mode: 'lines', name: 'proven maximum', xaxis: 'x' + axis,
-                  yaxis: 'y' + axis, line: { color: '#16a34a', dash: 'dot', width: 1.2 }, hoverinfo: 'skip' });
+    if (proven !== null && proven !== undefined) {
+      traces.push({ x: [t0, t1], y: [proven, proven], mode: 'lines', name: 'proven maximum', xaxis: 'x' + axis,
+                    yaxis: 'y' + axis, line: { color: '#16a34a', dash: 'dot', width: 1.2 }, hoverinfo: 'skip' });
+    }
     layout['yaxis' + axis] = Object.assign({}, layout.yaxis, { title: { text: title, font: { size: 10 } } });
   });
+  // The panels drawn, for a reader of the page (and the browser test): their titles in order.
+  body.dataset.limitPanels = rows.map((r) => r[0]).join('|');
+  // The .tall panel holds four rows; more rows get the same height each.
+  if (rows.length > 4) document.getElementById('plot-limits').style.height = Math.round(470 * rows.length / 4) + 'px';
   return Plotly.newPlot('plot-limits', traces, layout, plotConfig);
 }
 
