@@ -305,6 +305,9 @@ py::dict MaxSpeed(const py::object& plan, const py::object& env_arg, int runs, d
   kc["worst_max_error"] = Numbers(n, [&](size_t i) { return k[i].flights.worst_max_error; });
   kc["mean_rms_error"] = Numbers(n, [&](size_t i) { return k[i].flights.mean_rms_error; });
   kc["worst_saturation_time"] = Numbers(n, [&](size_t i) { return k[i].flights.worst_saturation_time; });
+  // Contact: the smallest clearance of the vehicle ball to the true obstacles over the runs (m;
+  // inf without obstacles or without a flight, negative: contact).
+  kc["min_clearance"] = Numbers(n, [&](size_t i) { return k[i].flights.min_clearance; });
   // The candidate's limits, one row each: speed, acceleration, thrust floor and ceiling, tilt,
   // jerk, body rate (SI, inf where none).
   py::array_t<double> limits({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(7)});
@@ -433,7 +436,7 @@ void DefineFlight(py::module_& m) {
         "'failing_duration', 'trajectory', 'time_saved' and 'duration_over_uniform'; its "
         "'candidates' as arrays (N): 'scale', 'top_body_rate', 'duration', 'certified', 'allocated', "
         "'passed', 'failed_runs', 'worst_max_error', 'mean_rms_error', 'worst_saturation_time', "
-        "'limits' (N x 7: speed, acceleration, thrust floor, ceiling, tilt, jerk, body rate; inf: "
+        "'min_clearance', 'limits' (N x 7: speed, acceleration, thrust floor, ceiling, tilt, jerk, body rate; inf: "
         "none) and the lists 'binding' and 'reason'. Releases the GIL. Raises ValueError naming the "
         "argument on bad input.");
 

@@ -55,6 +55,11 @@ def test_max_speed_matches_cli(cli, forest_json, extra):
     np.testing.assert_array_equal(c["certified"], [x["certified"] for x in tc])
     assert c["reason"] == [x["reason"] for x in tc]
     assert c["limits"].shape == (len(tc), 7)
+    for i, x in enumerate(tc):  # each candidate's flights, as the CLI lists them
+        if x["passed"]:
+            assert c["min_clearance"][i] > 0
+        np.testing.assert_allclose(c["worst_max_error"][i], x["worst_max_error_m"], rtol=0, atol=TOL)
+        np.testing.assert_allclose(c["mean_rms_error"][i], x["mean_rms_error_m"], rtol=0, atol=TOL)
     np.testing.assert_allclose(c["top_body_rate"],
                                [np.inf if x["top_body_rate_rad_s"] is None else x["top_body_rate_rad_s"] for x in tc],
                                rtol=0, atol=TOL)
