@@ -180,6 +180,33 @@ TEST(LimitsSearchTest, KnownAnswersAtTheEnds) {
   for (const LimitsCandidate& c : none.candidates) EXPECT_FALSE(c.passed());
 }
 
+// Common random numbers: the same limits give the same plan and the same flights whatever the
+// bound, so every candidate two searches share flies with the same error, and one that passes a
+// 2 mm bound passes a 5 cm bound, where the answer is at least as fast as every shared candidate
+// that passed (the searches' paths differ after their first differing verdict, so only the
+// shared candidates are compared).
+TEST(LimitsSearchTest, LooserBoundKeepsEveryPassingCandidate) {
+  const Planned& f = Forest();
+  const ObstacleClearance clearance(f.env.obstacles, f.env.vehicle_radius);
+  const LimitsSearchResult tight =
+      SearchLimits(f.plan, &f.checks, model::VehicleParameters{}, IdealOptions(0.002), &clearance);
+  const LimitsSearchResult loose =
+      SearchLimits(f.plan, &f.checks, model::VehicleParameters{}, IdealOptions(0.05), &clearance);
+  ASSERT_TRUE(tight.found && loose.found);
+  int shared = 0;
+  for (const LimitsCandidate& a : tight.candidates) {
+    for (const LimitsCandidate& b : loose.candidates) {
+      if (a.scale != b.scale || a.top_body_rate != b.top_body_rate) continue;
+      ++shared;
+      EXPECT_EQ(a.duration, b.duration);
+      EXPECT_EQ(a.flights.worst_max_error, b.flights.worst_max_error);
+      if (a.passed()) EXPECT_TRUE(b.passed()) << "scale " << a.scale << ", rate " << a.top_body_rate;
+      if (b.passed()) EXPECT_LE(loose.duration(), b.duration);
+    }
+  }
+  EXPECT_GE(shared, 3);
+}
+
 TEST(LimitsSearchTest, BadInputNamesTheField) {
   const Planned& f = Forest();
   LimitsSearchOptions o = IdealOptions(0.05);
