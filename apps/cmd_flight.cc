@@ -456,7 +456,7 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
                       limits_duration - result.duration, 100 * (limits_duration - result.duration) / result.duration);
         }
       } else if (not_run.empty()) {
-        std::printf("no plan within scaled limits down to x%.4g flies within the bounds\n", 1.0 / 16);
+        std::printf("no plan within scaled limits down to x%.4g flies within the bounds\n", lo.min_scale);
       } else {
         std::printf("limits search not run: %s\n", not_run.c_str());
       }
