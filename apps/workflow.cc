@@ -57,15 +57,7 @@ std::optional<environment::Environment> EnvironmentFor(const io::TrajectoryRecor
   }
   // The mission the plan was made for (radius, bounds, start, goal, via points) comes from the
   // file whether the obstacles come from the recorded source or from --env; a flag overrides it.
-  environment::EnvironmentOverrides o;
-  if (record.environment) {
-    const io::EnvironmentReference& ref = *record.environment;
-    o.start = ref.start;
-    o.goal = ref.goal;
-    o.waypoints = ref.waypoints;
-    o.bounds = ref.bounds;
-    o.vehicle_radius = ref.vehicle_radius;
-  }
+  environment::EnvironmentOverrides o = io::RecordedMission(record);
   const environment::EnvironmentOverrides user = ParseOverrides(source.flags);
   if (user.start) o.start = user.start;
   if (user.goal) o.goal = user.goal;

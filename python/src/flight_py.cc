@@ -90,22 +90,14 @@ struct MaxSpeedInput {
   std::string no_regions;
 };
 
-/** The environment a trajectory file records, loaded with its mission (radius, bounds, start,
-goal, via points) and load options: the CLI's EnvironmentFor() without flags. `spec` replaces
-the obstacles' source when not empty (the CLI's --env). */
+/** The environment a trajectory file records, loaded with its mission (io::RecordedMission())
+and load options: the CLI's EnvironmentFor() without flags. `spec` replaces the obstacles'
+source when not empty (the CLI's --env). */
 environment::Environment RecordedEnvironment(const io::TrajectoryRecord& record, const std::string& spec) {
-  environment::EnvironmentOverrides o;
-  environment::LoadOptions load;
-  if (record.environment) {
-    const io::EnvironmentReference& ref = *record.environment;
-    o.start = ref.start;
-    o.goal = ref.goal;
-    o.waypoints = ref.waypoints;
-    o.bounds = ref.bounds;
-    o.vehicle_radius = ref.vehicle_radius;
-    load = ref.load_options;
-  }
-  return environment::LoadValidEnvironment(spec.empty() ? record.environment->source : spec, o, load);
+  const environment::LoadOptions load =
+      record.environment ? record.environment->load_options : environment::LoadOptions{};
+  return environment::LoadValidEnvironment(spec.empty() ? record.environment->source : spec,
+                                           io::RecordedMission(record), load);
 }
 
 MaxSpeedInput MaxSpeedInputOf(const py::object& plan, const py::object& env_arg) {

@@ -194,4 +194,17 @@ simulation::PlanChecks PlanChecksOf(const TrajectoryRecord& record, const enviro
   return out;
 }
 
+environment::EnvironmentOverrides RecordedMission(const TrajectoryRecord& record) {
+  environment::EnvironmentOverrides o;
+  if (record.environment) {
+    const EnvironmentReference& ref = *record.environment;
+    o.start = ref.start;
+    o.goal = ref.goal;
+    o.waypoints = ref.waypoints;
+    o.bounds = ref.bounds;
+    o.vehicle_radius = ref.vehicle_radius;
+  }
+  return o;
+}
+
 }  // namespace clutterfly::io

@@ -10,6 +10,7 @@ JSON. */
 
 #include "clutterfly/environment/environment.h"
 #include "clutterfly/environment/inflation.h"
+#include "clutterfly/environment/mission.h"
 #include "clutterfly/io/firmware_parts.h"
 #include "clutterfly/io/trajectory_json.h"
 #include "clutterfly/planning/pipeline.h"
@@ -73,6 +74,11 @@ CLI's splits and maxspeed and for Python.
 as InflationOfPlanner(). */
 [[nodiscard]] RestSplitChecks RestSplitChecksOf(const TrajectoryRecord& record,
                                                 const environment::Environment& environment);
+
+/** The mission a trajectory file records (start, goal, via points, bounds, vehicle radius) as
+overrides for loading its environment again (environment::LoadValidEnvironment()); none when
+the file records no environment. Seeds are not recorded. */
+[[nodiscard]] environment::EnvironmentOverrides RecordedMission(const TrajectoryRecord& record);
 
 /** RestSplitChecksOf() with the via points the file records: what simulation::SearchLimits()
 certifies every re-timing with (`clutterfly maxspeed`, clutterfly.max_speed in Python).
