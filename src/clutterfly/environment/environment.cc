@@ -28,7 +28,8 @@ Obstacle MakeObstacle(std::string name, const Eigen::Matrix3Xd& points) {
     Eigen::VectorXd b(static_cast<Eigen::Index>(hull.facets.size()));
     for (std::size_t f = 0; f < hull.facets.size(); ++f) {
       A.row(static_cast<Eigen::Index>(f)) = hull.facets[f].normal.transpose();
-      b[static_cast<Eigen::Index>(f)] = hull.facets[f].offset;
+      // + 0.0: a zero offset is +0 whichever sign qhull's arithmetic left on it.
+      b[static_cast<Eigen::Index>(f)] = hull.facets[f].offset + 0.0;
     }
     Obstacle obstacle;
     obstacle.hull = geometry::VPolytope(std::move(extreme));

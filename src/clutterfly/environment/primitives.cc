@@ -9,12 +9,14 @@
 #include <iterator>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
 #include "clutterfly/environment/text.h"
+#include "clutterfly/geometry/convex_hull.h"
 
 namespace clutterfly::environment {
 namespace {
@@ -57,6 +59,43 @@ std::vector<Eigen::Vector3d> GeodesicVertices() {
   return v;
 }
 
+/** The obstacle MakeObstacle() builds from the eight corners of an axis-aligned box (corner i at
+lo or hi in x, y, z by bits 0, 1, 2 of i), without running qhull: every corner is extreme, so the
+hull's vertices are the corners in order, and qhull (libqhull_r 2020.2, option Pp) lists the six
+facets as -z, -y, +x, -x, +y, +z with unit normals whose zero entries carry the signs below; the
+offsets are the box's planes (MakeObstacle writes a zero offset as +0). The test
+`MakeBoxAxisAlignedMatchesQhull` compares this with MakeObstacle() bit for bit on random boxes.
+nullopt (so the caller runs qhull) for a box too thin for its coordinates (an edge below 1e-9 of
+the largest coordinate) or one whose corners are not in that form. */
+std::optional<Obstacle> AxisAlignedBoxObstacle(const std::string& name,
+                                               const Eigen::Matrix3Xd& corners) {
+  const Eigen::Vector3d lo = corners.col(0);
+  const Eigen::Vector3d hi = corners.col(7);
+  for (int i = 0; i < 8; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (corners(k, i) != (((i >> k) & 1) ? hi[k] : lo[k])) return std::nullopt;
+    }
+  }
+  const double scale = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  if (!((hi - lo).minCoeff() > 1e-9 * scale)) return std::nullopt;
+  if (geometry::AffineDimension(corners) != 3) return std::nullopt;
+  const double z = 0.0;
+  Eigen::MatrixX3d A(6, 3);
+  A << -z, -z, -1.0,  //
+      z, -1.0, z,     //
+      1.0, -z, -z,    //
+      -1.0, -z, -z,   //
+      z, 1.0, -z,     //
+      -z, -z, 1.0;
+  Eigen::VectorXd b(6);
+  b << -lo.z() + 0.0, -lo.y() + 0.0, hi.x() + 0.0, -lo.x() + 0.0, hi.y() + 0.0, hi.z() + 0.0;
+  Obstacle obstacle;
+  obstacle.hull = geometry::VPolytope(corners);
+  obstacle.halfspaces = geometry::HPolytope(std::move(A), std::move(b));
+  obstacle.name = name;
+  return obstacle;
+}
+
 }  // namespace
 
 Eigen::Matrix3d RotationFromRpy(const Eigen::Vector3d& rpy) {
@@ -77,6 +116,9 @@ Obstacle MakeBox(std::string name, const Eigen::Vector3d& center, const Eigen::V
   for (int i = 0; i < 8; ++i) {
     const Eigen::Vector3d local(i & 1 ? 0.5 : -0.5, i & 2 ? 0.5 : -0.5, i & 4 ? 0.5 : -0.5);
     corners.col(i) = center + R * local.cwiseProduct(size);
+  }
+  if (rpy.x() == 0.0 && rpy.y() == 0.0 && rpy.z() == 0.0) {
+    if (std::optional<Obstacle> box = AxisAlignedBoxObstacle(name, corners)) return *std::move(box);
   }
   return MakeObstacle(std::move(name), corners);
 }

@@ -24,7 +24,9 @@ convention (fixed axes x, then y, then z). */
 [[nodiscard]] Eigen::Matrix3d RotationFromRpy(const Eigen::Vector3d& rpy);
 
 /** A box with centre `center`, edge lengths `size` (> 0) along its own axes, rotated by `rpy`.
-The hull is exact (8 corners).
+The hull is exact (8 corners). With rpy exactly zero the obstacle is written directly (corners
+and the six axis planes, in the order and with the bits MakeObstacle()'s qhull run gives them)
+instead of running qhull, which dominates loading maps of 10^5 voxel boxes.
 @throws std::invalid_argument naming `name` if a value is not finite or a size is not > 0. */
 [[nodiscard]] Obstacle MakeBox(std::string name, const Eigen::Vector3d& center,
                                const Eigen::Vector3d& size,

@@ -34,6 +34,55 @@ TEST(RotationFromRpy, MatchesUrdfConvention) {
   EXPECT_NEAR((R - Rz(1.1) * Ry(-0.2) * Rx(0.3)).norm(), 0.0, 1e-15);
 }
 
+// MakeBox builds an axis-aligned box without qhull; MakeObstacle (qhull) on the same eight
+// corners is the independent answer, compared bit for bit (vertex order, face order, the signs
+// of zero normal entries, offsets).
+TEST(MakeBox, AxisAlignedMatchesQhull) {
+  std::mt19937 rng(16);
+  std::uniform_real_distribution<double> coordinate(-1e4, 1e4);
+  std::uniform_real_distribution<double> log_size(-6.0, 3.0);
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (int trial = 0; trial < 3000; ++trial) {
+    Eigen::Vector3d size;
+    for (int k = 0; k < 3; ++k) size[k] = trial % 4 == 0 ? 0.1 : std::pow(10.0, log_size(rng));
+    Eigen::Vector3d center;
+    for (int k = 0; k < 3; ++k) {
+      // Every third box has a face on a coordinate plane (zero offsets), every other a voxel
+      // centre of a 0.1 m grid.
+      center[k] = trial % 3 == 0   ? ((trial >> k) & 1 ? 0.5 : -0.5) * size[k]
+                  : trial % 2 == 0 ? (std::round(coordinate(rng)) + 0.5) * 0.1
+                                   : coordinate(rng) / std::pow(10.0, trial % 5);
+    }
+    const Obstacle box = MakeBox("b", center, size);
+    Eigen::Matrix3Xd corners(3, 8);
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d local(i & 1 ? 0.5 : -0.5, i & 2 ? 0.5 : -0.5, i & 4 ? 0.5 : -0.5);
+      corners.col(i) = center + Eigen::Matrix3d::Identity() * local.cwiseProduct(size);
+    }
+    const Obstacle hull = MakeObstacle("b", corners);
+    ASSERT_EQ(box.hull.num_vertices(), hull.hull.num_vertices());
+    ASSERT_EQ(box.halfspaces.num_faces(), hull.halfspaces.num_faces());
+    for (Eigen::Index i = 0; i < hull.hull.vertices().size(); ++i) {
+      ASSERT_TRUE(same_bits(box.hull.vertices().data()[i], hull.hull.vertices().data()[i]))
+          << "trial " << trial;
+    }
+    for (Eigen::Index f = 0; f < hull.halfspaces.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_TRUE(same_bits(box.halfspaces.A()(f, k), hull.halfspaces.A()(f, k)))
+            << "trial " << trial << " face " << f << " entry " << k;
+      }
+      ASSERT_TRUE(same_bits(box.halfspaces.b()[f], hull.halfspaces.b()[f]))
+          << "trial " << trial << " face " << f;
+    }
+  }
+}
+
+// A box too thin to be a solid is refused the same way with or without the shortcut.
+TEST(MakeBox, AxisAlignedDegenerateIsRefused) {
+  EXPECT_THROW((void)MakeBox("flat", Eigen::Vector3d(1e6, 0, 0), Eigen::Vector3d(1e-12, 1, 1)),
+               std::invalid_argument);
+}
+
 TEST(MakeBox, CornersSizeAndRotation) {
   const Obstacle box = MakeBox("b", Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(0.2, 0.4, 0.6),
                                Eigen::Vector3d(0.1, 0.2, 0.3));
