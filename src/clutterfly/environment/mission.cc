@@ -146,6 +146,10 @@ void ValidateEnvironment(const Environment& env) {
       // The exact distance (not a face plane's): a point the vehicle sphere can occupy is valid
       // here, whichever inflation plans around it (the pipeline then checks that one).
       const double face = o.halfspaces.MaxViolation(p);
+      // A face plane's distance (unit normals) is a lower bound of the distance to the hull,
+      // and Wolfe's distance is that of a point of the hull: well beyond the radius, the
+      // closest-point run cannot change the answer and is skipped (10^5 obstacles of a map).
+      if (face > env.vehicle_radius + 1e-9 * (1.0 + p.cwiseAbs().maxCoeff())) continue;
       const double distance =
           face <= 0.0 ? face : geometry::ClosestPointInHull(o.hull.vertices(), p).distance;
       const double depth = distance - env.vehicle_radius;
