@@ -7,11 +7,13 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <stdexcept>
+#include <string_view>
 #include <unordered_map>
 
 #include <assimp/Importer.hpp>
@@ -307,6 +309,191 @@ void CheckPlyHeader(const char* data, std::size_t size, const std::string& sourc
   }
 }
 
+/** True if assimp could read the bytes as COLLADA: a .dae, or XML that names <COLLADA> in its
+first 64 KiB (assimp falls back to a content check when the extension's reader declines). */
+bool LooksLikeCollada(const char* data, std::size_t size, const std::string& extension) {
+  if (extension == "dae") return true;
+  std::size_t i = 0;
+  if (size >= 3 && static_cast<unsigned char>(data[0]) == 0xEF) i = 3;  // UTF-8 byte order mark
+  while (i < size && std::isspace(static_cast<unsigned char>(data[i]))) ++i;
+  if (i >= size || data[i] != '<') return false;
+  return Lower(std::string(data, std::min<std::size_t>(size, 65536))).find("<collada") !=
+         std::string::npos;
+}
+
+/** assimp 5.2.5's COLLADA reader sizes its arrays by the numbers a file declares, before it
+reads the data: a float_array's or Name_array's `count` reserves that many values, a
+vertex_weights `count` allocates (and zeroes) that many counts, a <triangles>/<lines>/<polylist>
+reserves its point count (3 count, 2 count, the sum of its <vcount>) times its inputs' largest
+`offset` + 1 indices, and a <vcount>'s values are summed into a weight count. A file of a few
+hundred bytes can so ask for gigabytes (found by fuzz_mesh). In a file assimp reads, each of
+those counts is matched by at least as many numbers (one byte each, at least) in the file, so
+every one is checked against the file's size here, before assimp sees it: a bounded scan of the
+tags (comments, CDATA, processing instructions and DOCTYPE skipped as XML does). A count that is
+not plain decimal digits, or a <vcount> with character references, is refused as well (XML
+would decode them into numbers this scan does not see). */
+void CheckColladaCounts(const char* data, std::size_t size, const std::string& source) {
+  const std::string_view text(data, size);
+  const std::uint64_t limit = size;
+  auto saturating = [](std::uint64_t a, std::uint64_t b) {
+    return (b != 0 && a > UINT64_MAX / b) ? UINT64_MAX : a * b;
+  };
+  std::size_t line = 1;
+  std::size_t counted = 0;  // newlines counted up to here
+  auto line_at = [&](std::size_t at) {
+    for (; counted < at; ++counted) line += text[counted] == '\n' ? 1 : 0;
+    return line;
+  };
+  auto fail = [&](std::size_t at, const std::string& problem) {
+    Fail(source, "COLLADA line " + std::to_string(line_at(at)) + ": " + problem);
+  };
+  auto too_many = [&](std::size_t at, const std::string& what, std::uint64_t n) {
+    fail(at, what + " declares " + std::to_string(n) + ", more than the file's " +
+                 std::to_string(size) + " bytes can hold (assimp would allocate for it)");
+  };
+  static const char* const kPrimitives[] = {"triangles", "lines",   "linestrips", "polygons",
+                                            "polylist",  "trifans", "tristrips"};
+  std::string primitive;          // the primitive element open now, if any
+  std::uint64_t primitive_count = 0;
+  std::uint64_t max_offset = 0;
+  std::uint64_t vcount_sum = 0;
+  auto close_primitive = [&](std::size_t at) {
+    std::uint64_t points = 0;
+    if (primitive == "triangles") points = saturating(3, primitive_count);
+    if (primitive == "lines") points = saturating(2, primitive_count);
+    if (primitive == "polylist") points = vcount_sum;
+    const std::uint64_t indices = saturating(points, max_offset + 1);
+    if (indices > limit) too_many(at, "<" + primitive + "> (its count times its inputs)", indices);
+    primitive.clear();
+  };
+  std::size_t at = 0;
+  while (true) {
+    at = text.find('<', at);
+    if (at == std::string_view::npos) break;
+    auto skip_to = [&](const char* end_mark) {
+      const std::size_t end = text.find(end_mark, at);
+      at = end == std::string_view::npos ? text.size() : end + std::strlen(end_mark);
+    };
+    if (text.compare(at, 4, "<!--") == 0) {
+      skip_to("-->");
+      continue;
+    }
+    if (text.compare(at, 9, "<![CDATA[") == 0) {
+      skip_to("]]>");
+      continue;
+    }
+    if (text.compare(at, 2, "<?") == 0) {
+      skip_to("?>");
+      continue;
+    }
+    if (text.compare(at, 2, "<!") == 0) {  // DOCTYPE, with its internal subset in brackets
+      int depth = 0;
+      for (++at; at < text.size(); ++at) {
+        if (text[at] == '[') ++depth;
+        if (text[at] == ']') --depth;
+        if (text[at] == '>' && depth <= 0) break;
+      }
+      continue;
+    }
+    const std::size_t tag = at;
+    const bool closing = at + 1 < text.size() && text[at + 1] == '/';
+    at += closing ? 2 : 1;
+    const std::size_t name_start = at;
+    while (at < text.size() && !std::isspace(static_cast<unsigned char>(text[at])) &&
+           text[at] != '>' && text[at] != '/') {
+      ++at;
+    }
+    const std::string name(text.substr(name_start, at - name_start));
+    if (closing) {
+      if (!primitive.empty() && name == primitive) close_primitive(tag);
+      skip_to(">");
+      continue;
+    }
+    // Attributes: name = "value" or name = 'value', up to > or />.
+    bool self_closing = false;
+    std::uint64_t count = 0;
+    std::uint64_t offset = 0;
+    while (true) {
+      while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+      if (at >= text.size()) return;  // a truncated tag: the XML parser refuses it
+      if (text[at] == '>') {
+        ++at;
+        break;
+      }
+      if (text.compare(at, 2, "/>") == 0) {
+        at += 2;
+        self_closing = true;
+        break;
+      }
+      const std::size_t key_start = at;
+      while (at < text.size() && text[at] != '=' && text[at] != '>' &&
+             !std::isspace(static_cast<unsigned char>(text[at]))) {
+        ++at;
+      }
+      const std::string key(text.substr(key_start, at - key_start));
+      while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+      if (at >= text.size() || text[at] != '=') fail(tag, "<" + name + "> is not well-formed XML");
+      ++at;
+      while (at < text.size() && std::isspace(static_cast<unsigned char>(text[at]))) ++at;
+      if (at >= text.size() || (text[at] != '"' && text[at] != '\'')) {
+        fail(tag, "<" + name + "> has an unquoted attribute value");
+      }
+      const char quote = text[at];
+      const std::size_t value_end = text.find(quote, at + 1);
+      if (value_end == std::string_view::npos) return;  // unterminated: the parser refuses it
+      const std::string_view value = text.substr(at + 1, value_end - at - 1);
+      at = value_end + 1;
+      if (key != "count" && key != "offset" && key != "stride" && key != "set") continue;
+      std::size_t b = 0;
+      std::size_t e = value.size();
+      while (b < e && std::isspace(static_cast<unsigned char>(value[b]))) ++b;
+      while (e > b && std::isspace(static_cast<unsigned char>(value[e - 1]))) --e;
+      std::uint64_t n = 0;
+      for (std::size_t k = b; k < e; ++k) {
+        if (!std::isdigit(static_cast<unsigned char>(value[k]))) {
+          fail(tag, "<" + name + "> " + key + "=\"" + std::string(value.substr(0, 32)) +
+                        "\" is not a count (plain decimal digits)");
+        }
+        n = std::min<std::uint64_t>(saturating(n, 10) + static_cast<std::uint64_t>(value[k] - '0'),
+                                    UINT64_MAX / 16);
+      }
+      if (n > limit) too_many(tag, "<" + name + "> " + key, n);
+      if (key == "count") count = n;
+      if (key == "offset") offset = n;
+    }
+    bool is_primitive = false;
+    for (const char* p : kPrimitives) is_primitive = is_primitive || name == p;
+    if (is_primitive) {
+      if (!primitive.empty()) close_primitive(tag);
+      primitive = name;
+      primitive_count = count;
+      max_offset = 0;
+      vcount_sum = 0;
+      if (self_closing) close_primitive(tag);
+    } else if (name == "input" && !primitive.empty()) {
+      max_offset = std::max(max_offset, offset);
+    } else if (name == "vcount" && !self_closing) {
+      const std::size_t end = std::min(text.find('<', at), text.size());
+      std::uint64_t sum = 0;
+      std::uint64_t n = 0;
+      for (std::size_t k = at; k <= end; ++k) {
+        if (k < end && text[k] == '&') fail(tag, "<vcount> has a character reference");
+        if (k < end && std::isdigit(static_cast<unsigned char>(text[k]))) {
+          n = std::min<std::uint64_t>(saturating(n, 10) + static_cast<std::uint64_t>(text[k] - '0'),
+                                      UINT64_MAX / 16);
+        } else {
+          sum = std::min<std::uint64_t>(sum + n, UINT64_MAX / 16);
+          n = 0;
+        }
+      }
+      if (sum > limit) too_many(tag, "<vcount> (the sum of its values)", sum);
+      if (!primitive.empty()) vcount_sum = sum;
+      at = end;
+    }
+  }
+  if (!primitive.empty()) close_primitive(text.size());
+}
+
 constexpr unsigned kImportFlags = aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure;
 
 MeshFile FromScene(const aiScene* scene, const std::string& source, const std::string& extension,
@@ -402,6 +589,17 @@ MeshFile ReadMeshFile(const std::string& path, double mesh_scale) {
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     CheckPlyHeader(head.data(), static_cast<std::size_t>(in.gcount()), path);
   }
+  if (extension != "3mf") {
+    std::ifstream in(path, std::ios::binary);
+    std::string head(65536, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    if (LooksLikeCollada(head.data(), static_cast<std::size_t>(in.gcount()), extension)) {
+      in.clear();
+      in.seekg(0);
+      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      CheckColladaCounts(bytes.data(), bytes.size(), path);
+    }
+  }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, kImportFlags);
   if (scene == nullptr) FailImport(importer, path, extension);
@@ -416,6 +614,9 @@ MeshFile ReadMeshBuffer(const std::uint8_t* data, std::size_t size, const std::s
   double unit = HasOwnUnit(ext) ? 1.0 : mesh_scale;
   if (ext == "3mf") unit = ThreeMfUnit(std::vector<std::uint8_t>(data, data + size), source_name);
   if (ext == "ply") CheckPlyHeader(reinterpret_cast<const char*>(data), size, source_name);
+  if (ext != "3mf" && LooksLikeCollada(reinterpret_cast<const char*>(data), size, ext)) {
+    CheckColladaCounts(reinterpret_cast<const char*>(data), size, source_name);
+  }
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, ext.c_str());
   if (scene == nullptr) FailImport(importer, source_name, ext);

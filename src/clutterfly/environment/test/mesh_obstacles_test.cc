@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -193,6 +194,69 @@ TEST(MeshBadInput, ClearErrorsNamingTheFile) {
   bad.mesh_scale = -1.0;
   EXPECT_THAT([&] { (void)ReadMeshFile(kMeshes + "ell.obj", bad.mesh_scale); },
               ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("mesh scale")));
+}
+
+// A tetrahedron in COLLADA, its float_array count and the rest given by the caller.
+std::string TetraDae(const std::string& array_count, const std::string& triangles = "count=\"4\"",
+                     const std::string& extra = "") {
+  return "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+         "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+         "<!-- <float_array count=\"99999999999\"> in a comment is not read -->\n"
+         "<library_geometries><geometry id=\"g\" name=\"tetra\"><mesh>\n"
+         "<source id=\"p\"><float_array id=\"pa\" count=\"" + array_count +
+         "\">0 0 0 1 0 0 0 1 0 0 0 1</float_array>\n"
+         "<technique_common><accessor source=\"#pa\" count=\"4\" stride=\"3\"><param name=\"X\" "
+         "type=\"float\"/><param name=\"Y\" type=\"float\"/><param name=\"Z\" type=\"float\"/>"
+         "</accessor></technique_common></source>\n"
+         "<vertices id=\"v\"><input semantic=\"POSITION\" source=\"#p\"/></vertices>\n"
+         "<triangles " + triangles + "><input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/>"
+         "<p>0 2 1 0 1 3 0 3 2 1 2 3</p></triangles>\n"
+         "</mesh></geometry></library_geometries>\n" + extra +
+         "<library_visual_scenes><visual_scene id=\"s\"><node id=\"n\" name=\"n\">"
+         "<instance_geometry url=\"#g\"/></node></visual_scene></library_visual_scenes>\n"
+         "<scene><instance_visual_scene url=\"#s\"/></scene>\n</COLLADA>\n";
+}
+
+// assimp 5.2.5 reserves what a COLLADA file declares before reading it (found by fuzz_mesh: a
+// float_array count of 4e9 asks for 16 GB): such counts are refused against the file's size.
+TEST(MeshBadInput, ColladaDeclaredCountsAreBoundedByTheFileSize) {
+  testing::TempDirectory dir;
+  // The honest file loads (the count in the comment is skipped).
+  const MeshFile ok = ReadMeshFile(Write(dir, "ok.dae", TetraDae("12")), 1.0);
+  EXPECT_EQ(ok.mesh.triangles.size(), 4u);
+  const std::string huge = Write(dir, "huge.dae", TetraDae("4000000000"));
+  EXPECT_THAT([&] { (void)LoadEnvironment(huge); },
+              ::testing::ThrowsMessage<std::invalid_argument>(AllOf(
+                  HasSubstr("huge.dae: COLLADA line 5: <float_array> count declares 4000000000"),
+                  HasSubstr("bytes can hold"))));
+  // A primitive's count times its inputs, a vertex_weights count, a vcount's sum, a count
+  // written so that XML decodes it, and the same bytes under another extension or in a buffer.
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {TetraDae("12", "count=\"400\""), "<triangles> (its count times its inputs) declares"},
+      {TetraDae("12", "count=\"4\"",
+                "<library_controllers><controller id=\"c\"><skin source=\"#g\"><vertex_weights "
+                "count=\"1500000000\"><vcount>1</vcount><v>0 0</v></vertex_weights></skin>"
+                "</controller></library_controllers>\n"),
+       "<vertex_weights> count declares 1500000000"},
+      {TetraDae("12", "count=\"4\"",
+                "<library_controllers><controller id=\"c\"><skin source=\"#g\"><vertex_weights "
+                "count=\"1\"><vcount>4000000000</vcount><v>0 0</v></vertex_weights></skin>"
+                "</controller></library_controllers>\n"),
+       "<vcount> (the sum of its values) declares 4000000000"},
+      {TetraDae("&#52;000000000"), "is not a count (plain decimal digits)"},
+  };
+  for (const auto& [text, message] : bad) {
+    EXPECT_THAT([&] { (void)ReadMeshFile(Write(dir, "bad.dae", text), 1.0); },
+                ::testing::ThrowsMessage<std::invalid_argument>(
+                    AllOf(HasSubstr("bad.dae: COLLADA line "), HasSubstr(message))));
+    EXPECT_THAT([&] { (void)ReadMeshFile(Write(dir, "bad.obj", text), 1.0); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(message)));
+    EXPECT_THAT([&] {
+      (void)ReadMeshBuffer(reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), "dae",
+                           "buffer.dae", 1.0);
+    },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(message)));
+  }
 }
 
 TEST(MeshBadInput, BuffersAsTheFuzzerFeedsThem) {
