@@ -10,6 +10,7 @@ the obstacles (start inside an obstacle, obstacles outside the bounds): apply co
 overrides first, then call ValidateEnvironment() (mission.h). LoadEnvironment() with overrides
 does all three. */
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,13 @@ relative mesh paths are resolved against `base_directory`. */
                                                const std::string& source_name,
                                                const std::string& base_directory = ".",
                                                const LoadOptions& options = {});
+
+/** The plain reader of ParseYamlEnvironment() alone (yaml_loader.cc): the environment of a
+document whose obstacles are one flow map a line, or nullopt where it leaves the text to
+yaml-cpp (any other form, and every document with a problem). For tests. */
+[[nodiscard]] std::optional<Environment> ParsePlainYamlEnvironment(
+    const std::string& text, const std::string& source_name,
+    const std::string& base_directory = ".", const LoadOptions& options = {});
 
 /** Reads every link's <collision> geometry (box, cylinder along local z, sphere, mesh), or its
 <visual> geometry when the link has no <collision>, placed by its <origin> and the chain of

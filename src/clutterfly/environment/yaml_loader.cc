@@ -1,13 +1,18 @@
 // The YAML environment format (docs/environment_format.md).
 
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -210,29 +215,48 @@ class YamlReader {
          "unknown geometry type '" + type + "'; expected one of box, cylinder, sphere, hull, mesh");
   }
 
-  Environment Parse(const std::string& text) const {
-    YAML::Node root;
-    try {
-      root = YAML::Load(text);
-    } catch (const YAML::ParserException& e) {
-      Fail(e.mark, "YAML syntax", e.msg);
-    }
+  /** Which mission keys the document gave (FillMissionDefaults() fills the others). */
+  struct Given {
+    bool radius = false, bounds = false, start = false, goal = false;
+  };
+
+  /** Every key of the document but the obstacles. */
+  Environment ParseHeader(const YAML::Node& root, Given* given) const {
     if (!root.IsMap()) Fail(root.Mark(), "document", "expected a map of environment keys, got " + Kind(root));
     CheckKeys(root, "document", {"description", "vehicle_radius", "bounds", "start", "goal",
                                  "waypoints", "seeds", "obstacles"});
     Environment env;
     env.name = source_;
     if (root["description"]) (void)String(root["description"], "description");
-    const bool has_radius = static_cast<bool>(root["vehicle_radius"]);
-    if (has_radius) env.vehicle_radius = Positive(root["vehicle_radius"], "vehicle_radius");
-    const bool has_bounds = static_cast<bool>(root["bounds"]);
-    if (has_bounds) env.bounds = Bounds(root["bounds"], "bounds");
-    const bool has_start = static_cast<bool>(root["start"]);
-    if (has_start) env.start = Vector(root["start"], "start");
-    const bool has_goal = static_cast<bool>(root["goal"]);
-    if (has_goal) env.goal = Vector(root["goal"], "goal");
+    given->radius = static_cast<bool>(root["vehicle_radius"]);
+    if (given->radius) env.vehicle_radius = Positive(root["vehicle_radius"], "vehicle_radius");
+    given->bounds = static_cast<bool>(root["bounds"]);
+    if (given->bounds) env.bounds = Bounds(root["bounds"], "bounds");
+    given->start = static_cast<bool>(root["start"]);
+    if (given->start) env.start = Vector(root["start"], "start");
+    given->goal = static_cast<bool>(root["goal"]);
+    if (given->goal) env.goal = Vector(root["goal"], "goal");
     if (root["waypoints"]) env.waypoints = VectorList(root["waypoints"], "waypoints");
     if (root["seeds"]) env.seeds = VectorList(root["seeds"], "seeds");
+    return env;
+  }
+
+  std::optional<Environment> ParsePlainOnly(const std::string& text) const { return ParsePlain(text); }
+
+  Environment Parse(const std::string& text) const {
+    if (std::optional<Environment> env = ParsePlain(text)) return *std::move(env);
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      Fail(e.mark, "YAML syntax", e.msg);
+    }
+    Given given;
+    Environment env = ParseHeader(root, &given);
+    const bool has_radius = given.radius;
+    const bool has_bounds = given.bounds;
+    const bool has_start = given.start;
+    const bool has_goal = given.goal;
     const YAML::Node obstacles = Require(root, "document", "obstacles");
     if (!obstacles.IsSequence()) {
       Fail(obstacles.Mark(), "obstacles", "expected a list of obstacles, got " + Kind(obstacles));
@@ -252,6 +276,258 @@ class YamlReader {
   }
 
  private:
+  // --- The plain reader -------------------------------------------------------------------
+  // yaml-cpp reads about 1.3 MB/s (its scanner alone 1 MB/s): 12 s of the building floor's
+  // 15 MB of voxel boxes. The obstacles of the files this project and occupancy tools write are
+  // one flow map a line ("  - {name: v0, type: box, center: [x, y, z], size: [x, y, z]}"). Such a
+  // document is read here: the obstacles block is cut out line by line, the rest (the mission
+  // keys) goes to yaml-cpp, each box line is tokenized here and every other obstacle line goes
+  // to yaml-cpp on its own. Whatever this reader does not recognize, or any problem at all
+  // (a bad value, a duplicate name, a syntax error), returns nullopt, and the whole text is read
+  // again by yaml-cpp, so accepted files give the same environment and refused ones the same
+  // message with its line and column.
+
+  /** A flow value of one obstacle line: a plain scalar, or a flow list of values. */
+  struct PlainValue {
+    std::string_view scalar;
+    std::vector<PlainValue> list;
+    bool is_list = false;
+  };
+
+  static bool PlainChar(char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-' ||
+           c == '+' || c == '/';
+  }
+
+  static void SkipSpaces(std::string_view t, std::size_t* at) {
+    while (*at < t.size() && t[*at] == ' ') ++*at;
+  }
+
+  /** A plain scalar of PlainChar()s, or a flow list, nested at most `depth` deep. */
+  static bool ReadPlainValue(std::string_view t, std::size_t* at, int depth, PlainValue* out) {
+    if (*at < t.size() && t[*at] == '[') {
+      if (depth == 0) return false;
+      out->is_list = true;
+      ++*at;
+      SkipSpaces(t, at);
+      if (*at < t.size() && t[*at] == ']') return false;  // an empty list: leave it to yaml-cpp
+      while (true) {
+        PlainValue item;
+        if (!ReadPlainValue(t, at, depth - 1, &item)) return false;
+        out->list.push_back(std::move(item));
+        SkipSpaces(t, at);
+        if (*at >= t.size()) return false;
+        if (t[*at] == ']') {
+          ++*at;
+          return true;
+        }
+        if (t[*at] != ',') return false;
+        ++*at;
+        SkipSpaces(t, at);
+      }
+    }
+    const std::size_t start = *at;
+    while (*at < t.size() && PlainChar(t[*at])) ++*at;
+    if (*at == start) return false;
+    out->scalar = t.substr(start, *at - start);
+    // The forms yaml-cpp reads as null, and a lone '-', are yaml-cpp's.
+    return out->scalar != "null" && out->scalar != "Null" && out->scalar != "NULL" &&
+           out->scalar != "-";
+  }
+
+  /** "{key: value, ...}" with plain keys, each once; false if the line is anything else. */
+  static bool ReadPlainMap(std::string_view t,
+                           std::vector<std::pair<std::string_view, PlainValue>>* entries) {
+    std::size_t at = 0;
+    if (t.empty() || t[0] != '{') return false;
+    ++at;
+    SkipSpaces(t, &at);
+    while (true) {
+      const std::size_t key_start = at;
+      while (at < t.size() && (std::isalnum(static_cast<unsigned char>(t[at])) || t[at] == '_')) ++at;
+      if (at == key_start || at + 1 >= t.size() || t[at] != ':' || t[at + 1] != ' ') return false;
+      const std::string_view key = t.substr(key_start, at - key_start);
+      for (const auto& e : *entries) {
+        if (e.first == key) return false;
+      }
+      at += 2;
+      SkipSpaces(t, &at);
+      PlainValue value;
+      if (!ReadPlainValue(t, &at, 2, &value)) return false;
+      entries->emplace_back(key, std::move(value));
+      SkipSpaces(t, &at);
+      if (at >= t.size()) return false;
+      if (t[at] == '}') return at + 1 == t.size();
+      if (t[at] != ',') return false;
+      ++at;
+      SkipSpaces(t, &at);
+    }
+  }
+
+  /** A decimal number as yaml-cpp's as<double>() reads it (both round correctly), or nullopt
+  for any other form (yaml-cpp decides those). */
+  static std::optional<double> PlainNumber(const PlainValue& v) {
+    if (v.is_list) return std::nullopt;
+    const std::string_view s = v.scalar;
+    std::size_t i = s.size() > 0 && s[0] == '-' ? 1 : 0;
+    const std::size_t digits = i;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+    if (i == digits) return std::nullopt;
+    if (i < s.size() && s[i] == '.') {
+      const std::size_t fraction = ++i;
+      while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+      if (i == fraction) return std::nullopt;
+    }
+    if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+      ++i;
+      if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+      const std::size_t exponent = i;
+      while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+      if (i == exponent) return std::nullopt;
+    }
+    if (i != s.size()) return std::nullopt;
+    double value = 0.0;
+    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+    if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(value)) return std::nullopt;
+    // Subnormals: leave the stream's range handling to yaml-cpp.
+    if (value != 0.0 && std::abs(value) < 1e-300) return std::nullopt;
+    return value;
+  }
+
+  static std::optional<Eigen::Vector3d> PlainVector(const PlainValue& v) {
+    if (!v.is_list || v.list.size() != 3) return std::nullopt;
+    Eigen::Vector3d out;
+    for (int k = 0; k < 3; ++k) {
+      const std::optional<double> x = PlainNumber(v.list[static_cast<std::size_t>(k)]);
+      if (!x) return std::nullopt;
+      out[k] = *x;
+    }
+    return out;
+  }
+
+  /** The box of a plain box line, as ParseObstacle() makes it; nullopt for anything else,
+  including every value ParseObstacle() would refuse. */
+  static std::optional<Obstacle> PlainBox(
+      const std::vector<std::pair<std::string_view, PlainValue>>& entries) {
+    const PlainValue* name = nullptr;
+    const PlainValue* type = nullptr;
+    const PlainValue* center = nullptr;
+    const PlainValue* size = nullptr;
+    const PlainValue* rpy = nullptr;
+    for (const auto& [key, value] : entries) {
+      if (key == "name") name = &value;
+      else if (key == "type") type = &value;
+      else if (key == "center") center = &value;
+      else if (key == "size") size = &value;
+      else if (key == "rpy") rpy = &value;
+      else return std::nullopt;
+    }
+    if (name == nullptr || type == nullptr || center == nullptr || size == nullptr) return std::nullopt;
+    if (name->is_list || type->is_list || type->scalar != "box") return std::nullopt;
+    const std::optional<Eigen::Vector3d> c = PlainVector(*center);
+    const std::optional<Eigen::Vector3d> s = PlainVector(*size);
+    if (!c || !s || !(s->array() > 0.0).all()) return std::nullopt;
+    Eigen::Vector3d angles = Eigen::Vector3d::Zero();
+    if (rpy != nullptr) {
+      const std::optional<Eigen::Vector3d> r = PlainVector(*rpy);
+      if (!r) return std::nullopt;
+      angles = *r;
+    }
+    return MakeBox(std::string(name->scalar), *c, *s, angles);
+  }
+
+  /** A line without the trailing spaces. */
+  static std::string_view TrimEnd(std::string_view line) {
+    while (!line.empty() && line.back() == ' ') line.remove_suffix(1);
+    return line;
+  }
+
+  std::optional<Environment> ParsePlain(const std::string& text) const {
+    try {
+      return ParsePlainOrThrow(text);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  }
+
+  std::optional<Environment> ParsePlainOrThrow(const std::string& text) const {
+    const std::string_view all(text);
+    // Characters that change how YAML reads lines (tabs, carriage returns, quotes, block
+    // scalars, anchors, tags, directives) send the whole text to yaml-cpp.
+    if (all.find_first_of("\t\r\"'|>&*!%@`?") != std::string_view::npos) return std::nullopt;
+    std::string header;
+    std::vector<std::string_view> items;
+    bool seen_obstacles = false;
+    bool in_block = false;
+    std::size_t indent = std::string_view::npos;
+    std::size_t at = 0;
+    while (at < all.size()) {
+      const std::size_t end = std::min(all.find('\n', at), all.size());
+      const std::string_view line = TrimEnd(all.substr(at, end - at));
+      at = end + 1;
+      const std::size_t first = line.find_first_not_of(' ');
+      if (in_block) {
+        if (first == std::string_view::npos || line[first] == '#') continue;
+        if (line.substr(first, 2) == "- ") {
+          if (indent == std::string_view::npos) indent = first;
+          if (first != indent) return std::nullopt;
+          std::string_view item = line.substr(first + 2);
+          item.remove_prefix(std::min(item.find_first_not_of(' '), item.size()));
+          items.push_back(item);
+          continue;
+        }
+        if (first != 0) return std::nullopt;
+        in_block = false;
+      }
+      if (line == "obstacles:") {
+        if (seen_obstacles) return std::nullopt;
+        seen_obstacles = in_block = true;
+        continue;
+      }
+      // Mission lines: a key at column 0, its nested lines, comments. Documents markers, lines
+      // that start with the obstacles key in another form and brackets spanning lines are
+      // yaml-cpp's.
+      if (line.rfind("---", 0) == 0 || line.rfind("...", 0) == 0 || line.rfind("obstacles", 0) == 0 ||
+          (first == 0 && line[0] == '-')) {
+        return std::nullopt;
+      }
+      int depth = 0;
+      for (char c : line) {
+        if (c == '#') break;
+        depth += (c == '[' || c == '{') ? 1 : (c == ']' || c == '}') ? -1 : 0;
+      }
+      if (depth != 0) return std::nullopt;
+      header.append(line);
+      header.push_back('\n');
+    }
+    if (!seen_obstacles || items.empty()) return std::nullopt;
+    header += "obstacles: []\n";
+    const YAML::Node root = YAML::Load(header);
+    Given given;
+    Environment env = ParseHeader(root, &given);
+    env.obstacles.reserve(items.size());
+    std::unordered_set<std::string> names;
+    names.reserve(items.size());
+    std::vector<std::pair<std::string_view, PlainValue>> entries;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      entries.clear();
+      if (!ReadPlainMap(items[i], &entries)) return std::nullopt;
+      std::optional<Obstacle> box = PlainBox(entries);
+      std::vector<Obstacle> parsed;
+      if (box) {
+        parsed.push_back(*std::move(box));
+      } else {
+        parsed = ParseObstacle(YAML::Load(std::string(items[i])), i);
+      }
+      for (Obstacle& o : parsed) {
+        if (!names.insert(o.name).second) return std::nullopt;
+        env.obstacles.push_back(std::move(o));
+      }
+    }
+    FillMissionDefaults(&env, given.bounds, given.start, given.goal, given.radius);
+    return env;
+  }
+
   static std::string Kind(const YAML::Node& node) {
     switch (node.Type()) {
       case YAML::NodeType::Null:
@@ -279,6 +555,17 @@ Environment ParseYamlEnvironment(const std::string& text, const std::string& sou
   ValidateLoadOptions(options);
   Environment env = YamlReader(source_name, base_directory, options).Parse(text);
   env.load_options = options;
+  return env;
+}
+
+std::optional<Environment> ParsePlainYamlEnvironment(const std::string& text,
+                                                     const std::string& source_name,
+                                                     const std::string& base_directory,
+                                                     const LoadOptions& options) {
+  ValidateLoadOptions(options);
+  std::optional<Environment> env =
+      YamlReader(source_name, base_directory, options).ParsePlainOnly(text);
+  if (env) env->load_options = options;
   return env;
 }
 

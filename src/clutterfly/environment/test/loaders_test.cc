@@ -2,9 +2,12 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gmock/gmock.h>
@@ -88,6 +91,99 @@ obstacles:
   EXPECT_LT((env.obstacles[4].hull.vertices().colwise() - Eigen::Vector3d(1.5, 2.0, 0))
                 .colwise().norm().minCoeff(), 1e-12);
   EXPECT_NO_THROW(ValidateEnvironment(env));
+}
+
+// The plain reader (one flow map a line) against yaml-cpp: the same text with a quote in a
+// trailing comment goes to yaml-cpp whole, and must give the same environment bit for bit.
+bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+void ExpectIdentical(const Environment& a, const Environment& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_TRUE(SameBits(a.bounds.min(), b.bounds.min()));
+  EXPECT_TRUE(SameBits(a.bounds.max(), b.bounds.max()));
+  EXPECT_EQ(a.vehicle_radius, b.vehicle_radius);
+  EXPECT_TRUE(SameBits(a.start, b.start));
+  EXPECT_TRUE(SameBits(a.goal, b.goal));
+  ASSERT_EQ(a.waypoints.size(), b.waypoints.size());
+  ASSERT_EQ(a.seeds.size(), b.seeds.size());
+  ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    EXPECT_EQ(a.obstacles[i].name, b.obstacles[i].name);
+    EXPECT_TRUE(SameBits(a.obstacles[i].hull.vertices(), b.obstacles[i].hull.vertices())) << i;
+    EXPECT_TRUE(SameBits(a.obstacles[i].halfspaces.A(), b.obstacles[i].halfspaces.A())) << i;
+    EXPECT_TRUE(SameBits(a.obstacles[i].halfspaces.b(), b.obstacles[i].halfspaces.b())) << i;
+  }
+}
+
+const char* kPlainYaml = R"(description: a plain map, 3 boxes and friends
+vehicle_radius: 0.05
+bounds:
+  min: [-1, -1, 0]
+  max: [4, 3, 3.0]
+start: [-0.5, 0.5, 1]
+obstacles:
+  # voxels
+  - {name: v0, type: box, center: [0.0500, 0.0500, 0.0500], size: [0.1000, 0.1000, 0.1000]}
+  - {name: v1, type: box, center: [0.1500, -0.0500, 007], size: [1e-1, 2E+0, 0.3]}
+
+  - {name: crate, type: box, center: [0.5, 0.5, 0.5], size: [0.2, 0.4, 0.6], rpy: [0, 0, 0.3]}
+  - {name: flat, type: box, center: [1, 2, 0.5], size: [1, 1, 1], rpy: [0, 0, 0]}
+  - {name: pole, type: cylinder, from: [1, 0, 0], to: [1, 0, 2], radius: 0.02, sides: 12}
+  - {name: ball, type: sphere, center: [2, 1, 1], radius: 0.1}
+  - {name: rock, type: hull, points: [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]}
+goal: [3.5, 2.5, 1]
+waypoints: [[1.5, 1.5, 2.5]]
+)";
+
+TEST(YamlLoader, PlainReaderMatchesYamlCpp) {
+  const std::string plain = kPlainYaml;
+  const std::string forced = plain + "# \"quoted\" sends it to yaml-cpp\n";
+  const std::optional<Environment> fast = ParsePlainYamlEnvironment(plain, "p.yaml");
+  ASSERT_TRUE(fast.has_value());
+  EXPECT_FALSE(ParsePlainYamlEnvironment(forced, "p.yaml").has_value());
+  const Environment full = ParseYamlEnvironment(forced, "p.yaml");
+  ASSERT_EQ(full.obstacles.size(), 7u);
+  EXPECT_EQ(full.obstacles[1].hull.vertices().col(7), Eigen::Vector3d(0.2, 0.95, 7.15));
+  ExpectIdentical(*fast, full);
+  ExpectIdentical(ParseYamlEnvironment(plain, "p.yaml"), full);
+}
+
+// A document with a problem is read again by yaml-cpp: the same message, with its line.
+TEST(YamlLoader, PlainReaderLeavesProblemsToYamlCpp) {
+  const std::string head = "obstacles:\n  - {name: a, type: box, center: [0, 0, 0], size: [1, 1, 1]}\n";
+  const std::vector<std::string> bad = {
+      "  - {name: a, type: box, center: [2, 0, 0], size: [1, 1, 1]}\n",   // duplicate name
+      "  - {name: b, type: box, center: [2, 0, 0], size: [1, 0, 1]}\n",   // zero size
+      "  - {name: b, type: box, center: [2, 0, 0], size: [1, 1, 1], colour: red}\n",
+      "  - {name: b, type: boxy, center: [2, 0, 0], size: [1, 1, 1]}\n",
+      "  - {name: b, type: box, center: [2, x, 0], size: [1, 1, 1]}\n",
+      "  - {name: b, type: box, center: [2, 0], size: [1, 1, 1]}\n",
+      "  - {name: b, type: box, center: [2, 0, 0], size: [1, 1, 1e999]}\n",
+  };
+  for (const std::string& line : bad) {
+    const std::string text = head + line;
+    EXPECT_FALSE(ParsePlainYamlEnvironment(text, "bad.yaml").has_value()) << line;
+    std::string fast_message;
+    std::string full_message;
+    try {
+      (void)ParseYamlEnvironment(text, "bad.yaml");
+    } catch (const std::invalid_argument& e) {
+      fast_message = e.what();
+    }
+    try {
+      (void)ParseYamlEnvironment(text + "# \"\n", "bad.yaml");
+    } catch (const std::invalid_argument& e) {
+      full_message = e.what();
+    }
+    EXPECT_THAT(fast_message, HasSubstr("bad.yaml:3:")) << line;
+    EXPECT_EQ(fast_message, full_message) << line;
+  }
+  const std::string unclosed = head + "  - {name: b, type: box, center: [2, 0, 0], size: [1, 1, 1]\n";
+  EXPECT_FALSE(ParsePlainYamlEnvironment(unclosed, "bad.yaml").has_value());
+  EXPECT_THROW((void)ParseYamlEnvironment(unclosed, "bad.yaml"), std::invalid_argument);
 }
 
 TEST(YamlLoader, MissionDefaults) {
