@@ -294,14 +294,22 @@ Eigen::Matrix3Xd ParsePcdPoints(const std::string& bytes, const std::string& sou
     }
   }
   const bool organized = height > 1;
-  std::vector<Eigen::Vector3d> out;
+  // The points go straight into the result, sized once (below): binary data holds POINTS records
+  // (checked before any is read), an ASCII point takes at least 2 bytes per number. Growing a
+  // vector and copying it out held up to 2.5 times the points' memory at once.
+  Eigen::Matrix3Xd result;
+  Eigen::Index used = 0;
   auto add = [&](std::int64_t index, const Eigen::Vector3d& p) {
     if (organized && std::isnan(p.x()) && std::isnan(p.y()) && std::isnan(p.z())) return;
     CheckFinitePoint(source, index, p);
-    out.push_back(p);
+    if (used == result.cols()) result.conservativeResize(3, std::max<Eigen::Index>(16, 2 * used));
+    result.col(used++) = p;
   };
   if (ascii) {
     // Each point is one line of `values` numbers.
+    const std::int64_t room =
+        static_cast<std::int64_t>((bytes.size() - pos) / (2 * std::max<std::int64_t>(values, 1)) + 1);
+    result.resize(3, static_cast<Eigen::Index>(std::max<std::int64_t>(0, std::min(points, room))));
     std::int64_t index = 0;
     while (index < points) {
       if (!NextLine(bytes, &pos, &line)) {
@@ -355,6 +363,7 @@ Eigen::Matrix3Xd ParsePcdPoints(const std::string& bytes, const std::string& sou
       }
       base = reinterpret_cast<const unsigned char*>(block.data());
     }
+    result.resize(3, static_cast<Eigen::Index>(std::max<std::int64_t>(0, points)));
     for (std::int64_t i = 0; i < points; ++i) {
       Eigen::Vector3d p;
       for (int k = 0; k < 3; ++k) {
@@ -367,8 +376,7 @@ Eigen::Matrix3Xd ParsePcdPoints(const std::string& bytes, const std::string& sou
       add(i, p);
     }
   }
-  Eigen::Matrix3Xd result(3, static_cast<Eigen::Index>(out.size()));
-  for (std::size_t i = 0; i < out.size(); ++i) result.col(static_cast<Eigen::Index>(i)) = out[i];
+  if (used != result.cols()) result.conservativeResize(3, used);
   return result;
 }
 
@@ -517,13 +525,14 @@ Eigen::Matrix3Xd ParsePlyPoints(const std::string& bytes, const std::string& sou
     const PlyElement& element = header.elements[e];
     const bool keep = e == vertex_element;
     for (std::int64_t i = 0; i < element.count; ++i) {
-      const std::string where = "element '" + element.name + "' item " + std::to_string(i);
+      // Built only for a message (a string per point cost a second per 10^7 points).
+      auto where = [&] { return "element '" + element.name + "' item " + std::to_string(i); };
       Eigen::Vector3d p = Eigen::Vector3d::Zero();
       if (header.format == PlyHeader::kAscii) {
         std::string line;
         std::vector<std::string> t;
         while (t.empty()) {
-          if (!NextLine(bytes, &pos, &line)) Fail(source, "truncated: the data ends at " + where);
+          if (!NextLine(bytes, &pos, &line)) Fail(source, "truncated: the data ends at " + where());
           t = Tokens(line);
         }
         std::size_t next = 0;
@@ -531,11 +540,11 @@ Eigen::Matrix3Xd ParsePlyPoints(const std::string& bytes, const std::string& sou
           const PlyProperty& prop = element.properties[q];
           std::int64_t n = 1;
           if (prop.is_list) {
-            if (next >= t.size()) Fail(source, where + ": too few numbers");
-            n = ParseCount(source, where + " list length", t[next++]);
+            if (next >= t.size()) Fail(source, where() + ": too few numbers");
+            n = ParseCount(source, where() + " list length", t[next++]);
           }
           for (std::int64_t c = 0; c < n; ++c) {
-            if (next >= t.size()) Fail(source, where + ": too few numbers");
+            if (next >= t.size()) Fail(source, where() + ": too few numbers");
             const std::string& token = t[next++];
             if (keep) {
               for (int k = 0; k < 3; ++k) {
@@ -544,21 +553,21 @@ Eigen::Matrix3Xd ParsePlyPoints(const std::string& bytes, const std::string& sou
             }
           }
         }
-        if (next != t.size()) Fail(source, where + ": " + std::to_string(t.size()) + " numbers, expected " + std::to_string(next));
+        if (next != t.size()) Fail(source, where() + ": " + std::to_string(t.size()) + " numbers, expected " + std::to_string(next));
       } else {
         const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
         for (std::size_t q = 0; q < element.properties.size(); ++q) {
           const PlyProperty& prop = element.properties[q];
           std::int64_t n = 1;
           if (prop.is_list) {
-            if (pos + prop.count_scalar.size > bytes.size()) Fail(source, "truncated: the data ends at " + where);
+            if (pos + prop.count_scalar.size > bytes.size()) Fail(source, "truncated: the data ends at " + where());
             const double count = ReadScalar(data + pos, prop.count_scalar, big);
-            if (count < 0 || count > 1e15) Fail(source, where + ": list length " + std::to_string(count));
+            if (count < 0 || count > 1e15) Fail(source, where() + ": list length " + std::to_string(count));
             n = static_cast<std::int64_t>(count);
             pos += prop.count_scalar.size;
           }
           if (static_cast<std::uint64_t>(n) * prop.scalar.size > bytes.size() - pos) {
-            Fail(source, "truncated: the data ends at " + where);
+            Fail(source, "truncated: the data ends at " + where());
           }
           if (keep) {
             for (int k = 0; k < 3; ++k) {
@@ -654,6 +663,7 @@ Environment LoadPointCloudEnvironment(const std::string& path, const LoadOptions
     Fail(path, "not a point cloud (expected .pcd or .ply)");
   }
   const OccupancyGrid grid = VoxelizePoints(path, points, options.voxel_size);
+  points = Eigen::Matrix3Xd();  // freed before the boxes are made
   return OccupancyEnvironment(path, grid, options);
 }
 
