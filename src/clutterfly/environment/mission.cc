@@ -1,12 +1,15 @@
 #include "clutterfly/environment/mission.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
+#include <utility>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
+#include "clutterfly/environment/inflation.h"
 #include "clutterfly/environment/text.h"
 #include "clutterfly/geometry/closest_point.h"
 
@@ -182,17 +185,37 @@ EnvironmentSummary SummarizeEnvironment(const Environment& env) {
     const double size = o.hull.BoundingBox().diagonal().norm();
     s.min_obstacle_size = std::min(s.min_obstacle_size, size);
     s.max_obstacle_size = std::max(s.max_obstacle_size, size);
-    const double cs = InflatedClearance(o, env.vehicle_radius, env.start);
-    if (cs < s.start_clearance) {
-      s.start_clearance = cs;
-      s.start_nearest_obstacle = o.name;
-    }
-    const double cg = InflatedClearance(o, env.vehicle_radius, env.goal);
-    if (cg < s.goal_clearance) {
-      s.goal_clearance = cg;
-      s.goal_nearest_obstacle = o.name;
-    }
   }
+  // The nearest inflated obstacle (the first in the list among equal clearances). Inflating
+  // every obstacle (10^5 in a map) took minutes; instead the obstacles are visited by a lower
+  // bound of their clearance and the visit stops where the bound passes the best clearance.
+  // The bound: the inflated polytope lies in the obstacle grown by reach = radius x
+  // InflationFactor, so outside it the distance is at least the obstacle's distance minus reach,
+  // and inside it the distance to its nearest face plane is at most that of the grown obstacle;
+  // either way the clearance is at least the obstacle's largest face-plane violation (a lower
+  // bound of its distance) minus reach, less a rounding margin.
+  const double reach = env.vehicle_radius * InflationFactor(InflationOptions{});
+  auto nearest = [&](const Eigen::Vector3d& x, double* clearance, std::string* name) {
+    const double margin = 1e-9 * (1.0 + x.cwiseAbs().maxCoeff() + reach);
+    std::vector<std::pair<double, std::size_t>> order;
+    order.reserve(env.obstacles.size());
+    for (std::size_t i = 0; i < env.obstacles.size(); ++i) {
+      order.emplace_back(env.obstacles[i].halfspaces.MaxViolation(x) - reach - margin, i);
+    }
+    std::sort(order.begin(), order.end());
+    std::size_t best = env.obstacles.size();
+    for (const auto& [bound, i] : order) {
+      if (bound > *clearance) break;
+      const double c = InflatedClearance(env.obstacles[i], env.vehicle_radius, x);
+      if (c < *clearance || (c == *clearance && i < best)) {
+        *clearance = c;
+        best = i;
+      }
+    }
+    if (best < env.obstacles.size()) *name = env.obstacles[best].name;
+  };
+  nearest(env.start, &s.start_clearance, &s.start_nearest_obstacle);
+  nearest(env.goal, &s.goal_clearance, &s.goal_nearest_obstacle);
   return s;
 }
 

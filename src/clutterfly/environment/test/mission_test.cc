@@ -2,7 +2,10 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gmock/gmock.h>
@@ -137,6 +140,59 @@ TEST(SummarizeEnvironment, CountsAndClearances) {
   // Inside an inflated obstacle: negative clearance.
   EXPECT_LT(InflatedClearance(env.obstacles[0], 0.06, Eigen::Vector3d(0.65, 0.5, 0.5)), 0.0);
   EXPECT_NEAR(InflatedClearance(env.obstacles[0], 0.06, Eigen::Vector3d(0.65, 0.5, 0.5)), -0.01, 1e-12);
+}
+
+// The nearest inflated obstacle against the plain loop over every obstacle (the first among
+// equal clearances), on a field of rotated boxes and spheres with a duplicate pair (a tie), with
+// the start and goal at several places, inside inflated obstacles too.
+TEST(SummarizeEnvironment, NearestObstacleAsTheFullLoop) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Environment env;
+  env.bounds = Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d(4, 4, 2));
+  env.vehicle_radius = 0.07;
+  for (int i = 0; i < 60; ++i) {
+    const Eigen::Vector3d c(4 * u(rng), 4 * u(rng), 2 * u(rng));
+    if (i % 5 == 0) {
+      env.obstacles.push_back(MakeSphere("s" + std::to_string(i), c, 0.05 + 0.1 * u(rng)));
+    } else {
+      const Eigen::Vector3d rpy = i % 2 ? Eigen::Vector3d(u(rng), u(rng), u(rng)) : Eigen::Vector3d::Zero();
+      env.obstacles.push_back(MakeBox("b" + std::to_string(i), c,
+                                      Eigen::Vector3d(0.05 + 0.3 * u(rng), 0.05 + 0.3 * u(rng), 0.1), rpy));
+    }
+  }
+  // A tie: the same box twice; the first name must be reported.
+  env.obstacles.push_back(MakeBox("twin_a", Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(0.2, 0.2, 0.2)));
+  env.obstacles.push_back(MakeBox("twin_b", Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(0.2, 0.2, 0.2)));
+  std::vector<Eigen::Vector3d> points = {{1.0, 1.0, 1.2}, {1.0, 1.0, 1.05}, {1, 1, 1}};
+  for (int i = 0; i < 6; ++i) points.emplace_back(4 * u(rng), 4 * u(rng), 2 * u(rng));
+  for (std::size_t p = 0; p + 1 < points.size(); ++p) {
+    env.start = points[p];
+    env.goal = points[p + 1];
+    const EnvironmentSummary s = SummarizeEnvironment(env);
+    for (int which = 0; which < 2; ++which) {
+      const Eigen::Vector3d x = which == 0 ? env.start : env.goal;
+      double best = std::numeric_limits<double>::infinity();
+      std::string name;
+      for (const Obstacle& o : env.obstacles) {
+        const double c = InflatedClearance(o, env.vehicle_radius, x);
+        if (c < best) {
+          best = c;
+          name = o.name;
+        }
+      }
+      EXPECT_EQ(which == 0 ? s.start_clearance : s.goal_clearance, best) << p;
+      EXPECT_EQ(which == 0 ? s.start_nearest_obstacle : s.goal_nearest_obstacle, name) << p;
+    }
+  }
+  Environment twins = env;
+  twins.obstacles.erase(twins.obstacles.begin(), twins.obstacles.end() - 2);
+  twins.obstacles.insert(twins.obstacles.begin(),
+                         MakeBox("far", Eigen::Vector3d(3, 3, 1), Eigen::Vector3d(0.2, 0.2, 0.2)));
+  twins.start = Eigen::Vector3d(1.0, 1.0, 1.3);
+  const EnvironmentSummary t = SummarizeEnvironment(twins);
+  EXPECT_EQ(t.start_nearest_obstacle, "twin_a");
+  EXPECT_NEAR(t.start_clearance, 0.2 - 0.07, 1e-12);
 }
 
 TEST(SummarizeEnvironment, StringsCourse) {
