@@ -1,5 +1,6 @@
 // The YAML environment format (docs/environment_format.md).
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -452,9 +453,10 @@ class YamlReader {
 
   std::optional<Environment> ParsePlainOrThrow(const std::string& text) const {
     const std::string_view all(text);
-    // Characters that change how YAML reads lines (tabs, carriage returns, quotes, block
-    // scalars, anchors, tags, directives) send the whole text to yaml-cpp.
-    if (all.find_first_of("\t\r\"'|>&*!%@`?") != std::string_view::npos) return std::nullopt;
+    // Characters that change how YAML reads lines (tabs, carriage returns, block scalars,
+    // anchors, aliases, tags, directives) send the whole text to yaml-cpp; quotes only where a
+    // quoted scalar could span lines (below).
+    if (all.find_first_of("\t\r|>&*!%@`?") != std::string_view::npos) return std::nullopt;
     std::string header;
     std::vector<std::string_view> items;
     bool seen_obstacles = false;
@@ -497,6 +499,27 @@ class YamlReader {
         depth += (c == '[' || c == '{') ? 1 : (c == ']' || c == '}') ? -1 : 0;
       }
       if (depth != 0) return std::nullopt;
+      // A quoted scalar (a quoted description) must close on its line: every quote character
+      // opens one, a double-quoted one may not hold escapes, a single-quoted one ends at a
+      // quote not doubled.
+      char open = 0;
+      const bool comment = first != std::string_view::npos && line[first] == '#';
+      for (std::size_t k = 0; k < line.size() && !comment; ++k) {
+        const char c = line[k];
+        if (open == 0) {
+          if (c == '"' || c == '\'') open = c;
+        } else if (open == '"') {
+          if (c == '\\') return std::nullopt;
+          if (c == '"') open = 0;
+        } else if (c == '\'') {
+          if (k + 1 < line.size() && line[k + 1] == '\'') {
+            ++k;
+          } else {
+            open = 0;
+          }
+        }
+      }
+      if (open != 0) return std::nullopt;
       header.append(line);
       header.push_back('\n');
     }

@@ -118,7 +118,7 @@ void ExpectIdentical(const Environment& a, const Environment& b) {
   }
 }
 
-const char* kPlainYaml = R"(description: a plain map, 3 boxes and friends
+const char* kPlainYaml = R"(description: "a plain map, 3 boxes and friends"
 vehicle_radius: 0.05
 bounds:
   min: [-1, -1, 0]
@@ -140,15 +140,26 @@ waypoints: [[1.5, 1.5, 2.5]]
 
 TEST(YamlLoader, PlainReaderMatchesYamlCpp) {
   const std::string plain = kPlainYaml;
-  const std::string forced = plain + "# \"quoted\" sends it to yaml-cpp\n";
+  const std::string forced = plain + "# a comment's quotes do not count\nseeds: [[1, 1, 1]] # \"\n";
   const std::optional<Environment> fast = ParsePlainYamlEnvironment(plain, "p.yaml");
   ASSERT_TRUE(fast.has_value());
   EXPECT_FALSE(ParsePlainYamlEnvironment(forced, "p.yaml").has_value());
   const Environment full = ParseYamlEnvironment(forced, "p.yaml");
   ASSERT_EQ(full.obstacles.size(), 7u);
+  ASSERT_EQ(full.seeds.size(), 1u);
+  ASSERT_TRUE(ParsePlainYamlEnvironment(plain + "# a comment's quotes do not count\n", "p.yaml"));
   EXPECT_EQ(full.obstacles[1].hull.vertices().col(7), Eigen::Vector3d(0.2, 0.95, 7.15));
-  ExpectIdentical(*fast, full);
-  ExpectIdentical(ParseYamlEnvironment(plain, "p.yaml"), full);
+  const std::string with_seed = plain + "seeds: [[1, 1, 1]]\n";
+  ExpectIdentical(*ParsePlainYamlEnvironment(with_seed, "p.yaml"), full);
+  ExpectIdentical(ParseYamlEnvironment(with_seed, "p.yaml"), full);
+  EXPECT_EQ(fast->obstacles.size(), full.obstacles.size());
+  // The built-in courses (quoted descriptions, cylinders) take the plain reader too.
+  for (const CourseInfo& course : ListCourses()) {
+    const std::string& text = BuiltinCourseYaml(course.name);
+    const std::optional<Environment> course_fast = ParsePlainYamlEnvironment(text, course.name);
+    ASSERT_TRUE(course_fast.has_value()) << course.name;
+    ExpectIdentical(*course_fast, ParseYamlEnvironment(text + "# \"\n", course.name));
+  }
 }
 
 // A document with a problem is read again by yaml-cpp: the same message, with its line.
