@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <unordered_map>
@@ -529,6 +530,15 @@ MeshFile FromScene(const aiScene* scene, const std::string& source, const std::s
         Fail(source, "triangle " + std::to_string(i) + " has a vertex that is not finite (" +
                          std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
                          std::to_string(p.z()) + "); expected finite coordinates");
+      }
+      // Found by fuzz_mesh (a glTF with vertices near 1e22 to 1e30): so far out, the inflation
+      // and region growth broke their invariants (internal errors, exit 1).
+      if (p.cwiseAbs().maxCoeff() > kMaxMeshCoordinate) {
+        std::ostringstream where;
+        where << "triangle " << i << " has a vertex at (" << p.x() << ", " << p.y() << ", "
+              << p.z() << "), farther than " << kMaxMeshCoordinate
+              << " m from the origin in some axis; expected coordinates in metres (see --mesh-scale)";
+        Fail(source, where.str());
       }
       box.extend(p);
     }

@@ -41,11 +41,16 @@ struct MeshFile {
   std::vector<int> triangle_name;
 };
 
+/** Largest coordinate (metres, after units and --mesh-scale) a mesh vertex may have: beyond
+any map (UTM northings are below 1e7 m). Vertices near 1e22 m (found by fuzz_mesh) broke the
+inflation and region growth (internal errors). */
+inline constexpr double kMaxMeshCoordinate = 1e7;
+
 /** The triangles of a file (see the file comment for units and axes). Points and lines are
 skipped; triangles whose corners weld together are dropped.
 @throws std::invalid_argument "PATH: problem" if the file is missing, assimp cannot read it, it
-has no triangle (a PLY without faces: "has no faces; point clouds: see --voxel"), or a vertex is
-not finite. */
+has no triangle (a PLY without faces: "has no faces; point clouds: see --voxel"), a vertex is
+not finite or beyond kMaxMeshCoordinate in some axis. */
 [[nodiscard]] MeshFile ReadMeshFile(const std::string& path, double mesh_scale);
 
 /** As ReadMeshFile() on the bytes of a file whose extension is `extension` (e.g. "obj");

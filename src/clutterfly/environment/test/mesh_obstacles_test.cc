@@ -190,6 +190,16 @@ TEST(MeshBadInput, ClearErrorsNamingTheFile) {
   EXPECT_THAT([&] { (void)LoadEnvironment(hang); },
               ::testing::ThrowsMessage<std::invalid_argument>(
                   HasSubstr("hang.ply: PLY header has no end_header line")));
+  // Found by fuzz_mesh: vertices near 1e22 m broke inflation and region growth (exit 1).
+  const std::string far = Write(dir, "far.obj",
+                                "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1e30\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
+  EXPECT_THAT([&] { (void)LoadEnvironment(far); },
+              ::testing::ThrowsMessage<std::invalid_argument>(
+                  AllOf(HasSubstr("far.obj: triangle "), HasSubstr("farther than 1e+07 m"))));
+  EXPECT_EQ(ReadMeshFile(Write(dir, "near.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 9e6\nf 1 3 2\n"
+                                                "f 1 2 4\nf 2 3 4\nf 3 1 4\n"), 1.0)
+                .mesh.triangles.size(),
+            4u);
   LoadOptions bad;
   bad.mesh_scale = -1.0;
   EXPECT_THAT([&] { (void)ReadMeshFile(kMeshes + "ell.obj", bad.mesh_scale); },
