@@ -686,22 +686,60 @@ class AugmentedKkt {
   void Solve(const Vec& rx, const Vec& ry, const Vec& rz, Vec& x, Vec& y, Vec& z,
              int refinement_steps, double refinement_tolerance) const {
     const int n = f_.n, me = f_.me, mi = f_.mi;
-    rhs_.resize(n + me + mi);
-    rhs_.head(n) = rx;
-    rhs_.segment(n, me) = ry;
-    rhs_.tail(mi) = rz;
-    v_ = rhs_;
-    ldl_.Solve(v_);
-    const double rhs_norm = InfNorm(rhs_);
+    Stack(rx, ry, rz, rhs_[0]);
+    v_[0] = rhs_[0];
+    ldl_.Solve(v_[0]);
+    const double rhs_norm = InfNorm(rhs_[0]);
     for (int step = 0; step < refinement_steps; ++step) {
-      Residual();
-      if (InfNorm(res_) <= refinement_tolerance * std::max(1.0, rhs_norm)) break;
-      ldl_.Solve(res_);
-      v_ += res_;
+      Residual(0);
+      if (InfNorm(res_[0]) <= refinement_tolerance * std::max(1.0, rhs_norm)) break;
+      ldl_.Solve(res_[0]);
+      v_[0] += res_[0];
     }
-    x = v_.head(n);
-    y = v_.segment(n, me);
-    z = v_.tail(mi);
+    x = v_[0].head(n);
+    y = v_[0].segment(n, me);
+    z = v_[0].tail(mi);
+  }
+
+  /** Two independent systems: the results equal those of two calls of Solve(), bit for bit
+  (the same operations on each), but each pass over the factor and over K serves both. */
+  void SolveTwo(const Vec& rx1, const Vec& ry1, const Vec& rz1, Vec& x1, Vec& y1, Vec& z1,
+                const Vec& rx2, const Vec& ry2, const Vec& rz2, Vec& x2, Vec& y2, Vec& z2,
+                int refinement_steps, double refinement_tolerance) const {
+    const int n = f_.n, me = f_.me, mi = f_.mi;
+    Stack(rx1, ry1, rz1, rhs_[0]);
+    Stack(rx2, ry2, rz2, rhs_[1]);
+    v_[0] = rhs_[0];
+    v_[1] = rhs_[1];
+    ldl_.Solve(v_[0], v_[1]);
+    const double norm[2] = {InfNorm(rhs_[0]), InfNorm(rhs_[1])};
+    bool active[2] = {true, true};
+    for (int step = 0; step < refinement_steps && (active[0] || active[1]); ++step) {
+      if (active[0] && active[1]) {
+        ResidualTwo();
+      } else {
+        Residual(active[0] ? 0 : 1);
+      }
+      for (int c = 0; c < 2; ++c) {
+        if (active[c] && InfNorm(res_[c]) <= refinement_tolerance * std::max(1.0, norm[c])) {
+          active[c] = false;
+        }
+      }
+      if (active[0] && active[1]) {
+        ldl_.Solve(res_[0], res_[1]);
+      } else if (active[0] || active[1]) {
+        ldl_.Solve(res_[active[0] ? 0 : 1]);
+      }
+      for (int c = 0; c < 2; ++c) {
+        if (active[c]) v_[c] += res_[c];
+      }
+    }
+    x1 = v_[0].head(n);
+    y1 = v_[0].segment(n, me);
+    z1 = v_[0].tail(mi);
+    x2 = v_[1].head(n);
+    y2 = v_[1].segment(n, me);
+    z2 = v_[1].tail(mi);
   }
 
  private:
@@ -715,22 +753,61 @@ class AugmentedKkt {
     return static_cast<int>(it - K_.innerIndexPtr());
   }
 
-  /** res_ = rhs_ - K0 v_, with K0 the unregularized matrix: the assembled K_ (symmetric, both
-  triangles stored) less its static regularization. One pass over K_'s columns. */
-  void Residual() const {
-    const int dim = static_cast<int>(v_.size());
-    res_ = rhs_;
+  void Stack(const Vec& rx, const Vec& ry, const Vec& rz, Vec& out) const {
+    const int n = f_.n, me = f_.me, mi = f_.mi;
+    out.resize(n + me + mi);
+    out.head(n) = rx;
+    out.segment(n, me) = ry;
+    out.tail(mi) = rz;
+  }
+
+  /** res_[c] = rhs_[c] - K0 v_[c], with K0 the unregularized matrix: the assembled K_
+  (symmetric, both triangles stored) less its static regularization. One pass over K_'s
+  columns. */
+  void Residual(int c) const {
+    const int dim = static_cast<int>(v_[c].size());
+    res_[c] = rhs_[c];
     const int* outer = K_.outerIndexPtr();
     const int* inner = K_.innerIndexPtr();
     const double* values = K_.valuePtr();
-    const double* v = v_.data();
-    double* r = res_.data();
+    const double* v = v_[c].data();
+    double* r = res_[c].data();
     for (int col = 0; col < dim; ++col) {
       const double vc = v[col];
       for (int p = outer[col]; p < outer[col + 1]; ++p) r[inner[p]] -= values[p] * vc;
     }
     for (int i = 0; i < f_.n; ++i) r[i] += reg_ * v[i];
     for (int i = f_.n; i < dim; ++i) r[i] -= reg_ * v[i];
+  }
+
+  /** Residual(0) and Residual(1) in one pass over K_ (the same operations on each). */
+  void ResidualTwo() const {
+    const int dim = static_cast<int>(v_[0].size());
+    res_[0] = rhs_[0];
+    res_[1] = rhs_[1];
+    const int* outer = K_.outerIndexPtr();
+    const int* inner = K_.innerIndexPtr();
+    const double* values = K_.valuePtr();
+    const double* v0 = v_[0].data();
+    const double* v1 = v_[1].data();
+    double* r0 = res_[0].data();
+    double* r1 = res_[1].data();
+    for (int col = 0; col < dim; ++col) {
+      const double a = v0[col], b = v1[col];
+      for (int p = outer[col]; p < outer[col + 1]; ++p) {
+        const double k = values[p];
+        r0[inner[p]] -= k * a;
+        r1[inner[p]] -= k * b;
+      }
+    }
+    for (int i = 0; i < f_.n; ++i) {
+      r0[i] += reg_ * v0[i];
+      r1[i] += reg_ * v1[i];
+    }
+    for (int i = f_.n; i < dim; ++i) {
+      r0[i] -= reg_ * v0[i];
+      r1[i] -= reg_ * v1[i];
+    }
   }
 
   const StandardForm& f_;
@@ -742,7 +819,7 @@ class AugmentedKkt {
   Eigen::VectorXi signs_;
   QuasiDefiniteLdl ldl_;
   double reg_{0.0};
-  mutable Vec rhs_, v_, res_;
+  mutable Vec rhs_[2], v_[2], res_[2];
 };
 
 }  // namespace
@@ -958,23 +1035,28 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     if (!cone.Update(s, z)) return stop(QpStatus::kNumericalError, "iterate left the cone");
     if (!kkt.Factor(reg)) return stop(QpStatus::kNumericalError, "KKT factorization failed");
     const Vec& lambda = cone.lambda();
-    // Constant part (the direction per unit change of tau).
+    // The constant part (dx2, dy2, dz2: the direction per unit change of tau) is solved with
+    // the predictor, sharing the passes over the factor (SolveTwo).
     Vec dz2;
-    kkt.Solve(-f.q, f.be, f.h, dx2, dy2, dz2, options.refinement_steps,
-              options.refinement_tolerance);
-    const Vec w = f.q + 2.0 * Px / tau;
-    const double denom =
-        w.dot(dx2) + f.be.dot(dy2) + f.h.dot(dz2) - xPx / (tau * tau) - kappa / tau;
+    Vec w;
+    double denom = 0.0;
 
-    auto direction = [&](double eta, const Vec& xi, double xi_tau) {
+    auto direction = [&](double eta, const Vec& xi, double xi_tau, bool predictor) {
       // Complementarity row: lambda o (W dz + W^{-1} ds) = -xi, i.e. ds = -W q - W^2 dz with
       // q = lambda \ xi; hence Gi dx - W^2 dz = -eta r_i + W q (+ h dtau).
       cone.Divide(lambda, xi, qc);
       Vec wq;
       cone.ApplyW(qc, wq);
       Vec dz1;
-      kkt.Solve(-eta * r_x, -eta * r_e, -eta * r_i + wq, dx1, dy1, dz1,
-                options.refinement_steps, options.refinement_tolerance);
+      if (predictor) {
+        kkt.SolveTwo(-f.q, f.be, f.h, dx2, dy2, dz2, -eta * r_x, -eta * r_e, -eta * r_i + wq,
+                     dx1, dy1, dz1, options.refinement_steps, options.refinement_tolerance);
+        w = f.q + 2.0 * Px / tau;
+        denom = w.dot(dx2) + f.be.dot(dy2) + f.h.dot(dz2) - xPx / (tau * tau) - kappa / tau;
+      } else {
+        kkt.Solve(-eta * r_x, -eta * r_e, -eta * r_i + wq, dx1, dy1, dz1,
+                  options.refinement_steps, options.refinement_tolerance);
+      }
       dtau = (-eta * r_tau + xi_tau / tau - w.dot(dx1) - f.be.dot(dy1) - f.h.dot(dz1)) / denom;
       dx = dx1 + dtau * dx2;
       dy = dy1 + dtau * dy2;
@@ -1004,7 +1086,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     // Predictor (affine scaling).
     Vec xi;
     cone.Product(lambda, lambda, xi);
-    direction(1.0, xi, tau * kappa);
+    direction(1.0, xi, tau * kappa, true);
     const double alpha_aff = std::min(1.0, max_step());
     const double sigma = std::pow(1.0 - alpha_aff, 3);
     // Corrector with Mehrotra's second-order term (W^{-1} ds) o (W dz).
@@ -1015,7 +1097,7 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
     xi += corr;
     cone.AddIdentity(xi, -sigma * mu);
     const double xi_tau = tau * kappa + dtau * dkappa - sigma * mu;
-    direction(1.0 - sigma, xi, xi_tau);
+    direction(1.0 - sigma, xi, xi_tau, false);
     double alpha = std::min(1.0, options.step_fraction * max_step());
     // Second-order blocks: back off if rounding would put an iterate on the boundary.
     for (int back = 0; back < 30 && cone.num_socs() > 0; ++back) {

@@ -63,7 +63,55 @@ void QuasiDefiniteLdl::Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor
   d_.assign(n, 0.0);
   y_.assign(n, 0.0);
   pattern_.assign(n, 0);
-  work_.assign(n, 0.0);
+  work_.assign(2 * n, 0.0);
+
+  // The structural half of the up-looking factorization, done once: for row k, the entries of
+  // column perm_[k] of K on or above the diagonal (scatter_pos_ / scatter_row_) and the
+  // nonzeros of row k of L in the topological order in which the numeric factorization visits
+  // them (row_col_), with the slot each takes in its column (row_slot_). Factorize() then runs
+  // the same arithmetic in the same order without walking the elimination tree.
+  nnz_ = static_cast<int>(K.nonZeros());
+  outer_.assign(Ap, Ap + n + 1);
+  scatter_ptr_.assign(n + 1, 0);
+  scatter_pos_.clear();
+  scatter_row_.clear();
+  diag_pos_.assign(n, -1);
+  row_ptr_.assign(n + 1, 0);
+  row_col_.assign(lp_[n], 0);
+  row_slot_.assign(lp_[n], 0);
+  std::fill(lnz_.begin(), lnz_.end(), 0);
+  std::fill(flag_.begin(), flag_.end(), -1);
+  int entry = 0;
+  for (int k = 0; k < n; ++k) {
+    int top = n;
+    flag_[k] = k;
+    const int kk = perm_[k];
+    for (int p = Ap[kk]; p < Ap[kk + 1]; ++p) {
+      int i = inverse_[Ai[p]];
+      if (i == k) diag_pos_[k] = p;
+      if (i <= k) {
+        scatter_pos_.push_back(p);
+        scatter_row_.push_back(i);
+        int len = 0;
+        for (; flag_[i] != k; i = parent_[i]) {
+          pattern_[len++] = i;
+          flag_[i] = k;
+        }
+        while (len > 0) pattern_[--top] = pattern_[--len];
+      }
+    }
+    scatter_ptr_[k + 1] = static_cast<int>(scatter_pos_.size());
+    for (; top < n; ++top) {
+      const int i = pattern_[top];
+      const int slot = lp_[i] + lnz_[i];
+      li_[slot] = k;
+      row_col_[entry] = i;
+      row_slot_[entry] = slot;
+      ++entry;
+      ++lnz_[i];
+    }
+    row_ptr_[k + 1] = entry;
+  }
 }
 
 int QuasiDefiniteLdl::Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajor, int>& K,
@@ -74,46 +122,37 @@ int QuasiDefiniteLdl::Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajo
                                 std::to_string(n_) + "x" + std::to_string(n_) +
                                 " matrix and as many signs");
   }
+  if (K.nonZeros() != nnz_ || !K.isCompressed() ||
+      !std::equal(outer_.begin(), outer_.end(), K.outerIndexPtr())) {
+    throw std::invalid_argument(
+        "QuasiDefiniteLdl::Factorize: the matrix does not have the analyzed pattern (" +
+        std::to_string(K.nonZeros()) + " nonzeros; analyzed " + std::to_string(nnz_) + ")");
+  }
   const int n = n_;
-  const int* Ap = K.outerIndexPtr();
-  const int* Ai = K.innerIndexPtr();
   const double* Ax = K.valuePtr();
+  double* y = y_.data();
+  const int* li = li_.data();
+  double* lx = lx_.data();
   int replaced = 0;
   for (int k = 0; k < n; ++k) {
-    y_[k] = 0.0;
-    int top = n;
-    flag_[k] = k;
-    lnz_[k] = 0;
-    const int kk = perm_[k];
-    double diag = 0.0;
-    for (int p = Ap[kk]; p < Ap[kk + 1]; ++p) {
-      int i = inverse_[Ai[p]];
-      if (i == k) diag = Ax[p];
-      if (i <= k) {
-        y_[i] += Ax[p];
-        int len = 0;
-        for (; flag_[i] != k; i = parent_[i]) {
-          pattern_[len++] = i;
-          flag_[i] = k;
-        }
-        while (len > 0) pattern_[--top] = pattern_[--len];
-      }
+    for (int e = scatter_ptr_[k]; e < scatter_ptr_[k + 1]; ++e) {
+      y[scatter_row_[e]] += Ax[scatter_pos_[e]];
     }
-    double dk = y_[k];
-    y_[k] = 0.0;
-    for (; top < n; ++top) {
-      const int i = pattern_[top];
-      const double yi = y_[i];
-      y_[i] = 0.0;
-      const int p2 = lp_[i] + lnz_[i];
-      for (int p = lp_[i]; p < p2; ++p) y_[li_[p]] -= lx_[p] * yi;
+    const double diag = diag_pos_[k] >= 0 ? Ax[diag_pos_[k]] : 0.0;
+    double dk = y[k];
+    y[k] = 0.0;
+    for (int e = row_ptr_[k]; e < row_ptr_[k + 1]; ++e) {
+      const int i = row_col_[e];
+      const double yi = y[i];
+      y[i] = 0.0;
+      const int p2 = row_slot_[e];
+      for (int p = lp_[i]; p < p2; ++p) y[li[p]] -= lx[p] * yi;
       const double lki = yi / d_[i];
       dk -= lki * yi;
-      li_[p2] = k;
-      lx_[p2] = lki;
-      ++lnz_[i];
+      lx[p2] = lki;
     }
-    if (!std::isfinite(dk)) return -1;
+    if (!std::isfinite(dk)) return -1;  // (every row leaves y_ zero)
+    const int kk = perm_[k];
     const double sign = signs[kk] >= 0 ? 1.0 : -1.0;
     const double scale = std::max(1.0, std::abs(diag));
     if (sign * dk < epsilon * scale) {
@@ -130,18 +169,60 @@ int QuasiDefiniteLdl::Factorize(const Eigen::SparseMatrix<double, Eigen::ColMajo
 void QuasiDefiniteLdl::Solve(Eigen::VectorXd& b) const {
   const int n = n_;
   double* x = work_.data();
-  for (int k = 0; k < n; ++k) x[k] = b[perm_[k]];
+  const int* perm = perm_.data();
+  const int* lp = lp_.data();
+  const int* li = li_.data();
+  const double* lx = lx_.data();
+  for (int k = 0; k < n; ++k) x[k] = b[perm[k]];
   for (int j = 0; j < n; ++j) {
     const double xj = x[j];
-    for (int p = lp_[j]; p < lp_[j + 1]; ++p) x[li_[p]] -= lx_[p] * xj;
+    for (int p = lp[j]; p < lp[j + 1]; ++p) x[li[p]] -= lx[p] * xj;
   }
-  for (int j = 0; j < n; ++j) x[j] /= d_[j];
+  // D \ x and L' \ x in one backward sweep: x[j] is final once every later entry is.
   for (int j = n - 1; j >= 0; --j) {
-    double xj = x[j];
-    for (int p = lp_[j]; p < lp_[j + 1]; ++p) xj -= lx_[p] * x[li_[p]];
+    double xj = x[j] / d_[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) xj -= lx[p] * x[li[p]];
     x[j] = xj;
   }
-  for (int k = 0; k < n; ++k) b[perm_[k]] = x[k];
+  for (int k = 0; k < n; ++k) b[perm[k]] = x[k];
+}
+
+void QuasiDefiniteLdl::Solve(Eigen::VectorXd& a, Eigen::VectorXd& b) const {
+  const int n = n_;
+  // The two right-hand sides interleaved, so that each entry of L is loaded once for both.
+  double* x = work_.data();
+  const int* perm = perm_.data();
+  const int* lp = lp_.data();
+  const int* li = li_.data();
+  const double* lx = lx_.data();
+  for (int k = 0; k < n; ++k) {
+    x[2 * k] = a[perm[k]];
+    x[2 * k + 1] = b[perm[k]];
+  }
+  for (int j = 0; j < n; ++j) {
+    const double xa = x[2 * j], xb = x[2 * j + 1];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) {
+      const double l = lx[p];
+      const int i = 2 * li[p];
+      x[i] -= l * xa;
+      x[i + 1] -= l * xb;
+    }
+  }
+  for (int j = n - 1; j >= 0; --j) {
+    double xa = x[2 * j] / d_[j], xb = x[2 * j + 1] / d_[j];
+    for (int p = lp[j]; p < lp[j + 1]; ++p) {
+      const double l = lx[p];
+      const int i = 2 * li[p];
+      xa -= l * x[i];
+      xb -= l * x[i + 1];
+    }
+    x[2 * j] = xa;
+    x[2 * j + 1] = xb;
+  }
+  for (int k = 0; k < n; ++k) {
+    a[perm[k]] = x[2 * k];
+    b[perm[k]] = x[2 * k + 1];
+  }
 }
 
 }  // namespace clutterfly::optimization
