@@ -763,18 +763,21 @@ class AugmentedKkt {
 
   /** res_[c] = rhs_[c] - K0 v_[c], with K0 the unregularized matrix: the assembled K_
   (symmetric, both triangles stored) less its static regularization. One pass over K_'s
-  columns. */
+  columns, read as rows (K_ is symmetric): each entry of the residual is accumulated in a
+  register, in the same order as a column-by-column scatter would. */
   void Residual(int c) const {
     const int dim = static_cast<int>(v_[c].size());
-    res_[c] = rhs_[c];
+    res_[c].resize(dim);
     const int* outer = K_.outerIndexPtr();
     const int* inner = K_.innerIndexPtr();
     const double* values = K_.valuePtr();
     const double* v = v_[c].data();
+    const double* b = rhs_[c].data();
     double* r = res_[c].data();
-    for (int col = 0; col < dim; ++col) {
-      const double vc = v[col];
-      for (int p = outer[col]; p < outer[col + 1]; ++p) r[inner[p]] -= values[p] * vc;
+    for (int i = 0; i < dim; ++i) {
+      double ri = b[i];
+      for (int p = outer[i]; p < outer[i + 1]; ++p) ri -= values[p] * v[inner[p]];
+      r[i] = ri;
     }
     for (int i = 0; i < f_.n; ++i) r[i] += reg_ * v[i];
     for (int i = f_.n; i < dim; ++i) r[i] -= reg_ * v[i];
@@ -783,22 +786,27 @@ class AugmentedKkt {
   /** Residual(0) and Residual(1) in one pass over K_ (the same operations on each). */
   void ResidualTwo() const {
     const int dim = static_cast<int>(v_[0].size());
-    res_[0] = rhs_[0];
-    res_[1] = rhs_[1];
+    res_[0].resize(dim);
+    res_[1].resize(dim);
     const int* outer = K_.outerIndexPtr();
     const int* inner = K_.innerIndexPtr();
     const double* values = K_.valuePtr();
     const double* v0 = v_[0].data();
     const double* v1 = v_[1].data();
+    const double* b0 = rhs_[0].data();
+    const double* b1 = rhs_[1].data();
     double* r0 = res_[0].data();
     double* r1 = res_[1].data();
-    for (int col = 0; col < dim; ++col) {
-      const double a = v0[col], b = v1[col];
-      for (int p = outer[col]; p < outer[col + 1]; ++p) {
+    for (int i = 0; i < dim; ++i) {
+      double a = b0[i], b = b1[i];
+      for (int p = outer[i]; p < outer[i + 1]; ++p) {
         const double k = values[p];
-        r0[inner[p]] -= k * a;
-        r1[inner[p]] -= k * b;
+        const int j = inner[p];
+        a -= k * v0[j];
+        b -= k * v1[j];
       }
+      r0[i] = a;
+      r1[i] = b;
     }
     for (int i = 0; i < f_.n; ++i) {
       r0[i] += reg_ * v0[i];
