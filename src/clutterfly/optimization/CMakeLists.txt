@@ -24,3 +24,9 @@ if(TARGET sdp_test)
   target_compile_definitions(sdp_test PRIVATE
     CLUTTERFLY_SDP_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/test/data")
 endif()
+
+# The QP and its sparse LDL' kernels on recorded assignment relaxations (bench/results/solvers.md).
+clutterfly_add_benchmark(qp_bench
+  SOURCES ${PROJECT_SOURCE_DIR}/bench/qp_bench.cc
+  DEPS clutterfly::optimization
+  SMOKE_FILTER Smoke)

@@ -1,0 +1,196 @@
+// Benchmarks of the interior-point QP (optimization/qp.h) and its sparse LDL' kernels
+// (optimization/sparse_ldl.h) on recorded relaxations of the tight assignment: the root node of
+// the 6 x 6 maze (1146 variables) and a 100-obstacle string field node (281 variables), both
+// under src/clutterfly/optimization/test/. The kernel benchmarks factorize and solve the
+// augmented KKT matrix [P + r I, A', G'; A, -r I, 0; G, 0, -D] of a node (D = I, r = 1e-7), the
+// pattern SolveQp factorizes some twenty times per solve. The timed loops hold only the call
+// under test. The smoke variant solves the string field node once as a ctest check.
+
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "clutterfly/optimization/qp.h"
+#include "clutterfly/optimization/sparse_ldl.h"
+
+namespace {
+
+using namespace clutterfly::optimization;
+
+/** Reads a QP stored by value index (the format at the top of optimization/test/qp_*.txt; the
+same reader as qp_test.cc's ReadQpFixture). */
+QpProblem ReadQp(const std::string& name) {
+  const std::string path =
+      std::string(CLUTTERFLY_SOURCE_DIR) + "/src/clutterfly/optimization/test/" + name;
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::string line;
+  while (in.peek() == '#') std::getline(in, line);
+  auto expect = [&](const std::string& key) {
+    std::string word;
+    in >> word;
+    if (word != key) throw std::runtime_error(path + ": expected " + key + ", got " + word);
+  };
+  expect("values");
+  int k = 0;
+  in >> k;
+  std::vector<double> values(k);
+  for (double& v : values) {
+    std::string word;
+    in >> word;
+    v = std::stod(word);
+  }
+  auto value = [&]() {
+    int i = -1;
+    in >> i;
+    if (!in || i < 0 || i >= k) throw std::runtime_error(path + ": bad value index");
+    return values[i];
+  };
+  auto matrix = [&](const std::string& key) {
+    expect(key);
+    int rows = 0, cols = 0, nnz = 0;
+    in >> rows >> cols >> nnz;
+    std::vector<Eigen::Triplet<double>> t;
+    for (int e = 0; e < nnz; ++e) {
+      int i = 0, j = 0;
+      in >> i >> j;
+      t.emplace_back(i, j, value());
+    }
+    SparseMatrix M(rows, cols);
+    M.setFromTriplets(t.begin(), t.end());
+    return M;
+  };
+  auto vector = [&](const std::string& key) {
+    expect(key);
+    int n = 0;
+    in >> n;
+    Eigen::VectorXd v(n);
+    for (int i = 0; i < n; ++i) v[i] = value();
+    return v;
+  };
+  QpProblem p;
+  p.P = matrix("P");
+  p.q = vector("q");
+  p.A = matrix("A");
+  p.b = vector("b");
+  p.G = matrix("G");
+  p.l = vector("l");
+  p.u = vector("u");
+  if (!in) throw std::runtime_error(path + ": truncated");
+  return p;
+}
+
+const char* Fixture(int which) {
+  return which == 0 ? "qp_maze_root.txt" : "qp_string_field_node.txt";
+}
+
+/** The options of the assignment's first attempt (planning/assignment.cc, SolveRobustly). */
+QpOptions FirstAttempt() {
+  QpOptions o;
+  o.max_iterations = 50;
+  o.regularization = 1e-7;
+  return o;
+}
+
+void BM_SolveQp(benchmark::State& state) {
+  const QpProblem p = ReadQp(Fixture(static_cast<int>(state.range(0))));
+  const QpOptions o = FirstAttempt();
+  int iterations = 0;
+  for (auto _ : state) {
+    const QpResult r = SolveQp(p, o);
+    if (r.status != QpStatus::kOptimal) state.SkipWithError(("not optimal: " + r.message).c_str());
+    iterations = r.iterations;
+    benchmark::DoNotOptimize(r.objective);
+  }
+  state.counters["variables"] = p.num_variables();
+  state.counters["ipm_iterations"] = iterations;
+}
+BENCHMARK(BM_SolveQp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_Smoke_SolveQp(benchmark::State& state) {
+  const QpProblem p = ReadQp(Fixture(1));
+  for (auto _ : state) {
+    const QpResult r = SolveQp(p, FirstAttempt());
+    if (r.status != QpStatus::kOptimal) state.SkipWithError("not optimal");
+    benchmark::DoNotOptimize(r.objective);
+  }
+}
+BENCHMARK(BM_Smoke_SolveQp)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+/** The node's augmented KKT matrix (both triangles), with D = I and r = 1e-7, and the expected
+pivot signs. */
+struct Kkt {
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> K;
+  Eigen::VectorXi signs;
+};
+
+Kkt MakeKkt(const QpProblem& p) {
+  const int n = p.num_variables(), me = static_cast<int>(p.A.rows());
+  const int mi = static_cast<int>(p.G.rows());
+  constexpr double r = 1e-7;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, r);
+  for (int i = 0; i < me; ++i) t.emplace_back(n + i, n + i, -r);
+  for (int i = 0; i < mi; ++i) t.emplace_back(n + me + i, n + me + i, -1.0);
+  for (int k = 0; k < n; ++k) {
+    for (SparseMatrix::InnerIterator e(p.P, k); e; ++e) t.emplace_back(e.row(), k, e.value());
+    for (SparseMatrix::InnerIterator e(p.A, k); e; ++e) {
+      t.emplace_back(n + e.row(), k, e.value());
+      t.emplace_back(k, n + e.row(), e.value());
+    }
+    for (SparseMatrix::InnerIterator e(p.G, k); e; ++e) {
+      t.emplace_back(n + me + e.row(), k, e.value());
+      t.emplace_back(k, n + me + e.row(), e.value());
+    }
+  }
+  Kkt kkt;
+  kkt.K.resize(n + me + mi, n + me + mi);
+  kkt.K.setFromTriplets(t.begin(), t.end());
+  kkt.K.makeCompressed();
+  kkt.signs = Eigen::VectorXi::Ones(n + me + mi);
+  kkt.signs.tail(me + mi).setConstant(-1);
+  return kkt;
+}
+
+void BM_KktAnalyze(benchmark::State& state) {
+  const Kkt kkt = MakeKkt(ReadQp(Fixture(static_cast<int>(state.range(0)))));
+  QuasiDefiniteLdl ldl;
+  for (auto _ : state) ldl.Analyze(kkt.K);
+  state.counters["dim"] = ldl.size();
+  state.counters["factor_nonzeros"] = ldl.factor_nonzeros();
+}
+BENCHMARK(BM_KktAnalyze)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+void BM_KktFactorize(benchmark::State& state) {
+  const Kkt kkt = MakeKkt(ReadQp(Fixture(static_cast<int>(state.range(0)))));
+  QuasiDefiniteLdl ldl;
+  ldl.Analyze(kkt.K);
+  for (auto _ : state) benchmark::DoNotOptimize(ldl.Factorize(kkt.K, kkt.signs, 1e-13, 2e-7));
+}
+BENCHMARK(BM_KktFactorize)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+/** range(1): 1 solves one right-hand side, 2 two at once (Solve(a, b)). */
+void BM_KktSolve(benchmark::State& state) {
+  const Kkt kkt = MakeKkt(ReadQp(Fixture(static_cast<int>(state.range(0)))));
+  QuasiDefiniteLdl ldl;
+  ldl.Analyze(kkt.K);
+  (void)ldl.Factorize(kkt.K, kkt.signs, 1e-13, 2e-7);
+  Eigen::VectorXd a = Eigen::VectorXd::Ones(ldl.size()), b = a;
+  for (auto _ : state) {
+    if (state.range(1) == 2) {
+      ldl.Solve(a, b);
+    } else {
+      ldl.Solve(a);
+    }
+    benchmark::DoNotOptimize(a.data());
+    benchmark::DoNotOptimize(b.data());
+  }
+}
+BENCHMARK(BM_KktSolve)->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
