@@ -764,7 +764,9 @@ class AugmentedKkt {
   /** res_[c] = rhs_[c] - K0 v_[c], with K0 the unregularized matrix: the assembled K_
   (symmetric, both triangles stored) less its static regularization. One pass over K_'s
   columns, read as rows (K_ is symmetric): each entry of the residual is accumulated in a
-  register, in the same order as a column-by-column scatter would. */
+  register, in the same order as a column-by-column scatter would. (Exactly so when P is exactly
+  symmetric; Validate() allows 1e-12 of asymmetry, and then this is the residual of K_', the
+  same matrix up to that rounding.) */
   void Residual(int c) const {
     const int dim = static_cast<int>(v_[c].size());
     res_[c].resize(dim);
