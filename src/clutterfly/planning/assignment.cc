@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <tuple>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
@@ -26,6 +27,10 @@ using optimization::Relaxation;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/** A control point may leave its region, shrunk by the margin, by this much (metres) and still
+count as inside when a relaxation's aggregate chain is read as a solution (the QP's feasibility
+tolerance; the chain is solved again on its own before it is returned). */
+constexpr double kContainTolerance = 1e-9;
 
 /** A linear term. */
 struct Term {
@@ -196,6 +201,9 @@ struct NodePayload {
   /** Per piece and candidate (as in `cand`): the mean control point of the copy's piece,
   X_{jr} / y_{jr}, where y_{jr} > 0 (NaN elsewhere, and for pieces with one candidate). */
   std::vector<std::vector<Eigen::Vector3d>> copy_centroids;
+  /** Per piece: the least Violation() of its aggregate over its candidate regions (<= 0 when
+  some candidate contains it). */
+  std::vector<double> violation;
 };
 
 class Formulation {
@@ -555,6 +563,64 @@ class Formulation {
     return *center_[r];
   }
 
+  /** How far the control points of piece P leave region r shrunk by the margin: the largest
+  A_f p_i - (b_f - margin) over faces f and control points i (<= 0 when r contains them). */
+  double Violation(const Eigen::MatrixXd& P, int r) const {
+    const geometry::HPolytope& R = p_.regions[r];
+    const Eigen::MatrixXd v = P * R.A().transpose();  // (d+1) x faces
+    double worst = -kInf;
+    for (int f = 0; f < R.num_faces(); ++f) {
+      worst = std::max(worst, v.col(f).maxCoeff() - (R.b()[f] - o_.margin));
+    }
+    return worst;
+  }
+
+  /** Per piece and candidate (as in cand): Violation() of the aggregate piece cps[j]. */
+  std::vector<std::vector<double>> Violations(const std::vector<std::vector<int>>& cand,
+                                              const std::vector<Eigen::MatrixXd>& cps) const {
+    std::vector<std::vector<double>> v(N_);
+    for (int j = 0; j < N_; ++j) {
+      for (int r : cand[j]) v[j].push_back(Violation(cps[j], r));
+    }
+    return v;
+  }
+
+  /** A chain of candidate regions, consecutive ones adjacent, each containing its aggregate
+  piece (Violation() <= tolerance): the first such chain in candidate order, or empty. */
+  std::vector<int> ContainedChain(const std::vector<std::vector<int>>& cand,
+                                  const std::vector<std::vector<double>>& viol,
+                                  double tolerance) const {
+    constexpr int kUnreached = -2;
+    std::vector<std::vector<int>> from(N_);
+    for (int j = 0; j < N_; ++j) {
+      from[j].assign(cand[j].size(), kUnreached);
+      for (size_t a = 0; a < cand[j].size(); ++a) {
+        if (!(viol[j][a] <= tolerance)) continue;
+        if (j == 0) {
+          from[j][a] = -1;
+          continue;
+        }
+        for (size_t b = 0; b < cand[j - 1].size(); ++b) {
+          if (from[j - 1][b] != kUnreached && p_.graph.Adjacent(cand[j - 1][b], cand[j][a])) {
+            from[j][a] = static_cast<int>(b);
+            break;
+          }
+        }
+      }
+    }
+    int a = -1;
+    for (size_t k = 0; k < cand[N_ - 1].size() && a < 0; ++k) {
+      if (from[N_ - 1][k] != kUnreached) a = static_cast<int>(k);
+    }
+    if (a < 0) return {};
+    std::vector<int> chain(N_);
+    for (int j = N_ - 1; j >= 0; --j) {
+      chain[j] = cand[j][a];
+      a = from[j][a];
+    }
+    return chain;
+  }
+
   /** Weights below this count as zero when reading copies. */
   static constexpr double kActiveWeight = 1e-6;
 
@@ -580,20 +646,22 @@ class Formulation {
 
 /** Where the relaxation splits piece j between regions that lie apart, it averages pieces on
 different sides of an obstacle: the most informative branching. Picks the piece whose copies are
-most spread out (weighted variance of their mean control points) and splits its candidates in
-two groups along the principal axis of that scatter, where the weighted between-group variance
+most spread out (weighted variance of their mean control points), among the pieces `eligible`
+marks (all when it is empty), and splits its candidates in two groups along the principal axis of that scatter, where the weighted between-group variance
 (Ward's criterion) is largest. Candidates without weight join the group whose mean is nearer
 to their region's Chebyshev centre. Returns the piece (-1 if no piece is split between distinct
 places) and one group (a mask over cand[piece]); the other is the complement. */
 std::pair<int, std::vector<bool>> SpreadBranch(const Formulation& form,
                                                const std::vector<std::vector<int>>& cand,
                                                const Eigen::VectorXd& weights,
-                                               const std::vector<std::vector<Eigen::Vector3d>>& centroid) {
+                                               const std::vector<std::vector<Eigen::Vector3d>>& centroid,
+                                               const std::vector<bool>& eligible) {
   constexpr double kMinSpread = 1e-8;  // m^2
   int best_piece = -1;
   double best_spread = kMinSpread;
   for (int j = 0; j < form.N(); ++j) {
     if (cand[j].size() < 2) continue;
+    if (!eligible.empty() && !eligible[j]) continue;
     double w = 0.0;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (size_t a = 0; a < cand[j].size(); ++a) {
@@ -844,6 +912,23 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     payload->control_points = form.ControlPoints(np, r.x);
     payload->copy_centroids = form.CopyCentroids(np, r.x);
     payload->cost = r.objective;
+    const std::vector<std::vector<double>> viol =
+        form.Violations(np.cand, payload->control_points);
+    payload->violation.resize(N);
+    for (int j = 0; j < N; ++j) {
+      payload->violation[j] = *std::min_element(viol[j].begin(), viol[j].end());
+    }
+    // The aggregate chain may already be a solution although the weights are fractional: a
+    // piece whose copies lie in overlapping regions can sit in one of them (the interior point
+    // returns the centre of a face of optima, splitting weight between equivalent regions).
+    // Then the node's optimum is this objective and the node closes (no branching under it).
+    const std::vector<int> chain = form.ContainedChain(np.cand, viol, kContainTolerance);
+    if (!chain.empty()) {
+      rel.feasibility = Relaxation::Feasibility::kFeasible;
+      rel.objective = form.Cost(payload->control_points);
+      rel.binaries.setZero();
+      for (int j = 0; j < N; ++j) rel.binaries[form.PairOf(j, chain[j])] = 1.0;
+    }
     rel.payload = payload;
     return rel;
   };
@@ -872,7 +957,21 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     std::vector<BinaryFixings> children;
     if (best_piece < 0) return children;
     if (options.branching == AssignmentBranching::kSpread) {
-      const auto [piece, group] = SpreadBranch(form, pl->cand, rel.binaries, pl->copy_centroids);
+      // Branch where the aggregate leaves every candidate region: a piece that already lies in
+      // one of them gains nothing from being split (both children keep the parent's bound).
+      std::vector<bool> outside(N, false);
+      bool any_outside = false;
+      for (int j = 0; j < N; ++j) {
+        outside[j] = pl->cand[j].size() > 1 && pl->violation[j] > kContainTolerance;
+        any_outside = any_outside || outside[j];
+      }
+      if (!any_outside) outside.clear();
+      auto [piece, group] =
+          SpreadBranch(form, pl->cand, rel.binaries, pl->copy_centroids, outside);
+      if (piece < 0 && !outside.empty()) {
+        std::tie(piece, group) =
+            SpreadBranch(form, pl->cand, rel.binaries, pl->copy_centroids, {});
+      }
       if (piece >= 0) {
         BinaryFixings first = fix, second = fix;
         for (size_t a = 0; a < pl->cand[piece].size(); ++a) {
@@ -894,9 +993,18 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   };
 
   std::set<std::vector<int>> tried;
+  // Rounding fails (an infeasible chain) at most nodes of mazes and dense forests, where the
+  // relaxation's weights point through walls; each failure is a QP solved before the node's
+  // children. After kRoundingFailures failures in a row it is tried on every kRoundingPeriod-th
+  // node only, until it succeeds again (the sequence of calls is serial, hence deterministic).
+  constexpr int kRoundingFailures = 2, kRoundingPeriod = 4;
+  int failures_in_row = 0, calls = 0;
   bnb.heuristic = [&](const BinaryFixings&, const Relaxation& rel)
       -> std::optional<optimization::Incumbent> {
     const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(rel.payload);
+    if (failures_in_row >= kRoundingFailures && calls++ % kRoundingPeriod != 0) {
+      return std::nullopt;
+    }
     // Most likely chain: maximize the sum of weights along a chain of adjacent regions.
     std::vector<std::vector<double>> score(N);
     std::vector<std::vector<int>> from(N);
@@ -938,7 +1046,12 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     ++out.heuristic_solves;
     const FixedAssignmentResult f = SolveFixedAssignment(problem, chain, options);
     out.qp_iterations += f.qp_iterations;
-    if (f.status != QpStatus::kOptimal) return std::nullopt;
+    if (f.status != QpStatus::kOptimal) {
+      ++failures_in_row;
+      return std::nullopt;
+    }
+    failures_in_row = 0;
+    calls = 0;
     optimization::Incumbent inc;
     inc.objective = f.cost;
     inc.binaries.assign(form.num_pairs(), 0);
@@ -951,6 +1064,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     return inc;
   };
 
+  if (!options.rounding) bnb.heuristic = nullptr;
   optimization::BranchAndBoundOptions bo;
   bo.relative_gap = options.relative_gap;
   bo.time_limit = options.time_limit;

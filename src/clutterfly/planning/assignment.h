@@ -77,6 +77,9 @@ struct AssignmentOptions {
   position, so each flow path of copies is continuous on its own. */
   bool junction_derivatives{false};
   AssignmentBranching branching{AssignmentBranching::kSpread};
+  /** Run the rounding heuristic (SolveAssignment) on branched nodes. Without it incumbents come
+  only from relaxations whose aggregate chain is a solution. */
+  bool rounding{true};
   /** Threads solving the two children of a branched node at once (>= 1). The search and its
   result do not depend on it (children are filed in order). */
   int num_threads{1};

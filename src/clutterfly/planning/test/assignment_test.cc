@@ -148,6 +148,41 @@ TEST(AssignmentTest, SolutionIsContainedContinuousAndMeetsBoundaryConditions) {
   }
 }
 
+TEST(AssignmentTest, RelaxationInsideOneRegionPerPieceClosesTheRoot) {
+  // Three overlapping boxes, two of which contain the whole straight line from start to goal:
+  // the relaxation's optimum is that line with its weight shared among the boxes (fractional),
+  // yet every piece lies inside one box, so the root is already a solution (no branching).
+  const testing::BoxWorld w = testing::MakeBoxWorld(
+      {Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 1, 1)),
+       Eigen::AlignedBox3d(Eigen::Vector3d(0, -0.5, 0), Eigen::Vector3d(4, 1, 1.5)),
+       Eigen::AlignedBox3d(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(3, 2, 1))},
+      Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(3.5, 0.5, 0.5));
+  AssignmentProblem p;
+  p.spec = RestToRest(3, 5, w.start, w.goal);
+  p.regions = w.regions;
+  p.graph = w.graph;
+  p.candidates = {{0, 1, 2}, {0, 1, 2}, {0, 1, 2}};
+  std::vector<int> chain;
+  int count = 0;
+  const double brute = BruteForce(p, &chain, &count);
+  ASSERT_TRUE(std::isfinite(brute));
+  AssignmentOptions o;
+  o.relative_gap = 1e-7;
+  o.rounding = false;  // the root must close by itself, not by the heuristic's incumbent
+  const AssignmentResult r = SolveAssignment(p, o);
+  ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal);
+  EXPECT_EQ(r.nodes, 1);
+  EXPECT_EQ(r.heuristic_solves, 0);
+  EXPECT_NEAR(r.cost, brute, 1e-6 * brute);
+  EXPECT_GE(r.lower_bound, brute * (1 - 1e-6));
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i <= 5; ++i) {
+      EXPECT_LE(p.regions[r.assignment[j]].MaxViolation(r.control_points[j].row(i).transpose()),
+                -o.margin + 1e-8);
+    }
+  }
+}
+
 TEST(AssignmentTest, FixedAssignmentWithNonAdjacentRegionsIsInfeasible) {
   const testing::BoxWorld w = testing::MakeBoxWorld(
       {Eigen::AlignedBox3d(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1)),
