@@ -995,14 +995,16 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   std::set<std::vector<int>> tried;
   // Rounding fails (an infeasible chain) at most nodes of mazes and dense forests, where the
   // relaxation's weights point through walls; each failure is a QP solved before the node's
-  // children. After kRoundingFailures failures in a row it is tried on every kRoundingPeriod-th
-  // node only, until it succeeds again (the sequence of calls is serial, hence deterministic).
+  // children. After kRoundingFailures failures in a row it skips the next kRoundingPeriod - 1
+  // nodes, and so on after every further failure, until it succeeds again (the sequence of
+  // calls is serial, hence deterministic).
   constexpr int kRoundingFailures = 2, kRoundingPeriod = 4;
-  int failures_in_row = 0, calls = 0;
+  int failures_in_row = 0, skip = 0;
   bnb.heuristic = [&](const BinaryFixings&, const Relaxation& rel)
       -> std::optional<optimization::Incumbent> {
     const auto& pl = std::any_cast<const std::shared_ptr<NodePayload>&>(rel.payload);
-    if (failures_in_row >= kRoundingFailures && calls++ % kRoundingPeriod != 0) {
+    if (skip > 0) {
+      --skip;
       return std::nullopt;
     }
     // Most likely chain: maximize the sum of weights along a chain of adjacent regions.
@@ -1047,11 +1049,10 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     const FixedAssignmentResult f = SolveFixedAssignment(problem, chain, options);
     out.qp_iterations += f.qp_iterations;
     if (f.status != QpStatus::kOptimal) {
-      ++failures_in_row;
+      if (++failures_in_row >= kRoundingFailures) skip = kRoundingPeriod - 1;
       return std::nullopt;
     }
     failures_in_row = 0;
-    calls = 0;
     optimization::Incumbent inc;
     inc.objective = f.cost;
     inc.binaries.assign(form.num_pairs(), 0);
