@@ -133,10 +133,14 @@ struct AssignmentResult {
 };
 
 /** Branch-and-bound over the tight formulation: best-first, branching as options.branching says
-(by default kSpread: the piece whose region copies lie farthest apart, split into two groups of
-regions), with a rounding heuristic (the most likely
-chain through the relaxation's weights, by dynamic programming over the intersection graph,
-solved as a fixed-assignment QP).
+(by default kSpread: among the pieces whose aggregate leaves every candidate region, the one
+whose region copies lie farthest apart, split into two groups of regions), with a rounding
+heuristic (the most likely chain through the relaxation's weights, by dynamic programming over
+the intersection graph, solved as a fixed-assignment QP; options.rounding). A node whose relaxed
+aggregate pieces each lie in one of their candidate regions (consecutive ones adjacent) is a
+solution at its relaxation's cost and is not branched; every incumbent taken from a relaxation
+is solved again on its own chain before it is returned. lower_bound is the least relaxation
+bound over the nodes left open or pruned.
 @throws std::invalid_argument on inconsistent sizes (candidates vs num_pieces, region indices,
 graph size) or invalid options. */
 [[nodiscard]] AssignmentResult SolveAssignment(const AssignmentProblem& problem,
