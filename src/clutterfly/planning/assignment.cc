@@ -1114,6 +1114,9 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       out.control_points = f.control_points;
       out.cost = f.cost;
     }
+    // The gap of what is returned: the chain's own cost (a relaxation's incumbent was priced at
+    // its aggregate, feasible only up to the QP's tolerances) against the proven bound.
+    out.gap = std::max(0.0, out.cost - out.lower_bound) / std::max(std::abs(out.cost), 1e-12);
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
