@@ -378,6 +378,26 @@ class BernsteinChainProgram {
     the limits with its duration multiplied by k and its shape in s kept (<= 1 when within;
     0 when no limit applies). */
     std::vector<double> utilization;
+    /** With a Scale: the common factor alpha found (the chain's durations are alpha T); else 1. */
+    double scale{1.0};
+    /** The durations of the chain (seconds): T, or alpha T with a Scale. */
+    std::vector<double> durations;
+  };
+
+  /** The fastest common scale of fixed duration ratios (Solve() with a Scale): the durations
+  are alpha T with alpha a decision. Uniform scaling keeps the chain's breakpoint equalities in s
+  (every piece's derivative of order o scales by alpha^-o), so only the limits move: the
+  velocity control points of the chain at T must lie within alpha vmax, and the acceleration
+  ones within the limits homogenized by gamma (|A| <= gamma amax, |A + gamma g e_z| <= gamma
+  f_max, A_z + gamma (g - f_min) >= 0, |A_xy| <= tan(theta) (A_z + gamma g)), the jerk ones within
+  eta jmax. Each of these sets is a convex cone that grows with gamma (hover, (0, 1), is inside
+  it), so gamma <= alpha^2 and eta <= alpha^3 suffice; both are replaced by their tangents at
+  `guess`, which lie below the convex curves (gamma <= 2 a0 alpha - a0^2, eta <= 3 a0^2 alpha -
+  2 a0^3): a restriction, so the answer is within the limits at alpha T, and exact at alpha =
+  guess. The objective is alpha (the snap a regularizer, 1e-4 of it at the hint). */
+  struct Scale {
+    double guess{1.0};
+    double max_scale{kInf};
   };
 
   BernsteinChainProgram(const ChainSpec& unit, const std::vector<geometry::HPolytope>& regions,
@@ -415,7 +435,7 @@ class BernsteinChainProgram {
   the last round's chain is checked against every face. `robust`: retry a failed solve with
   shorter steps (else a failure counts as infeasible, the search's extreme barrier). */
   Solution Solve(const std::vector<double>& T, const DynamicLimits& limits, const std::vector<Eigen::MatrixXd>& hint,
-                 bool robust, int* rounds) const {
+                 bool robust, int* rounds, const Scale* scale = nullptr) const {
     constexpr int kMaxRounds = 6;
     constexpr double kLazyAddSlack = 0.01;
     const int N = spec_.num_pieces;
@@ -430,7 +450,7 @@ class BernsteinChainProgram {
     Solution s;
     for (int round = 0; round < kMaxRounds; ++round) {
       ++*rounds;
-      s = SolveRound(T, limits, active, robust);
+      s = SolveRound(T, limits, active, robust, scale, hint);
       if (s.control_points.empty()) return s;
       bool added = false;
       bool violated = false;
@@ -460,14 +480,19 @@ class BernsteinChainProgram {
 
   /** One round of Solve() with the faces marked in `active`. */
   Solution SolveRound(const std::vector<double>& T, const DynamicLimits& limits,
-                      const std::vector<std::vector<char>>& active, bool robust) const {
+                      const std::vector<std::vector<char>>& active, bool robust, const Scale* scale,
+                      const std::vector<Eigen::MatrixXd>& hint) const {
     using optimization::QpStatus;
     const int N = spec_.num_pieces;
     const int d = spec_.degree;
     const int k = spec_.cost_derivative;
     const ChainBasis basis(N, d, spec_.continuity_order, T);
     const int nc = basis.num_coefficients();
-    const int n = 3 * nc;
+    // With a Scale: alpha, gamma (~ alpha^2) and eta (~ alpha^3) after the chain's coefficients.
+    const int ia = 3 * nc;
+    const int ig = ia + 1;
+    const int ie = ia + 2;
+    const int n = 3 * nc + (scale != nullptr ? 3 : 0);
     auto var = [&](int piece, int dim, int i) { return dim * nc + basis.first_coefficient(piece) + i; };
     double total = 0.0;
     for (double t : T) total += t;
@@ -476,6 +501,7 @@ class BernsteinChainProgram {
 
     std::vector<Eigen::Triplet<double>> p, a, g;
     std::vector<double> b, lo, hi;
+    double hint_cost = 0.0;  // the regularizer at the hint (a Scale weighs alpha against it)
     for (int j = 0; j < N; ++j) {
       const Eigen::MatrixXd Fj = F * basis.piece_map(j);
       // The snap in physical time; for the time-optimal search (physical_cost_ false) only a
@@ -484,6 +510,9 @@ class BernsteinChainProgram {
       double weight = std::pow(T[j], 1 - 2 * k) / cost_scale;
       if (!physical_cost_) weight = std::clamp(weight, 1e-2, 1e2);
       const Eigen::MatrixXd H = (2.0 * weight) * (Fj.transpose() * Fj);
+      if (scale != nullptr && static_cast<int>(hint.size()) == N) {
+        hint_cost += weight * (F * hint[static_cast<size_t>(j)].leftCols(3)).squaredNorm();
+      }
       for (int dim = 0; dim < 3; ++dim) {
         for (int r = 0; r <= d; ++r) {
           for (int c = 0; c <= d; ++c) {
@@ -568,6 +597,11 @@ class BernsteinChainProgram {
     };
     const double grav = limits.gravity;
     const double jerk = JerkLimit(limits);
+    // The right-hand sides of the limits: constants, or with a Scale alpha, gamma or eta times
+    // them (Scale's comment).
+    using Terms = std::vector<std::pair<int, double>>;
+    auto times = [&](int v, double c) { return scale != nullptr ? Terms{{v, c}} : Terms{}; };
+    auto constant = [&](double c) { return scale != nullptr ? 0.0 : c; };
     for (int j = 0; j < N; ++j) {
       for (int order = 1; order <= 3; ++order) {
         if (order == 3 && !std::isfinite(jerk)) continue;
@@ -580,35 +614,77 @@ class BernsteinChainProgram {
             }
           }
           if (order == 1) {
-            if (std::isfinite(limits.max_speed)) cone(limits.max_speed, keep_ * limits.max_speed, {}, x, Eigen::Vector3d::Zero());
+            if (std::isfinite(limits.max_speed)) {
+              const double v = keep_ * limits.max_speed;
+              cone(limits.max_speed, constant(v), times(ia, v), x, Eigen::Vector3d::Zero());
+            }
             continue;
           }
           if (order == 3) {
-            cone(jerk, keep_ * jerk, {}, x, Eigen::Vector3d::Zero());
+            cone(jerk, constant(keep_ * jerk), times(ie, keep_ * jerk), x, Eigen::Vector3d::Zero());
             continue;
           }
           if (std::isfinite(limits.max_acceleration)) {
-            cone(limits.max_acceleration, keep_ * limits.max_acceleration, {}, x, Eigen::Vector3d::Zero());
+            const double am = keep_ * limits.max_acceleration;
+            cone(limits.max_acceleration, constant(am), times(ig, am), x, Eigen::Vector3d::Zero());
           }
-          if (std::isfinite(limits.max_thrust)) cone(limits.max_thrust, keep_ * limits.max_thrust, {}, x, Eigen::Vector3d(0, 0, grav));
-          if (limits.min_thrust > 0.0) inequality(x[2], limits.min_thrust / keep_ - grav, kInf);
+          // Gravity: the offset g e_z, or gamma g with a Scale.
+          std::vector<std::pair<int, double>> z_with_gravity = x[2];
+          if (scale != nullptr) z_with_gravity.emplace_back(ig, grav);
+          const double gravity_offset = scale != nullptr ? 0.0 : grav;
+          if (std::isfinite(limits.max_thrust)) {
+            const double fm = keep_ * limits.max_thrust;
+            cone(limits.max_thrust, constant(fm), times(ig, fm), {x[0], x[1], z_with_gravity},
+                 Eigen::Vector3d(0, 0, gravity_offset));
+          }
+          if (limits.min_thrust > 0.0) {
+            if (scale != nullptr) {
+              std::vector<std::pair<int, double>> terms = x[2];
+              terms.emplace_back(ig, grav - limits.min_thrust / keep_);
+              inequality(terms, 0.0, kInf);
+            } else {
+              inequality(x[2], limits.min_thrust / keep_ - grav, kInf);
+            }
+          }
           if (std::isfinite(limits.max_tilt)) {
             if (limits.max_tilt < M_PI / 2) {
               const double t = keep_ * std::tan(limits.max_tilt);
-              std::vector<std::pair<int, double>> tz = x[2];
+              std::vector<std::pair<int, double>> tz = z_with_gravity;
               for (auto& term : tz) term.second *= t;
-              cone(grav, t * grav, tz, {x[0], x[1]}, Eigen::Vector2d::Zero());
+              cone(grav, t * gravity_offset, tz, {x[0], x[1]}, Eigen::Vector2d::Zero());
             } else {
-              inequality(x[2], -grav, kInf);
+              inequality(z_with_gravity, -gravity_offset, kInf);
             }
           }
         }
       }
     }
+    if (scale != nullptr) {
+      // gamma <= 2 a0 alpha - a0^2, eta <= 3 a0^2 alpha - 2 a0^3 (tangents below alpha^2 and
+      // alpha^3), alpha in [a0 / 16, max_scale].
+      const double a0 = scale->guess;
+      const bool has_gamma = std::isfinite(limits.max_acceleration) || std::isfinite(limits.max_thrust) ||
+                             limits.min_thrust > 0.0 || std::isfinite(limits.max_tilt);
+      if (has_gamma) {
+        inequality({{ig, 1.0}, {ia, -2 * a0}}, -kInf, -a0 * a0);
+      } else {
+        inequality({{ig, 1.0}}, 0.0, 0.0);
+      }
+      if (std::isfinite(jerk)) {
+        inequality({{ie, 1.0}, {ia, -3 * a0 * a0}}, -kInf, -2 * a0 * a0 * a0);
+      } else {
+        inequality({{ie, 1.0}}, 0.0, 0.0);
+      }
+      inequality({{ia, 1.0}}, a0 / 16, std::max(scale->max_scale, a0));
+    }
     optimization::QpProblem qp;
     qp.P.resize(n, n);
     qp.P.setFromTriplets(p.begin(), p.end());
     qp.q = Eigen::VectorXd::Zero(n);
+    if (scale != nullptr) {
+      // alpha weighed so that the regularizer at the hint is 1e-4 of it.
+      qp.q(ia) = (hint_cost > 0.0 ? 1e4 * hint_cost : 1.0) / scale->guess;
+    }
     qp.A.resize(static_cast<int>(b.size()), n);
     qp.A.setFromTriplets(a.begin(), a.end());
     qp.b = Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<int>(b.size()));
@@ -621,7 +697,9 @@ class BernsteinChainProgram {
     if (!robust) {
       // A trial the interior point has not settled in 20 iterations is near the boundary of
       // the feasible durations; the search treats it as infeasible (the extreme barrier).
-      qo.max_iterations = 20;
+      // The common scale's linear objective takes the interior point longer (20 iterations
+      // stopped it short of the optimum on walls; 30 to 60 gave the same answers).
+      qo.max_iterations = scale != nullptr ? 40 : 20;
     }
     optimization::QpResult r = optimization::SolveQp(qp, qo);
     auto failed = [](QpStatus s) {
@@ -639,18 +717,24 @@ class BernsteinChainProgram {
     Solution out;
     out.status = r.status;
     if (r.status != QpStatus::kOptimal && r.status != QpStatus::kOptimalInaccurate) return out;
+    out.durations = T;
+    if (scale != nullptr) {
+      out.scale = r.x(ia);
+      if (!(out.scale > 0.0) || !std::isfinite(out.scale)) return out;
+      for (double& t : out.durations) t *= out.scale;
+    }
     out.control_points.resize(static_cast<size_t>(N));
     out.piece_snap.resize(static_cast<size_t>(N));
     for (int j = 0; j < N; ++j) {
       Eigen::MatrixXd local(d + 1, 3);
       for (int dim = 0; dim < 3; ++dim) local.col(dim) = r.x.segment(var(j, dim, 0), d + 1);
       out.control_points[j] = basis.piece_map(j) * local;
-      out.piece_snap[j] = std::pow(T[j], 1 - 2 * k) * (F * out.control_points[j]).squaredNorm();
+      out.piece_snap[j] = std::pow(out.durations[j], 1 - 2 * k) * (F * out.control_points[j]).squaredNorm();
       out.snap += out.piece_snap[j];
     }
     // Accepted only if the control points themselves hold (in floating point): within the
     // limits as given (the program had them tightened by limit_margin); Solve() checks the faces.
-    out.utilization = Utilization(out.control_points, T, limits);
+    out.utilization = Utilization(out.control_points, out.durations, limits);
     for (double u : out.utilization) {
       if (u > 1.0) return out;
     }
@@ -771,9 +855,23 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   auto budget_left = [&]() { return result.convex_solves < options.max_convex_solves; };
   auto objective = [&](const std::vector<double>& T, const Solution& s) { return Sum(T) + w * s.snap; };
 
-  // 1. The unit-time chain without limits; its shape gives T0.
-  const Solution free_chain = solve(std::vector<double>(static_cast<size_t>(N), 1.0), DynamicLimits{});
-  if (!free_chain.feasible) {
+  const bool any_limit = std::isfinite(lim.max_speed) || std::isfinite(lim.max_acceleration) ||
+                         std::isfinite(lim.max_thrust) || lim.min_thrust > 0.0 || std::isfinite(lim.max_tilt) ||
+                         std::isfinite(BernsteinChainProgram::JerkLimit(lim));
+  // Time-optimal: every trial is the fastest common scale of its duration ratios, the chain's
+  // shape a decision (BernsteinChainProgram::Scale), so a trial is never infeasible for its
+  // limits and its chain is shaped for speed, not for snap.
+  const bool scale_trials = w == 0.0 && options.trial_chains != TrialChains::kLeastSnap && any_limit &&
+                            lim.min_thrust <= lim.gravity * (1.0 - options.polish.limit_margin);
+
+  // 1. The unit-time chain without limits; its shape gives T0 (taking the caller's hint, the
+  // polished chain, for it instead was tried: other starts, slower on poles11 and the maze).
+  Solution free_chain;
+  auto solve_free_chain = [&]() {
+    free_chain = solve(std::vector<double>(static_cast<size_t>(N), 1.0), DynamicLimits{});
+    return free_chain.feasible;
+  };
+  auto by_sos_polishes = [&]() {
     // Bernstein containment is stricter than the SOS polish's: the search by polishes may
     // still find durations.
     TimeAllocationResult sos = AllocateTimeBySosSearch(spec, regions, options);
@@ -781,9 +879,41 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
     sos.message = "no chain with its control points in the regions (" + ToString(free_chain.status) +
                   "); by SOS polishes: " + sos.message;
     return sos;
-  }
+  };
+  if (!solve_free_chain()) return by_sos_polishes();
   hint = free_chain.control_points;
   std::vector<double> T0 = LimitShapedDurations(free_chain.control_points, lim);
+  auto scale_solve = [&](const std::vector<double>& ratios) {
+    ++result.convex_solves;
+    int rounds = 0;
+    BernsteinChainProgram::Scale sc;
+    sc.max_scale = options.max_total_duration / Sum(ratios);
+    Solution r = program.Solve(ratios, lim, hint, robust, &rounds, &sc);
+    result.convex_rounds += rounds;
+    return r;
+  };
+  Solution current;
+  std::vector<double> T;
+  double J = kInf;
+  bool started_by_scale = false;
+  const bool scale_from_start = scale_trials && options.trial_chains == TrialChains::kCommonScale;
+  if (scale_from_start) {
+    // 2'. The fastest common scale of the ratios T0, the shape a decision: the start, when it
+    // is within max_total_duration (else the closed form below names the binding limit).
+    Solution s = scale_solve(T0);
+    if (s.feasible) {
+      T = s.durations;
+      J = Sum(T);
+      current = std::move(s);
+      hint = current.control_points;
+      robust = false;
+      result.fastest_scaled_durations = T;
+      result.scaled_durations = T;
+      result.scaled_cost = J;
+      started_by_scale = true;
+    }
+  }
+  if (!started_by_scale) {
   // 2. The shape of T0 without limits (equal durations if it does not fit: those are the unit
   // chain's, which does), slowed uniformly to the limits in closed form.
   Solution shape = solve(T0, DynamicLimits{});
@@ -827,7 +957,7 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   const double alpha_max = options.max_total_duration / sum0;
   // The scaled shape is feasible for the program up to its tightening by limit_margin.
   alpha = std::min(alpha * (1.0 + 4 * options.polish.limit_margin) + 1e-12, alpha_max);
-  Solution current = solve(scaled(alpha), lim);
+  current = solve(scaled(alpha), lim);
   for (int i = 0; i < 3 && !current.feasible && alpha < alpha_max; ++i) {
     alpha = std::min(alpha * 1.05, alpha_max);
     current = solve(scaled(alpha), lim);
@@ -853,12 +983,13 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
                      (count == 1 ? "; relaxing " + named + " alone helps" : "");
     return result;
   }
-  std::vector<double> T = scaled(alpha);
-  double J = objective(T, current);
+  T = scaled(alpha);
+  J = objective(T, current);
   hint = current.control_points;
   robust = false;
   result.scaled_durations = T;
   result.scaled_cost = J;
+  }
 
   // 3. Descent in log T: each piece towards the duration its own limits allow (and, with a
   // time weight, the duration that balances its time against its snap), a common step halved
@@ -866,7 +997,47 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   constexpr double kMaxLogStep = 0.7;
   bool converged = false;
   double cap = kMaxLogStep;  // the trust radius on the shortening of any one piece, in log T
-  while (budget_left()) {
+  // Each piece shortened by its utilization (the pieces the common scale left below their
+  // limits), within the trust radius, then the trial's fastest common scale; `first`: the first
+  // trial re-shapes the current ratios.
+  auto scale_descent = [&](bool first) {
+    while (budget_left()) {
+      std::vector<double> trial = T;
+      double largest_step = 0.0;
+      if (!first) {
+        for (int j = 0; j < N; ++j) {
+          const double u = current.utilization[j];
+          const double dj = std::clamp(u > 0.0 ? std::log(u) : -kMaxLogStep, -cap, 0.0);
+          trial[j] *= std::exp(dj);
+          largest_step = std::max(largest_step, -dj);
+        }
+        if (largest_step < options.descent_tolerance) {
+          converged = true;
+          break;
+        }
+      }
+      Solution s = scale_solve(trial);
+      const double Jt = s.feasible ? Sum(s.durations) : kInf;
+      if (Jt < J) {
+        const bool small = J - Jt < options.descent_tolerance * J;
+        T = s.durations;
+        J = Jt;
+        current = std::move(s);
+        hint = current.control_points;
+        ++result.descent_steps;
+        cap = std::min(kMaxLogStep, 2 * cap);
+        if (small && !first) converged = true;
+      } else if (!first) {
+        cap = std::min(cap, largest_step) / 2;
+        if (cap < kMinTrust) converged = true;
+      }
+      first = false;
+      if (converged) break;
+    }
+  };
+  // The least-snap trials at fixed durations.
+  auto snap_descent = [&]() {
+  while (!converged && budget_left()) {
     std::vector<double> direction(static_cast<size_t>(N));
     double largest_step = 0.0;
     for (int j = 0; j < N; ++j) {
@@ -910,6 +1081,17 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
       if (cap < kMinTrust) converged = true;
     }
     if (converged) break;
+  }
+  };
+  if (scale_from_start) {
+    scale_descent(!started_by_scale);
+  } else {
+    snap_descent();
+    if (scale_trials) {
+      converged = false;
+      cap = kMaxLogStep;
+      scale_descent(true);
+    }
   }
   result.converged = converged;
   result.status = SolveStatus::kFeasible;

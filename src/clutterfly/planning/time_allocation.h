@@ -47,6 +47,23 @@ both are proven again on the result by the planner's certificate and ProveDynami
     largest |d_j| or the relative decrease of J is below descent_tolerance, or when
     max_convex_solves are spent. J decreases monotonically; the answer is local, not proven
     optimal.
+ Common-scale trials (time-optimal, w = 0; TimeAllocationOptions::trial_chains). A trial can
+ instead be the fastest common scale of its durations' ratios, the chain's shape a decision:
+ with T -> alpha T the breakpoint equalities in s do not move, the velocity control points must
+ lie within alpha max_speed, the acceleration ones within the thrust, tilt and acceleration sets
+ homogenized by gamma, the jerk ones within eta times the jerk bound; each set is a convex cone
+ that grows with gamma (it holds hover), so gamma <= alpha^2 and eta <= alpha^3 suffice, and
+ these are replaced by their tangents at alpha = 1 (below the convex curves: a restriction,
+ exact at 1). One second-order cone program, objective alpha (the snap only a regularizer):
+ the trial's durations are alpha T and its chain is shaped for speed rather than for snap (a
+ trial is never infeasible for its limits, only for its regions). The common-scale descent:
+ each piece shortened by its utilization (the pieces the common scale left below their limits)
+ within the trust radius, that trial's fastest common scale, kept when the total is shorter,
+ the radius doubled or halved as above. By default (kLeastSnapThenCommonScale) it runs after
+ the least-snap descent, from its result, first re-shaping its final ratios, so its total is
+ never longer than that descent's (the proven uniform retimes of the two can still differ a
+ little); kCommonScale starts it from the common scale of the ratios T0 instead (the closed form
+ above when that fails, which also names a binding limit). Both descents are local.
  Trials use lazy faces: the first round holds the faces within 5 cm of the best chain so far
  (the caller's PolishOptions::hint at first, if any), the faces a round's control points come
  within 1 cm of join the next; every round is a relaxation, so an infeasible round rejects the
@@ -99,6 +116,17 @@ enum class TimeAllocationMethod {
   kSosCompassSearch,  ///< SOS polishes, compass search in log T
 };
 
+/** kBernsteinDescent, time-optimal (time_weight 0): the chain each trial solves for. */
+enum class TrialChains {
+  /** The least-snap chain within the limits at fixed durations (the first descent). */
+  kLeastSnap,
+  /** That descent, then trials of the fastest common scale of their durations' ratios, the
+  chain's shape a decision, from its result (its total never longer; the default). */
+  kLeastSnapThenCommonScale,
+  /** Common-scale trials from the start (the closed-form start's ratios). */
+  kCommonScale,
+};
+
 struct TimeAllocationOptions {
   TimeAllocationMethod method{TimeAllocationMethod::kBernsteinDescent};
   /** w in J = sum_j T_j + w * snap, s per unit of the cost (s^(2k) / m^2 for k =
@@ -120,6 +148,8 @@ struct TimeAllocationOptions {
   /** kBernsteinDescent: the descent stops when its largest step in log T or the relative
   decrease of J is below this (> 0). */
   double descent_tolerance{1e-3};
+  /** kBernsteinDescent with time_weight 0: which chains the trials solve for (file comment). */
+  TrialChains trial_chains{TrialChains::kLeastSnapThenCommonScale};
   /** kSosCompassSearch: relative precision of the bisection on the common scale (> 0). */
   double scale_tolerance{1e-3};
   /** kSosCompassSearch, compass search: first and last step in log T (0 < min_step <= initial_step). */

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -21,6 +22,7 @@ using testing::At;
 using testing::Box;
 
 constexpr double kGravity = 9.81;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 ChainSpec OnePiece(int degree, const Eigen::Vector3d& goal) {
   ChainSpec spec;
@@ -487,6 +489,58 @@ TEST(BernsteinTimeAllocationTest, SplitPiecesKeepTheirRegionsAndTheLimits) {
   EXPECT_LT((traj.Evaluate(t4).head<3>() - Eigen::Vector3d(1, 0, 0)).norm(), 1e-6);
   EXPECT_LE(Total(r.durations), Total(whole.durations) * (1 + 1e-9));
   RecordProperty("durations_whole_split", std::to_string(Total(whole.durations)) + " " + std::to_string(Total(r.durations)));
+}
+
+TEST(BernsteinTimeAllocationTest, CommonScaleTrialsAreProvenCertifiedAndNoSlowerThanLeastSnapTrials) {
+  // Time-optimal (w = 0): each trial is the fastest common scale of its duration ratios with the
+  // chain's shape a decision (the default), against the same descent over least-snap chains at
+  // fixed durations (common_scale_trials off, the second method). Both are proven and
+  // certified, sampled densely within every limit, above the corridor's lower bound of 3 s, and
+  // the common-scale trials are no slower.
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = 1.0;
+  o.limits.max_acceleration = 3.0;
+  o.limits.min_thrust = 6.0;
+  o.limits.max_thrust = 12.0;
+  o.limits.max_tilt = 0.4;
+  const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
+  TimeAllocationOptions snap_trials = o;
+  snap_trials.trial_chains = TrialChains::kLeastSnap;
+  const TimeAllocationResult s = AllocateTime(c.spec, PieceRegions(c), snap_trials);
+  ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+  ASSERT_EQ(s.status, SolveStatus::kFeasible) << s.message;
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  for (const TimeAllocationResult* a : {&r, &s}) {
+    const trajectory::PiecewisePolynomial traj(a->durations, a->control_points);
+    EXPECT_TRUE(ProveDynamicLimits(traj, o.limits).within);
+    EXPECT_TRUE(CertifyTrajectory(traj, c.piece_regions, c.regions, {}, bounds).certified);
+    double speed = 0.0, acceleration = 0.0, thrust_high = 0.0, thrust_low = kInfinity, tilt = 0.0;
+    for (int j = 0; j < traj.num_pieces(); ++j) {
+      for (int k = 0; k <= 2000; ++k) {
+        const double t = static_cast<double>(k) / 2000;
+        speed = std::max(speed, traj.EvaluatePiece(j, t, 1).head<3>().norm());
+        const Eigen::Vector3d acc = traj.EvaluatePiece(j, t, 2).head<3>();
+        const Eigen::Vector3d f = acc + Eigen::Vector3d(0, 0, kGravity);
+        acceleration = std::max(acceleration, acc.norm());
+        thrust_high = std::max(thrust_high, f.norm());
+        thrust_low = std::min(thrust_low, f.norm());
+        tilt = std::max(tilt, std::atan2(f.head<2>().norm(), f.z()));
+      }
+    }
+    EXPECT_LE(speed, o.limits.max_speed * (1 + 1e-9));
+    EXPECT_LE(acceleration, o.limits.max_acceleration * (1 + 1e-9));
+    EXPECT_LE(thrust_high, o.limits.max_thrust * (1 + 1e-9));
+    EXPECT_GE(thrust_low, o.limits.min_thrust * (1 - 1e-9));
+    EXPECT_LE(tilt, o.limits.max_tilt + 1e-9);
+    EXPECT_GT(Total(a->durations), 3.0);
+  }
+  EXPECT_LE(Total(r.durations), Total(s.durations) * (1 + 1e-9));
+  RecordProperty("durations_common_scale_least_snap",
+                 std::to_string(Total(r.durations)) + " " + std::to_string(Total(s.durations)));
+  RecordProperty("solves_common_scale_least_snap",
+                 std::to_string(r.convex_solves) + " " + std::to_string(s.convex_solves));
 }
 
 }  // namespace
