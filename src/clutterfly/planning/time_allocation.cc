@@ -999,8 +999,10 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   double cap = kMaxLogStep;  // the trust radius on the shortening of any one piece, in log T
   // Each piece shortened by its utilization (the pieces the common scale left below their
   // limits), within the trust radius, then the trial's fastest common scale; `first`: the first
-  // trial re-shapes the current ratios.
-  auto scale_descent = [&](bool first) {
+  // trial re-shapes the current ratios. `follow_up` (after the least-snap descent): stop at the
+  // first trial that is not shorter instead of halving the radius (on forest, poles11 and
+  // strings the trials after the re-shape never were; walls gains from a run of steps).
+  auto scale_descent = [&](bool first, bool follow_up) {
     while (budget_left()) {
       std::vector<double> trial = T;
       double largest_step = 0.0;
@@ -1029,7 +1031,7 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
         if (small && !first) converged = true;
       } else if (!first) {
         cap = std::min(cap, largest_step) / 2;
-        if (cap < kMinTrust) converged = true;
+        if (cap < kMinTrust || follow_up) converged = true;
       }
       first = false;
       if (converged) break;
@@ -1084,13 +1086,13 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   }
   };
   if (scale_from_start) {
-    scale_descent(!started_by_scale);
+    scale_descent(!started_by_scale, false);
   } else {
     snap_descent();
     if (scale_trials) {
       converged = false;
       cap = kMaxLogStep;
-      scale_descent(true);
+      scale_descent(true, true);
     }
   }
   result.converged = converged;

@@ -60,8 +60,8 @@ both are proven again on the result by the planner's certificate and ProveDynami
  each piece shortened by its utilization (the pieces the common scale left below their limits)
  within the trust radius, that trial's fastest common scale, kept when the total is shorter,
  the radius doubled or halved as above. By default (kLeastSnapThenCommonScale) it runs after
- the least-snap descent, from its result, first re-shaping its final ratios, so its total is
- never longer than that descent's (the proven uniform retimes of the two can still differ a
+ the least-snap descent, from its result, first re-shaping its final ratios, and stops at its
+ first trial that is not shorter, so its total is never longer than that descent's (the proven uniform retimes of the two can still differ a
  little); kCommonScale starts it from the common scale of the ratios T0 instead (the closed form
  above when that fails, which also names a binding limit). Both descents are local.
  Trials use lazy faces: the first round holds the faces within 5 cm of the best chain so far
