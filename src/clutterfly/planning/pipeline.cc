@@ -289,6 +289,8 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
     }
     ta.time_weight = s.time_weight;
     ta.split_pieces = s.time_allocation_split;
+    // Common-scale trials after the least-snap descent (time_allocation.h; never a longer total).
+    ta.trial_chains = TrialChains::kLeastSnapThenCommonScale;
     ta.limits = DynamicLimitsOf(s);
     po.planner.time_allocation = ta;
   }

@@ -59,7 +59,8 @@ both are proven again on the result by the planner's certificate and ProveDynami
  trial is never infeasible for its limits, only for its regions). The common-scale descent:
  each piece shortened by its utilization (the pieces the common scale left below their limits)
  within the trust radius, that trial's fastest common scale, kept when the total is shorter,
- the radius doubled or halved as above. By default (kLeastSnapThenCommonScale) it runs after
+ the radius doubled or halved as above. With kLeastSnapThenCommonScale (what the pipeline
+ asks for) it runs after
  the least-snap descent, from its result, first re-shaping its final ratios, and stops at its
  first trial that is not shorter, so its total is never longer than that descent's (the proven uniform retimes of the two can still differ a
  little); kCommonScale starts it from the common scale of the ratios T0 instead (the closed form
@@ -118,10 +119,12 @@ enum class TimeAllocationMethod {
 
 /** kBernsteinDescent, time-optimal (time_weight 0): the chain each trial solves for. */
 enum class TrialChains {
-  /** The least-snap chain within the limits at fixed durations (the first descent). */
+  /** The least-snap chain within the limits at fixed durations (the first descent; the default
+  here, so RetimeFixedAssignment and maxspeed's limits search keep it). */
   kLeastSnap,
   /** That descent, then trials of the fastest common scale of their durations' ratios, the
-  chain's shape a decision, from its result (its total never longer; the default). */
+  chain's shape a decision, from its result (its total never longer; what `plan
+  --time-allocation` uses, PipelineOptionsOf). */
   kLeastSnapThenCommonScale,
   /** Common-scale trials from the start (the closed-form start's ratios). */
   kCommonScale,
@@ -149,7 +152,7 @@ struct TimeAllocationOptions {
   decrease of J is below this (> 0). */
   double descent_tolerance{1e-3};
   /** kBernsteinDescent with time_weight 0: which chains the trials solve for (file comment). */
-  TrialChains trial_chains{TrialChains::kLeastSnapThenCommonScale};
+  TrialChains trial_chains{TrialChains::kLeastSnap};
   /** kSosCompassSearch: relative precision of the bisection on the common scale (> 0). */
   double scale_tolerance{1e-3};
   /** kSosCompassSearch, compass search: first and last step in log T (0 < min_step <= initial_step). */

@@ -246,6 +246,13 @@ TEST(BernsteinTimeAllocationTest, OnePieceClosedForms) {
         ProveDynamicLimits(trajectory::PiecewisePolynomial(h.durations, h.control_points), o.limits);
     EXPECT_TRUE(proof.within) << proof.summary;
     EXPECT_NEAR(proof.max_speed, vmax, 1e-5 * vmax);
+    // The common-scale trials (one piece: no shape to choose) find the same closed form.
+    for (const TrialChains chains : {TrialChains::kLeastSnapThenCommonScale, TrialChains::kCommonScale}) {
+      o.trial_chains = chains;
+      const TimeAllocationResult c = AllocateTime(OnePiece(5, goal), FreeSpace(1), o);
+      ASSERT_EQ(c.status, SolveStatus::kFeasible) << c.message;
+      EXPECT_NEAR(c.durations[0], 15 * D / (8 * vmax), 1e-5 * 15 * D / (8 * vmax)) << c.message;
+    }
   }
 }
 
@@ -492,11 +499,11 @@ TEST(BernsteinTimeAllocationTest, SplitPiecesKeepTheirRegionsAndTheLimits) {
 }
 
 TEST(BernsteinTimeAllocationTest, CommonScaleTrialsAreProvenCertifiedAndNoSlowerThanLeastSnapTrials) {
-  // Time-optimal (w = 0): each trial is the fastest common scale of its duration ratios with the
-  // chain's shape a decision (the default), against the same descent over least-snap chains at
-  // fixed durations (common_scale_trials off, the second method). Both are proven and
-  // certified, sampled densely within every limit, above the corridor's lower bound of 3 s, and
-  // the common-scale trials are no slower.
+  // Time-optimal (w = 0): the least-snap descent followed by trials of the fastest common scale
+  // of their duration ratios, the chain's shape a decision (what the pipeline uses), against the
+  // least-snap descent alone (the second method). Both are proven and certified, sampled densely
+  // within every limit, above the corridor's lower bound of 3 s, and the common-scale trials are
+  // no slower.
   const Corridor c = MakeCorridor();
   TimeAllocationOptions o;
   o.time_weight = 0.0;
@@ -505,6 +512,7 @@ TEST(BernsteinTimeAllocationTest, CommonScaleTrialsAreProvenCertifiedAndNoSlower
   o.limits.min_thrust = 6.0;
   o.limits.max_thrust = 12.0;
   o.limits.max_tilt = 0.4;
+  o.trial_chains = TrialChains::kLeastSnapThenCommonScale;
   const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
   TimeAllocationOptions snap_trials = o;
   snap_trials.trial_chains = TrialChains::kLeastSnap;
