@@ -3,7 +3,9 @@
 --time-allocation` on the given environments at V = 1, 2, 3 m/s; path length from the
 trajectory file, sampled at 200 points per piece.
 
-usage: /usr/bin/python3 scripts/regression/mean_speed.py CLUTTERFLY ENV [ENV ...]"""
+With SPLIT=1 in the environment, a third column: `--time-allocation --time-allocation-split`.
+
+usage: [SPLIT=1] /usr/bin/python3 scripts/regression/mean_speed.py CLUTTERFLY ENV [ENV ...]"""
 import json, subprocess, sys, os, math
 from math import comb
 B = sys.argv[1]; envs = sys.argv[2:]
@@ -19,12 +21,15 @@ def path_length(tj):
             if prev: L += math.dist(x, prev)
             prev = x
     return L
-print("| field | vmax | uniform: duration s | mean/vmax | allocation: duration s | mean/vmax | path m |")
-print("|---|---|---|---|---|---|---|")
+configs = [[], ["--time-allocation"]]
+if os.environ.get("SPLIT") == "1": configs.append(["--time-allocation", "--time-allocation-split"])
+names = ["uniform", "allocation", "allocation + split"][:len(configs)]
+print("| field | vmax | " + " | ".join(f"{n}: duration s | mean/vmax" for n in names) + " | path m |")
+print("|---|---|" + "---|---|" * len(configs) + "---|")
 for e in envs:
     for v in (1, 2, 3):
         row = []
-        for extra in ([], ["--time-allocation"]):
+        for extra in configs:
             out = f"/tmp/ms_{len(extra)}.json"
             p = subprocess.run([B, "plan", e, "--max-speed", str(v), "--quiet", "-o", out] + extra, capture_output=True, text=True, env=env)
             if p.returncode != 0:
@@ -33,4 +38,4 @@ for e in envs:
             row.append((T, L / T / v, L))
         def f(r): return ("-", "-") if r is None else (f"{r[0]:.2f}", f"{r[1]:.2f}")
         L = next((r[2] for r in row if r), float("nan"))
-        print(f"| {os.path.basename(e)} | {v} | {f(row[0])[0]} | {f(row[0])[1]} | {f(row[1])[0]} | {f(row[1])[1]} | {L:.1f} |", flush=True)
+        print(f"| {os.path.basename(e)} | {v} | " + " | ".join(f"{f(r)[0]} | {f(r)[1]}" for r in row) + f" | {L:.1f} |", flush=True)
