@@ -793,10 +793,21 @@ class BernsteinChainProgram {
   }
 
   /** The jerk bound the program imposes: max_jerk, and max_body_rate times the thrust floor
-  (|omega| <= |j| / |f| for a chain without yaw, |f| >= min_thrust; dynamic_limits.h). */
+  times cos(tilt) (for a chain without yaw |omega| <= (|j| / |f|) / cos(tilt), |f| >= min_thrust;
+  dynamic_limits.h), the tilt bounded by max_tilt, or by asin(max_acceleration / g) below g.
+  Without either the program takes cos(pi / 4), a choice, not a bound: the chain's proof
+  (ProveDynamicLimits) decides, and a chain it refuses is not returned as allocated. */
   static double JerkLimit(const DynamicLimits& limits) {
     double jerk = limits.max_jerk;
-    if (std::isfinite(limits.max_body_rate)) jerk = std::min(jerk, limits.max_body_rate * limits.min_thrust);
+    if (std::isfinite(limits.max_body_rate)) {
+      double tilt = M_PI / 4;
+      if (std::isfinite(limits.max_tilt)) {
+        tilt = limits.max_tilt;
+      } else if (limits.max_acceleration < limits.gravity) {
+        tilt = std::asin(limits.max_acceleration / limits.gravity);
+      }
+      jerk = std::min(jerk, limits.max_body_rate * limits.min_thrust * std::cos(tilt));
+    }
     return jerk;
   }
 
