@@ -109,7 +109,12 @@ int AffineDimension(const Eigen::Ref<const Eigen::Matrix3Xd>& points, double rel
   return best <= tol ? 2 : 3;
 }
 
-ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
+namespace {
+
+// One qhull run on `points` (checked as ComputeConvexHull() documents): the facet planes, and with
+// `with_vertices` the hull's vertex ids and each facet's (unordered) vertex ids.
+void RunQhull(const Eigen::Ref<const Eigen::Matrix3Xd>& points, bool with_vertices,
+              std::vector<int>* vertices, std::vector<HullFacet>* facets) {
   if (!points.allFinite()) {
     throw std::invalid_argument("convex hull: point coordinates must be finite");
   }
@@ -136,21 +141,33 @@ ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& poi
                                 std::to_string(n) +
                                 " points (nearly degenerate input?); expected a solid hull");
   }
-  ConvexHullResult result;
   facetT* facet = nullptr;
   vertexT* vertex = nullptr;
   vertexT** vertexp = nullptr;
-  FORALLvertices { result.vertices.push_back(qh_pointid(qh, vertex->point)); }
-  std::sort(result.vertices.begin(), result.vertices.end());
+  if (with_vertices) {
+    vertices->reserve(static_cast<std::size_t>(qh->num_vertices));
+    FORALLvertices { vertices->push_back(qh_pointid(qh, vertex->point)); }
+    std::sort(vertices->begin(), vertices->end());
+  }
+  facets->reserve(static_cast<std::size_t>(qh->num_facets));
   FORALLfacets {
     HullFacet f;
     f.normal = Eigen::Vector3d(facet->normal[0], facet->normal[1], facet->normal[2]);
     const double norm = f.normal.norm();
     f.normal /= norm;
     f.offset = -facet->offset / norm;
-    FOREACHvertex_(facet->vertices) { f.vertices.push_back(qh_pointid(qh, vertex->point)); }
-    result.facets.push_back(std::move(f));
+    if (with_vertices) {
+      FOREACHvertex_(facet->vertices) { f.vertices.push_back(qh_pointid(qh, vertex->point)); }
+    }
+    facets->push_back(std::move(f));
   }
+}
+
+}  // namespace
+
+ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
+  ConvexHullResult result;
+  RunQhull(points, true, &result.vertices, &result.facets);
   // Volume by cones from an interior point (the vertex centroid) over the facets.
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (int id : result.vertices) centre += points.col(id);
@@ -161,6 +178,12 @@ ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& poi
     result.volume += area * (f.offset - f.normal.dot(centre)) / 3.0;
   }
   return result;
+}
+
+std::vector<HullFacet> ComputeHullPlanes(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
+  std::vector<HullFacet> facets;
+  RunQhull(points, false, nullptr, &facets);
+  return facets;
 }
 
 }  // namespace clutterfly::geometry

@@ -44,4 +44,12 @@ dimensions ("degenerate hull: the points span only k dimensions", fewer than 4 p
 or if qhull reports an error ("qhull failed: ..."). */
 [[nodiscard]] ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& points);
 
+/** The facet planes of the hull only: the same qhull run as ComputeConvexHull() (same checks, same
+planes in the same order, bit for bit), without the vertex lists, the facet ordering (an atan2 per
+facet vertex) and the area and volume. For callers that need only the planes, as
+HPolytope::ToVPolytope() (each plane of the dual hull is a vertex of the primal polytope).
+@throws as ComputeConvexHull(). */
+[[nodiscard]] std::vector<HullFacet> ComputeHullPlanes(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& points);
+
 }  // namespace clutterfly::geometry

@@ -296,11 +296,12 @@ VPolytope HPolytope::ToVPolytope() const {
   if (AffineDimension(dual) < 3) {
     throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
   }
-  const ConvexHullResult hull = ComputeConvexHull(dual);
+  // Only the dual's planes are used: no facet ordering, area or volume.
+  const std::vector<HullFacet> facets = ComputeHullPlanes(dual);
   const double dual_scale = dual.colwise().norm().maxCoeff();
-  Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(hull.facets.size()));
-  for (std::size_t f = 0; f < hull.facets.size(); ++f) {
-    const HullFacet& facet = hull.facets[f];
+  Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(facets.size()));
+  for (std::size_t f = 0; f < facets.size(); ++f) {
+    const HullFacet& facet = facets[f];
     if (facet.offset <= 1e-12 * dual_scale) {
       throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
     }

@@ -81,6 +81,27 @@ TEST(VPolytope, HullToHullRoundTripOnRandomClouds) {
   }
 }
 
+TEST(ConvexHull, PlanesOnlyAreTheFullHullsPlanes) {
+  // ComputeHullPlanes() is the same qhull run without the vertex work: the same planes, in the
+  // same order, bit for bit, and the same errors.
+  std::mt19937 rng(47);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Matrix3Xd P = testing::RandomPoints(rng, 4 + trial);
+    const ConvexHullResult hull = ComputeConvexHull(P);
+    const std::vector<HullFacet> planes = ComputeHullPlanes(P);
+    ASSERT_EQ(planes.size(), hull.facets.size());
+    for (std::size_t f = 0; f < planes.size(); ++f) {
+      EXPECT_EQ(planes[f].normal, hull.facets[f].normal);
+      EXPECT_EQ(planes[f].offset, hull.facets[f].offset);
+      EXPECT_TRUE(planes[f].vertices.empty());
+    }
+  }
+  // The cube's corners, merged into its 6 faces.
+  EXPECT_EQ(ComputeHullPlanes(CubeCorners()).size(), 6u);
+  EXPECT_THAT([] { (void)ComputeHullPlanes(Eigen::Matrix3Xd::Zero(3, 5)); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degenerate hull")));
+}
+
 TEST(ConvexHull, FacetsAreOrderedCounterClockwise) {
   std::mt19937 rng(43);
   const Eigen::Matrix3Xd P = testing::RandomPoints(rng, 40);
