@@ -365,6 +365,71 @@ TEST(HPolytope, ReduceRedundantRemovesImpliedFaces) {
   EXPECT_EQ(empty.ReduceRedundant().num_faces(), 12);
 }
 
+// Every vertex of each set is within tol of a vertex of the other, and the counts agree.
+void ExpectSameVertexSets(const VPolytope& a, const VPolytope& b, double tol) {
+  ASSERT_EQ(a.num_vertices(), b.num_vertices());
+  for (const auto* pair : {&a, &b}) {
+    const VPolytope& other = pair == &a ? b : a;
+    for (int j = 0; j < pair->num_vertices(); ++j) {
+      const Eigen::Vector3d v = pair->vertices().col(j);
+      EXPECT_LE((other.vertices().colwise() - v).colwise().norm().minCoeff(), tol);
+    }
+  }
+}
+
+TEST(HPolytope, ToVPolytopeAboutAnInteriorPoint) {
+  // The dual hull about any point well inside has the vertices of the one about the Chebyshev
+  // centre: random polytopes, each about a random strictly convex combination of its vertices.
+  std::mt19937 rng(53);
+  std::uniform_real_distribution<double> weight(0.1, 1.0);
+  for (int trial = 0; trial < 60; ++trial) {
+    const HPolytope H = testing::RandomHPolytope(rng, 6 + trial);
+    const VPolytope V = H.ToVPolytope();
+    Eigen::VectorXd w(V.num_vertices());
+    for (Eigen::Index j = 0; j < w.size(); ++j) w[j] = weight(rng);
+    const Eigen::Vector3d interior = V.vertices() * (w / w.sum());
+    ASSERT_LT(H.MaxViolation(interior), -1e-6);
+    ExpectSameVertexSets(H.ToVPolytope(interior), V, kTol);
+  }
+  // Degenerate vertices (four to six planes through each): the 26 face, edge and corner planes
+  // of a box grown by 0.1, whose vertices are known.
+  Eigen::MatrixX3d A(26, 3);
+  Eigen::VectorXd b(26);
+  const Eigen::Vector3d half(0.5, 0.3, 0.2);
+  int k = 0;
+  for (int x = -1; x <= 1; ++x) {
+    for (int y = -1; y <= 1; ++y) {
+      for (int z = -1; z <= 1; ++z) {
+        if (x == 0 && y == 0 && z == 0) continue;
+        const Eigen::Vector3d d = Eigen::Vector3d(x, y, z).normalized();
+        A.row(k) = d.transpose();
+        b[k++] = d.cwiseAbs().dot(half) + 0.1;
+      }
+    }
+  }
+  const HPolytope bevel(A, b);
+  const VPolytope reference = bevel.ToVPolytope();
+  ExpectSameVertexSets(bevel.ToVPolytope(Eigen::Vector3d(0.3, -0.2, 0.1)), reference, kTol);
+  for (int j = 0; j < reference.num_vertices(); ++j) {
+    EXPECT_LE(bevel.MaxViolation(reference.vertices().col(j)), kTol);
+  }
+  // A point outside, on a face or not finite: the Chebyshev centre is used instead (the same
+  // result bit for bit).
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(5, 0, 0), Eigen::Vector3d(0, 0, 0.2 + 0.1),
+                                   Eigen::Vector3d(NAN, NAN, NAN)}) {
+    EXPECT_EQ(bevel.ToVPolytope(p).vertices(), reference.vertices());
+  }
+  // Unbounded sets still throw, whatever the point.
+  const HPolytope open(UnitCube().A().topRows(5), UnitCube().b().head(5));
+  EXPECT_THAT([&] { (void)open.ToVPolytope(Eigen::Vector3d::Zero()); },
+              ::testing::ThrowsMessage<std::logic_error>(HasSubstr("unbounded")));
+  Eigen::MatrixX3d prism(8, 3);
+  for (int i = 0; i < 8; ++i) prism.row(i) << std::cos(i * M_PI / 4), std::sin(i * M_PI / 4), 0;
+  EXPECT_THAT(
+      [&] { (void)HPolytope(prism, Eigen::VectorXd::Ones(8)).ToVPolytope(Eigen::Vector3d::Zero()); },
+      ::testing::ThrowsMessage<std::logic_error>(HasSubstr("unbounded")));
+}
+
 TEST(HPolytope, ToVPolytopeThrows) {
   const HPolytope empty = UnitCube().Intersection(HPolytope::FromBox(
       Eigen::AlignedBox3d(Eigen::Vector3d(2, 2, 2), Eigen::Vector3d(3, 3, 3))));
