@@ -18,8 +18,8 @@ Obstacle MakeObstacle(std::string name, const Eigen::Matrix3Xd& points) {
     throw std::invalid_argument("obstacle '" + name + "': point coordinates must be finite");
   }
   try {
-    // One qhull run gives both forms (extreme points and facets).
-    const geometry::ConvexHullResult hull = geometry::ComputeConvexHull(points);
+    // One qhull run gives both forms (extreme points and facets; no facet ordering needed).
+    const geometry::ConvexHullResult hull = geometry::ComputeHullVerticesAndPlanes(points);
     Eigen::Matrix3Xd extreme(3, static_cast<Eigen::Index>(hull.vertices.size()));
     for (std::size_t i = 0; i < hull.vertices.size(); ++i) {
       extreme.col(static_cast<Eigen::Index>(i)) = points.col(hull.vertices[i]);

@@ -180,6 +180,15 @@ ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& poi
   return result;
 }
 
+ConvexHullResult ComputeHullVerticesAndPlanes(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
+  ConvexHullResult result;
+  std::vector<HullFacet> facets;
+  RunQhull(points, true, &result.vertices, &facets);
+  for (HullFacet& f : facets) f.vertices.clear();
+  result.facets = std::move(facets);
+  return result;
+}
+
 std::vector<HullFacet> ComputeHullPlanes(const Eigen::Ref<const Eigen::Matrix3Xd>& points) {
   std::vector<HullFacet> facets;
   RunQhull(points, false, nullptr, &facets);

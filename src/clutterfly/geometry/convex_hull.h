@@ -52,4 +52,11 @@ HPolytope::ToVPolytope() (each plane of the dual hull is a vertex of the primal 
 [[nodiscard]] std::vector<HullFacet> ComputeHullPlanes(
     const Eigen::Ref<const Eigen::Matrix3Xd>& points);
 
+/** The extreme points and the facet planes: ComputeConvexHull()'s `vertices` and its facets'
+normals and offsets (bit for bit, same order), with each facet's vertex list left empty and the
+volume and area 0 (no ordering, no atan2). For callers that build both forms of a polytope, as
+environment::MakeObstacle(). @throws as ComputeConvexHull(). */
+[[nodiscard]] ConvexHullResult ComputeHullVerticesAndPlanes(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& points);
+
 }  // namespace clutterfly::geometry

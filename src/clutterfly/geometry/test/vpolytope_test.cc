@@ -89,6 +89,14 @@ TEST(ConvexHull, PlanesOnlyAreTheFullHullsPlanes) {
     const Eigen::Matrix3Xd P = testing::RandomPoints(rng, 4 + trial);
     const ConvexHullResult hull = ComputeConvexHull(P);
     const std::vector<HullFacet> planes = ComputeHullPlanes(P);
+    const ConvexHullResult both = ComputeHullVerticesAndPlanes(P);
+    EXPECT_EQ(both.vertices, hull.vertices);
+    ASSERT_EQ(both.facets.size(), hull.facets.size());
+    for (std::size_t f = 0; f < both.facets.size(); ++f) {
+      EXPECT_EQ(both.facets[f].normal, hull.facets[f].normal);
+      EXPECT_EQ(both.facets[f].offset, hull.facets[f].offset);
+      EXPECT_TRUE(both.facets[f].vertices.empty());
+    }
     ASSERT_EQ(planes.size(), hull.facets.size());
     for (std::size_t f = 0; f < planes.size(); ++f) {
       EXPECT_EQ(planes[f].normal, hull.facets[f].normal);
