@@ -341,9 +341,7 @@ Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const Inflation
                  : (V.transpose() * d).maxCoeff() + radius * std::max(1.0, d.norm());
   }
   const geometry::HPolytope all(std::move(A), std::move(b));
-  // The obstacle's centroid is inside it, so at depth >= radius inside `all` (which contains the
-  // offset by the radius): the dual hull is taken about it, no Chebyshev LP.
-  geometry::VPolytope vertices = all.ToVPolytope(obstacle.hull.Centroid());
+  geometry::VPolytope vertices = all.ToVPolytope();
   // Drop the planes that hold fewer than three vertices (redundant; dropping only enlarges).
   const Eigen::Matrix3Xd& Q = vertices.vertices();
   const double on_face = 1e-9 * (1.0 + Q.cwiseAbs().maxCoeff());

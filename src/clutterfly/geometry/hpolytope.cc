@@ -35,35 +35,6 @@ std::string Num(double v) {
   return buffer;
 }
 
-// The vertices of {x : A x <= b} (unit rows) by polar duality about `center`, a point at least
-// kMinChebyshevRadius inside every face.
-VPolytope DualVertices(const Eigen::MatrixX3d& A, const Eigen::VectorXd& b,
-                       const Eigen::Vector3d& center) {
-  // Polar duality about c = center: {y : a_i.y <= beta_i} with beta_i > 0 maps to the
-  // points q_i = a_i / beta_i; each facet {q : n.q <= h} of their hull is the vertex c + n / h.
-  const Eigen::Index m = A.rows();
-  Eigen::Matrix3Xd dual(3, m);
-  for (Eigen::Index i = 0; i < m; ++i) {
-    const double beta = b[i] - A.row(i).dot(center);
-    dual.col(i) = A.row(i).transpose() / beta;
-  }
-  if (AffineDimension(dual) < 3) {
-    throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
-  }
-  // Only the dual's planes are used: no facet ordering, area or volume.
-  const std::vector<HullFacet> facets = ComputeHullPlanes(dual);
-  const double dual_scale = dual.colwise().norm().maxCoeff();
-  Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(facets.size()));
-  for (std::size_t f = 0; f < facets.size(); ++f) {
-    const HullFacet& facet = facets[f];
-    if (facet.offset <= 1e-12 * dual_scale) {
-      throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
-    }
-    vertices.col(static_cast<Eigen::Index>(f)) = center + facet.normal / facet.offset;
-  }
-  return VPolytope(std::move(vertices));
-}
-
 }  // namespace
 
 HPolytope::HPolytope(Eigen::MatrixX3d A, Eigen::VectorXd b) : A_(std::move(A)), b_(std::move(b)) {
@@ -314,15 +285,29 @@ VPolytope HPolytope::ToVPolytope() const {
     throw std::logic_error("HPolytope::ToVPolytope: the polytope is lower-dimensional (largest "
                            "inscribed ball radius " + Num(ball.radius) + " m)");
   }
-  return DualVertices(A_, b_, ball.center);
-}
-
-VPolytope HPolytope::ToVPolytope(const Eigen::Vector3d& interior) const {
-  if (A_.rows() < 4) throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
-  if (!interior.allFinite() || !(MaxViolation(interior) <= -kMinChebyshevRadius)) {
-    return ToVPolytope();
+  // Polar duality about the Chebyshev centre c: {y : a_i.y <= beta_i} with beta_i > 0 maps to the
+  // points q_i = a_i / beta_i; each facet {q : n.q <= h} of their hull is the vertex c + n / h.
+  const Eigen::Index m = A_.rows();
+  Eigen::Matrix3Xd dual(3, m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double beta = b_[i] - A_.row(i).dot(ball.center);
+    dual.col(i) = A_.row(i).transpose() / beta;
   }
-  return DualVertices(A_, b_, interior);
+  if (AffineDimension(dual) < 3) {
+    throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
+  }
+  // Only the dual's planes are used: no facet ordering, area or volume.
+  const std::vector<HullFacet> facets = ComputeHullPlanes(dual);
+  const double dual_scale = dual.colwise().norm().maxCoeff();
+  Eigen::Matrix3Xd vertices(3, static_cast<Eigen::Index>(facets.size()));
+  for (std::size_t f = 0; f < facets.size(); ++f) {
+    const HullFacet& facet = facets[f];
+    if (facet.offset <= 1e-12 * dual_scale) {
+      throw std::logic_error("HPolytope::ToVPolytope: the polytope is unbounded");
+    }
+    vertices.col(static_cast<Eigen::Index>(f)) = ball.center + facet.normal / facet.offset;
+  }
+  return VPolytope(std::move(vertices));
 }
 
 double HPolytope::Volume() const { return ToVPolytope().Volume(); }

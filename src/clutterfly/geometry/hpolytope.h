@@ -89,15 +89,6 @@ class HPolytope {
   lower-dimensional. */
   VPolytope ToVPolytope() const;
 
-  /** As ToVPolytope(), with the polar duality taken about `interior` instead of the Chebyshev
-  centre, which saves its LP: for callers that know a point well inside (an inflated obstacle
-  contains the obstacle's centroid at depth >= the radius). Used when every face is at least
-  1e-9 m from it (a_i.interior <= b_i - 1e-9); otherwise this is ToVPolytope(). The vertices are
-  those of ToVPolytope() up to round-off (each is c + n / h for a facet (n, h) of the dual hull
-  about the centre c used), in qhull's order for that dual, which may differ.
-  @throws as ToVPolytope(). */
-  VPolytope ToVPolytope(const Eigen::Vector3d& interior) const;
-
   /** Volume in m^3 (through the vertex form). @throws as ToVPolytope(). */
   double Volume() const;
 
