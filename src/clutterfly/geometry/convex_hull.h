@@ -44,4 +44,19 @@ dimensions ("degenerate hull: the points span only k dimensions", fewer than 4 p
 or if qhull reports an error ("qhull failed: ..."). */
 [[nodiscard]] ConvexHullResult ComputeConvexHull(const Eigen::Ref<const Eigen::Matrix3Xd>& points);
 
+/** The facet planes of the hull only: the same qhull run as ComputeConvexHull() (same checks, same
+planes in the same order, bit for bit), without the vertex lists, the facet ordering (an atan2 per
+facet vertex) and the area and volume. For callers that need only the planes, as
+HPolytope::ToVPolytope() (each plane of the dual hull is a vertex of the primal polytope).
+@throws as ComputeConvexHull(). */
+[[nodiscard]] std::vector<HullFacet> ComputeHullPlanes(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& points);
+
+/** The extreme points and the facet planes: ComputeConvexHull()'s `vertices` and its facets'
+normals and offsets (bit for bit, same order), with each facet's vertex list left empty and the
+volume and area 0 (no ordering, no atan2). For callers that build both forms of a polytope, as
+environment::MakeObstacle(). @throws as ComputeConvexHull(). */
+[[nodiscard]] ConvexHullResult ComputeHullVerticesAndPlanes(
+    const Eigen::Ref<const Eigen::Matrix3Xd>& points);
+
 }  // namespace clutterfly::geometry
