@@ -332,7 +332,7 @@ void AddBenchCommand(CLI::App& root, std::vector<Command>* commands) {
   cmd->add_option("--branching", a->plan.branching, "Tight mode's branching: 'spread' or 'most-ambiguous'")
       ->capture_default_str()->check(CLI::IsMember({"spread", "most-ambiguous"}));
   cmd->add_option("--speed", a->plan.speed, "Peak speed the plan is flown at (m/s; default 1)");
-  cmd->add_option("--threads", a->plan.threads, "Threads for growing regions (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", a->plan.threads, "Threads for the inflation, growing regions and the branch-and-bound (0: all cores); results do not depend on it")->capture_default_str();
   cmd->add_option("--tracking-margin", a->plan.tracking_margin,
                   "Obstacles inflated by the radius plus this (m) for planning")->capture_default_str();
   cmd->add_flag("--no-fly", a->no_fly, "Skip the closed-loop flights (and the maximum speed)");

@@ -84,7 +84,7 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   command->add_option("--coverage", flags->coverage, "Stop growing regions at this free-space coverage")
       ->capture_default_str();
   command->add_option("--threads", flags->threads,
-                      "Threads for growing regions and for the branch-and-bound (0: all cores)")
+                      "Threads for the inflation, growing regions and the branch-and-bound (0: all cores)")
       ->capture_default_str();
   command->add_option("--tracking-margin", flags->tracking_margin,
                       "Plan and certify against obstacles inflated by the vehicle radius plus this "
