@@ -157,22 +157,18 @@ py::object LimitsDict(const planning::DynamicLimits& l) {
   return d;
 }
 
-/** A (N,) float64 array of `get(i)`. */
-template <typename Get>
-py::array_t<double> Numbers(size_t n, Get get) {
-  py::array_t<double> out(static_cast<py::ssize_t>(n));
-  auto r = out.mutable_unchecked<1>();
+/** A (N,) array of `get(i)`: float64 (Numbers) or bool (Flags). */
+template <typename T, typename Get>
+py::array_t<T> Column(size_t n, Get get) {
+  py::array_t<T> out(static_cast<py::ssize_t>(n));
+  auto r = out.template mutable_unchecked<1>();
   for (size_t i = 0; i < n; ++i) r(i) = get(i);
   return out;
 }
-
 template <typename Get>
-py::array_t<bool> Flags(size_t n, Get get) {
-  py::array_t<bool> out(static_cast<py::ssize_t>(n));
-  auto r = out.mutable_unchecked<1>();
-  for (size_t i = 0; i < n; ++i) r(i) = get(i);
-  return out;
-}
+py::array_t<double> Numbers(size_t n, Get get) { return Column<double>(n, get); }
+template <typename Get>
+py::array_t<bool> Flags(size_t n, Get get) { return Column<bool>(n, get); }
 
 std::optional<double> OptionalNumber(const py::object& value, const char* name) {
   if (value.is_none()) return std::nullopt;

@@ -317,16 +317,10 @@ TEST(PlannerTest, TightAndPaperModesAgreeOnTheOptimum) {
   std::mt19937 rng(7);
   for (int instance = 0; instance < 6; ++instance) {
     const testing::BoxWorld w = testing::RandomMaze(rng, 3, 3 + instance % 2, 0.7);
-    std::vector<regions::Region> rs;
     Eigen::AlignedBox3d bounds;
     bounds.setEmpty();
-    for (const auto& b : w.boxes) {
-      regions::Region r;
-      r.polytope = geometry::HPolytope::FromBox(b);
-      rs.push_back(r);
-      bounds.extend(b);
-    }
-    const regions::RegionSet set(rs);
+    for (const auto& b : w.boxes) bounds.extend(b);
+    const regions::RegionSet set = BoxRegions(w.boxes, 1e-6);
     PlanningProblem problem;
     problem.start = w.start;
     problem.goal = w.goal;
