@@ -240,6 +240,9 @@ void AddMaxSpeedCommand(CLI::App& root, std::vector<Command>* commands) {
     std::optional<double> max_speed;
   };
   auto a = std::make_shared<Args>();
+  // No top body rate by default: the search then looks for the body rate the flights follow
+  // (its second rung) instead of starting at the plans' default limit.
+  a->limits.max_body_rate.reset();
   cmd->add_option("TRAJ", a->traj, "Trajectory: clutterfly JSON (from plan) or Crazyswarm CSV")->required();
   AddTrajectoryEnvironmentFlags(cmd, &a->env);
   cmd->add_option("--runs", a->runs, "Monte-Carlo runs per candidate duration")->capture_default_str()->check(CLI::PositiveNumber);

@@ -82,6 +82,16 @@ void PrintOutcome(const PlanOutcome& o, const environment::Environment& env) {
     std::printf(", assignment gap %.2g %%, %d nodes", 100 * o.stats.assignment.gap, o.stats.assignment.nodes);
   }
   std::printf("\n");
+  const planning::TimeAllocationStatistics& ta = o.stats.time_allocation;
+  if (ta.requested) {
+    // The allocation runs after the polish; its time is part of the total, not of "planning".
+    if (ta.allocated) {
+      std::printf("  allocation      %s, %.3g s against %.3g s uniform (%.2f)\n", Seconds(ta.seconds).c_str(),
+                  ta.duration, ta.uniform_duration, ta.duration / ta.uniform_duration);
+    } else {
+      std::printf("  allocation      %s, not kept: %s\n", Seconds(ta.seconds).c_str(), ta.message.c_str());
+    }
+  }
   if (o.record.limits) {
     const io::LimitsRecord& l = *o.record.limits;
     auto limit = [](double v, const char* unit) {

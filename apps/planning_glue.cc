@@ -41,8 +41,9 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   command->add_option("--max-jerk", flags->max_jerk,
                       "Jerk limit (m/s^3, norm), proven for all t (default: none)");
   command->add_option("--max-body-rate", flags->max_body_rate,
-                      "Body-rate limit (rad/s), proven for all t through the jerk and the thrust floor "
-                      "(|omega| <= |jerk| / thrust; default: none)");
+                      "Body-rate limit (rad/s), proven for all t through the jerk, the thrust floor "
+                      "and the tilt; 'inf': none. Default 10: without it the time allocation makes "
+                      "pieces the motors and attitude loop cannot follow (docs/planning.md)");
   command->add_option("--thrust-margin", flags->thrust_margin,
                       "Fraction of the rotors' collective thrust range kept free at each end for "
                       "attitude control; the rest bounds |a + g| for all t")

@@ -126,9 +126,9 @@ TEST(BrowserTest, DemoReportRendersInHeadlessChromium) {
     ASSERT_NE(at, std::string::npos) << id;
     EXPECT_NE(dom.find("main-svg", at), std::string::npos) << id << " has no plotly SVG";
   }
-  // The demo's plan has no jerk or body-rate limit: those panels are not drawn.
+  // The demo's plan has no jerk limit (that panel is not drawn) and the default body-rate limit.
   EXPECT_EQ(Attribute(dom, "data-limit-panels").find("jerk"), std::string::npos);
-  EXPECT_EQ(Attribute(dom, "data-limit-panels").find("body rate"), std::string::npos);
+  EXPECT_NE(Attribute(dom, "data-limit-panels").find("body rate"), std::string::npos);
   // No script error caught by the page, none in Chromium's console log.
   const std::regex errors_re("<pre id=\"report-errors\">([^<]*)</pre>");
   std::smatch m;

@@ -621,6 +621,33 @@ TEST(CliTest, BevelInflationPlansToAGoalNearARotatedBoxCorner) {
 #endif
 }
 
+// Issue 14: the default body-rate limit. Without it the time allocation on walls makes a first
+// piece of 38 ms with a proven jerk of 929 m/s^3 (body rate 147 rad/s), which the simulated
+// vehicle does not follow (all runs diverged); with it the same command's plan is proven within
+// 10 rad/s and flies. `--max-body-rate inf` lifts the limit.
+TEST(CliTest, DefaultBodyRateLimitKeepsTimeAllocatedPlansFlyable) {
+#if CLUTTERFLY_HAVE_PLANNER
+  TempDir dir;
+  const CliRun plan = RunCli("plan walls --time-allocation --json --quiet --out " + dir.File("a.json"));
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  const auto p = nlohmann::json::parse(plan.out);
+  EXPECT_EQ(p["limits"]["max_body_rate_rad_s"].get<double>(), 10.0);
+  EXPECT_LE(p["limits"]["proven_max_body_rate_rad_s"].get<double>(), 10.0);
+  EXPECT_TRUE(p["planner"]["time_allocation"].get<bool>());
+  const CliRun fly = RunCli("simulate " + dir.File("a.json") + " --runs 2 --json --quiet");
+  EXPECT_EQ(fly.exit_code, 0) << fly.err;
+  const auto s = nlohmann::json::parse(fly.out);
+  EXPECT_EQ(s["diverged"], 0);
+  EXPECT_EQ(s["collisions"], 0);
+  EXPECT_LT(s["worst_max_error_m"].get<double>(), 0.02);
+  const CliRun free = RunCli("plan walls --max-body-rate inf --json --quiet");
+  ASSERT_EQ(free.exit_code, 0) << free.err;
+  EXPECT_TRUE(nlohmann::json::parse(free.out)["limits"]["max_body_rate_rad_s"].is_null());
+#else
+  GTEST_SKIP() << "built without the planner";
+#endif
+}
+
 // Issue 14 item 2: jerk and body-rate limits, proven and recorded; bad values name the flag; a
 // timing they forbid is infeasible naming the limit.
 TEST(CliTest, JerkAndBodyRateLimitsAreProvenAndRecorded) {

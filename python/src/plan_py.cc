@@ -312,7 +312,8 @@ void DefinePlan(py::module_& m) {
         py::arg("tracking_margin") = 0.01, py::arg("require_margin") = 0.0, py::arg("inflation") = "bevel",
         py::arg("inflation_tolerance") = planning::PlanSettings{}.inflation_tolerance, py::arg("max_speed") = 1.0,
         py::arg("max_acceleration") = py::none(), py::arg("max_tilt") = py::none(),
-        py::arg("thrust_margin") = 0.2, py::arg("max_jerk") = py::none(), py::arg("max_body_rate") = py::none(),
+        py::arg("thrust_margin") = 0.2, py::arg("max_jerk") = py::none(),
+        py::arg("max_body_rate") = planning::kDefaultMaxBodyRate,
         py::arg("time_allocation") = false, py::arg("time_weight") = 0.0,
         py::arg("time_allocation_method") = "descent", py::arg("time_allocation_split") = false,
         py::arg("progress") = py::none(),
@@ -323,7 +324,8 @@ the certified plan timed uniformly: the fastest timing whose speed, acceleration
 are proven within max_speed (m/s, default 1), max_acceleration (m/s^2), max_tilt (degrees) and
 the default Crazyflie's thrust range less thrust_margin, or to `duration` (s) or a peak `speed`
 (m/s) with the limits proven (a timing outside them is infeasible). max_jerk (m/s^3) and
-max_body_rate (rad/s): the CLI's --max-jerk and --max-body-rate (default none).
+max_body_rate (rad/s): the CLI's --max-jerk (default none) and --max-body-rate (default 10;
+None or inf: none).
 
 environment: a course name, a YAML or URDF path, or a clutterfly.Environment.
 start, goal (3 numbers), via (N x 3), bounds (6 numbers), radius (m), seeds (N x 3, extra IRIS

@@ -326,7 +326,8 @@ DynamicLimits DynamicLimitsOf(const PlanSettings& s) {
     positive(*s.max_jerk, "max_jerk", "m/s^3");
     l.max_jerk = *s.max_jerk;
   }
-  if (s.max_body_rate) {
+  // +infinity lifts the body-rate limit (the command line's --max-body-rate inf).
+  if (s.max_body_rate && !(std::isinf(*s.max_body_rate) && *s.max_body_rate > 0.0)) {
     positive(*s.max_body_rate, "max_body_rate", "rad/s");
     l.max_body_rate = *s.max_body_rate;
   }

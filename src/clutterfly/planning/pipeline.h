@@ -84,6 +84,12 @@ or if tracking_margin is negative or not finite. */
 [[nodiscard]] PipelineResult PlanThroughEnvironment(const environment::Environment& environment,
                                                     const PipelineOptions& options = {});
 
+/** The default body-rate limit of a plan (rad/s): the largest of 8, 10 and 15 at which the
+simulated Crazyflie (TVLQR, the on-board attitude loop, 20 ms motor lag) flew time-allocated
+plans of the four courses at 1 m/s within the default 1 cm tracking margin, without divergence
+(bench/results/limits.md, "A default body-rate limit"). */
+inline constexpr double kDefaultMaxBodyRate = 10.0;
+
 /** A plan request in plain values with the defaults of `clutterfly plan` (docs/cli.md): what the
 command line and the Python module both turn into PipelineOptions, so the two plan alike. */
 struct PlanSettings {
@@ -126,10 +132,13 @@ struct PlanSettings {
   double max_speed{1.0};
   std::optional<double> max_acceleration;
   std::optional<double> max_tilt;
-  /** Jerk limit (m/s^3, > 0) and body-rate limit (rad/s, > 0; bounded through the jerk and the
-  thrust floor, DynamicLimits::max_body_rate); unset: none (the plans of earlier versions). */
+  /** Jerk limit (m/s^3, > 0; unset: none) and body-rate limit (rad/s, > 0, bounded through the
+  jerk and the thrust floor, DynamicLimits::max_body_rate; unset or +infinity: none, the plans of
+  earlier versions). The body rate is limited by default (kDefaultMaxBodyRate): without a limit
+  the time allocation shrinks pieces to tens of milliseconds, with jerks of hundreds of m/s^3
+  that the vehicle's motors and attitude loop cannot follow (docs/planning.md). */
   std::optional<double> max_jerk;
-  std::optional<double> max_body_rate;
+  std::optional<double> max_body_rate{kDefaultMaxBodyRate};
   /** The vehicle's mass-normalized collective thrust range (m/s^2) with every rotor at its
   least and its greatest speed, and gravity: by default the paper's Crazyflie
   (model::CollectiveThrustRange of the default model::VehicleParameters; callers with a vehicle

@@ -457,6 +457,11 @@ function limitsPlot() {
                     yaxis: 'y' + axis, line: { color: '#16a34a', dash: 'dot', width: 1.2 }, hoverinfo: 'skip' });
     }
     layout['yaxis' + axis] = Object.assign({}, layout.yaxis, { title: { text: title, font: { size: 10 } } });
+    // One time axis per panel (the grid is independent), zoomed together; only the bottom
+    // panel's carries the title, so that it sits under the last panel, not between the first two.
+    layout['xaxis' + axis] = { gridcolor: '#eef2f7', zeroline: false, matches: i === 0 ? undefined : 'x',
+                               showticklabels: i === rows.length - 1,
+                               title: i === rows.length - 1 ? { text: 'time [s]' } : undefined };
   });
   // The panels drawn, for a reader of the page (and the browser test): their titles in order.
   body.dataset.limitPanels = rows.map((r) => r[0]).join('|');

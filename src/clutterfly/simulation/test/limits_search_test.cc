@@ -50,7 +50,10 @@ LimitsSearchOptions IdealOptions(double max_error) {
   o.flights.max_error = max_error;
   o.flights.relative_tolerance = 0.1;
   o.flights.simulation = SimulationOptions::Ideal();
-  o.top = MaxSpeedTopLimits(planning::PlanSettings{}, false, model::VehicleParameters{});
+  // No top body rate, as `clutterfly maxspeed` by default: the search's second rung finds one.
+  planning::PlanSettings top;
+  top.max_body_rate.reset();
+  o.top = MaxSpeedTopLimits(top, false, model::VehicleParameters{});
   return o;
 }
 
