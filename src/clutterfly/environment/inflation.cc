@@ -214,8 +214,17 @@ std::vector<Vector3d> BevelDirections(const Obstacle& obstacle, double max_angle
 namespace {
 
 
-/** The general construction of InflateObstacle() (no shortcut). */
-Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options);
+/** What the bevel construction computed before its plane reduction: every plane (the directions
+D with their offsets, in order) and the indices of those kept. */
+struct BevelPlanes {
+  geometry::HPolytope all;
+  std::vector<Eigen::Index> kept;
+};
+
+/** The general construction of InflateObstacle() (no shortcut); with `planes` (bevel only), also
+what BevelPlanes holds (left empty for faces or an obstacle without vertices). */
+Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options,
+                        BevelPlanes* planes = nullptr);
 
 /** The bevel inflation of the box [-h, h]^3, for the inflation of every axis-aligned box with the
 same radius and options: the directions of a box do not depend on its size (its dihedral angles
@@ -317,7 +326,8 @@ Obstacle InflateObstacle(const Obstacle& obstacle, double radius, const Inflatio
 
 namespace {
 
-Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options) {
+Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const InflationOptions& options,
+                        BevelPlanes* planes) {
   Obstacle inflated;
   inflated.name = obstacle.name;
   if (options.method == InflationMethod::kFaces || obstacle.hull.num_vertices() == 0) {
@@ -358,7 +368,203 @@ Obstacle InflateGeneral(const Obstacle& obstacle, double radius, const Inflation
   }
   inflated.halfspaces = geometry::HPolytope(std::move(Ak), std::move(bk));
   inflated.hull = std::move(vertices);
+  if (planes != nullptr) {
+    planes->all = all;
+    planes->kept = std::move(keep);
+  }
   return inflated;
+}
+
+/** The obstacles of InflateObstacles() that share their face normals (a forest's vertical
+poles, which differ in position, radius and height only) take the combinatorics of their
+inflation from the first of them. P0 is that first one, D its bevel directions (they depend on
+the normals and on which faces meet at each vertex, both checked to be P0's) and Q0 its inflation
+by the general construction, qhull's dual hull of the planes d.x <= h_P0(d) + r |d|. For an
+obstacle P, the same planes with P's support function bound Q; each vertex w of Q0, with its set
+I(w) of planes through it (to 1e-9 of the scale), gives the point w_P where three independent
+planes of I(w) meet with P's offsets. If every w_P lies on the rest of I(w) and strictly (by more
+than 1e-9) inside every other plane of D, the w_P are exactly Q's vertices and Q has Q0's
+faces: each w_P is a vertex of Q (on independent tight planes, feasible) with the same tight
+planes, so its edges run along the same lines; along each, the segment to the neighbour w'_P
+(the vertex of Q0's edge, through the same two planes) is feasible and on a one-dimensional face:
+an edge of Q. So the w_P are closed under Q's edges, and Q's edge graph is connected: there is no
+other vertex. The planes kept are Q0's (a plane holds the same vertices). Found without a hull
+computation; the same polytope as the general construction of P (its directions are P0's to
+round-off), and checked against it in tests. */
+struct NormalTemplate {
+  Obstacle source;                        // P0
+  Obstacle inflated;                      // Q0
+  BevelPlanes planes;                     // D with P0's offsets, and those kept
+  std::vector<std::vector<int>> faces;    // per vertex of P0: the faces through it, ascending
+  std::vector<std::array<Eigen::Index, 3>> corner;  // per vertex of Q0: three independent planes through it
+  std::vector<Eigen::Matrix3d> inverse;   // per vertex of Q0: the inverse of their normals
+  std::vector<std::vector<Eigen::Index>> others;  // per vertex of Q0: the other planes through it
+  bool usable{false};
+};
+
+/** The faces of `o` through each of its vertices (within 1e-9 of the scale, as BevelDirections()
+finds them), ascending; `remap` maps o's face indices to the template's (identity if empty). */
+std::vector<std::vector<int>> FacesThroughVertices(const Obstacle& o, const std::vector<int>& remap) {
+  const Eigen::MatrixX3d& A = o.halfspaces.A();
+  const Eigen::VectorXd& b = o.halfspaces.b();
+  const Eigen::Matrix3Xd& V = o.hull.vertices();
+  const double on_face = 1e-9 * (1.0 + V.cwiseAbs().maxCoeff());
+  std::vector<std::vector<int>> out(static_cast<std::size_t>(V.cols()));
+  for (Eigen::Index k = 0; k < V.cols(); ++k) {
+    for (Eigen::Index i = 0; i < A.rows(); ++i) {
+      if (std::abs(A.row(i).dot(V.col(k)) - b[i]) <= on_face) {
+        out[static_cast<std::size_t>(k)].push_back(remap.empty() ? static_cast<int>(i) : remap[i]);
+      }
+    }
+    std::sort(out[static_cast<std::size_t>(k)].begin(), out[static_cast<std::size_t>(k)].end());
+  }
+  return out;
+}
+
+/** The template of P0 = source, with its inflation and planes (see NormalTemplate); usable only
+if every vertex of Q0 has three independent planes through it and lies strictly inside the others. */
+NormalTemplate MakeNormalTemplate(const Obstacle& source, Obstacle inflated, BevelPlanes planes) {
+  NormalTemplate t;
+  t.source = source;
+  t.inflated = std::move(inflated);
+  t.planes = std::move(planes);
+  const Eigen::MatrixX3d& A = t.planes.all.A();
+  const Eigen::VectorXd& b = t.planes.all.b();
+  const Eigen::Matrix3Xd& W = t.inflated.hull.vertices();
+  if (W.cols() == 0 || A.rows() == 0) return t;
+  const double on_face = 1e-9 * (1.0 + W.cwiseAbs().maxCoeff());
+  t.faces = FacesThroughVertices(source, {});
+  for (Eigen::Index j = 0; j < W.cols(); ++j) {
+    std::vector<Eigen::Index> through;
+    for (Eigen::Index k = 0; k < A.rows(); ++k) {
+      const double slack = A.row(k).dot(W.col(j)) - b[k];
+      if (slack > on_face) return t;  // round-off in the hull: leave it to the general construction
+      if (slack >= -on_face) through.push_back(k);
+    }
+    // Three independent planes: the first two of different directions, then the first that is
+    // well off their line (a determinant of at least 1e-3 for unit normals).
+    std::array<Eigen::Index, 3> c{-1, -1, -1};
+    Eigen::Matrix3d N;
+    for (std::size_t p = 0; p < through.size() && c[2] < 0; ++p) {
+      for (std::size_t q = p + 1; q < through.size() && c[2] < 0; ++q) {
+        for (std::size_t u = q + 1; u < through.size() && c[2] < 0; ++u) {
+          N.row(0) = A.row(through[p]);
+          N.row(1) = A.row(through[q]);
+          N.row(2) = A.row(through[u]);
+          if (std::abs(N.determinant()) >= 1e-3) c = {through[p], through[q], through[u]};
+        }
+      }
+    }
+    if (c[2] < 0) return t;
+    std::vector<Eigen::Index> rest;
+    for (const Eigen::Index k : through) {
+      if (k != c[0] && k != c[1] && k != c[2]) rest.push_back(k);
+    }
+    t.corner.push_back(c);
+    t.inverse.push_back(N.inverse());
+    t.others.push_back(std::move(rest));
+  }
+  t.usable = true;
+  return t;
+}
+
+/** The inflation of `obstacle` through `t` (usable), or nothing when the check of NormalTemplate
+fails or the obstacle's faces are not P0's (normals, and faces through corresponding vertices). */
+std::optional<Obstacle> InflateFromNormalTemplate(const NormalTemplate& t, const Obstacle& obstacle,
+                                                  double radius) {
+  const Eigen::MatrixX3d& A0 = t.source.halfspaces.A();
+  const Eigen::MatrixX3d& A = obstacle.halfspaces.A();
+  const Eigen::Matrix3Xd& V = obstacle.hull.vertices();
+  if (A.rows() != A0.rows() || V.cols() != t.source.hull.vertices().cols()) return std::nullopt;
+  // The template's face for each of the obstacle's faces (normals within 1e-9, one to one).
+  std::vector<int> remap(static_cast<std::size_t>(A.rows()), -1);
+  std::vector<char> taken(static_cast<std::size_t>(A0.rows()), 0);
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    for (Eigen::Index j = 0; j < A0.rows(); ++j) {
+      if (!taken[static_cast<std::size_t>(j)] && (A.row(i) - A0.row(j)).cwiseAbs().maxCoeff() <= 1e-9) {
+        remap[static_cast<std::size_t>(i)] = static_cast<int>(j);
+        taken[static_cast<std::size_t>(j)] = 1;
+        break;
+      }
+    }
+    if (remap[static_cast<std::size_t>(i)] < 0) return std::nullopt;
+  }
+  // The same faces through the vertices (as sets of vertices' face sets): the same directions D.
+  std::vector<std::vector<int>> faces = FacesThroughVertices(obstacle, remap);
+  std::vector<std::vector<int>> faces0 = t.faces;
+  std::sort(faces.begin(), faces.end());
+  std::sort(faces0.begin(), faces0.end());
+  if (faces != faces0) return std::nullopt;
+  // Every plane with the obstacle's support function, as the general construction computes it.
+  const Eigen::MatrixX3d& D = t.planes.all.A();
+  const Eigen::Index n = D.rows();
+  Eigen::VectorXd b(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Vector3d d = D.row(k).transpose();
+    b[k] = (V.transpose() * d).maxCoeff() + radius * std::max(1.0, d.norm());
+  }
+  const Eigen::Index vertices = static_cast<Eigen::Index>(t.corner.size());
+  Eigen::Matrix3Xd W(3, vertices);
+  for (Eigen::Index j = 0; j < vertices; ++j) {
+    const std::array<Eigen::Index, 3>& c = t.corner[static_cast<std::size_t>(j)];
+    W.col(j) = t.inverse[static_cast<std::size_t>(j)] * Vector3d(b[c[0]], b[c[1]], b[c[2]]);
+  }
+  const double on_face = 1e-9 * (1.0 + W.cwiseAbs().maxCoeff());
+  const Eigen::MatrixXd slack = (D * W).colwise() - b;  // n x vertices
+  std::vector<char> tight(static_cast<std::size_t>(n));
+  for (Eigen::Index j = 0; j < vertices; ++j) {
+    std::fill(tight.begin(), tight.end(), 0);
+    const std::array<Eigen::Index, 3>& c = t.corner[static_cast<std::size_t>(j)];
+    for (const Eigen::Index k : c) tight[static_cast<std::size_t>(k)] = 1;
+    for (const Eigen::Index k : t.others[static_cast<std::size_t>(j)]) {
+      if (std::abs(slack(k, j)) > on_face) return std::nullopt;
+      tight[static_cast<std::size_t>(k)] = 1;
+    }
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (!tight[static_cast<std::size_t>(k)] && slack(k, j) >= -on_face) return std::nullopt;
+    }
+  }
+  const std::vector<Eigen::Index>& kept = t.planes.kept;
+  Eigen::MatrixX3d Ak(static_cast<Eigen::Index>(kept.size()), 3);
+  Eigen::VectorXd bk(static_cast<Eigen::Index>(kept.size()));
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    Ak.row(static_cast<Eigen::Index>(k)) = D.row(kept[k]);
+    bk[static_cast<Eigen::Index>(k)] = b[kept[k]];
+  }
+  Obstacle inflated;
+  inflated.name = obstacle.name;
+  inflated.halfspaces = geometry::HPolytope(std::move(Ak), std::move(bk));
+  inflated.hull = geometry::VPolytope(std::move(W));
+  return inflated;
+}
+
+/** The obstacle's face normals rounded to 1e-9 and sorted: obstacles with equal keys may share
+a NormalTemplate (InflateFromNormalTemplate() checks the normals again). */
+std::vector<std::array<long long, 3>> NormalKey(const Obstacle& o) {
+  const Eigen::MatrixX3d& A = o.halfspaces.A();
+  std::vector<std::array<long long, 3>> key(static_cast<std::size_t>(A.rows()));
+  for (Eigen::Index i = 0; i < A.rows(); ++i) {
+    for (int c = 0; c < 3; ++c) key[static_cast<std::size_t>(i)][c] = std::llround(A(i, c) * 1e9);
+  }
+  std::sort(key.begin(), key.end());
+  return key;
+}
+
+/** Runs work(k) for k in [0, count) on up to `num_threads` workers (0: all cores), at least
+kMinPerThread items per worker. */
+template <typename Work>
+void OnWorkers(std::size_t count, int num_threads, std::size_t min_per_thread, const Work& work) {
+  std::atomic<std::size_t> next{0};
+  auto loop = [&] {
+    for (std::size_t k = next++; k < count; k = next++) work(k);
+  };
+  int threads = num_threads > 0 ? num_threads
+                                : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), count / min_per_thread));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(loop);
+  loop();
+  for (std::thread& t : pool) t.join();
 }
 
 }  // namespace
@@ -386,29 +592,70 @@ std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, d
     }
     general.push_back(i);
   }
-  // The rest independently on the workers, each stored at its index; the error of the lowest
-  // index is rethrown, as a serial loop would throw it.
-  std::vector<std::exception_ptr> errors(general.size());
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t k = next++; k < general.size(); k = next++) {
-      try {
-        inflated[general[k]] = InflateObstacle(obstacles[general[k]], radius, options);
-      } catch (...) {
-        errors[k] = std::current_exception();
+  // Obstacles with the same face normals (bevel): the first of each class takes the general
+  // construction and serves as the others' template (NormalTemplate); the rest, and every
+  // obstacle of a class of one, take the general construction too.
+  std::vector<std::size_t> leaders;  // general construction, on the workers
+  std::vector<std::size_t> members;  // from their class's template
+  std::vector<std::size_t> leader_of(obstacles.size(), 0);
+  if (radius > 0.0 && options.method == InflationMethod::kBevel) {
+    std::map<std::vector<std::array<long long, 3>>, std::vector<std::size_t>> classes;
+    for (const std::size_t i : general) {
+      if (obstacles[i].hull.num_vertices() == 0 || obstacles[i].halfspaces.num_faces() == 0) {
+        leaders.push_back(i);
+        continue;
+      }
+      classes[NormalKey(obstacles[i])].push_back(i);
+    }
+    for (const auto& [key, indices] : classes) {
+      leaders.push_back(indices.front());
+      for (std::size_t k = 1; k < indices.size(); ++k) {
+        members.push_back(indices[k]);
+        leader_of[indices[k]] = indices.front();
       }
     }
-  };
+    std::sort(leaders.begin(), leaders.end());
+    std::sort(members.begin(), members.end());
+  } else {
+    leaders = general;
+  }
+  // Each obstacle independently on the workers, stored at its index; the error of the lowest
+  // index is rethrown, as a serial loop would throw it.
+  std::vector<std::exception_ptr> errors(obstacles.size());
+  std::vector<char> leads(obstacles.size(), 0);  // a leader of a class of two or more
+  for (const std::size_t i : members) leads[leader_of[i]] = 1;
+  std::map<std::size_t, BevelPlanes> leader_planes;  // filled before the workers start
+  for (const std::size_t i : members) leader_planes[leader_of[i]];
   constexpr std::size_t kMinPerThread = 8;  // a hull takes 0.05 to 0.5 ms, a thread's start ~0.05
-  int threads = options.num_threads > 0
-                    ? options.num_threads
-                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  threads = static_cast<int>(
-      std::min<std::size_t>(static_cast<std::size_t>(threads), general.size() / kMinPerThread));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  OnWorkers(leaders.size(), options.num_threads, kMinPerThread, [&](std::size_t k) {
+    const std::size_t i = leaders[k];
+    try {
+      // (radius > 0 and bevel here, as for InflateObstacle()'s general construction.)
+      inflated[i] = leads[i] ? InflateGeneral(obstacles[i], radius, options, &leader_planes.at(i))
+                             : InflateObstacle(obstacles[i], radius, options);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  if (!members.empty()) {
+    std::map<std::size_t, NormalTemplate> templates;  // by leader
+    for (auto& [l, planes] : leader_planes) {
+      templates.emplace(l, errors[l] ? NormalTemplate{}
+                                     : MakeNormalTemplate(obstacles[l], inflated[l], std::move(planes)));
+    }
+    constexpr std::size_t kMinMembersPerThread = 64;  // a template's copy takes a few us
+    OnWorkers(members.size(), options.num_threads, kMinMembersPerThread, [&](std::size_t k) {
+      const std::size_t i = members[k];
+      try {
+        const NormalTemplate& t = templates.at(leader_of[i]);
+        std::optional<Obstacle> fast;
+        if (t.usable) fast = InflateFromNormalTemplate(t, obstacles[i], radius);
+        inflated[i] = fast ? *std::move(fast) : InflateObstacle(obstacles[i], radius, options);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    });
+  }
   for (const std::exception_ptr& e : errors) {
     if (e) std::rethrow_exception(e);
   }

@@ -109,9 +109,16 @@ hold the planes (unit normals), hull the vertices (qhull). radius 0 returns the 
                                        const InflationOptions& options = {});
 
 /** Every obstacle inflated as InflateObstacle() does (the two-argument form in environment.h uses
-the default options: bevel). Axis-aligned boxes (bevel) share one template; the other obstacles
-(a hull computation each) are spread over options.num_threads workers, one per 8 of them at
-most, each result stored at its obstacle's index: the same output for any thread count.
+the default options: bevel). Axis-aligned boxes (bevel) share one template. Obstacles whose face
+normals agree to 1e-9 and whose vertices have the same faces through them (vertical poles of any
+radius, height and place; copies of one shape) form a class: its first obstacle (lowest index)
+takes the general construction, and each other one takes the same planes with its own support
+function and the vertices where the same planes meet, when a check (inflation.cc,
+NormalTemplate) proves those are all its inflation's vertices; otherwise the general
+construction. Either way the same polytope to round-off, without a hull computation for the
+class's others. The hull computations are spread over options.num_threads workers, one per 8 of
+them at most, each result stored at its obstacle's index: the same output for any thread count
+(a class's others depend on its first obstacle, which is the same whatever the threads).
 @throws as InflateObstacle() (for several failing obstacles, the error of the lowest index), or
 std::invalid_argument if options.num_threads is negative. */
 [[nodiscard]] std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles,

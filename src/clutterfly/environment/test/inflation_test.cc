@@ -219,6 +219,21 @@ bool SameColumns(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, double to
   return true;
 }
 
+// Every column of `a` is within `tol` of some column of `b` and the other way round: the same
+// point set to `tol` (the general construction may split a vertex where more than three planes
+// meet into several a few ulps apart, as a ball's copies show).
+bool SamePoints(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, double tol) {
+  auto within = [tol](const Eigen::Matrix3Xd& x, const Eigen::Matrix3Xd& y) {
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+      bool found = false;
+      for (Eigen::Index j = 0; j < y.cols() && !found; ++j) found = (x.col(i) - y.col(j)).norm() <= tol;
+      if (!found) return false;
+    }
+    return true;
+  };
+  return a.cols() > 0 && b.cols() > 0 && within(a, b) && within(b, a);
+}
+
 Eigen::Matrix3Xd Planes(const geometry::HPolytope& h) {
   Eigen::Matrix3Xd p(3, h.num_faces());
   for (int k = 0; k < h.num_faces(); ++k) p.col(k) = h.A().row(k).transpose();
@@ -273,10 +288,80 @@ TEST(BevelInflation, AxisAlignedBoxShortcutMatchesTheGeneralConstruction) {
                           InflateObstacle(turned, 0.1).hull.vertices(), 1e-12));
 }
 
+// Obstacles that share their face normals (vertical poles of any radius, height and place;
+// copies of a sphere; boxes of one rotation) take their inflation from the first of them
+// (NormalTemplate in inflation.cc, no hull computation): the planes and vertices of the general
+// construction (qhull's dual hull, InflateObstacle()) to round-off, for both tolerances, radii
+// from 1 cm to 0.2 m, octagonal and 16-sided poles. Obstacles with the same normals but another
+// normal fan (an octahedron and a tetrahedron truncated by the same eight planes) get the general
+// construction's answer as well.
+TEST(BevelInflation, SharedNormalsTemplateMatchesTheGeneralConstruction) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Obstacle> field;
+  for (int k = 0; k < 24; ++k) {
+    const Eigen::Vector3d at(20.0 * u(rng), 6.0 * u(rng), -0.05 - 0.5 * u(rng));
+    field.push_back(MakeCylinder("pole_" + std::to_string(k), at,
+                                 at + Eigen::Vector3d(0, 0, 0.3 + 2.0 * u(rng)), 0.01 + 0.3 * u(rng)));
+    field.push_back(MakeCylinder("pole16_" + std::to_string(k), at + Eigen::Vector3d(0, 7, 0),
+                                 at + Eigen::Vector3d(0, 7, 1.1), 0.01 + 0.02 * u(rng), 16));
+  }
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d at(3.0 * k, -5.0, 0.5);
+    field.push_back(MakeSphere("ball_" + std::to_string(k), at, 0.1));
+    field.push_back(MakeBox("crate_" + std::to_string(k), at + Eigen::Vector3d(0, -3, 0),
+                            Eigen::Vector3d(0.1 + u(rng), 0.1 + u(rng), 0.1 + u(rng)),
+                            Eigen::Vector3d(0.1, 0.2, 0.3)));
+  }
+  // The eight planes (+-1, +-1, +-1).x <= b: the octahedron (b = 1, four faces at each vertex) and
+  // with b = 0.6 on four of them a truncated tetrahedron (three at each): one class, two fans.
+  for (const double low : {1.0, 0.6, 1.0, 0.6}) {
+    Eigen::MatrixX3d A(8, 3);
+    Eigen::VectorXd b(8);
+    for (int s = 0; s < 8; ++s) {
+      const Eigen::Vector3d n((s & 1) ? -1 : 1, (s & 2) ? -1 : 1, (s & 4) ? -1 : 1);
+      A.row(s) = n.transpose() / std::sqrt(3.0);
+      b[s] = (((s & 1) + ((s >> 1) & 1) + ((s >> 2) & 1)) % 2 == 0 ? 1.0 : low) / std::sqrt(3.0);
+    }
+    const Eigen::Vector3d shift(4.0 * static_cast<double>(field.size() % 5), 12.0, 0.0);
+    field.push_back(MakeObstacle("octa_" + std::to_string(field.size()),
+                                 geometry::HPolytope(A, b).ToVPolytope().vertices().colwise() + shift));
+  }
+  for (const double tolerance : {0.15, 0.05}) {
+    for (const double radius : {0.01, 0.05, 0.2}) {
+      InflationOptions options;
+      options.tolerance = tolerance;
+      const std::vector<Obstacle> fast = InflateObstacles(field, radius, options);
+      for (std::size_t i = 0; i < field.size(); ++i) {
+        SCOPED_TRACE(field[i].name + ", tolerance " + std::to_string(tolerance) + ", radius " +
+                     std::to_string(radius));
+        const Obstacle general = InflateObstacle(field[i], radius, options);
+        const double tol = 1e-9 * (1.0 + field[i].hull.vertices().cwiseAbs().maxCoeff());
+        EXPECT_TRUE(SamePoints(fast[i].hull.vertices(), general.hull.vertices(), tol))
+            << fast[i].hull.num_vertices() << " vertices against " << general.hull.num_vertices();
+        ASSERT_EQ(fast[i].halfspaces.num_faces(), general.halfspaces.num_faces());
+        EXPECT_TRUE(SameColumns(Planes(fast[i].halfspaces), Planes(general.halfspaces), 1e-9));
+        for (int k = 0; k < fast[i].halfspaces.num_faces(); ++k) {
+          for (int j = 0; j < general.halfspaces.num_faces(); ++j) {
+            if ((fast[i].halfspaces.A().row(k) - general.halfspaces.A().row(j)).norm() <= 1e-9) {
+              EXPECT_NEAR(fast[i].halfspaces.b()[k], general.halfspaces.b()[j], tol);
+            }
+          }
+        }
+        // Every vertex on its planes: the hull and the half-spaces are one polytope.
+        for (int j = 0; j < fast[i].hull.num_vertices(); ++j) {
+          EXPECT_LE(fast[i].halfspaces.MaxViolation(fast[i].hull.vertices().col(j)), tol);
+        }
+      }
+    }
+  }
+}
+
 TEST(BevelInflation, ObstaclesOnSeveralThreadsEqualOneAtATime) {
   // 12 rounds of the random shapes (hulls, rotated boxes, poles, strings, balls) moved apart,
   // with axis-aligned boxes (the template path) between them: every thread count gives, at
-  // every index, exactly what InflateObstacle() gives for that obstacle alone.
+  // every index, exactly what one thread gives, and that is what InflateObstacle() gives for
+  // the obstacle alone (to round-off).
   std::mt19937 rng(11);
   std::vector<Obstacle> field;
   for (int round = 0; round < 12; ++round) {
@@ -292,11 +377,18 @@ TEST(BevelInflation, ObstaclesOnSeveralThreadsEqualOneAtATime) {
   for (const InflationMethod method : {InflationMethod::kBevel, InflationMethod::kFaces}) {
     InflationOptions options;
     options.method = method;
-    std::vector<Obstacle> alone;
-    for (const Obstacle& o : field) {
-      alone.push_back(AxisAlignedBoxOf(o) && method == InflationMethod::kBevel
-                          ? InflateObstacles({o}, radius, options)[0]  // the template, 1 obstacle
-                          : InflateObstacle(o, radius, options));
+    // One thread, against the obstacle alone (the general construction; the box template for
+    // axis-aligned boxes): the same polytope, to round-off where a class of equal normals (the
+    // balls) takes its first member's template.
+    options.num_threads = 1;
+    const std::vector<Obstacle> alone = InflateObstacles(field, radius, options);
+    for (std::size_t i = 0; i < field.size(); ++i) {
+      const Obstacle single = AxisAlignedBoxOf(field[i]) && method == InflationMethod::kBevel
+                                  ? InflateObstacles({field[i]}, radius, options)[0]
+                                  : InflateObstacle(field[i], radius, options);
+      const double tol = 1e-9 * (1.0 + field[i].hull.vertices().cwiseAbs().maxCoeff());
+      EXPECT_TRUE(SamePoints(alone[i].hull.vertices(), single.hull.vertices(), tol)) << field[i].name;
+      EXPECT_TRUE(SameColumns(Planes(alone[i].halfspaces), Planes(single.halfspaces), 1e-9)) << field[i].name;
     }
     for (const int threads : {1, 2, 8, 0}) {
       options.num_threads = threads;
