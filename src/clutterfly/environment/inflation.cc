@@ -432,7 +432,11 @@ NormalTemplate MakeNormalTemplate(const Obstacle& source, Obstacle inflated, Bev
   const Eigen::VectorXd& b = t.planes.all.b();
   const Eigen::Matrix3Xd& W = t.inflated.hull.vertices();
   if (W.cols() == 0 || A.rows() == 0) return t;
-  const double on_face = 1e-9 * (1.0 + W.cwiseAbs().maxCoeff());
+  // The tolerance scales with the obstacle's size, not with its distance from the origin: far
+  // away, round-off exceeds it and the check fails (the general construction then), rather than
+  // accept a combinatorial difference at that scale.
+  const Vector3d centre = 0.5 * (W.rowwise().minCoeff() + W.rowwise().maxCoeff());
+  const double on_face = 1e-9 * (1.0 + (W.colwise() - centre).cwiseAbs().maxCoeff());
   t.faces = FacesThroughVertices(source, {});
   for (Eigen::Index j = 0; j < W.cols(); ++j) {
     std::vector<Eigen::Index> through;
@@ -503,14 +507,18 @@ std::optional<Obstacle> InflateFromNormalTemplate(const NormalTemplate& t, const
     const Vector3d d = D.row(k).transpose();
     b[k] = (V.transpose() * d).maxCoeff() + radius * std::max(1.0, d.norm());
   }
+  // The vertices and the check in coordinates about the obstacle's box centre (the tolerance
+  // scales with its size, as in MakeNormalTemplate()).
+  const Vector3d centre = 0.5 * (V.rowwise().minCoeff() + V.rowwise().maxCoeff());
+  const Eigen::VectorXd local = b - D * centre;
   const Eigen::Index vertices = static_cast<Eigen::Index>(t.corner.size());
   Eigen::Matrix3Xd W(3, vertices);
   for (Eigen::Index j = 0; j < vertices; ++j) {
     const std::array<Eigen::Index, 3>& c = t.corner[static_cast<std::size_t>(j)];
-    W.col(j) = t.inverse[static_cast<std::size_t>(j)] * Vector3d(b[c[0]], b[c[1]], b[c[2]]);
+    W.col(j) = t.inverse[static_cast<std::size_t>(j)] * Vector3d(local[c[0]], local[c[1]], local[c[2]]);
   }
   const double on_face = 1e-9 * (1.0 + W.cwiseAbs().maxCoeff());
-  const Eigen::MatrixXd slack = (D * W).colwise() - b;  // n x vertices
+  const Eigen::MatrixXd slack = (D * W).colwise() - local;  // n x vertices
   std::vector<char> tight(static_cast<std::size_t>(n));
   for (Eigen::Index j = 0; j < vertices; ++j) {
     std::fill(tight.begin(), tight.end(), 0);
@@ -534,7 +542,7 @@ std::optional<Obstacle> InflateFromNormalTemplate(const NormalTemplate& t, const
   Obstacle inflated;
   inflated.name = obstacle.name;
   inflated.halfspaces = geometry::HPolytope(std::move(Ak), std::move(bk));
-  inflated.hull = geometry::VPolytope(std::move(W));
+  inflated.hull = geometry::VPolytope(W.colwise() + centre);
   return inflated;
 }
 
