@@ -445,8 +445,8 @@ NormalTemplate MakeNormalTemplate(const Obstacle& source, Obstacle inflated, Bev
       if (slack > on_face) return t;  // round-off in the hull: leave it to the general construction
       if (slack >= -on_face) through.push_back(k);
     }
-    // Three independent planes: the first two of different directions, then the first that is
-    // well off their line (a determinant of at least 1e-3 for unit normals).
+    // Three independent planes: the first triple (in plane order) whose unit normals have a
+    // determinant of at least 1e-3.
     std::array<Eigen::Index, 3> c{-1, -1, -1};
     Eigen::Matrix3d N;
     for (std::size_t p = 0; p < through.size() && c[2] < 0; ++p) {
