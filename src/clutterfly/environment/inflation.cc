@@ -651,16 +651,34 @@ std::vector<Obstacle> InflateObstacles(const std::vector<Obstacle>& obstacles, d
       templates.emplace(l, errors[l] ? NormalTemplate{}
                                      : MakeNormalTemplate(obstacles[l], inflated[l], std::move(planes)));
     }
-    constexpr std::size_t kMinMembersPerThread = 64;  // a template's copy takes a few us
+    // The templates' checks first (a few us each); what they refuse then takes the general
+    // construction, as many hulls per worker as the leaders.
+    constexpr std::size_t kMinMembersPerThread = 64;
+    std::vector<char> refused(members.size(), 0);
     OnWorkers(members.size(), options.num_threads, kMinMembersPerThread, [&](std::size_t k) {
       const std::size_t i = members[k];
       try {
         const NormalTemplate& t = templates.at(leader_of[i]);
         std::optional<Obstacle> fast;
         if (t.usable) fast = InflateFromNormalTemplate(t, obstacles[i], radius);
-        inflated[i] = fast ? *std::move(fast) : InflateObstacle(obstacles[i], radius, options);
+        if (fast) {
+          inflated[i] = *std::move(fast);
+        } else {
+          refused[k] = 1;
+        }
       } catch (...) {
         errors[i] = std::current_exception();
+      }
+    });
+    std::vector<std::size_t> rest;
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      if (refused[k]) rest.push_back(members[k]);
+    }
+    OnWorkers(rest.size(), options.num_threads, kMinPerThread, [&](std::size_t k) {
+      try {
+        inflated[rest[k]] = InflateObstacle(obstacles[rest[k]], radius, options);
+      } catch (...) {
+        errors[rest[k]] = std::current_exception();
       }
     });
   }
