@@ -3,6 +3,10 @@
 # What the libraries link (also what the installed CMake package finds again):
 include(${CMAKE_CURRENT_LIST_DIR}/LibraryDependencies.cmake)
 find_package(CLI11 REQUIRED)
+# SDFormat worlds (libsdformat-dev; brings ignition-math6): linked only by the plugin that the
+# environment library opens on the first .sdf/.world load (environment/sdf_plugin.h), so the
+# installed package does not need it.
+find_package(sdformat12 REQUIRED)
 
 # lcm-gen generates the LCM message types at build time.
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)

@@ -22,7 +22,6 @@ if(NOT TARGET yaml-cpp::yaml-cpp)
   target_link_libraries(yaml-cpp::yaml-cpp INTERFACE yaml-cpp)
 endif()
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
-find_package(sdformat12 REQUIRED)  # SDFormat worlds (libsdformat-dev; brings ignition-math6)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 

@@ -61,6 +61,33 @@ TEST(RobotFilesCli, SdfWorldWithAMissingModel) {
   EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 
+// libsdformat is opened only by a process that reads SDFormat (the plugin, environment/
+// sdf_plugin.h): the dynamic loader's own record of what it loaded (LD_DEBUG=files) says which.
+TEST(RobotFilesCli, LibsdformatIsLoadedOnlyWhenAnSdfFileIsRead) {
+  const TempDir dir;
+  std::ofstream(dir.File("box.sdf"))
+      << "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\"><model name=\"m\"><static>true</static>"
+         "<link name=\"l\"><collision name=\"c\"><geometry><box><size>0.2 0.3 0.4</size></box>"
+         "</geometry></collision></link></model></sdf>\n";
+  auto loaded = [](const std::string& err, const std::string& library) {
+    return err.find("file=" + library) != std::string::npos;
+  };
+  for (const std::string& args : {std::string("--version"), std::string("courses"),
+                                  std::string("env show forest")}) {
+    const CliRun run = RunCli(args, "", "LD_DEBUG=files");
+    EXPECT_EQ(run.exit_code, 0) << args << ": " << run.out;
+    ASSERT_TRUE(loaded(run.err, "libc.so")) << args << ": no LD_DEBUG record: " << run.err;
+    EXPECT_FALSE(loaded(run.err, "libsdformat")) << args;
+    EXPECT_FALSE(loaded(run.err, "libignition-math")) << args;
+    EXPECT_FALSE(loaded(run.err, "libclutterfly_sdformat")) << args;
+  }
+  const CliRun sdf = RunCli("env show " + dir.File("box.sdf"), "", "LD_DEBUG=files");
+  EXPECT_EQ(sdf.exit_code, 0) << sdf.out;
+  EXPECT_THAT(sdf.out, HasSubstr("m::l::c"));
+  EXPECT_TRUE(loaded(sdf.err, "libclutterfly_sdformat.so")) << sdf.err;
+  EXPECT_TRUE(loaded(sdf.err, "libsdformat")) << sdf.err;
+}
+
 #if CLUTTERFLY_HAVE_PLANNER
 // A Gazebo-style world (a model folder found through GAZEBO_MODEL_PATH, a ground plane): the
 // plan is certified and `simulate` reads the same world again from the plan's record.

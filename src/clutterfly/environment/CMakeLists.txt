@@ -27,8 +27,26 @@ clutterfly_add_module(environment
   DEPS clutterfly::geometry Threads::Threads)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
-# SDFormat worlds (sdf_loader.cc).
-target_link_libraries(clutterfly_environment PRIVATE sdformat12::sdformat12)
+# SDFormat worlds: libsdformat lives in a plugin that sdf_loader.cc opens with dlopen() on the
+# first .sdf/.world load, so that libsdformat's and ignition-math's static initializers (about
+# 30 ms of regex compiling) run only in processes that read SDFormat (sdf_plugin.h,
+# bench/results/startup.md). The dynamic loader finds the plugin by name through the calling
+# program's RUNPATH: the build tree's lib/ for everything built here (this library's interface),
+# <prefix>/<libdir> for programs built against the installed package; the Python module carries
+# its own copy (python/CMakeLists.txt).
+add_library(clutterfly_sdformat MODULE sdf_plugin.cc)
+target_compile_features(clutterfly_sdformat PRIVATE cxx_std_20)
+target_compile_options(clutterfly_sdformat PRIVATE ${CLUTTERFLY_WARNINGS})
+target_include_directories(clutterfly_sdformat PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(clutterfly_sdformat PRIVATE sdformat12::sdformat12 Eigen3::Eigen)
+set_target_properties(clutterfly_sdformat PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+install(TARGETS clutterfly_sdformat LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp)
+add_dependencies(clutterfly_environment clutterfly_sdformat)
+target_link_libraries(clutterfly_environment PRIVATE ${CMAKE_DL_LIBS})
+target_link_options(clutterfly_environment INTERFACE
+  "$<BUILD_INTERFACE:LINKER:-rpath,${PROJECT_BINARY_DIR}/lib>"
+  "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}>")
 # Meshes (mesh_obstacles.cc): assimp, and zlib for 3MF's unit.
 target_link_libraries(clutterfly_environment PRIVATE assimp::assimp ZLIB::ZLIB)
 

@@ -1,4 +1,6 @@
-// SDFormat input through libsdformat: every collision of every model in the world frame.
+// SDFormat input: libsdformat (in the plugin libclutterfly_sdformat.so, opened on the first
+// SDFormat load: sdf_plugin.h says why) reads the document and poses every collision of every
+// model in the world frame; this file checks what it read and builds the obstacles.
 
 #include <cmath>
 #include <filesystem>
@@ -12,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include <sdf/sdf.hh>
+#include <dlfcn.h>
 #include <tinyxml.h>
 
 #include <Eigen/Geometry>
@@ -22,6 +24,7 @@
 #include "clutterfly/environment/mesh_obstacles.h"
 #include "clutterfly/environment/primitives.h"
 #include "clutterfly/environment/resource_paths.h"
+#include "clutterfly/environment/sdf_plugin.h"
 #include "clutterfly/environment/text.h"
 
 namespace clutterfly::environment {
@@ -29,21 +32,48 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// libsdformat's console and parser configuration are process-wide: one parse at a time.
-std::mutex& SdfMutex() {
-  static std::mutex mutex;
-  return mutex;
+// The plugin's entry point, opened once per process and kept (libsdformat keeps process-wide
+// state). The dynamic loader finds the plugin by its file name through the calling program's
+// RUNPATH (set by the build for the build tree and the install, see CMakeLists.txt),
+// LD_LIBRARY_PATH and the system's library folders.
+internal::SdfPluginReadFunction SdfPlugin(const std::string& source) {
+  struct Plugin {
+    internal::SdfPluginReadFunction read = nullptr;
+    std::string error;
+  };
+  static const Plugin plugin = [] {
+    Plugin p;
+    const std::string what = std::string("SDFormat files are read by the plugin ") +
+                             internal::kSdfPluginFile + " (built and installed with clutterfly)";
+    dlerror();
+    void* handle = dlopen(internal::kSdfPluginFile, RTLD_NOW | RTLD_LOCAL);
+    if (handle == nullptr) {
+      const char* error = dlerror();
+      p.error = what + ", which could not be loaded: " + (error ? error : "unknown error") +
+                "; expected it in the program's RUNPATH, LD_LIBRARY_PATH or the system's library folders";
+      return p;
+    }
+    const auto abi = reinterpret_cast<internal::SdfPluginAbiFunction>(
+        dlsym(handle, internal::kSdfPluginAbiSymbol));
+    const auto read = reinterpret_cast<internal::SdfPluginReadFunction>(
+        dlsym(handle, internal::kSdfPluginReadSymbol));
+    if (abi == nullptr || read == nullptr) {
+      p.error = what + ", but the library loaded has no " + internal::kSdfPluginAbiSymbol +
+                " or " + internal::kSdfPluginReadSymbol + "; expected clutterfly's plugin";
+    } else if (abi() != internal::SdfPluginAbiStamp()) {
+      p.error = what + ", but the library loaded was built from other clutterfly sources (ABI " +
+                std::to_string(abi()) + ", expected " + std::to_string(internal::SdfPluginAbiStamp()) +
+                "); expected the plugin of this build";
+    } else {
+      p.read = read;
+    }
+    return p;
+  }();
+  if (plugin.read == nullptr) throw std::invalid_argument(source + ": " + plugin.error);
+  return plugin.read;
 }
 
-Eigen::Isometry3d ToIsometry(const ignition::math::Pose3d& pose) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  const ignition::math::Quaterniond& q = pose.Rot();
-  T.linear() = Eigen::Quaterniond(q.W(), q.X(), q.Y(), q.Z()).normalized().toRotationMatrix();
-  T.translation() = Eigen::Vector3d(pose.Pos().X(), pose.Pos().Y(), pose.Pos().Z());
-  return T;
-}
-
-Eigen::Vector3d ToEigen(const ignition::math::Vector3d& v) { return {v.X(), v.Y(), v.Z()}; }
+Eigen::Vector3d ToEigen(const std::array<double, 3>& v) { return {v[0], v[1], v[2]}; }
 
 // libsdformat's file name for what was parsed from a string.
 bool IsDataString(const std::string& path) {
@@ -64,47 +94,36 @@ class SdfReader {
 
   Environment Parse(const std::string* text) {
     CheckXml(text);
-    sdf::Root root;
-    sdf::Errors errors;
+    const internal::SdfPluginReadFunction read = SdfPlugin(source_);
+    internal::SdfRequest request;
+    request.source = source_;
+    request.text = text;
+    request.model_paths = options_.package_paths;
+    request.find = [this](const std::string& uri) { return Find(uri); };
+    internal::SdfDocument document;
     {
       // libsdformat tries urdfdom on what may be URDF, which prints through console_bridge.
       const std::lock_guard<std::mutex> console_lock(internal::ConsoleBridgeMutex());
       const internal::ConsoleCapture capture;
-      const std::lock_guard<std::mutex> lock(SdfMutex());
-      sdf::Console::Instance()->SetQuiet(true);
-      sdf::ParserConfig config;
-      config.SetWarningsPolicy(sdf::EnforcementPolicy::LOG);
-      // --package-path folders first for model:// (libsdformat searches its URI map before
-      // SDF_PATH); everything else, package:// included, through the callback.
-      for (const std::string& folder : options_.package_paths) {
-        config.AddURIPath("model://", folder);
-      }
-      config.SetFindCallback([this](const std::string& uri) { return Find(uri); });
-      try {
-        errors = text != nullptr ? root.LoadSdfString(*text, config) : root.Load(source_, config);
-      } catch (const sdf::Exception& e) {
-        // libsdformat's own exceptions (not std::exception) for what its asserts reject.
-        throw std::invalid_argument(source_ + ": libsdformat: " + e.GetErrorStr());
-      }
+      read(request, &document);
     }
-    if (!errors.empty()) ThrowErrors(errors);
+    if (document.exception) {
+      throw std::invalid_argument(source_ + ": libsdformat: " + *document.exception);
+    }
+    if (!document.errors.empty()) ThrowErrors(document.errors);
 
     Environment env;
     env.name = source_;
-    if (root.WorldCount() > 0) {
-      const sdf::World* world = root.WorldByIndex(0);
-      for (uint64_t i = 0; i < world->ModelCount(); ++i) {
-        const sdf::Model* model = world->ModelByIndex(i);
-        ignition::math::Pose3d pose;
-        CheckResolve(model->SemanticPose().Resolve(pose, "world"), "model '" + model->Name() + "'");
-        ReadModel(*model, ToIsometry(pose), model->Name(), &env);
+    for (const internal::SdfCollision& collision : document.collisions) {
+      const std::string element = "collision '" + collision.name + "'";
+      if (!collision.has_geometry) Fail(element, "no geometry");
+      Eigen::Isometry3d T;
+      T.matrix() = Eigen::Map<const Eigen::Matrix4d>(collision.world_from_collision.data());
+      for (Obstacle& o : MakeGeometry(collision.name, element, T, collision)) {
+        env.obstacles.push_back(std::move(o));
       }
-    } else if (root.Model() != nullptr) {
-      const sdf::Model* model = root.Model();
-      ReadModel(*model, ToIsometry(model->RawPose()), model->Name(), &env);
-    } else {
-      Fail("document", "no <world> and no <model>; expected an SDFormat world or model");
     }
+    if (document.failure) Fail(document.failure->first, document.failure->second);
 
     FillMissionDefaults(&env, false, false, false, false);
     if (!planes_.empty()) AddPlanes(&env);
@@ -147,16 +166,16 @@ class SdfReader {
     }
   }
 
-  [[noreturn]] void ThrowErrors(const sdf::Errors& errors) const {
+  [[noreturn]] void ThrowErrors(const std::vector<internal::SdfError>& errors) const {
     // libsdformat reports a bad element and then each element around it ("Error reading
     // element <box>", "<geometry>", ...): the first error is the one that says what is wrong.
     std::string message;
-    for (const sdf::Error& e : errors) {
+    for (const internal::SdfError& e : errors) {
       if (!message.empty()) break;
-      std::string where = e.FilePath() ? *e.FilePath() : source_;
+      std::string where = e.file_path ? *e.file_path : source_;
       if (IsDataString(where)) where = source_;
-      if (e.LineNumber()) where += ":" + std::to_string(*e.LineNumber());
-      std::string text = e.Message();
+      if (e.line) where += ":" + std::to_string(*e.line);
+      std::string text = e.message;
       for (char& c : text) {
         if (c == '\n' || c == '\r') c = ' ';
       }
@@ -170,53 +189,17 @@ class SdfReader {
     throw std::invalid_argument(message);
   }
 
-  void CheckResolve(const sdf::Errors& errors, const std::string& element) const {
-    if (errors.empty()) return;
-    std::string text;
-    for (const sdf::Error& e : errors) text += (text.empty() ? "" : "; ") + e.Message();
-    Fail(element, "cannot resolve its pose: " + text);
-  }
-
-  // `T_world_model`: the model frame in the world. Links and nested models are resolved in the
-  // model's own scope ("__model__"), then composed.
-  void ReadModel(const sdf::Model& model, const Eigen::Isometry3d& T_world_model,
-                 const std::string& scoped, Environment* env) {
-    if (++models_read_ > 1000000) Fail("model '" + scoped + "'", "more than 10^6 models");
-    for (uint64_t i = 0; i < model.LinkCount(); ++i) {
-      const sdf::Link* link = model.LinkByIndex(i);
-      for (uint64_t j = 0; j < link->CollisionCount(); ++j) {
-        const sdf::Collision* collision = link->CollisionByIndex(j);
-        const std::string name = scoped + "::" + link->Name() + "::" + collision->Name();
-        const std::string element = "collision '" + name + "'";
-        ignition::math::Pose3d pose;
-        CheckResolve(collision->SemanticPose().Resolve(pose, "__model__"), element);
-        const sdf::Geometry* geometry = collision->Geom();
-        if (geometry == nullptr) Fail(element, "no geometry");
-        for (Obstacle& o : MakeGeometry(name, element, T_world_model * ToIsometry(pose), *geometry)) {
-          env->obstacles.push_back(std::move(o));
-        }
-      }
-    }
-    for (uint64_t i = 0; i < model.ModelCount(); ++i) {
-      const sdf::Model* nested = model.ModelByIndex(i);
-      const std::string nested_name = scoped + "::" + nested->Name();
-      ignition::math::Pose3d pose;
-      CheckResolve(nested->SemanticPose().Resolve(pose, "__model__"), "model '" + nested_name + "'");
-      ReadModel(*nested, T_world_model * ToIsometry(pose), nested_name, env);
-    }
-  }
-
   std::vector<Obstacle> MakeGeometry(const std::string& name, const std::string& element,
-                                     const Eigen::Isometry3d& T, const sdf::Geometry& geometry) {
+                                     const Eigen::Isometry3d& T, const internal::SdfCollision& geometry) {
     auto positive = [&](double value, const char* what) {
       if (!std::isfinite(value) || !(value > 0.0)) {
         Fail(element, std::string(what) + " is " + FormatNumber(value) + "; expected > 0 (metres)");
       }
     };
     try {
-      switch (geometry.Type()) {
-        case sdf::GeometryType::BOX: {
-          const Eigen::Vector3d size = ToEigen(geometry.BoxShape()->Size());
+      switch (geometry.kind) {
+        case internal::SdfGeometryKind::kBox: {
+          const Eigen::Vector3d size = ToEigen(geometry.vector);
           if (!size.allFinite() || !(size.array() > 0.0).all()) {
             Fail(element, "box size is " + FormatVector(size) + "; expected sizes > 0 (metres)");
           }
@@ -227,37 +210,36 @@ class SdfReader {
           }
           return {MakeObstacle(name, corners)};
         }
-        case sdf::GeometryType::CYLINDER: {
-          const sdf::Cylinder& c = *geometry.CylinderShape();
-          positive(c.Radius(), "cylinder radius");
-          positive(c.Length(), "cylinder length");
-          return {MakeCylinder(name, T * Eigen::Vector3d(0, 0, -0.5 * c.Length()),
-                               T * Eigen::Vector3d(0, 0, 0.5 * c.Length()), c.Radius())};
+        case internal::SdfGeometryKind::kCylinder: {
+          positive(geometry.radius, "cylinder radius");
+          positive(geometry.length, "cylinder length");
+          return {MakeCylinder(name, T * Eigen::Vector3d(0, 0, -0.5 * geometry.length),
+                               T * Eigen::Vector3d(0, 0, 0.5 * geometry.length), geometry.radius)};
         }
-        case sdf::GeometryType::SPHERE: {
-          positive(geometry.SphereShape()->Radius(), "sphere radius");
-          return {MakeSphere(name, T.translation(), geometry.SphereShape()->Radius())};
+        case internal::SdfGeometryKind::kSphere: {
+          positive(geometry.radius, "sphere radius");
+          return {MakeSphere(name, T.translation(), geometry.radius)};
         }
-        case sdf::GeometryType::CAPSULE: {
+        case internal::SdfGeometryKind::kCapsule: {
           // The hull of the two end balls' containing polyhedra contains the hull of the two
           // balls, which is the capsule.
-          const sdf::Capsule& c = *geometry.CapsuleShape();
-          positive(c.Radius(), "capsule radius");
-          if (!std::isfinite(c.Length()) || c.Length() < 0.0) {
-            Fail(element, "capsule length is " + FormatNumber(c.Length()) + "; expected >= 0 (metres)");
+          positive(geometry.radius, "capsule radius");
+          const double length = geometry.length;
+          if (!std::isfinite(length) || length < 0.0) {
+            Fail(element, "capsule length is " + FormatNumber(length) + "; expected >= 0 (metres)");
           }
-          const Eigen::Matrix3Xd ball = MakeSphere(name, Eigen::Vector3d::Zero(), c.Radius()).hull.vertices();
+          const Eigen::Matrix3Xd ball = MakeSphere(name, Eigen::Vector3d::Zero(), geometry.radius).hull.vertices();
           Eigen::Matrix3Xd points(3, 2 * ball.cols());
           for (Eigen::Index k = 0; k < ball.cols(); ++k) {
-            points.col(k) = T * (ball.col(k) + Eigen::Vector3d(0, 0, 0.5 * c.Length()));
-            points.col(ball.cols() + k) = T * (ball.col(k) - Eigen::Vector3d(0, 0, 0.5 * c.Length()));
+            points.col(k) = T * (ball.col(k) + Eigen::Vector3d(0, 0, 0.5 * length));
+            points.col(ball.cols() + k) = T * (ball.col(k) - Eigen::Vector3d(0, 0, 0.5 * length));
           }
           return {MakeObstacle(name, points)};
         }
-        case sdf::GeometryType::ELLIPSOID: {
+        case internal::SdfGeometryKind::kEllipsoid: {
           // The unit ball's containing polyhedron, stretched by the radii, contains the
           // ellipsoid (a linear map keeps containment).
-          const Eigen::Vector3d radii = ToEigen(geometry.EllipsoidShape()->Radii());
+          const Eigen::Vector3d radii = ToEigen(geometry.vector);
           if (!radii.allFinite() || !(radii.array() > 0.0).all()) {
             Fail(element, "ellipsoid radii are " + FormatVector(radii) + "; expected > 0 (metres)");
           }
@@ -266,43 +248,44 @@ class SdfReader {
           for (Eigen::Index k = 0; k < ball.cols(); ++k) points.col(k) = T * ball.col(k).cwiseProduct(radii);
           return {MakeObstacle(name, points)};
         }
-        case sdf::GeometryType::MESH: {
-          const sdf::Mesh& mesh = *geometry.MeshShape();
-          if (!mesh.Submesh().empty() && mesh.CenterSubmesh()) {
-            Fail(element, "mesh '" + mesh.Uri() + "' submesh '" + mesh.Submesh() +
+        case internal::SdfGeometryKind::kMesh: {
+          if (!geometry.mesh_submesh.empty() && geometry.mesh_center_submesh) {
+            Fail(element, "mesh '" + geometry.mesh_uri + "' submesh '" + geometry.mesh_submesh +
                               "' with <center>true</center>: not supported; expected the whole "
                               "mesh or a submesh that is not re-centred");
           }
-          const Eigen::Vector3d scale = ToEigen(mesh.Scale());
+          const Eigen::Vector3d scale = ToEigen(geometry.vector);
           if (!scale.allFinite() || !(scale.array() > 0.0).all()) {
             Fail(element, "mesh scale is " + FormatVector(scale) + "; expected entries > 0");
           }
           // A relative URI is relative to the SDFormat file that holds the mesh (an included
           // model's model.sdf), which libsdformat records.
           std::string base = base_;
-          if (!IsDataString(mesh.FilePath())) {
-            base = fs::path(mesh.FilePath()).parent_path().string();
+          if (!IsDataString(geometry.mesh_file_path)) {
+            base = fs::path(geometry.mesh_file_path).parent_path().string();
             if (base.empty()) base = ".";
           }
           const std::string path =
-              ResolveResourceUri(mesh.Uri(), base, options_, source_ + ": " + element + " mesh");
+              ResolveResourceUri(geometry.mesh_uri, base, options_, source_ + ": " + element + " mesh");
           // A submesh without re-centring lies inside the whole mesh: the whole mesh covers it.
           return LoadMeshObstacles(name, path, T, scale, options_);
         }
-        case sdf::GeometryType::PLANE: {
-          const Eigen::Vector3d normal = ToEigen(geometry.PlaneShape()->Normal());
+        case internal::SdfGeometryKind::kPlane: {
+          const Eigen::Vector3d normal = ToEigen(geometry.vector);
           if (!normal.allFinite() || normal.norm() < 1e-9) {
             Fail(element, "plane normal is " + FormatVector(normal) + "; expected a non-zero vector");
           }
           planes_.push_back({name, T.translation(), (T.linear() * normal).normalized()});
           return {};
         }
-        case sdf::GeometryType::HEIGHTMAP:
+        case internal::SdfGeometryKind::kHeightmap:
           Fail(element, "heightmap geometry is not supported; expected box, cylinder, sphere, "
                         "capsule, ellipsoid, mesh or plane (export the terrain as a mesh)");
-        case sdf::GeometryType::EMPTY:
+        case internal::SdfGeometryKind::kEmpty:
           Fail(element, "empty geometry; expected box, cylinder, sphere, capsule, ellipsoid, mesh "
                         "or plane");
+        case internal::SdfGeometryKind::kUnknown:
+          break;
       }
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
@@ -351,7 +334,6 @@ class SdfReader {
   LoadOptions options_;
   std::string find_error_;
   std::vector<PendingPlane> planes_;
-  int models_read_{0};
 };
 
 }  // namespace
