@@ -31,9 +31,10 @@ target_link_libraries(clutterfly_environment PRIVATE
 # first .sdf/.world load, so that libsdformat's and ignition-math's static initializers (about
 # 30 ms of regex compiling) run only in processes that read SDFormat (sdf_plugin.h,
 # bench/results/startup.md). The dynamic loader finds the plugin by name through the calling
-# program's RUNPATH: the build tree's lib/ for everything built here (this library's interface),
-# <prefix>/<libdir> for programs built against the installed package; the Python module carries
-# its own copy (python/CMakeLists.txt).
+# program's RUNPATH: the build tree's lib/ for everything built here (CMAKE_BUILD_RPATH,
+# cmake/ClutterflyTargets.cmake), <prefix>/<libdir> for programs built against the installed
+# package (this library's exported interface); the installed Python module carries its own copy
+# (python/CMakeLists.txt).
 add_library(clutterfly_sdformat MODULE sdf_plugin.cc)
 target_compile_features(clutterfly_sdformat PRIVATE cxx_std_20)
 target_compile_options(clutterfly_sdformat PRIVATE ${CLUTTERFLY_WARNINGS})
@@ -45,7 +46,6 @@ install(TARGETS clutterfly_sdformat LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} 
 add_dependencies(clutterfly_environment clutterfly_sdformat)
 target_link_libraries(clutterfly_environment PRIVATE ${CMAKE_DL_LIBS})
 target_link_options(clutterfly_environment INTERFACE
-  "$<BUILD_INTERFACE:LINKER:-rpath,${PROJECT_BINARY_DIR}/lib>"
   "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}>")
 # Meshes (mesh_obstacles.cc): assimp, and zlib for 3MF's unit.
 target_link_libraries(clutterfly_environment PRIVATE assimp::assimp ZLIB::ZLIB)
