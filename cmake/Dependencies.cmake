@@ -4,9 +4,12 @@
 include(${CMAKE_CURRENT_LIST_DIR}/LibraryDependencies.cmake)
 find_package(CLI11 REQUIRED)
 # SDFormat worlds (libsdformat-dev; brings ignition-math6): linked only by the plugin that the
-# environment library opens on the first .sdf/.world load (environment/sdf_plugin.h), so the
-# installed package does not need it.
+# environment library opens on the first .sdf/.world load (environment/sdf_plugin.h); neither
+# this nor assimp is needed by the installed package.
 find_package(sdformat12 REQUIRED)
+# assimp (BSD; libassimp-dev) reads the mesh files (environment/mesh_obstacles.h): linked only by
+# the plugin the environment library opens on the first mesh file (environment/mesh_plugin.h).
+find_package(assimp REQUIRED)
 
 # lcm-gen generates the LCM message types at build time.
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)

@@ -46,7 +46,5 @@ pkg_check_modules(OMPL REQUIRED IMPORTED_TARGET ompl)
 pkg_check_modules(FCL REQUIRED IMPORTED_TARGET fcl)
 find_package(Ceres REQUIRED)
 
-# assimp (BSD; libassimp-dev) reads the mesh files (environment/mesh_obstacles.h); zlib inflates
-# the model part of 3MF archives to find its unit.
-find_package(assimp REQUIRED)
+# zlib inflates the model part of 3MF archives to find its unit (environment/mesh_obstacles.h).
 find_package(ZLIB REQUIRED)

@@ -53,12 +53,12 @@ add_custom_target(clutterfly_python_files DEPENDS ${py_outputs})
 add_dependencies(_clutterfly clutterfly_python_files)
 
 install(TARGETS _clutterfly LIBRARY DESTINATION ${CLUTTERFLY_PYTHON_INSTALL_DIR}/clutterfly COMPONENT python)
-# The SDFormat plugin (src/clutterfly/environment/sdf_plugin.h), opened on the first .sdf/.world
-# load: in the build tree through the RUNPATH <build>/lib (cmake/ClutterflyTargets.cmake), installed as
-# a copy beside the extension, found through its RUNPATH $ORIGIN (the python component stands
-# alone).
+# The loader plugins (libsdformat, assimp: src/clutterfly/environment/plugin_loader.h), opened on
+# the first .sdf/.world or mesh file: in the build tree through the RUNPATH <build>/lib
+# (cmake/ClutterflyTargets.cmake), installed as copies beside the extension, found through its
+# RUNPATH $ORIGIN (the python component stands alone).
 set_target_properties(_clutterfly PROPERTIES INSTALL_RPATH "$ORIGIN")
-install(TARGETS clutterfly_sdformat LIBRARY DESTINATION ${CLUTTERFLY_PYTHON_INSTALL_DIR}/clutterfly COMPONENT python)
+install(TARGETS ${CLUTTERFLY_LOADER_PLUGINS} LIBRARY DESTINATION ${CLUTTERFLY_PYTHON_INSTALL_DIR}/clutterfly COMPONENT python)
 install(FILES ${py_sources} DESTINATION ${CLUTTERFLY_PYTHON_INSTALL_DIR}/clutterfly COMPONENT python)
 
 if(CLUTTERFLY_BUILD_TESTS)

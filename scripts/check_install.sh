@@ -18,28 +18,33 @@ cmake --build "$work/example" >/dev/null
 cmp "$work/example.csv" "$work/cli.csv"
 echo "check_install: examples/cpp built against $work/prefix and planned the CLI's CSV"
 
-# SDFormat through the installed plugin (environment/sdf_plugin.h): the example opens
-# <prefix>/<libdir>/libclutterfly_sdformat.so (its RUNPATH, from the installed package), and the
-# Python component its own copy beside the extension.
+# The loader plugins as installed (environment/plugin_loader.h): the example opens
+# <prefix>/<libdir>/libclutterfly_sdformat.so and libclutterfly_assimp.so (its RUNPATH, from the
+# installed package), the Python component its own copies beside the extension.
 cat > "$work/box.sdf" <<'SDF'
 <?xml version="1.0"?>
 <sdf version="1.8"><model name="m"><static>true</static><link name="l"><collision name="c">
 <geometry><box><size>0.1 0.1 0.1</size></box></geometry></collision></link></model></sdf>
 SDF
-LD_DEBUG=files "$work/example/plan_course" "$work/box.sdf" >/dev/null 2>"$work/sdf.log"
-grep -q "file=$work/prefix/.*/libclutterfly_sdformat.so" "$work/sdf.log" ||
-  { grep -i sdformat "$work/sdf.log" >&2; echo "check_install: the example did not open the installed plugin" >&2; exit 1; }
+mesh="$here/data/meshes/ell.obj"
+for input in "$work/box.sdf:sdformat" "$mesh:assimp"; do
+  file="${input%:*}" plugin="libclutterfly_${input##*:}.so"
+  LD_DEBUG=files "$work/example/plan_course" "$file" >/dev/null 2>"$work/plugin.log"
+  grep -q "file=$work/prefix/.*/$plugin" "$work/plugin.log" ||
+    { grep -i "${input##*:}" "$work/plugin.log" >&2; echo "check_install: $file: the example did not open the installed $plugin" >&2; exit 1; }
+done
 if [[ -d "$build/python/clutterfly" ]]; then
   cmake --install "$build" --prefix "$work/prefix" --component python >/dev/null
   site="$(find "$work/prefix" -path '*site-packages/clutterfly/__init__.py' -printf '%h\n' | head -1)"
   site_packages="$(dirname "$site")"
   LD_DEBUG=files PYTHONPATH="$site_packages" /usr/bin/python3 -c \
-    "import sys, clutterfly; print(len(clutterfly.load_environment(sys.argv[1]).obstacles))" \
-    "$work/box.sdf" >"$work/py.out" 2>"$work/py.log"
-  grep -qx 1 "$work/py.out" && grep -q "file=$site/libclutterfly_sdformat.so" "$work/py.log" ||
-    { cat "$work/py.out" >&2; grep -i sdformat "$work/py.log" >&2
-      echo "check_install: the installed Python module did not read an SDFormat file through its plugin" >&2; exit 1; }
-  echo "check_install: SDFormat read through the installed plugins (examples/cpp and the Python module)"
+    "import sys, clutterfly; print(*(len(clutterfly.load_environment(f).obstacles) > 0 for f in sys.argv[1:]))" \
+    "$work/box.sdf" "$mesh" >"$work/py.out" 2>"$work/py.log"
+  grep -qx "True True" "$work/py.out" && grep -q "file=$site/libclutterfly_sdformat.so" "$work/py.log" &&
+    grep -q "file=$site/libclutterfly_assimp.so" "$work/py.log" ||
+    { cat "$work/py.out" >&2; grep -i -E "sdformat|assimp" "$work/py.log" >&2
+      echo "check_install: the installed Python module did not read SDFormat and a mesh through its plugins" >&2; exit 1; }
+  echo "check_install: SDFormat and a mesh read through the installed plugins (examples/cpp and the Python module)"
 else
-  echo "check_install: SDFormat read through the installed plugin (examples/cpp)"
+  echo "check_install: SDFormat and a mesh read through the installed plugins (examples/cpp)"
 fi

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -61,9 +62,10 @@ TEST(RobotFilesCli, SdfWorldWithAMissingModel) {
   EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
 }
 
-// libsdformat is opened only by a process that reads SDFormat (the plugin, environment/
-// sdf_plugin.h): the dynamic loader's own record of what it loaded (LD_DEBUG=files) says which.
-TEST(RobotFilesCli, LibsdformatIsLoadedOnlyWhenAnSdfFileIsRead) {
+// libsdformat and assimp are opened only by a process that reads SDFormat or a mesh (the loader
+// plugins, environment/plugin_loader.h): the dynamic loader's own record of what it loaded
+// (LD_DEBUG=files) says which.
+TEST(RobotFilesCli, LoaderLibrariesAreLoadedOnlyWhenTheirFilesAreRead) {
   const TempDir dir;
   std::ofstream(dir.File("box.sdf"))
       << "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\"><model name=\"m\"><static>true</static>"
@@ -72,20 +74,25 @@ TEST(RobotFilesCli, LibsdformatIsLoadedOnlyWhenAnSdfFileIsRead) {
   auto loaded = [](const std::string& err, const std::string& library) {
     return err.find("file=" + library) != std::string::npos;
   };
+  const std::vector<std::string> sdf = {"libsdformat", "libignition-math", "libclutterfly_sdformat"};
+  const std::vector<std::string> mesh = {"libassimp", "libclutterfly_assimp"};
   for (const std::string& args : {std::string("--version"), std::string("courses"),
                                   std::string("env show forest")}) {
     const CliRun run = RunCli(args, "", "LD_DEBUG=files");
     EXPECT_EQ(run.exit_code, 0) << args << ": " << run.out;
     ASSERT_TRUE(loaded(run.err, "libc.so")) << args << ": no LD_DEBUG record: " << run.err;
-    EXPECT_FALSE(loaded(run.err, "libsdformat")) << args;
-    EXPECT_FALSE(loaded(run.err, "libignition-math")) << args;
-    EXPECT_FALSE(loaded(run.err, "libclutterfly_sdformat")) << args;
+    for (const std::string& library : sdf) EXPECT_FALSE(loaded(run.err, library)) << args << ": " << library;
+    for (const std::string& library : mesh) EXPECT_FALSE(loaded(run.err, library)) << args << ": " << library;
   }
-  const CliRun sdf = RunCli("env show " + dir.File("box.sdf"), "", "LD_DEBUG=files");
-  EXPECT_EQ(sdf.exit_code, 0) << sdf.out;
-  EXPECT_THAT(sdf.out, HasSubstr("m::l::c"));
-  EXPECT_TRUE(loaded(sdf.err, "libclutterfly_sdformat.so")) << sdf.err;
-  EXPECT_TRUE(loaded(sdf.err, "libsdformat")) << sdf.err;
+  const CliRun world = RunCli("env show " + dir.File("box.sdf"), "", "LD_DEBUG=files");
+  EXPECT_EQ(world.exit_code, 0) << world.out;
+  EXPECT_THAT(world.out, HasSubstr("m::l::c"));
+  for (const std::string& library : sdf) EXPECT_TRUE(loaded(world.err, library)) << library;
+  for (const std::string& library : mesh) EXPECT_FALSE(loaded(world.err, library)) << library;
+  const CliRun obj = RunCli("env show " CLUTTERFLY_SOURCE_DIR "/data/meshes/ell.obj", "", "LD_DEBUG=files");
+  EXPECT_EQ(obj.exit_code, 0) << obj.out;
+  for (const std::string& library : mesh) EXPECT_TRUE(loaded(obj.err, library)) << library;
+  for (const std::string& library : sdf) EXPECT_FALSE(loaded(obj.err, library)) << library;
 }
 
 #if CLUTTERFLY_HAVE_PLANNER

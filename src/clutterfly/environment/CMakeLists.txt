@@ -20,35 +20,42 @@ find_library(CLUTTERFLY_TINYXML_LIBRARY NAMES tinyxml REQUIRED)
 
 clutterfly_add_module(environment
   SOURCES environment.cc axis_aligned_box.cc load_options.cc mesh_obstacles.cc primitives.cc text.cc yaml_loader.cc urdf_loader.cc courses.cc
-          resource_paths.cc sdf_loader.cc
+          resource_paths.cc sdf_loader.cc plugin_loader.cc
           mission.cc random_fields.cc "${courses_cc}"
           inflation.cc
           occupancy.cc point_cloud.cc octomap_map.cc
   DEPS clutterfly::geometry Threads::Threads)
 target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
-# SDFormat worlds: libsdformat lives in a plugin that sdf_loader.cc opens with dlopen() on the
-# first .sdf/.world load, so that libsdformat's and ignition-math's static initializers (about
-# 30 ms of regex compiling) run only in processes that read SDFormat (sdf_plugin.h,
-# bench/results/startup.md). The dynamic loader finds the plugin by name through the calling
-# program's RUNPATH: the build tree's lib/ for everything built here (CMAKE_BUILD_RPATH,
-# cmake/ClutterflyTargets.cmake), <prefix>/<libdir> for programs built against the installed
-# package (this library's exported interface); the installed Python module carries its own copy
-# (python/CMakeLists.txt).
+# Loader plugins: a heavy library that only one kind of file needs lives in a loadable module that
+# the environment library opens with dlopen() on the first such file (plugin_loader.h), so that
+# its loading (and libsdformat's and ignition-math's static initializers, about 30 ms of regex
+# compiling) is paid only by processes that read such a file (bench/results/startup.md):
+#   clutterfly_sdformat  libsdformat, SDFormat worlds (sdf_plugin.h, sdf_loader.cc)
+#   clutterfly_assimp    assimp, mesh files (mesh_plugin.h, mesh_obstacles.cc)
+# The dynamic loader finds a plugin by its name through the calling program's RUNPATH: the build
+# tree's lib/ for everything built here (CMAKE_BUILD_RPATH, cmake/ClutterflyTargets.cmake),
+# <prefix>/<libdir> for programs built against the installed package (this library's exported
+# interface); the installed Python module carries its own copies (python/CMakeLists.txt).
+set(CLUTTERFLY_LOADER_PLUGINS clutterfly_sdformat clutterfly_assimp CACHE INTERNAL "")
 add_library(clutterfly_sdformat MODULE sdf_plugin.cc)
-target_compile_features(clutterfly_sdformat PRIVATE cxx_std_20)
-target_compile_options(clutterfly_sdformat PRIVATE ${CLUTTERFLY_WARNINGS})
-target_include_directories(clutterfly_sdformat PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(clutterfly_sdformat PRIVATE sdformat12::sdformat12 Eigen3::Eigen)
-set_target_properties(clutterfly_sdformat PROPERTIES
-  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
-install(TARGETS clutterfly_sdformat LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp)
-add_dependencies(clutterfly_environment clutterfly_sdformat)
+target_link_libraries(clutterfly_sdformat PRIVATE sdformat12::sdformat12)
+add_library(clutterfly_assimp MODULE mesh_plugin.cc)
+target_link_libraries(clutterfly_assimp PRIVATE assimp::assimp)
+foreach(plugin IN LISTS CLUTTERFLY_LOADER_PLUGINS)
+  target_compile_features(${plugin} PRIVATE cxx_std_20)
+  target_compile_options(${plugin} PRIVATE ${CLUTTERFLY_WARNINGS})
+  target_include_directories(${plugin} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(${plugin} PRIVATE Eigen3::Eigen)
+  set_target_properties(${plugin} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+  install(TARGETS ${plugin} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT cpp)
+  add_dependencies(clutterfly_environment ${plugin})
+endforeach()
 target_link_libraries(clutterfly_environment PRIVATE ${CMAKE_DL_LIBS})
 target_link_options(clutterfly_environment INTERFACE
   "$<INSTALL_INTERFACE:LINKER:-rpath,$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}>")
-# Meshes (mesh_obstacles.cc): assimp, and zlib for 3MF's unit.
-target_link_libraries(clutterfly_environment PRIVATE assimp::assimp ZLIB::ZLIB)
+# zlib finds a 3MF file's unit (mesh_obstacles.cc).
+target_link_libraries(clutterfly_environment PRIVATE ZLIB::ZLIB)
 
 clutterfly_add_test(environment_test
   SOURCES test/primitives_test.cc test/loaders_test.cc test/courses_test.cc

@@ -17,12 +17,11 @@
 #include <string_view>
 #include <unordered_map>
 
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <zlib.h>
 
 #include "clutterfly/environment/loaders.h"
+#include "clutterfly/environment/mesh_plugin.h"
+#include "clutterfly/environment/plugin_loader.h"
 
 namespace clutterfly::environment {
 namespace {
@@ -222,77 +221,21 @@ struct RawTriangle {
   int name;
 };
 
-/** The double nearest the shortest decimal that reads back as `f`: assimp stores coordinates as
-floats, and a text file's "1.3" comes back as 1.3, not 1.29999995. */
-double Widen(float f) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), f);
-  if (result.ec != std::errc()) return static_cast<double>(f);
-  *result.ptr = '\0';
-  return std::strtod(buffer, nullptr);
+// assimp's importer and the scene walk, in the plugin (mesh_plugin.h), opened on the first mesh
+// file and kept (plugin_loader.h).
+internal::MeshImport Import(const internal::MeshImportRequest& request, const std::string& source) {
+  static const internal::PluginEntry plugin =
+      internal::OpenPlugin(internal::kMeshPluginFile, internal::kMeshPluginAbiSymbol,
+                           internal::MeshPluginAbiStamp(), internal::kMeshPluginImportSymbol,
+                           "Mesh files");
+  if (plugin.entry == nullptr) Fail(source, plugin.error);
+  internal::MeshImport result;
+  reinterpret_cast<internal::MeshPluginImportFunction>(plugin.entry)(request, &result);
+  return result;
 }
 
-Eigen::Matrix4d Widen(const aiMatrix4x4& m) {
-  Eigen::Matrix4d out;
-  for (unsigned r = 0; r < 4; ++r) {
-    for (unsigned c = 0; c < 4; ++c) out(r, c) = Widen(m[r][c]);
-  }
-  return out;
-}
-
-void Collect(const aiScene* scene, const aiNode* node, const Eigen::Matrix4d& parent,
-             const std::string& source, std::vector<std::string>* names,
-             std::vector<RawTriangle>* out, int depth) {
-  if (depth > 256) return;  // a cycle or a pathological file: assimp validates, this bounds it
-  const Eigen::Matrix4d transform = parent * Widen(node->mTransformation);
-  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
-    if (node->mMeshes[m] >= scene->mNumMeshes) continue;
-    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
-    const std::string node_name = node->mName.C_Str();
-    names->push_back(node_name.empty() || node_name == "RootNode" ? mesh->mName.C_Str()
-                                                                  : node_name);
-    const int name = static_cast<int>(names->size()) - 1;
-    // Polygons are fanned from their first corner here rather than by aiProcess_Triangulate
-    // (whose ai_assert aborts on some malformed PLY files, found by fuzz_mesh). A fan keeps the
-    // polygon's edges and its winding number; points and lines are skipped.
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices < 3 || face.mIndices == nullptr) continue;
-      std::vector<Eigen::Vector3d> corners;
-      bool valid = true;
-      for (unsigned k = 0; k < face.mNumIndices && valid; ++k) {
-        if (face.mIndices[k] >= mesh->mNumVertices) {
-          valid = false;
-          break;
-        }
-        const aiVector3D& v = mesh->mVertices[face.mIndices[k]];
-        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
-          Fail(source, "mesh '" + names->back() + "' vertex " +
-                           std::to_string(face.mIndices[k]) + " is not finite (" +
-                           std::to_string(v.x) + ", " + std::to_string(v.y) + ", " +
-                           std::to_string(v.z) + "); expected finite coordinates");
-        }
-        corners.push_back(transform.block<3, 3>(0, 0) *
-                              Eigen::Vector3d(Widen(v.x), Widen(v.y), Widen(v.z)) +
-                          transform.block<3, 1>(0, 3));
-      }
-      if (!valid) continue;
-      for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
-        RawTriangle t;
-        t.name = name;
-        t.p = {corners[0], corners[k], corners[k + 1]};
-        out->push_back(t);
-      }
-    }
-  }
-  for (unsigned c = 0; c < node->mNumChildren; ++c) {
-    Collect(scene, node->mChildren[c], transform, source, names, out, depth + 1);
-  }
-}
-
-[[noreturn]] void FailImport(const Assimp::Importer& importer, const std::string& source,
+[[noreturn]] void FailImport(const std::string& error, const std::string& source,
                              const std::string& extension) {
-  const std::string error = importer.GetErrorString();
   // assimp's validation refuses a mesh without faces: for a PLY that is a point cloud.
   if (extension == "ply" && error.find("contains no faces") != std::string::npos) {
     Fail(source, "has no faces; point clouds: see --voxel");
@@ -495,25 +438,25 @@ void CheckColladaCounts(const char* data, std::size_t size, const std::string& s
   if (!primitive.empty()) close_primitive(text.size());
 }
 
-constexpr unsigned kImportFlags = aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure;
-
-MeshFile FromScene(const aiScene* scene, const std::string& source, const std::string& extension,
+MeshFile FromScene(internal::MeshImport scene, const std::string& source, const std::string& extension,
                    double unit_scale) {
-  std::string format;
-  if (scene->mMetaData != nullptr) {
-    aiString value;
-    if (scene->mMetaData->Get("SourceAsset_Format", value)) format = Lower(value.C_Str());
-  }
+  if (!scene.ok) FailImport(scene.importer_error, source, extension);
+  if (scene.failure) Fail(source, *scene.failure);
+  const std::string format = Lower(scene.format);
   const bool y_up = format.find("collada") != std::string::npos ||
                     format.find("gltf") != std::string::npos || extension == "dae" ||
                     extension == "gltf" || extension == "glb";
   MeshFile file;
+  file.names = std::move(scene.names);
   std::vector<RawTriangle> raw;
-  if (scene->mRootNode != nullptr) {
-    Collect(scene, scene->mRootNode, Eigen::Matrix4d::Identity(), source, &file.names, &raw, 0);
+  raw.reserve(scene.triangles.size());
+  for (const internal::MeshImportTriangle& t : scene.triangles) {
+    RawTriangle r;
+    r.name = t.name;
+    for (std::size_t k = 0; k < 3; ++k) r.p[k] = Eigen::Vector3d(t.p[k][0], t.p[k][1], t.p[k][2]);
+    raw.push_back(r);
   }
-  int faces = 0;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) faces += static_cast<int>(scene->mMeshes[m]->mNumFaces);
+  const long long faces = scene.faces;
   if (raw.empty()) {
     if (faces == 0 && (extension == "ply" || format.find("stanford") != std::string::npos)) {
       Fail(source, "has no faces; point clouds: see --voxel");
@@ -610,10 +553,9 @@ MeshFile ReadMeshFile(const std::string& path, double mesh_scale) {
       CheckColladaCounts(bytes.data(), bytes.size(), path);
     }
   }
-  Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(path, kImportFlags);
-  if (scene == nullptr) FailImport(importer, path, extension);
-  return FromScene(scene, path, extension, unit);
+  internal::MeshImportRequest request;
+  request.path = path;
+  return FromScene(Import(request, path), path, extension, unit);
 }
 
 MeshFile ReadMeshBuffer(const std::uint8_t* data, std::size_t size, const std::string& extension,
@@ -627,10 +569,11 @@ MeshFile ReadMeshBuffer(const std::uint8_t* data, std::size_t size, const std::s
   if (ext != "3mf" && LooksLikeCollada(reinterpret_cast<const char*>(data), size, ext)) {
     CheckColladaCounts(reinterpret_cast<const char*>(data), size, source_name);
   }
-  Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFileFromMemory(data, size, kImportFlags, ext.c_str());
-  if (scene == nullptr) FailImport(importer, source_name, ext);
-  return FromScene(scene, source_name, ext, unit);
+  internal::MeshImportRequest request;
+  request.data = data;
+  request.size = size;
+  request.extension = ext;
+  return FromScene(Import(request, source_name), source_name, ext, unit);
 }
 
 std::vector<Obstacle> MeshToObstacles(const std::string& name, const geometry::TriangleMesh& mesh,

@@ -14,7 +14,6 @@
 #include <utility>
 #include <vector>
 
-#include <dlfcn.h>
 #include <tinyxml.h>
 
 #include <Eigen/Geometry>
@@ -22,6 +21,7 @@
 #include "clutterfly/environment/console_capture.h"
 #include "clutterfly/environment/loaders.h"
 #include "clutterfly/environment/mesh_obstacles.h"
+#include "clutterfly/environment/plugin_loader.h"
 #include "clutterfly/environment/primitives.h"
 #include "clutterfly/environment/resource_paths.h"
 #include "clutterfly/environment/sdf_plugin.h"
@@ -32,45 +32,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The plugin's entry point, opened once per process and kept (libsdformat keeps process-wide
-// state). The dynamic loader finds the plugin by its file name through the calling program's
-// RUNPATH (set by the build for the build tree and the install, see CMakeLists.txt),
-// LD_LIBRARY_PATH and the system's library folders.
+// The plugin's entry point, opened on the first SDFormat load and kept (plugin_loader.h).
 internal::SdfPluginReadFunction SdfPlugin(const std::string& source) {
-  struct Plugin {
-    internal::SdfPluginReadFunction read = nullptr;
-    std::string error;
-  };
-  static const Plugin plugin = [] {
-    Plugin p;
-    const std::string what = std::string("SDFormat files are read by the plugin ") +
-                             internal::kSdfPluginFile + " (built and installed with clutterfly)";
-    dlerror();
-    void* handle = dlopen(internal::kSdfPluginFile, RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr) {
-      const char* error = dlerror();
-      p.error = what + ", which could not be loaded: " + (error ? error : "unknown error") +
-                "; expected it in the program's RUNPATH, LD_LIBRARY_PATH or the system's library folders";
-      return p;
-    }
-    const auto abi = reinterpret_cast<internal::SdfPluginAbiFunction>(
-        dlsym(handle, internal::kSdfPluginAbiSymbol));
-    const auto read = reinterpret_cast<internal::SdfPluginReadFunction>(
-        dlsym(handle, internal::kSdfPluginReadSymbol));
-    if (abi == nullptr || read == nullptr) {
-      p.error = what + ", but the library loaded has no " + internal::kSdfPluginAbiSymbol +
-                " or " + internal::kSdfPluginReadSymbol + "; expected clutterfly's plugin";
-    } else if (abi() != internal::SdfPluginAbiStamp()) {
-      p.error = what + ", but the library loaded was built from other clutterfly sources (ABI " +
-                std::to_string(abi()) + ", expected " + std::to_string(internal::SdfPluginAbiStamp()) +
-                "); expected the plugin of this build";
-    } else {
-      p.read = read;
-    }
-    return p;
-  }();
-  if (plugin.read == nullptr) throw std::invalid_argument(source + ": " + plugin.error);
-  return plugin.read;
+  static const internal::PluginEntry plugin =
+      internal::OpenPlugin(internal::kSdfPluginFile, internal::kSdfPluginAbiSymbol,
+                           internal::SdfPluginAbiStamp(), internal::kSdfPluginReadSymbol,
+                           "SDFormat files");
+  if (plugin.entry == nullptr) throw std::invalid_argument(source + ": " + plugin.error);
+  return reinterpret_cast<internal::SdfPluginReadFunction>(plugin.entry);
 }
 
 Eigen::Vector3d ToEigen(const std::array<double, 3>& v) { return {v[0], v[1], v[2]}; }
