@@ -7,8 +7,9 @@
 #       -> Google Benchmark binary; also registered with ctest as a quick smoke run of the
 #          benchmarks that match SMOKE_FILTER (default: names containing "Smoke").
 
-# Everything linked in the build tree finds the SDFormat plugin (environment/sdf_plugin.h) in
-# <build>/lib through its RUNPATH; CMake replaces that entry with INSTALL_RPATH on install.
+# Everything linked in the build tree finds the loader plugins (libsdformat, assimp:
+# environment/plugin_loader.h) in <build>/lib through its RUNPATH; CMake replaces that entry with
+# INSTALL_RPATH on install.
 list(APPEND CMAKE_BUILD_RPATH "${PROJECT_BINARY_DIR}/lib")
 
 set(CLUTTERFLY_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)

@@ -29,8 +29,8 @@ target_link_libraries(clutterfly_environment PRIVATE
   yaml-cpp::yaml-cpp PkgConfig::URDFDOM "${CLUTTERFLY_TINYXML_LIBRARY}")
 # Loader plugins: a heavy library that only one kind of file needs lives in a loadable module that
 # the environment library opens with dlopen() on the first such file (plugin_loader.h), so that
-# its loading (and libsdformat's and ignition-math's static initializers, about 30 ms of regex
-# compiling) is paid only by processes that read such a file (bench/results/startup.md):
+# its loading (and libsdformat's and ignition-math's static initializers, which compile regexes)
+# is paid only by processes that read such a file (bench/results/startup.md):
 #   clutterfly_sdformat  libsdformat, SDFormat worlds (sdf_plugin.h, sdf_loader.cc)
 #   clutterfly_assimp    assimp, mesh files (mesh_plugin.h, mesh_obstacles.cc)
 # The dynamic loader finds a plugin by its name through the calling program's RUNPATH: the build

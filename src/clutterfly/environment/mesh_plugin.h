@@ -4,8 +4,8 @@ Internal to the mesh loader: the interface between mesh_obstacles.cc (in the env
 library) and the plugin that holds assimp (mesh_plugin.cc, built as the loadable module
 libclutterfly_assimp.so), opened on the first mesh file read (plugin_loader.h).
 
-Why a plugin: assimp, with draco and minizip that it links, costs about 3 ms of CPU to map and
-relocate in every process that links it (bench/results/startup.md), and only mesh files need it.
+Why a plugin: assimp, with draco and minizip that it links, is mapped and relocated by every
+process that links it (its cost: bench/results/startup.md), and only mesh files need it.
 
 The plugin runs assimp's importer and walks the scene graph: every face of every mesh of every
 node, placed by the node transforms, fanned into triangles, coordinates widened to the double

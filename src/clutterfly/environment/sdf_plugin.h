@@ -4,9 +4,9 @@ Internal to the SDFormat loader: the interface between sdf_loader.cc (in the env
 library) and the plugin that holds libsdformat (sdf_plugin.cc, built as the loadable module
 libclutterfly_sdformat.so).
 
-Why a plugin: libsdformat 12 and ignition-math 6 run static initializers that compile dozens of
-std::regex patterns when they are loaded, about 30 ms of CPU (bench/results/startup.md). Linked
-into the environment library they ran in every process that links it (every `clutterfly`
+Why a plugin: libsdformat 12 and ignition-math 6 run static initializers that compile std::regex
+patterns when they are loaded (measured in bench/results/startup.md). Linked into the
+environment library they ran in every process that links it (every `clutterfly`
 command, `import clutterfly`, every test) although only .sdf/.world files need them. The
 environment library now opens the plugin with dlopen() on the first SDFormat load and keeps it
 for the life of the process; nothing else links libsdformat.
