@@ -47,6 +47,9 @@ if(CLUTTERFLY_BUILD_TESTS)
   target_compile_definitions(robot_files_cli_test PRIVATE CLUTTERFLY_CLI="$<TARGET_FILE:clutterfly>"
     CLUTTERFLY_HAVE_PLANNER=$<BOOL:$<TARGET_EXISTS:clutterfly::planning>>)
   add_dependencies(robot_files_cli_test clutterfly)
+  # A plugin built here, copied under the other plugin's name (a library without its entry points).
+  target_compile_definitions(robot_files_cli_test PRIVATE
+    CLUTTERFLY_SDF_PLUGIN="$<TARGET_FILE:clutterfly_sdformat>")
 endif()
 
 if(CLUTTERFLY_BUILD_TESTS)

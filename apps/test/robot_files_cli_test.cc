@@ -95,6 +95,35 @@ TEST(RobotFilesCli, LoaderLibrariesAreLoadedOnlyWhenTheirFilesAreRead) {
   for (const std::string& library : sdf) EXPECT_FALSE(loaded(obj.err, library)) << library;
 }
 
+// A plugin that cannot be loaded, or a library under a plugin's name that is not clutterfly's:
+// exit 2, one line naming the file, the plugin and the reason; other formats are unaffected.
+// LD_LIBRARY_PATH is searched before the program's RUNPATH, so these stand in for the real ones.
+TEST(RobotFilesCli, AnUnloadableOrForeignLoaderPluginIsRefusedByName) {
+  const TempDir dir;
+  std::filesystem::create_directories(dir.File("plugins"));
+  std::ofstream(dir.File("plugins/libclutterfly_sdformat.so")) << "not an ELF file\n";
+  std::filesystem::copy_file(CLUTTERFLY_SDF_PLUGIN, dir.File("plugins/libclutterfly_assimp.so"));
+  std::ofstream(dir.File("box.sdf"))
+      << "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\"><model name=\"m\"><link name=\"l\">"
+         "<collision name=\"c\"><geometry><box><size>1 1 1</size></box></geometry></collision>"
+         "</link></model></sdf>\n";
+  const std::string env = "LD_LIBRARY_PATH=" + dir.File("plugins");
+  const CliRun sdf = RunCli("env show " + dir.File("box.sdf"), "", env);
+  EXPECT_EQ(sdf.exit_code, 2) << sdf.err << sdf.out;
+  ExpectOneLine(sdf.err);
+  EXPECT_THAT(sdf.err, HasSubstr(dir.File("box.sdf") + ": SDFormat files are read by the plugin "
+                                 "libclutterfly_sdformat.so"));
+  EXPECT_THAT(sdf.err, HasSubstr("which could not be loaded: "));
+  const std::string obj = CLUTTERFLY_SOURCE_DIR "/data/meshes/ell.obj";
+  const CliRun mesh = RunCli("env show " + obj, "", env);
+  EXPECT_EQ(mesh.exit_code, 2) << mesh.err << mesh.out;
+  ExpectOneLine(mesh.err);
+  EXPECT_THAT(mesh.err, HasSubstr(obj + ": Mesh files are read by the plugin libclutterfly_assimp.so"));
+  EXPECT_THAT(mesh.err, HasSubstr("has no clutterfly_assimp_abi or clutterfly_assimp_import"));
+  const CliRun yaml = RunCli("env show forest", "", env);
+  EXPECT_EQ(yaml.exit_code, 0) << yaml.err;
+}
+
 #if CLUTTERFLY_HAVE_PLANNER
 // A Gazebo-style world (a model folder found through GAZEBO_MODEL_PATH, a ground plane): the
 // plan is certified and `simulate` reads the same world again from the plan's record.
