@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -59,6 +60,68 @@ TEST(RobotFilesCli, SdfWorldWithAMissingModel) {
   EXPECT_THAT(run.err, HasSubstr("'model://ghost_table': model 'ghost_table' not found: searched " +
                                  dir.File("models") + " (--package-path, then GAZEBO_MODEL_PATH"));
   EXPECT_FALSE(std::filesystem::exists(dir.File("t.json")));
+}
+
+// libsdformat and assimp are opened only by a process that reads SDFormat or a mesh (the loader
+// plugins, environment/plugin_loader.h): the dynamic loader's own record of what it loaded
+// (LD_DEBUG=files) says which.
+TEST(RobotFilesCli, LoaderLibrariesAreLoadedOnlyWhenTheirFilesAreRead) {
+  const TempDir dir;
+  std::ofstream(dir.File("box.sdf"))
+      << "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\"><model name=\"m\"><static>true</static>"
+         "<link name=\"l\"><collision name=\"c\"><geometry><box><size>0.2 0.3 0.4</size></box>"
+         "</geometry></collision></link></model></sdf>\n";
+  auto loaded = [](const std::string& err, const std::string& library) {
+    return err.find("file=" + library) != std::string::npos;
+  };
+  const std::vector<std::string> sdf = {"libsdformat", "libignition-math", "libclutterfly_sdformat"};
+  const std::vector<std::string> mesh = {"libassimp", "libclutterfly_assimp"};
+  for (const std::string& args : {std::string("--version"), std::string("courses"),
+                                  std::string("env show forest")}) {
+    const CliRun run = RunCli(args, "", "LD_DEBUG=files");
+    EXPECT_EQ(run.exit_code, 0) << args << ": " << run.out;
+    ASSERT_TRUE(loaded(run.err, "libc.so")) << args << ": no LD_DEBUG record: " << run.err;
+    for (const std::string& library : sdf) EXPECT_FALSE(loaded(run.err, library)) << args << ": " << library;
+    for (const std::string& library : mesh) EXPECT_FALSE(loaded(run.err, library)) << args << ": " << library;
+  }
+  const CliRun world = RunCli("env show " + dir.File("box.sdf"), "", "LD_DEBUG=files");
+  EXPECT_EQ(world.exit_code, 0) << world.out;
+  EXPECT_THAT(world.out, HasSubstr("m::l::c"));
+  for (const std::string& library : sdf) EXPECT_TRUE(loaded(world.err, library)) << library;
+  for (const std::string& library : mesh) EXPECT_FALSE(loaded(world.err, library)) << library;
+  const CliRun obj = RunCli("env show " CLUTTERFLY_SOURCE_DIR "/data/meshes/ell.obj", "", "LD_DEBUG=files");
+  EXPECT_EQ(obj.exit_code, 0) << obj.out;
+  for (const std::string& library : mesh) EXPECT_TRUE(loaded(obj.err, library)) << library;
+  for (const std::string& library : sdf) EXPECT_FALSE(loaded(obj.err, library)) << library;
+}
+
+// A plugin that cannot be loaded, or a library under a plugin's name that is not clutterfly's:
+// exit 2, one line naming the file, the plugin and the reason; other formats are unaffected.
+// LD_LIBRARY_PATH is searched before the program's RUNPATH, so these stand in for the real ones.
+TEST(RobotFilesCli, AnUnloadableOrForeignLoaderPluginIsRefusedByName) {
+  const TempDir dir;
+  std::filesystem::create_directories(dir.File("plugins"));
+  std::ofstream(dir.File("plugins/libclutterfly_sdformat.so")) << "not an ELF file\n";
+  std::filesystem::copy_file(CLUTTERFLY_SDF_PLUGIN, dir.File("plugins/libclutterfly_assimp.so"));
+  std::ofstream(dir.File("box.sdf"))
+      << "<?xml version=\"1.0\"?>\n<sdf version=\"1.8\"><model name=\"m\"><link name=\"l\">"
+         "<collision name=\"c\"><geometry><box><size>1 1 1</size></box></geometry></collision>"
+         "</link></model></sdf>\n";
+  const std::string env = "LD_LIBRARY_PATH=" + dir.File("plugins");
+  const CliRun sdf = RunCli("env show " + dir.File("box.sdf"), "", env);
+  EXPECT_EQ(sdf.exit_code, 2) << sdf.err << sdf.out;
+  ExpectOneLine(sdf.err);
+  EXPECT_THAT(sdf.err, HasSubstr(dir.File("box.sdf") + ": SDFormat files are read by the plugin "
+                                 "libclutterfly_sdformat.so"));
+  EXPECT_THAT(sdf.err, HasSubstr("which could not be loaded: "));
+  const std::string obj = CLUTTERFLY_SOURCE_DIR "/data/meshes/ell.obj";
+  const CliRun mesh = RunCli("env show " + obj, "", env);
+  EXPECT_EQ(mesh.exit_code, 2) << mesh.err << mesh.out;
+  ExpectOneLine(mesh.err);
+  EXPECT_THAT(mesh.err, HasSubstr(obj + ": Mesh files are read by the plugin libclutterfly_assimp.so"));
+  EXPECT_THAT(mesh.err, HasSubstr("has no clutterfly_assimp_abi or clutterfly_assimp_import"));
+  const CliRun yaml = RunCli("env show forest", "", env);
+  EXPECT_EQ(yaml.exit_code, 0) << yaml.err;
 }
 
 #if CLUTTERFLY_HAVE_PLANNER
