@@ -143,6 +143,10 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     RequireFinite(c.C, "cones[" + Str(static_cast<long>(k)) + "].C");
     RequireFinite(c.d, "cones[" + Str(static_cast<long>(k)) + "].d");
   }
+  if (!(p.x_bound > 0.0)) {
+    throw std::invalid_argument("QpProblem.x_bound is " + std::to_string(p.x_bound) +
+                                "; expected a positive number or +infinity");
+  }
   if (o.max_iterations < 1) {
     throw std::invalid_argument("QpOptions.max_iterations is " + Str(o.max_iterations) +
                                 "; expected >= 1");
@@ -186,6 +190,85 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   warm(w.x, n, "x");
   warm(w.y, p.A.rows(), "y");
   warm(w.z, p.G.rows(), "z");
+}
+
+/** What a Farkas certificate (y, z, w) proves about the problem, from the problem's own data:
+r = A'y + G'z - sum C_k'w_k and beta = b'y + sum_i (z_i > 0 ? u_i : l_i) z_i + sum d_k'w_k,
+each computed in floating point with the bound gamma_K * (the same sum of absolute values) on
+its rounding error (Higham, "Accuracy and stability of numerical algorithms", 2002, section 3.1:
+a sum of K products is off by at most gamma_K = K u / (1 - K u) times the sum of their
+magnitudes; doubled here to cover computing the magnitudes themselves). Every feasible x has
+y'(Ax - b) = 0, z_i (Gx)_i <= z_i u_i or z_i l_i (whichever bound the sign of z_i selects),
+w_k'(C_k x + d_k) >= 0 (Q is self-dual), hence r'x <= beta. With the errors e (of r) and e_beta
+(of beta) against the certificate: if beta + e_beta < 0, no feasible point has
+max_i |x_i| <= -(beta + e_beta) / (||r||_1 + sum e) (the radius) nor ||x||_1 <= -(beta + e_beta) /
+(||r||_inf + max e) (radius_l1); both are rounded down. A z_i selecting an infinite bound, or a
+w_k outside Q, proves nothing (radii 0). */
+struct FarkasCheck {
+  double radius{0.0};
+  double radius_l1{0.0};
+};
+
+FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
+                        const std::vector<Vec>& w) {
+  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
+  const int n = p.num_variables();
+  FarkasCheck out;
+  Vec r = Vec::Zero(n), mag = Vec::Zero(n);
+  std::vector<int> terms(n, 0);
+  auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
+    for (int k = 0; k < M.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
+        const double t = it.value() * v[it.row()];
+        r[k] += sign * t;
+        mag[k] += std::abs(t);
+        ++terms[k];
+      }
+    }
+  };
+  double beta = 0.0, beta_mag = 0.0;
+  long beta_terms = 0;
+  auto add_beta = [&](double t) {
+    beta += t;
+    beta_mag += std::abs(t);
+    ++beta_terms;
+  };
+  if (p.A.rows() > 0) add(p.A, y, 1.0);
+  if (p.G.rows() > 0) add(p.G, z, 1.0);
+  for (size_t k = 0; k < p.cones.size(); ++k) {
+    const Vec& wk = w[k];
+    // In Q with room for the rounding of the norm.
+    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
+          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
+      return out;
+    }
+    add(p.cones[k].C, wk, -1.0);
+    for (int i = 0; i < wk.size(); ++i) add_beta(p.cones[k].d[i] * wk[i]);
+  }
+  for (int i = 0; i < y.size(); ++i) add_beta(p.b[i] * y[i]);
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] == 0.0) continue;
+    const double bound = z[i] > 0 ? p.u[i] : p.l[i];
+    if (!std::isfinite(bound)) return out;
+    add_beta(bound * z[i]);
+  }
+  const double e_beta = gamma(static_cast<double>(beta_terms) + 1) * beta_mag + kTiny;
+  const double margin = -(beta + e_beta);
+  if (!(margin > 0.0)) return out;
+  double r1 = 0.0, rinf = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double e = gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+    r1 += std::abs(r[i]) + e;
+    rinf = std::max(rinf, std::abs(r[i]) + e);
+  }
+  // The sum r1 (2n terms, all nonnegative) and the divisions, rounded against the claim.
+  r1 *= 1.0 + gamma(2.0 * n + 2);
+  const double down = 1.0 - gamma(4);
+  out.radius = r1 > 0.0 ? margin / r1 * down : std::numeric_limits<double>::infinity();
+  out.radius_l1 = rinf > 0.0 ? margin / rinf * down : std::numeric_limits<double>::infinity();
+  return out;
 }
 
 /** The problem in the solver's internal form, scaled:
@@ -852,6 +935,29 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   Vec x(n), y(me), z(mi), s(mi);
   double tau = 1.0, kappa = 1.0;
 
+  // The multipliers in the user's terms (divided by t), and the Farkas certificate they give
+  // (normalized to a largest entry of 1).
+  auto user_duals = [&](double t, Vec& yu, Vec& zu, std::vector<Vec>& wu) {
+    const Vec yo = f.ee.cwiseProduct(y) / (f.c * t);
+    const Vec zo = f.ei.cwiseProduct(z) / (f.c * t);
+    yu = yo.head(ma);
+    zu = Vec::Zero(mg);
+    for (size_t k = 0; k < f.eq_from_g.size(); ++k) zu[f.eq_from_g[k]] += yo[ma + k];
+    for (int k = 0; k < mo; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
+    wu.assign(num_cones, Vec());
+    for (int k = 0; k < num_cones; ++k) wu[k] = zo.segment(f.soc_start[k], f.soc_dim[k]);
+  };
+  auto farkas = [&](Vec& yu, Vec& zu, std::vector<Vec>& wu) {
+    user_duals(1.0, yu, zu, wu);
+    double scale = std::max(InfNorm(yu), InfNorm(zu));
+    for (const Vec& w : wu) scale = std::max(scale, InfNorm(w));
+    if (scale > 0.0) {
+      yu /= scale;
+      zu /= scale;
+      for (Vec& w : wu) w /= scale;
+    }
+    return CheckFarkas(problem, yu, zu, wu);
+  };
   auto finish_user = [&](QpStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
@@ -859,21 +965,16 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
         status == QpStatus::kPrimalInfeasible || status == QpStatus::kDualInfeasible;
     const double t = certificate ? 1.0 : tau;
     const Vec xo = f.dx.cwiseProduct(x) / t;
-    const Vec yo = f.ee.cwiseProduct(y) / (f.c * t);
-    const Vec zo = f.ei.cwiseProduct(z) / (f.c * t);
-    Vec yu = yo.head(ma);
-    Vec zu = Vec::Zero(mg);
-    for (size_t k = 0; k < f.eq_from_g.size(); ++k) zu[f.eq_from_g[k]] += yo[ma + k];
-    for (int k = 0; k < mo; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
-    std::vector<Vec> wu(num_cones);
-    for (int k = 0; k < num_cones; ++k) wu[k] = zo.segment(f.soc_start[k], f.soc_dim[k]);
+    Vec yu, zu;
+    std::vector<Vec> wu;
+    user_duals(t, yu, zu, wu);
     if (status == QpStatus::kPrimalInfeasible) {
-      double scale = std::max(InfNorm(yu), InfNorm(zu));
-      for (const Vec& w : wu) scale = std::max(scale, InfNorm(w));
-      result.infeasibility_y = yu / scale;
-      result.infeasibility_z = zu / scale;
-      for (Vec& w : wu) w /= scale;
+      const FarkasCheck check = farkas(yu, zu, wu);
+      result.infeasibility_y = yu;
+      result.infeasibility_z = zu;
       result.infeasibility_cone = wu;
+      result.infeasibility_radius = check.radius;
+      result.infeasibility_radius_l1 = check.radius_l1;
     } else if (status == QpStatus::kDualInfeasible) {
       result.unbounded_direction = xo / std::max(InfNorm(xo), 1e-300);
     }
@@ -1020,9 +1121,21 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       // Infeasibility certificates (scale-free ratios on the unnormalized iterate).
       if (kappa > tau) {
         if (bz < 0) {
-          const double res = InfNorm((Aty + Gtz).cwiseQuotient(f.dx));
-          if (res <= options.infeasibility_tolerance * (-bz)) {
-            return finish_user(QpStatus::kPrimalInfeasible, "Farkas certificate found");
+          // (Aty + Gtz) ./ dx and bz are the certificate's r and beta times c / tau: a cheap
+          // test first, then the check on the user's data (CheckFarkas), which decides.
+          const Vec rt = (Aty + Gtz).cwiseQuotient(f.dx);
+          const bool bounded = std::isfinite(problem.x_bound);
+          const bool candidate =
+              bounded ? problem.x_bound * rt.lpNorm<1>() <= -bz
+                      : InfNorm(rt) <= options.infeasibility_tolerance * (-bz);
+          if (candidate) {
+            Vec yu, zu;
+            std::vector<Vec> wu;
+            const FarkasCheck check = farkas(yu, zu, wu);
+            const bool proven =
+                bounded ? check.radius >= problem.x_bound
+                        : check.radius_l1 >= 0.5 / options.infeasibility_tolerance;
+            if (proven) return finish_user(QpStatus::kPrimalInfeasible, "Farkas certificate found");
           }
         }
         if (qx < 0) {

@@ -21,6 +21,7 @@ Vandenberghe, "The CVXOPT linear and quadratic cone program solvers", 2010): it 
 optimal point or a certificate of primal or dual infeasibility, with no phase one and no big
 constants. This module knows nothing of quadrotors. */
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,11 @@ struct QpProblem {
   Eigen::VectorXd u;
   /** Second-order cone constraints (none for a plain QP). */
   std::vector<SecondOrderCone> cones;
+  /** A bound the caller knows on every feasible point: |x_i| <= x_bound for all i, implied by
+  the constraints (it is not imposed). +infinity (the default) if none is known. It decides
+  when a Farkas certificate proves infeasibility (QpStatus::kPrimalInfeasible): with a finite
+  bound, as soon as the certificate excludes every point of the cube |x_i| <= x_bound. */
+  double x_bound{std::numeric_limits<double>::infinity()};
 
   int num_variables() const { return static_cast<int>(q.size()); }
 };
@@ -63,7 +69,9 @@ enum class QpStatus {
   kOptimal,           ///< residuals and duality gap within tolerance
   kOptimalInaccurate, ///< stopped early (numerics or iteration limit) at a point that meets
                       ///< the reduced tolerance QpOptions::inaccurate_tolerance
-  kPrimalInfeasible,  ///< certificate in QpResult::infeasibility_y / infeasibility_z
+  kPrimalInfeasible,  ///< proven: certificate in QpResult::infeasibility_y / infeasibility_z,
+                      ///< checked on the data with rounding-error bounds (see
+                      ///< QpResult::infeasibility_radius)
   kDualInfeasible,    ///< unbounded below; direction in QpResult::unbounded_direction
   kMaxIterations,     ///< iteration limit reached; x, y, z hold the last iterate
   kNumericalError,    ///< factorization failure or no progress; x, y, z hold the last iterate
@@ -78,7 +86,9 @@ struct QpOptions {
   double feasibility_tolerance{1e-8};
   /** |primal objective - dual objective| <= tol * max(1, min(|primal|, |dual|)). */
   double gap_tolerance{1e-8};
-  /** Relative residual a certificate of infeasibility may have. */
+  /** Relative residual a certificate of infeasibility may have when the problem states no
+  x_bound: then kPrimalInfeasible means that no feasible point has ||x||_1 <= 1 /
+  (2 infeasibility_tolerance) (5e7 by default; see QpResult::infeasibility_radius). */
   double infeasibility_tolerance{1e-8};
   /** Reduced tolerance (residuals and gap, relative) for kOptimalInaccurate. */
   double inaccurate_tolerance{1e-5};
@@ -134,6 +144,16 @@ struct QpResult {
   Eigen::VectorXd infeasibility_y;
   Eigen::VectorXd infeasibility_z;
   std::vector<Eigen::VectorXd> infeasibility_cone;
+  /** kPrimalInfeasible: what the certificate proves, computed from the problem's data with
+  bounds on the rounding errors of every sum (Higham's gamma_n): with r = A'y + G'z - sum
+  C_k'w_k and beta = b'y + u'max(z, 0) - l'max(-z, 0) + sum d_k'w_k (< 0), every feasible x
+  has r'x <= beta, so no feasible point has max_i |x_i| <= infeasibility_radius =
+  -beta / ||r||_1, nor ||x||_1 <= infeasibility_radius_l1 = -beta / ||r||_inf (both with the
+  error bounds taken against the certificate). The status is returned only when
+  infeasibility_radius >= QpProblem::x_bound or, with no x_bound, when
+  infeasibility_radius_l1 >= 1 / (2 infeasibility_tolerance). */
+  double infeasibility_radius{0.0};
+  double infeasibility_radius_l1{0.0};
   /** kDualInfeasible: d with P d ~ 0, A d ~ 0, G d inside the recession cone of [l, u],
   C_k d in Q and q'd < 0. */
   Eigen::VectorXd unbounded_direction;

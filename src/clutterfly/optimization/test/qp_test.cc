@@ -327,6 +327,209 @@ TEST(QpTest, InfeasibleStringFieldRelaxationGivesFarkasCertificate) {
   EXPECT_LE(residual.cwiseAbs().sum() * reach, 1e-3 * -support);
 }
 
+/** What a Farkas certificate of `r` proves, recomputed here in long double from the data:
+-beta / ||A'y + G'z||_1 (no feasible point within that max-norm radius), or 0 if the
+certificate selects an infinite bound or beta >= 0. */
+long double ProvenRadius(const QpProblem& p, const QpResult& r) {
+  const int n = p.num_variables();
+  std::vector<long double> res(n, 0.0L);
+  long double beta = 0.0L;
+  for (int k = 0; k < p.A.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(p.A, k); it; ++it) {
+      res[k] += static_cast<long double>(it.value()) * r.infeasibility_y[it.row()];
+    }
+  }
+  for (int k = 0; k < p.G.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(p.G, k); it; ++it) {
+      res[k] += static_cast<long double>(it.value()) * r.infeasibility_z[it.row()];
+    }
+  }
+  for (int i = 0; i < p.b.size(); ++i) {
+    beta += static_cast<long double>(p.b[i]) * r.infeasibility_y[i];
+  }
+  for (int i = 0; i < p.l.size(); ++i) {
+    const double z = r.infeasibility_z[i];
+    if (z == 0.0) continue;
+    const double bound = z > 0 ? p.u[i] : p.l[i];
+    if (!std::isfinite(bound)) return 0.0L;
+    beta += static_cast<long double>(bound) * z;
+  }
+  long double norm = 0.0L;
+  for (long double v : res) norm += std::fabs(v);
+  if (!(beta < 0.0L)) return 0.0L;
+  return norm > 0.0L ? -beta / norm : std::numeric_limits<long double>::infinity();
+}
+
+// The radius the solver reports is what the certificate proves, checked independently.
+TEST(QpTest, InfeasibilityRadiusIsProvenByTheCertificate) {
+  for (const char* name : {"qp_string_field_infeasible.txt", "qp_dense_forest_infeasible_small.txt",
+                           "qp_dense_forest_infeasible_large.txt"}) {
+    const QpProblem p = ReadQpFixture(name);
+    const QpResult r = SolveQp(p);
+    ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << name << ": " << r.message;
+    EXPECT_GT(r.infeasibility_radius, 0.0) << name;
+    EXPECT_LE(r.infeasibility_radius, ProvenRadius(p, r)) << name;
+    // Without x_bound the verdict needs 1 / (2 infeasibility_tolerance) in the 1-norm.
+    EXPECT_GE(r.infeasibility_radius_l1, 0.5 / QpOptions{}.infeasibility_tolerance) << name;
+  }
+}
+
+// With the bound the planner states for these nodes (every variable within 10: twice the
+// largest coordinate of the regions in the planner's local frame), the verdict comes as soon
+// as the certificate excludes that cube, which is sooner than the relative test's, and still
+// proven.
+TEST(QpTest, StatedBoundProvesDenseForestNodesInfeasibleSooner) {
+  for (const char* name : {"qp_dense_forest_infeasible_small.txt",
+                           "qp_dense_forest_infeasible_large.txt"}) {
+    QpProblem p = ReadQpFixture(name);
+    const QpResult plain = SolveQp(p);
+    p.x_bound = 10.0;
+    const QpResult bounded = SolveQp(p);
+    ASSERT_EQ(plain.status, QpStatus::kPrimalInfeasible) << name;
+    ASSERT_EQ(bounded.status, QpStatus::kPrimalInfeasible) << name;
+    EXPECT_LT(bounded.iterations, plain.iterations) << name;
+    EXPECT_GE(bounded.infeasibility_radius, 10.0) << name;
+    EXPECT_GE(ProvenRadius(p, bounded), 10.0) << name;
+  }
+}
+
+// Feasible problems whose feasible points all lie far out: x0 = 1, x0 - eps x1 = 0 (so x1 =
+// 1 / eps), once with equalities and once with inequality rows. Whatever the solver answers,
+// a verdict of infeasibility must not claim a radius that contains the feasible point.
+TEST(QpTest, InfeasibilityVerdictNeverExcludesAFeasiblePoint) {
+  for (double eps : {1e-6, 1e-8, 1e-9, 1e-10, 1e-12}) {
+    for (bool rows : {false, true}) {
+      for (double stated : {kInf, 4.0 / eps}) {
+        QpProblem p;
+        p.P = Sparse(MatrixXd::Identity(2, 2) * 1e-3);
+        p.q = VectorXd::Zero(2);
+        MatrixXd M(2, 2);
+        M << 1, 0, 1, -eps;
+        if (rows) {
+          p.G = Sparse(M);
+          p.l = VectorXd(2);
+          p.l << 1, -1e-9;
+          p.u = VectorXd(2);
+          p.u << 1 + 1e-9, 1e-9;
+        } else {
+          p.A = Sparse(M);
+          p.b = VectorXd(2);
+          p.b << 1, 0;
+        }
+        p.x_bound = stated;
+        const QpResult r = SolveQp(p);
+        // The feasible point (1, 1 / eps) (in rows: (1, (1 - 1e-9) / eps) is feasible too).
+        const double far = 1.0 / eps;
+        if (r.status == QpStatus::kPrimalInfeasible) {
+          EXPECT_LT(r.infeasibility_radius, far) << eps << " " << rows;
+          EXPECT_LT(r.infeasibility_radius_l1, 1 + far) << eps << " " << rows;
+          EXPECT_LT(r.infeasibility_radius, stated) << eps << " " << rows;
+        }
+      }
+    }
+  }
+}
+
+// Random 2-D polygons (6 random half-planes inside the box |x_i| <= 1, given as rows, so
+// x_bound = 1 is true): a verdict of infeasibility is checked against every vertex of the
+// arrangement (a nonempty bounded polygon has one), an optimum against the rows.
+TEST(QpTest, RandomPolygonsInfeasibleExactlyWhenNoVertexIsFeasible) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI), offset(-0.9, 0.6);
+  int infeasible = 0, feasible = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int m = 6;
+    MatrixXd G(m + 2, 2);
+    VectorXd u(m + 2), l(m + 2);
+    for (int i = 0; i < m; ++i) {
+      const double a = angle(rng);
+      G.row(i) << std::cos(a), std::sin(a);
+      u[i] = offset(rng);
+      l[i] = -kInf;
+    }
+    G.row(m) << 1, 0;
+    G.row(m + 1) << 0, 1;
+    l.tail(2).setConstant(-1.0);
+    u.tail(2).setConstant(1.0);
+    QpProblem p;
+    p.P = Sparse(MatrixXd::Identity(2, 2));
+    p.q = RandomVector(rng, 2);
+    p.G = Sparse(G);
+    p.l = l;
+    p.u = u;
+    p.x_bound = (trial % 2 == 0) ? 1.0 : kInf;
+    const QpResult r = SolveQp(p);
+    // Lines of the arrangement: a'x = u_i for the half-planes, x_i = +-1 for the box.
+    std::vector<std::pair<Eigen::Vector2d, double>> lines;
+    for (int i = 0; i < m; ++i) lines.push_back({G.row(i).transpose(), u[i]});
+    for (int d = 0; d < 2; ++d) {
+      for (double s : {-1.0, 1.0}) lines.push_back({Eigen::Vector2d::Unit(d), s});
+    }
+    bool vertex_feasible = false;
+    for (size_t a = 0; a < lines.size() && !vertex_feasible; ++a) {
+      for (size_t b = a + 1; b < lines.size() && !vertex_feasible; ++b) {
+        Eigen::Matrix2d M;
+        M << lines[a].first.transpose(), lines[b].first.transpose();
+        if (std::abs(M.determinant()) < 1e-9) continue;
+        const Eigen::Vector2d x = M.inverse() * Eigen::Vector2d(lines[a].second, lines[b].second);
+        const VectorXd gx = G * x;
+        bool ok = true;
+        for (int i = 0; i < m + 2; ++i) ok = ok && gx[i] <= u[i] + 1e-12 && gx[i] >= l[i] - 1e-12;
+        vertex_feasible = ok;
+      }
+    }
+    if (r.status == QpStatus::kPrimalInfeasible) {
+      ++infeasible;
+      EXPECT_FALSE(vertex_feasible) << "trial " << trial;
+      EXPECT_GE(r.infeasibility_radius, trial % 2 == 0 ? 1.0 : 0.0) << "trial " << trial;
+    } else {
+      ASSERT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial << ": " << r.message;
+      ++feasible;
+      EXPECT_TRUE(vertex_feasible) << "trial " << trial;
+      const VectorXd gx = G * r.x;
+      for (int i = 0; i < m + 2; ++i) EXPECT_LE(gx[i], u[i] + 1e-7) << "trial " << trial;
+    }
+  }
+  // Both verdicts occur (the offsets were chosen so).
+  EXPECT_GT(infeasible, 20);
+  EXPECT_GT(feasible, 20);
+}
+
+// The fixture writer reads back bit for bit (the reader is the one the other tests use).
+TEST(QpTest, FixtureWriterRoundTrips) {
+  const QpProblem p = ReadQpFixture("qp_string_field_infeasible.txt");
+  const clutterfly::testing::TempDirectory dir;
+  const std::string path = dir.File("qp.txt");
+  testing::WriteQpFixture(p, path, "written by FixtureWriterRoundTrips");
+  const QpProblem q = testing::ReadQpFixtureFile(path);
+  auto same = [](const SparseMatrix& a, const SparseMatrix& b) {
+    return a.rows() == b.rows() && a.cols() == b.cols() &&
+           MatrixXd(a).cwiseEqual(MatrixXd(b)).all();
+  };
+  EXPECT_TRUE(same(p.P, q.P));
+  EXPECT_TRUE(same(p.A, q.A));
+  EXPECT_TRUE(same(p.G, q.G));
+  EXPECT_TRUE(p.q.cwiseEqual(q.q).all());
+  EXPECT_TRUE(p.b.cwiseEqual(q.b).all());
+  EXPECT_TRUE(p.l.cwiseEqual(q.l).all());  // -inf == -inf
+  EXPECT_TRUE(p.u.cwiseEqual(q.u).all());
+}
+
+TEST(QpTest, ThrowsOnBadBound) {
+  QpProblem p;
+  p.P = Sparse(MatrixXd::Identity(2, 2));
+  p.q = VectorXd::Zero(2);
+  for (double bad : {0.0, -1.0, std::nan("")}) {
+    p.x_bound = bad;
+    try {
+      (void)SolveQp(p);
+      ADD_FAILURE() << "no throw for x_bound " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("QpProblem.x_bound"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(QpTest, UnboundedLpAndQpGiveDirection) {
   {  // min -x0 s.t. x0 >= 0, x1 in [0, 1].
     QpProblem p;
