@@ -222,6 +222,8 @@ class Formulation {
     for (const geometry::HPolytope& R : p.regions) {
       const Eigen::AlignedBox3d box = R.BoundingBox();
       extent_.push_back(box.sizes());
+      coordinate_bound_ = std::max({coordinate_bound_, box.min().cwiseAbs().maxCoeff(),
+                                    box.max().cwiseAbs().maxCoeff()});
     }
     pair_index_.resize(N_);
     for (int j = 0; j < N_; ++j) {
@@ -509,6 +511,10 @@ class Formulation {
       }
     }
     np.qp = B.Build();
+    // Without flows and epigraph variables every variable is a control point in (a weight
+    // times) a candidate region or a weight in [0, 1]: twice the largest coordinate of the
+    // regions' boxes bounds them, which lets the QP prove infeasibility sooner (qp.h, x_bound).
+    if (!o_.junction_flows && !o_.perspective_cost) np.qp.x_bound = 2.0 * coordinate_bound_;
     return np;
   }
 
@@ -642,6 +648,7 @@ class Formulation {
   Eigen::MatrixXd Q_;
   Eigen::MatrixXd L_;  // L'L = Q
   std::vector<Eigen::Vector3d> extent_;  // bounding-box sizes of the regions (metres)
+  double coordinate_bound_{1.0};         // max(1, largest |coordinate| of the regions' boxes)
   int num_pairs_{0};
   std::vector<std::vector<int>> pair_index_;
   std::vector<int> pair_piece_;
