@@ -33,7 +33,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 using Vec = Eigen::VectorXd;
 
-double InfNorm(const Vec& v) { return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff(); }
+/** max_i |v_i| (0 if empty) of a vector or an expression (evaluated without a temporary). */
+template <typename Derived>
+double InfNorm(const Eigen::MatrixBase<Derived>& v) {
+  return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
+}
 
 std::string Str(long v) { return std::to_string(v); }
 
@@ -109,20 +113,21 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     }
   }
   {
-    const SparseMatrix Pt = p.P.transpose();
-    const SparseMatrix diff = p.P - Pt;
     double scale = 0.0;
     for (int k = 0; k < p.P.outerSize(); ++k) {
       for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
         scale = std::max(scale, std::abs(it.value()));
       }
     }
-    for (int k = 0; k < diff.outerSize(); ++k) {
-      for (SparseMatrix::InnerIterator it(diff, k); it; ++it) {
-        if (std::abs(it.value()) > 1e-12 * std::max(1.0, scale)) {
+    // Each stored P(i, k) against P(k, i) (a binary search in column i; 0 if not stored): an
+    // entry stored on one side only is compared with 0 where it is stored.
+    for (int k = 0; k < p.P.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
+        const double diff = it.value() - p.P.coeff(k, it.row());
+        if (std::abs(diff) > 1e-12 * std::max(1.0, scale)) {
           throw std::invalid_argument("QpProblem.P is not symmetric: P(" + Str(it.row()) + ", " +
                                       Str(it.col()) + ") - P(" + Str(it.col()) + ", " +
-                                      Str(it.row()) + ") = " + std::to_string(it.value()) +
+                                      Str(it.row()) + ") = " + std::to_string(diff) +
                                       "; store both triangles");
         }
       }
@@ -693,53 +698,77 @@ refinement against the unregularized matrix. */
 class AugmentedKkt {
  public:
   AugmentedKkt(const StandardForm& f, const ProductCone& cone) : f_(f), cone_(cone) {
+    // K assembled column by column in compressed form, each column's rows in increasing order
+    // (the pattern and values setFromTriplets would give: the diagonal always present, P's,
+    // Ae's and Gi's entries in both triangles, a dense block per cone), recording the
+    // positions of the diagonal and of the cone blocks as they are written.
     const int dim = f.n + f.me + f.mi;
     const int zoff = f.n + f.me;
-    std::vector<Eigen::Triplet<double>> pattern;
-    pattern.reserve(dim + 2 * (f.P.nonZeros() + f.Ae.nonZeros() + f.Gi.nonZeros()));
-    for (int i = 0; i < dim; ++i) pattern.emplace_back(i, i, 0.0);
-    for (int k = 0; k < f.n; ++k) {
-      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
-        pattern.emplace_back(e.row(), k, 0.0);
-      }
-      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
-        pattern.emplace_back(k, f.n + e.row(), 0.0);
-        pattern.emplace_back(f.n + e.row(), k, 0.0);
-      }
-      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
-        pattern.emplace_back(k, zoff + e.row(), 0.0);
-        pattern.emplace_back(zoff + e.row(), k, 0.0);
-      }
-    }
+    const SparseMatrix AeT = f.Ae.transpose();
+    const SparseMatrix GiT = f.Gi.transpose();
+    std::vector<int> cone_of(f.mi, -1);
     for (int c = 0; c < cone.num_socs(); ++c) {
-      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) pattern.emplace_back(r0 + a, r0 + b, 0.0);
+      for (int a = 0; a < cone.soc_dim(c); ++a) cone_of[cone.soc_start(c) + a] = c;
+    }
+    long nnz = dim + f.P.nonZeros() + 2 * (f.Ae.nonZeros() + f.Gi.nonZeros());
+    for (int c = 0; c < cone.num_socs(); ++c) {
+      nnz += static_cast<long>(cone.soc_dim(c)) * cone.soc_dim(c) - cone.soc_dim(c);
     }
     K_.resize(dim, dim);
-    K_.setFromTriplets(pattern.begin(), pattern.end());
-    K_.makeCompressed();
-    base_.assign(K_.nonZeros(), 0.0);
-    for (int k = 0; k < f.n; ++k) {
-      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) base_[Index(e.row(), k)] += e.value();
-      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
-        base_[Index(k, f.n + e.row())] += e.value();
-        base_[Index(f.n + e.row(), k)] += e.value();
-      }
-      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
-        base_[Index(k, zoff + e.row())] += e.value();
-        base_[Index(zoff + e.row(), k)] += e.value();
-      }
-    }
-    diag_.resize(dim);
-    for (int i = 0; i < dim; ++i) diag_[i] = Index(i, i);
+    K_.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* outer = K_.outerIndexPtr();
+    int* inner = K_.innerIndexPtr();
+    double* values = K_.valuePtr();
+    diag_.assign(dim, -1);
     soc_index_.resize(cone.num_socs());
-    for (int c = 0; c < cone.num_socs(); ++c) {
-      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
-      soc_index_[c].resize(m * m);
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) soc_index_[c][a * m + b] = Index(r0 + a, r0 + b);
+    for (int c = 0; c < cone.num_socs(); ++c) soc_index_[c].assign(cone.soc_dim(c) * cone.soc_dim(c), -1);
+    int pos = 0;
+    auto put = [&](int row, double value) {
+      inner[pos] = row;
+      values[pos] = value;
+      return pos++;
+    };
+    for (int k = 0; k < f.n; ++k) {
+      outer[k] = pos;
+      bool diagonal = false;
+      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
+        const int row = static_cast<int>(e.row());
+        if (!diagonal && row > k) {
+          diag_[k] = put(k, 0.0);
+          diagonal = true;
+        }
+        const int at = put(row, 0.0 + e.value());  // 0.0 + v: as the old summation into 0
+        if (row == k) {
+          diag_[k] = at;
+          diagonal = true;
+        }
+      }
+      if (!diagonal) diag_[k] = put(k, 0.0);
+      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) put(f.n + static_cast<int>(e.row()), 0.0 + e.value());
+      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) put(zoff + static_cast<int>(e.row()), 0.0 + e.value());
     }
+    for (int i = 0; i < f.me; ++i) {
+      outer[f.n + i] = pos;
+      for (SparseMatrix::InnerIterator e(AeT, i); e; ++e) put(static_cast<int>(e.row()), 0.0 + e.value());
+      diag_[f.n + i] = put(f.n + i, 0.0);
+    }
+    for (int i = 0; i < f.mi; ++i) {
+      outer[zoff + i] = pos;
+      for (SparseMatrix::InnerIterator e(GiT, i); e; ++e) put(static_cast<int>(e.row()), 0.0 + e.value());
+      const int c = cone_of[i];
+      if (c < 0) {
+        diag_[zoff + i] = put(zoff + i, 0.0);
+        continue;
+      }
+      const int r0 = cone.soc_start(c), m = cone.soc_dim(c), b = i - r0;
+      for (int a = 0; a < m; ++a) {
+        const int at = put(zoff + r0 + a, 0.0);
+        soc_index_[c][a * m + b] = at;
+        if (a == b) diag_[zoff + i] = at;
+      }
+    }
+    outer[dim] = pos;
+    base_.assign(values, values + pos);
     signs_ = Eigen::VectorXi::Ones(dim);
     signs_.tail(f.me + f.mi).setConstant(-1);
     ldl_.Analyze(K_);
@@ -828,13 +857,6 @@ class AugmentedKkt {
  private:
   static constexpr double kDynamicEpsilon = 1e-13;
   static constexpr double kDynamicDelta = 2e-7;
-
-  int Index(int row, int col) const {
-    const int* begin = K_.innerIndexPtr() + K_.outerIndexPtr()[col];
-    const int* end = K_.innerIndexPtr() + K_.outerIndexPtr()[col + 1];
-    const int* it = std::lower_bound(begin, end, row);
-    return static_cast<int>(it - K_.innerIndexPtr());
-  }
 
   void Stack(const Vec& rx, const Vec& ry, const Vec& rz, Vec& out) const {
     const int n = f_.n, me = f_.me, mi = f_.mi;

@@ -19,8 +19,36 @@ void QuasiDefiniteLdl::Analyze(const Eigen::SparseMatrix<double, Eigen::ColMajor
   n_ = static_cast<int>(K.rows());
   const int n = n_;
   Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> amd;
-  Eigen::AMDOrdering<int> ordering;
-  ordering(K, amd);
+  // AMD orders the pattern of K + K'. That is K's own when its pattern is symmetric (as the
+  // interior point's KKT matrices are: both triangles stored), and then a copy of K (AMD
+  // overwrites its input) gives the same ordering as Eigen's AMDOrdering, which forms K' + K
+  // first (a transpose and a sparse sum per analysis).
+  const int* Kp = K.outerIndexPtr();
+  const int* Ki = K.innerIndexPtr();
+  // Symmetric pattern, columns sorted: the entries (i, k) met column by column, k rising, are
+  // exactly column i's entries in order (next[i] walks column i).
+  bool symmetric = K.isCompressed();
+  if (symmetric) {
+    std::vector<int> next(Kp, Kp + n);
+    for (int k = 0; k < n && symmetric; ++k) {
+      for (int p = Kp[k]; p < Kp[k + 1]; ++p) {
+        const int i = Ki[p];
+        if (next[i] >= Kp[i + 1] || Ki[next[i]] != k) {
+          symmetric = false;
+          break;
+        }
+        ++next[i];
+      }
+    }
+    for (int i = 0; i < n && symmetric; ++i) symmetric = next[i] == Kp[i + 1];
+  }
+  if (symmetric) {
+    Eigen::SparseMatrix<double, Eigen::ColMajor, int> pattern = K;
+    Eigen::internal::minimum_degree_ordering(pattern, amd);
+  } else {
+    Eigen::AMDOrdering<int> ordering;
+    ordering(K, amd);
+  }
   perm_.assign(amd.indices().data(), amd.indices().data() + n);
   if (signs.size() > 0) {
     if (signs.size() != n) {
