@@ -430,6 +430,39 @@ TEST(QpTest, InfeasibilityVerdictNeverExcludesAFeasiblePoint) {
   }
 }
 
+// Two points in the plane, one in [0, 1]^2 and one in [1 + delta, 2] x [0, 1], required to be
+// equal: infeasible by delta (down to a tenth of a micrometre in metres), with the first
+// attempt's options of the assignment. Proven with and without a stated bound.
+TEST(QpTest, InfeasibleByAMicrometreIsProven) {
+  for (double delta : {1e-3, 1e-5, 1e-6, 1e-7}) {
+    for (double stated : {kInf, 10.0}) {
+      QpProblem p;
+      p.P = Sparse(MatrixXd::Identity(6, 6) * 1e-3);
+      p.q = VectorXd::Constant(6, 1e-3);
+      MatrixXd A = MatrixXd::Zero(2, 6);
+      A(0, 0) = 1;
+      A(0, 2) = -1;
+      A(1, 1) = 1;
+      A(1, 3) = -1;
+      p.A = Sparse(A);
+      p.b = VectorXd::Zero(2);
+      p.G = Sparse(MatrixXd::Identity(6, 6));
+      p.l = VectorXd(6);
+      p.u = VectorXd(6);
+      p.l << 0, 0, 1 + delta, 0, -1, -1;
+      p.u << 1, 1, 2, 1, 1, 1;
+      p.x_bound = stated;  // true: every row bounds its variable by 2
+      QpOptions o;
+      o.max_iterations = 50;
+      o.regularization = 1e-7;
+      o.refinement_steps = 1;
+      const QpResult r = SolveQp(p, o);
+      ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << delta << " " << stated << ": " << r.message;
+      EXPECT_GE(ProvenRadius(p, r), std::isfinite(stated) ? stated : 0.0) << delta;
+    }
+  }
+}
+
 // Random 2-D polygons (6 random half-planes inside the box |x_i| <= 1, given as rows, so
 // x_bound = 1 is true): a verdict of infeasibility is checked against every vertex of the
 // arrangement (a nonempty bounded polygon has one), an optimum against the rows.
