@@ -259,7 +259,8 @@ FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
     if (!std::isfinite(bound)) return out;
     add_beta(bound * z[i]);
   }
-  const double e_beta = gamma(static_cast<double>(beta_terms) + 1) * beta_mag + kTiny;
+  const double e_beta =
+      gamma(static_cast<double>(beta_terms) + 1) * beta_mag + (beta_terms + 1.0) * kTiny;
   const double margin = -(beta + e_beta);
   if (!(margin > 0.0)) return out;
   double r1 = 0.0, rinf = 0.0;
@@ -1143,8 +1144,8 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
       // Infeasibility certificates (scale-free ratios on the unnormalized iterate).
       if (kappa > tau) {
         if (bz < 0) {
-          // (Aty + Gtz) ./ dx and bz are the certificate's r and beta times c / tau: a cheap
-          // test first, then the check on the user's data (CheckFarkas), which decides.
+          // (Aty + Gtz) ./ dx and bz are the certificate's r and beta times the cost scale c: a
+          // cheap test first, then the check on the user's data (CheckFarkas), which decides.
           const Vec rt = (Aty + Gtz).cwiseQuotient(f.dx);
           const bool bounded = std::isfinite(problem.x_bound);
           const bool candidate =
