@@ -1,10 +1,11 @@
 // Benchmarks of the interior-point QP (optimization/qp.h) and its sparse LDL' kernels
 // (optimization/sparse_ldl.h) on recorded relaxations of the tight assignment: the root node of
 // the 6 x 6 maze (1146 variables) and a 100-obstacle string field node (281 variables), both
-// under src/clutterfly/optimization/test/. The kernel benchmarks factorize and solve the
-// augmented KKT matrix [P + r I, A', G'; A, -r I, 0; G, 0, -D] of a node (D = I, r = 1e-7), the
-// pattern SolveQp factorizes some twenty times per solve. The timed loops hold only the call
-// under test. The smoke variant solves the string field node once as a ctest check.
+// under src/clutterfly/optimization/test/, and an infeasible node of the dense forest (1265
+// variables) with and without the planner's stated bound. The kernel benchmarks factorize and
+// solve the augmented KKT matrix [P + r I, A', G'; A, -r I, 0; G, 0, -D] of a node (D = I,
+// r = 1e-7), the pattern SolveQp factorizes some twenty times per solve. The timed loops hold
+// only the call under test. The smoke variant solves the string field node once as a ctest check.
 
 #include <fstream>
 #include <stdexcept>
@@ -49,6 +50,25 @@ void BM_SolveQp(benchmark::State& state) {
   state.counters["ipm_iterations"] = iterations;
 }
 BENCHMARK(BM_SolveQp)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+/** An infeasible node of the dense forest (test/qp_dense_forest_infeasible_large.txt) until the
+verdict: Arg 0 without a stated bound (the relative test), Arg 1 with the x_bound = 10 the
+planner states for it. */
+void BM_SolveQpInfeasible(benchmark::State& state) {
+  QpProblem p = ReadQp("qp_dense_forest_infeasible_large.txt");
+  if (state.range(0) == 1) p.x_bound = 10.0;
+  const QpOptions o = FirstAttempt();
+  int iterations = 0;
+  for (auto _ : state) {
+    const QpResult r = SolveQp(p, o);
+    if (r.status != QpStatus::kPrimalInfeasible) state.SkipWithError("not proven infeasible");
+    iterations = r.iterations;
+    benchmark::DoNotOptimize(r.infeasibility_radius);
+  }
+  state.counters["variables"] = p.num_variables();
+  state.counters["ipm_iterations"] = iterations;
+}
+BENCHMARK(BM_SolveQpInfeasible)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_Smoke_SolveQp(benchmark::State& state) {
   const QpProblem p = ReadQp(Fixture(1));

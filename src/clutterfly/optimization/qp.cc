@@ -722,7 +722,9 @@ class AugmentedKkt {
     double* values = K_.valuePtr();
     diag_.assign(dim, -1);
     soc_index_.resize(cone.num_socs());
-    for (int c = 0; c < cone.num_socs(); ++c) soc_index_[c].assign(cone.soc_dim(c) * cone.soc_dim(c), -1);
+    for (int c = 0; c < cone.num_socs(); ++c) {
+      soc_index_[c].assign(cone.soc_dim(c) * cone.soc_dim(c), -1);
+    }
     int pos = 0;
     auto put = [&](int row, double value) {
       inner[pos] = row;
@@ -745,17 +747,25 @@ class AugmentedKkt {
         }
       }
       if (!diagonal) diag_[k] = put(k, 0.0);
-      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) put(f.n + static_cast<int>(e.row()), 0.0 + e.value());
-      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) put(zoff + static_cast<int>(e.row()), 0.0 + e.value());
+      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
+        put(f.n + static_cast<int>(e.row()), 0.0 + e.value());
+      }
+      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
+        put(zoff + static_cast<int>(e.row()), 0.0 + e.value());
+      }
     }
     for (int i = 0; i < f.me; ++i) {
       outer[f.n + i] = pos;
-      for (SparseMatrix::InnerIterator e(AeT, i); e; ++e) put(static_cast<int>(e.row()), 0.0 + e.value());
+      for (SparseMatrix::InnerIterator e(AeT, i); e; ++e) {
+        put(static_cast<int>(e.row()), 0.0 + e.value());
+      }
       diag_[f.n + i] = put(f.n + i, 0.0);
     }
     for (int i = 0; i < f.mi; ++i) {
       outer[zoff + i] = pos;
-      for (SparseMatrix::InnerIterator e(GiT, i); e; ++e) put(static_cast<int>(e.row()), 0.0 + e.value());
+      for (SparseMatrix::InnerIterator e(GiT, i); e; ++e) {
+        put(static_cast<int>(e.row()), 0.0 + e.value());
+      }
       const int c = cone_of[i];
       if (c < 0) {
         diag_[zoff + i] = put(zoff + i, 0.0);

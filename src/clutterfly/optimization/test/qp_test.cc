@@ -457,7 +457,8 @@ TEST(QpTest, InfeasibleByAMicrometreIsProven) {
       o.regularization = 1e-7;
       o.refinement_steps = 1;
       const QpResult r = SolveQp(p, o);
-      ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible) << delta << " " << stated << ": " << r.message;
+      ASSERT_EQ(r.status, QpStatus::kPrimalInfeasible)
+          << delta << " " << stated << ": " << r.message;
       EXPECT_GE(ProvenRadius(p, r), std::isfinite(stated) ? stated : 0.0) << delta;
     }
   }
