@@ -20,6 +20,8 @@ std::string ToString(QpStatus status) {
       return "primal infeasible";
     case QpStatus::kDualInfeasible:
       return "dual infeasible";
+    case QpStatus::kCutoff:
+      return "cutoff";
     case QpStatus::kMaxIterations:
       return "max iterations";
     case QpStatus::kNumericalError:
@@ -176,6 +178,9 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     throw std::invalid_argument("QpOptions.refinement_steps is " + Str(o.refinement_steps) +
                                 "; expected >= 0");
   }
+  if (std::isnan(o.cutoff)) {
+    throw std::invalid_argument("QpOptions.cutoff is NaN; expected a number or +-infinity");
+  }
   if (!(o.step_fraction > 0.0 && o.step_fraction < 1.0)) {
     throw std::invalid_argument("QpOptions.step_fraction is " + std::to_string(o.step_fraction) +
                                 "; expected a number in (0, 1)");
@@ -275,6 +280,78 @@ FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
   out.radius = r1 > 0.0 ? margin / r1 * down : std::numeric_limits<double>::infinity();
   out.radius_l1 = rinf > 0.0 ? margin / rinf * down : std::numeric_limits<double>::infinity();
   return out;
+}
+
+/** A lower bound on 1/2 x'Px + q'x over the feasible points with max_i |x_i| <= bound, from a
+point x (any) and multipliers (y, z, w) (w_k in Q, else -infinity): with g = Px + q + A'y + G'z -
+sum C_k'w_k (the Lagrangian's gradient at x) and D = -1/2 x'Px - b'y - sum_i (z_i > 0 ? u_i :
+l_i) z_i - sum d_k'w_k, every feasible point v has f(v) >= L(v) >= L(x) + g'(v - x) = D + g'v >=
+D - ||g||_1 bound. Computed with rounding-error bounds as CheckFarkas() does (each sum's
+gamma_K times its magnitudes), rounded down. -infinity if z selects an infinite bound. */
+double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Vec& z,
+                        const std::vector<Vec>& w, double bound) {
+  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
+  const int n = p.num_variables();
+  Vec g = p.q, mag = p.q.cwiseAbs();
+  std::vector<int> terms(n, 1);
+  double d = 0.0, d_mag = 0.0;
+  long d_terms = 0;
+  auto add_d = [&](double t) {
+    d += t;
+    d_mag += std::abs(t);
+    ++d_terms;
+  };
+  auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
+    for (int k = 0; k < M.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
+        const double t = it.value() * v[it.row()];
+        g[k] += sign * t;
+        mag[k] += std::abs(t);
+        ++terms[k];
+      }
+    }
+  };
+  // P x (P symmetric): column k of P against x gives (P x)_k; its terms also make x'Px.
+  for (int k = 0; k < p.P.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
+      const double t = it.value() * x[it.row()];
+      g[k] += t;
+      mag[k] += std::abs(t);
+      ++terms[k];
+      add_d(-0.5 * t * x[k]);
+    }
+  }
+  if (p.A.rows() > 0) add(p.A, y, 1.0);
+  if (p.G.rows() > 0) add(p.G, z, 1.0);
+  for (size_t k = 0; k < p.cones.size(); ++k) {
+    const Vec& wk = w[k];
+    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
+          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
+      return -kInf;
+    }
+    add(p.cones[k].C, wk, -1.0);
+    for (int i = 0; i < wk.size(); ++i) add_d(-p.cones[k].d[i] * wk[i]);
+  }
+  for (int i = 0; i < y.size(); ++i) add_d(-p.b[i] * y[i]);
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] == 0.0) continue;
+    const double b = z[i] > 0 ? p.u[i] : p.l[i];
+    if (!std::isfinite(b)) return -kInf;
+    add_d(-b * z[i]);
+  }
+  // x'Px's terms are products of three factors: one more rounding each (gamma(d_terms + 2)).
+  const double e_d = gamma(static_cast<double>(d_terms) + 2) * d_mag + (d_terms + 1.0) * kTiny;
+  double g1 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    g1 += std::abs(g[i]) + gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+  }
+  g1 *= 1.0 + gamma(2.0 * n + 2);
+  const double penalty = g1 * bound * (1.0 + gamma(2));
+  const double lb = d - e_d - penalty;
+  // The two subtractions, rounded down (each within u of its magnitude).
+  return lb - gamma(4) * (std::abs(d) + e_d + penalty);
 }
 
 /** The problem in the solver's internal form, scaled:
@@ -1150,6 +1227,25 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
         finish_user(QpStatus::kOptimal, "");
         result.duality_gap = gap;
         return result;
+      }
+      // Cutoff: a cheap estimate of the proven bound first (the dual value less the 1-norm of
+      // the dual residual, in the user's terms, times x_bound), then ProvenLowerBound().
+      if (std::isfinite(problem.x_bound) && options.cutoff < kInf && tau > 0.0) {
+        const double estimate =
+            dobj - r_x.cwiseQuotient(f.dx).lpNorm<1>() / (f.c * tau) * problem.x_bound;
+        if (estimate >= options.cutoff) {
+          Vec yu, zu;
+          std::vector<Vec> wu;
+          user_duals(tau, yu, zu, wu);
+          const Vec xu = f.dx.cwiseProduct(x) / tau;
+          const double lb = ProvenLowerBound(problem, xu, yu, zu, wu, problem.x_bound);
+          if (lb >= options.cutoff) {
+            finish_user(QpStatus::kCutoff, "the optimum is proven above the cutoff");
+            result.dual_objective = lb;
+            result.duality_gap = gap;
+            return result;
+          }
+        }
       }
       // Infeasibility certificates (scale-free ratios on the unnormalized iterate).
       if (kappa > tau) {

@@ -73,6 +73,8 @@ enum class QpStatus {
                       ///< checked on the data with rounding-error bounds (see
                       ///< QpResult::infeasibility_radius)
   kDualInfeasible,    ///< unbounded below; direction in QpResult::unbounded_direction
+  kCutoff,           ///< the optimum is proven >= QpOptions::cutoff (needs a finite
+                      ///< QpProblem::x_bound); the bound in QpResult::dual_objective
   kMaxIterations,     ///< iteration limit reached; x, y, z hold the last iterate
   kNumericalError,    ///< factorization failure or no progress; x, y, z hold the last iterate
 };
@@ -104,6 +106,13 @@ struct QpOptions {
   double refinement_tolerance{1e-10};
   /** Fraction of the step to the boundary that is taken, in (0, 1). */
   double step_fraction{0.99};
+  /** With a finite QpProblem::x_bound: stop with kCutoff as soon as the iterate proves that
+  every feasible point costs at least this (a branch-and-bound's incumbent: the node can be
+  pruned). The bound is the dual value at the iterate less ||dual residual||_1 * x_bound (for
+  feasible x, f(x) >= L(x) >= that, L convex with the iterate's gradient), computed with
+  rounding-error bounds as the Farkas check is. +infinity (the default): never. Ignored
+  without x_bound. */
+  double cutoff{std::numeric_limits<double>::infinity()};
 };
 
 /** An initial guess (for example the solution of a closely related problem). Empty vectors are
@@ -130,7 +139,7 @@ struct QpResult {
   double objective{0.0};
   /** Dual objective -1/2 x'Px - b'y - (support of [l, u] at z) at the returned point: a lower
   bound on the optimum up to the dual residual; min(objective, dual_objective) is the safer
-  bound when tolerances are loose. */
+  bound when tolerances are loose. kCutoff: the proven lower bound (>= QpOptions::cutoff). */
   double dual_objective{0.0};
   /** Infinity norms of A x - b and of the violation of l <= G x <= u and of the cones, and of
   the stationarity residual, at the returned point. */

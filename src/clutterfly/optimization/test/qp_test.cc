@@ -549,10 +549,73 @@ TEST(QpTest, FixtureWriterRoundTrips) {
   EXPECT_TRUE(p.u.cwiseEqual(q.u).all());
 }
 
+// Random box-constrained QPs (|x_i| <= 1 as rows, so x_bound = 1 is true), each solved in full
+// first: a cutoff below the optimum may stop the solve early with a bound between the cutoff and
+// the optimum; a cutoff above it never stops it, and the solve is then the same to the bit (the
+// test only observes the iterates). Without x_bound the cutoff is ignored.
+TEST(QpTest, CutoffStopsOnlyBelowTheOptimumWithAProvenBound) {
+  std::mt19937 rng(8);
+  int stopped = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 6, m = 4;
+    QpProblem p;
+    p.P = Sparse(RandomPsd(rng, n, n) + 0.1 * MatrixXd::Identity(n, n));
+    p.q = 3.0 * RandomVector(rng, n);
+    MatrixXd G(n + m, n);
+    G << MatrixXd::Identity(n, n), RandomMatrix(rng, m, n);
+    p.G = Sparse(G);
+    p.l = VectorXd::Constant(n + m, -1.0);
+    p.u = VectorXd::Constant(n + m, 1.0);
+    p.l.tail(m).setConstant(-0.5);
+    p.u.tail(m) = RandomVector(rng, m).cwiseAbs() + VectorXd::Constant(m, 0.1);
+    p.x_bound = 1.0;
+    const QpResult full = SolveQp(p);
+    ASSERT_EQ(full.status, QpStatus::kOptimal) << "trial " << trial << ": " << full.message;
+    const double f = full.objective, scale = std::max(1.0, std::abs(f));
+    for (double below : {1.0, 1e-2, 1e-4}) {
+      QpOptions o;
+      o.cutoff = f - below * scale;
+      const QpResult r = SolveQp(p, o);
+      if (r.status == QpStatus::kCutoff) {
+        ++stopped;
+        EXPECT_GE(r.dual_objective, o.cutoff) << "trial " << trial;
+        EXPECT_LE(r.dual_objective, f + 1e-7 * scale) << "trial " << trial;
+        EXPECT_LE(r.iterations, full.iterations) << "trial " << trial;
+      } else {
+        EXPECT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial;
+      }
+    }
+    for (double above : {1e-6, 1.0}) {
+      QpOptions o;
+      o.cutoff = f + above * scale;
+      const QpResult r = SolveQp(p, o);
+      ASSERT_EQ(r.status, QpStatus::kOptimal) << "trial " << trial << " cutoff above by " << above;
+      EXPECT_EQ(r.objective, full.objective);
+      EXPECT_EQ(r.iterations, full.iterations);
+    }
+    QpProblem unbounded = p;
+    unbounded.x_bound = kInf;
+    QpOptions o;
+    o.cutoff = f - scale;
+    EXPECT_EQ(SolveQp(unbounded, o).status, QpStatus::kOptimal);
+  }
+  EXPECT_GT(stopped, 20);  // the cutoffs below the optimum do stop solves
+}
+
 TEST(QpTest, ThrowsOnBadBound) {
   QpProblem p;
   p.P = Sparse(MatrixXd::Identity(2, 2));
   p.q = VectorXd::Zero(2);
+  {
+    QpOptions o;
+    o.cutoff = std::nan("");
+    try {
+      (void)SolveQp(p, o);
+      ADD_FAILURE() << "no throw for a NaN cutoff";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("QpOptions.cutoff"), std::string::npos) << e.what();
+    }
+  }
   for (double bad : {0.0, -1.0, std::nan("")}) {
     p.x_bound = bad;
     try {
