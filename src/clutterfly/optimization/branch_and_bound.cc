@@ -245,7 +245,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
 
   if (admit(nullptr, 0)) {
     BinaryFixings root(nb, -1);
-    const RelaxationContext context{prune_threshold(), 0};
+    const RelaxationContext context{prune_threshold(), 0, incumbent_value()};
     auto relaxation = std::make_shared<Relaxation>(problem.relax(root, nullptr, context));
     if (std::optional<Node> n = file(std::move(root), 0, nullptr, std::move(relaxation))) {
       open.push(std::move(*n));
@@ -336,7 +336,7 @@ BranchAndBoundResult SolveBranchAndBound(const BranchAndBoundProblem& problem,
     }
     std::vector<std::shared_ptr<Relaxation>> solved(children.size());
     // The incumbent changes only when the children are filed, so all see the same cutoff.
-    const RelaxationContext context{prune_threshold(), node.depth + 1};
+    const RelaxationContext context{prune_threshold(), node.depth + 1, incumbent_value()};
     for (size_t first = 0; first < admitted.size(); first += options.num_threads) {
       const size_t last = std::min(admitted.size(), first + options.num_threads);
       std::vector<std::thread> workers;

@@ -17,6 +17,7 @@ big-M term). A branching rule may return any number of children. */
 
 #include <any>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -94,6 +95,10 @@ struct RelaxationContext {
   double cutoff{0.0};
   /** Depth of the node: 0 at the root, a child one more than its parent. */
   int depth{0};
+  /** The incumbent's objective, +infinity without one. A relaxation that proves its bound at
+  least this may stop there: the node is pruned, and its bound (>= the incumbent) cannot lower
+  the reported lower bound below the incumbent. */
+  double incumbent{std::numeric_limits<double>::infinity()};
 };
 
 /** The problem, as callbacks. */
