@@ -142,7 +142,8 @@ constexpr int kFirstAttemptIterations = 50;
 constexpr double kFirstAttemptRegularization = 1e-7;
 
 QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& options,
-                       const optimization::QpWarmStart& warm, SolveCounts* stats) {
+                       const optimization::QpWarmStart& warm, SolveCounts* stats,
+                       double cutoff = std::numeric_limits<double>::infinity()) {
   // A solve still short of the tolerances after kFirstAttemptIterations has stalled far more
   // often than it converges later: go to the retries instead of spending the full limit.
   optimization::QpOptions first = options;
@@ -153,11 +154,13 @@ QpResult SolveRobustly(const QpProblem& qp, const optimization::QpOptions& optio
   // the 104 regression fields: the same statuses and nodes, costs within 6e-9); the careful
   // retries keep the full count.
   first.refinement_steps = std::min(options.refinement_steps, 1);
+  first.cutoff = cutoff;  // kCutoff: proven >= cutoff (qp.h), the node is pruned
   QpResult r = optimization::SolveQp(qp, first, warm);
   stats->qp_iterations += r.iterations;
   auto failed = [](const QpResult& x) {
     return x.status != QpStatus::kOptimal && x.status != QpStatus::kOptimalInaccurate &&
-           x.status != QpStatus::kPrimalInfeasible && x.status != QpStatus::kDualInfeasible;
+           x.status != QpStatus::kPrimalInfeasible && x.status != QpStatus::kDualInfeasible &&
+           x.status != QpStatus::kCutoff;
   };
   if (failed(r) && warm.x.size() > 0) {
     r = optimization::SolveQp(qp, first);
@@ -885,7 +888,8 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   std::mutex counts_mutex;
   optimization::BranchAndBoundProblem bnb;
   bnb.num_binaries = form.num_pairs();
-  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent, const optimization::RelaxationContext&) {
+  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent,
+                  const optimization::RelaxationContext& context) {
     Relaxation rel;
     std::vector<std::vector<int>> cand = form.Propagate(fix);
     if (cand.empty()) {
@@ -899,7 +903,8 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       warm.x = WarmStartFrom(np, pp->solution);
     }
     SolveCounts counts;
-    const QpResult r = SolveRobustly(np.qp, options.qp, warm, &counts);
+    // A node QP proven to cost at least the incumbent stops there (QpOptions::cutoff).
+    const QpResult r = SolveRobustly(np.qp, options.qp, warm, &counts, context.incumbent);
     {
       // Children may be solved on several threads (options.num_threads).
       const std::lock_guard<std::mutex> lock(counts_mutex);
@@ -909,6 +914,11 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     }
     if (r.status == QpStatus::kPrimalInfeasible) {
       rel.status = Relaxation::Status::kInfeasible;
+      return rel;
+    }
+    if (r.status == QpStatus::kCutoff) {  // bound >= incumbent >= the prune threshold
+      rel.status = Relaxation::Status::kSolved;
+      rel.bound = r.dual_objective;
       return rel;
     }
     if (r.status != QpStatus::kOptimal && r.status != QpStatus::kOptimalInaccurate) {
