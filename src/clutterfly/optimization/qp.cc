@@ -20,6 +20,8 @@ std::string ToString(QpStatus status) {
       return "primal infeasible";
     case QpStatus::kDualInfeasible:
       return "dual infeasible";
+    case QpStatus::kCutoff:
+      return "cutoff";
     case QpStatus::kMaxIterations:
       return "max iterations";
     case QpStatus::kNumericalError:
@@ -33,7 +35,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 using Vec = Eigen::VectorXd;
 
-double InfNorm(const Vec& v) { return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff(); }
+/** max_i |v_i| (0 if empty) of a vector or an expression (evaluated without a temporary). */
+template <typename Derived>
+double InfNorm(const Eigen::MatrixBase<Derived>& v) {
+  return v.size() == 0 ? 0.0 : v.cwiseAbs().maxCoeff();
+}
 
 std::string Str(long v) { return std::to_string(v); }
 
@@ -109,20 +115,21 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     }
   }
   {
-    const SparseMatrix Pt = p.P.transpose();
-    const SparseMatrix diff = p.P - Pt;
     double scale = 0.0;
     for (int k = 0; k < p.P.outerSize(); ++k) {
       for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
         scale = std::max(scale, std::abs(it.value()));
       }
     }
-    for (int k = 0; k < diff.outerSize(); ++k) {
-      for (SparseMatrix::InnerIterator it(diff, k); it; ++it) {
-        if (std::abs(it.value()) > 1e-12 * std::max(1.0, scale)) {
+    // Each stored P(i, k) against P(k, i) (a binary search in column i; 0 if not stored): an
+    // entry stored on one side only is compared with 0 where it is stored.
+    for (int k = 0; k < p.P.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
+        const double diff = it.value() - p.P.coeff(k, it.row());
+        if (std::abs(diff) > 1e-12 * std::max(1.0, scale)) {
           throw std::invalid_argument("QpProblem.P is not symmetric: P(" + Str(it.row()) + ", " +
                                       Str(it.col()) + ") - P(" + Str(it.col()) + ", " +
-                                      Str(it.row()) + ") = " + std::to_string(it.value()) +
+                                      Str(it.row()) + ") = " + std::to_string(diff) +
                                       "; store both triangles");
         }
       }
@@ -142,6 +149,10 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     }
     RequireFinite(c.C, "cones[" + Str(static_cast<long>(k)) + "].C");
     RequireFinite(c.d, "cones[" + Str(static_cast<long>(k)) + "].d");
+  }
+  if (!(p.x_bound > 0.0)) {
+    throw std::invalid_argument("QpProblem.x_bound is " + std::to_string(p.x_bound) +
+                                "; expected a positive number or +infinity");
   }
   if (o.max_iterations < 1) {
     throw std::invalid_argument("QpOptions.max_iterations is " + Str(o.max_iterations) +
@@ -167,6 +178,9 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
     throw std::invalid_argument("QpOptions.refinement_steps is " + Str(o.refinement_steps) +
                                 "; expected >= 0");
   }
+  if (std::isnan(o.cutoff)) {
+    throw std::invalid_argument("QpOptions.cutoff is NaN; expected a number or +-infinity");
+  }
   if (!(o.step_fraction > 0.0 && o.step_fraction < 1.0)) {
     throw std::invalid_argument("QpOptions.step_fraction is " + std::to_string(o.step_fraction) +
                                 "; expected a number in (0, 1)");
@@ -186,6 +200,158 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   warm(w.x, n, "x");
   warm(w.y, p.A.rows(), "y");
   warm(w.z, p.G.rows(), "z");
+}
+
+/** What a Farkas certificate (y, z, w) proves about the problem, from the problem's own data:
+r = A'y + G'z - sum C_k'w_k and beta = b'y + sum_i (z_i > 0 ? u_i : l_i) z_i + sum d_k'w_k,
+each computed in floating point with the bound gamma_K * (the same sum of absolute values) on
+its rounding error (Higham, "Accuracy and stability of numerical algorithms", 2002, section 3.1:
+a sum of K products is off by at most gamma_K = K u / (1 - K u) times the sum of their
+magnitudes; doubled here to cover computing the magnitudes themselves). Every feasible x has
+y'(Ax - b) = 0, z_i (Gx)_i <= z_i u_i or z_i l_i (whichever bound the sign of z_i selects),
+w_k'(C_k x + d_k) >= 0 (Q is self-dual), hence r'x <= beta. With the errors e (of r) and e_beta
+(of beta) against the certificate: if beta + e_beta < 0, no feasible point has
+max_i |x_i| <= -(beta + e_beta) / (||r||_1 + sum e) (the radius) nor ||x||_1 <= -(beta + e_beta) /
+(||r||_inf + max e) (radius_l1); both are rounded down. A z_i selecting an infinite bound, or a
+w_k outside Q, proves nothing (radii 0). */
+struct FarkasCheck {
+  double radius{0.0};
+  double radius_l1{0.0};
+};
+
+FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
+                        const std::vector<Vec>& w) {
+  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
+  const int n = p.num_variables();
+  FarkasCheck out;
+  Vec r = Vec::Zero(n), mag = Vec::Zero(n);
+  std::vector<int> terms(n, 0);
+  auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
+    for (int k = 0; k < M.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
+        const double t = it.value() * v[it.row()];
+        r[k] += sign * t;
+        mag[k] += std::abs(t);
+        ++terms[k];
+      }
+    }
+  };
+  double beta = 0.0, beta_mag = 0.0;
+  long beta_terms = 0;
+  auto add_beta = [&](double t) {
+    beta += t;
+    beta_mag += std::abs(t);
+    ++beta_terms;
+  };
+  if (p.A.rows() > 0) add(p.A, y, 1.0);
+  if (p.G.rows() > 0) add(p.G, z, 1.0);
+  for (size_t k = 0; k < p.cones.size(); ++k) {
+    const Vec& wk = w[k];
+    // In Q with room for the rounding of the norm.
+    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
+          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
+      return out;
+    }
+    add(p.cones[k].C, wk, -1.0);
+    for (int i = 0; i < wk.size(); ++i) add_beta(p.cones[k].d[i] * wk[i]);
+  }
+  for (int i = 0; i < y.size(); ++i) add_beta(p.b[i] * y[i]);
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] == 0.0) continue;
+    const double bound = z[i] > 0 ? p.u[i] : p.l[i];
+    if (!std::isfinite(bound)) return out;
+    add_beta(bound * z[i]);
+  }
+  const double e_beta =
+      gamma(static_cast<double>(beta_terms) + 1) * beta_mag + (beta_terms + 1.0) * kTiny;
+  const double margin = -(beta + e_beta);
+  if (!(margin > 0.0)) return out;
+  double r1 = 0.0, rinf = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double e = gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+    r1 += std::abs(r[i]) + e;
+    rinf = std::max(rinf, std::abs(r[i]) + e);
+  }
+  // The sum r1 (2n terms, all nonnegative) and the divisions, rounded against the claim.
+  r1 *= 1.0 + gamma(2.0 * n + 2);
+  const double down = 1.0 - gamma(4);
+  out.radius = r1 > 0.0 ? margin / r1 * down : std::numeric_limits<double>::infinity();
+  out.radius_l1 = rinf > 0.0 ? margin / rinf * down : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+/** A lower bound on 1/2 x'Px + q'x over the feasible points with max_i |x_i| <= bound, from a
+point x (any) and multipliers (y, z, w) (w_k in Q, else -infinity): with g = Px + q + A'y + G'z -
+sum C_k'w_k (the Lagrangian's gradient at x) and D = -1/2 x'Px - b'y - sum_i (z_i > 0 ? u_i :
+l_i) z_i - sum d_k'w_k, every feasible point v has f(v) >= L(v) >= L(x) + g'(v - x) = D + g'v >=
+D - ||g||_1 bound. Computed with rounding-error bounds as CheckFarkas() does (each sum's
+gamma_K times its magnitudes), rounded down. -infinity if z selects an infinite bound. */
+double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Vec& z,
+                        const std::vector<Vec>& w, double bound) {
+  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
+  const int n = p.num_variables();
+  Vec g = p.q, mag = p.q.cwiseAbs();
+  std::vector<int> terms(n, 1);
+  double d = 0.0, d_mag = 0.0;
+  long d_terms = 0;
+  auto add_d = [&](double t) {
+    d += t;
+    d_mag += std::abs(t);
+    ++d_terms;
+  };
+  auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
+    for (int k = 0; k < M.outerSize(); ++k) {
+      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
+        const double t = it.value() * v[it.row()];
+        g[k] += sign * t;
+        mag[k] += std::abs(t);
+        ++terms[k];
+      }
+    }
+  };
+  // P x (P symmetric): column k of P against x gives (P x)_k; its terms also make x'Px.
+  for (int k = 0; k < p.P.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(p.P, k); it; ++it) {
+      const double t = it.value() * x[it.row()];
+      g[k] += t;
+      mag[k] += std::abs(t);
+      ++terms[k];
+      add_d(-0.5 * t * x[k]);
+    }
+  }
+  if (p.A.rows() > 0) add(p.A, y, 1.0);
+  if (p.G.rows() > 0) add(p.G, z, 1.0);
+  for (size_t k = 0; k < p.cones.size(); ++k) {
+    const Vec& wk = w[k];
+    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
+          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
+      return -kInf;
+    }
+    add(p.cones[k].C, wk, -1.0);
+    for (int i = 0; i < wk.size(); ++i) add_d(-p.cones[k].d[i] * wk[i]);
+  }
+  for (int i = 0; i < y.size(); ++i) add_d(-p.b[i] * y[i]);
+  for (int i = 0; i < z.size(); ++i) {
+    if (z[i] == 0.0) continue;
+    const double b = z[i] > 0 ? p.u[i] : p.l[i];
+    if (!std::isfinite(b)) return -kInf;
+    add_d(-b * z[i]);
+  }
+  // x'Px's terms are products of three factors: one more rounding each (gamma(d_terms + 2)).
+  const double e_d = gamma(static_cast<double>(d_terms) + 2) * d_mag + (d_terms + 1.0) * kTiny;
+  double g1 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    g1 += std::abs(g[i]) + gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+  }
+  g1 *= 1.0 + gamma(2.0 * n + 2);
+  const double penalty = g1 * bound * (1.0 + gamma(2));
+  const double lb = d - e_d - penalty;
+  // The two subtractions, rounded down (each within u of its magnitude).
+  return lb - gamma(4) * (std::abs(d) + e_d + penalty);
 }
 
 /** The problem in the solver's internal form, scaled:
@@ -610,53 +776,87 @@ refinement against the unregularized matrix. */
 class AugmentedKkt {
  public:
   AugmentedKkt(const StandardForm& f, const ProductCone& cone) : f_(f), cone_(cone) {
+    // K assembled column by column in compressed form, each column's rows in increasing order
+    // (the pattern and values setFromTriplets would give: the diagonal always present, P's,
+    // Ae's and Gi's entries in both triangles, a dense block per cone), recording the
+    // positions of the diagonal and of the cone blocks as they are written.
     const int dim = f.n + f.me + f.mi;
     const int zoff = f.n + f.me;
-    std::vector<Eigen::Triplet<double>> pattern;
-    pattern.reserve(dim + 2 * (f.P.nonZeros() + f.Ae.nonZeros() + f.Gi.nonZeros()));
-    for (int i = 0; i < dim; ++i) pattern.emplace_back(i, i, 0.0);
-    for (int k = 0; k < f.n; ++k) {
-      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
-        pattern.emplace_back(e.row(), k, 0.0);
-      }
-      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
-        pattern.emplace_back(k, f.n + e.row(), 0.0);
-        pattern.emplace_back(f.n + e.row(), k, 0.0);
-      }
-      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
-        pattern.emplace_back(k, zoff + e.row(), 0.0);
-        pattern.emplace_back(zoff + e.row(), k, 0.0);
-      }
-    }
+    const SparseMatrix AeT = f.Ae.transpose();
+    const SparseMatrix GiT = f.Gi.transpose();
+    std::vector<int> cone_of(f.mi, -1);
     for (int c = 0; c < cone.num_socs(); ++c) {
-      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) pattern.emplace_back(r0 + a, r0 + b, 0.0);
+      for (int a = 0; a < cone.soc_dim(c); ++a) cone_of[cone.soc_start(c) + a] = c;
+    }
+    long nnz = dim + f.P.nonZeros() + 2 * (f.Ae.nonZeros() + f.Gi.nonZeros());
+    for (int c = 0; c < cone.num_socs(); ++c) {
+      nnz += static_cast<long>(cone.soc_dim(c)) * cone.soc_dim(c) - cone.soc_dim(c);
     }
     K_.resize(dim, dim);
-    K_.setFromTriplets(pattern.begin(), pattern.end());
-    K_.makeCompressed();
-    base_.assign(K_.nonZeros(), 0.0);
-    for (int k = 0; k < f.n; ++k) {
-      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) base_[Index(e.row(), k)] += e.value();
-      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
-        base_[Index(k, f.n + e.row())] += e.value();
-        base_[Index(f.n + e.row(), k)] += e.value();
-      }
-      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
-        base_[Index(k, zoff + e.row())] += e.value();
-        base_[Index(zoff + e.row(), k)] += e.value();
-      }
-    }
-    diag_.resize(dim);
-    for (int i = 0; i < dim; ++i) diag_[i] = Index(i, i);
+    K_.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    int* outer = K_.outerIndexPtr();
+    int* inner = K_.innerIndexPtr();
+    double* values = K_.valuePtr();
+    diag_.assign(dim, -1);
     soc_index_.resize(cone.num_socs());
     for (int c = 0; c < cone.num_socs(); ++c) {
-      const int r0 = zoff + cone.soc_start(c), m = cone.soc_dim(c);
-      soc_index_[c].resize(m * m);
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) soc_index_[c][a * m + b] = Index(r0 + a, r0 + b);
+      soc_index_[c].assign(cone.soc_dim(c) * cone.soc_dim(c), -1);
     }
+    int pos = 0;
+    auto put = [&](int row, double value) {
+      inner[pos] = row;
+      values[pos] = value;
+      return pos++;
+    };
+    for (int k = 0; k < f.n; ++k) {
+      outer[k] = pos;
+      bool diagonal = false;
+      for (SparseMatrix::InnerIterator e(f.P, k); e; ++e) {
+        const int row = static_cast<int>(e.row());
+        if (!diagonal && row > k) {
+          diag_[k] = put(k, 0.0);
+          diagonal = true;
+        }
+        const int at = put(row, 0.0 + e.value());  // 0.0 + v: as the old summation into 0
+        if (row == k) {
+          diag_[k] = at;
+          diagonal = true;
+        }
+      }
+      if (!diagonal) diag_[k] = put(k, 0.0);
+      for (SparseMatrix::InnerIterator e(f.Ae, k); e; ++e) {
+        put(f.n + static_cast<int>(e.row()), 0.0 + e.value());
+      }
+      for (SparseMatrix::InnerIterator e(f.Gi, k); e; ++e) {
+        put(zoff + static_cast<int>(e.row()), 0.0 + e.value());
+      }
+    }
+    for (int i = 0; i < f.me; ++i) {
+      outer[f.n + i] = pos;
+      for (SparseMatrix::InnerIterator e(AeT, i); e; ++e) {
+        put(static_cast<int>(e.row()), 0.0 + e.value());
+      }
+      diag_[f.n + i] = put(f.n + i, 0.0);
+    }
+    for (int i = 0; i < f.mi; ++i) {
+      outer[zoff + i] = pos;
+      for (SparseMatrix::InnerIterator e(GiT, i); e; ++e) {
+        put(static_cast<int>(e.row()), 0.0 + e.value());
+      }
+      const int c = cone_of[i];
+      if (c < 0) {
+        diag_[zoff + i] = put(zoff + i, 0.0);
+        continue;
+      }
+      const int r0 = cone.soc_start(c), m = cone.soc_dim(c), b = i - r0;
+      for (int a = 0; a < m; ++a) {
+        const int at = put(zoff + r0 + a, 0.0);
+        soc_index_[c][a * m + b] = at;
+        if (a == b) diag_[zoff + i] = at;
+      }
+    }
+    outer[dim] = pos;
+    base_.assign(values, values + pos);
     signs_ = Eigen::VectorXi::Ones(dim);
     signs_.tail(f.me + f.mi).setConstant(-1);
     ldl_.Analyze(K_);
@@ -745,13 +945,6 @@ class AugmentedKkt {
  private:
   static constexpr double kDynamicEpsilon = 1e-13;
   static constexpr double kDynamicDelta = 2e-7;
-
-  int Index(int row, int col) const {
-    const int* begin = K_.innerIndexPtr() + K_.outerIndexPtr()[col];
-    const int* end = K_.innerIndexPtr() + K_.outerIndexPtr()[col + 1];
-    const int* it = std::lower_bound(begin, end, row);
-    return static_cast<int>(it - K_.innerIndexPtr());
-  }
 
   void Stack(const Vec& rx, const Vec& ry, const Vec& rz, Vec& out) const {
     const int n = f_.n, me = f_.me, mi = f_.mi;
@@ -852,6 +1045,29 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
   Vec x(n), y(me), z(mi), s(mi);
   double tau = 1.0, kappa = 1.0;
 
+  // The multipliers in the user's terms (divided by t), and the Farkas certificate they give
+  // (normalized to a largest entry of 1).
+  auto user_duals = [&](double t, Vec& yu, Vec& zu, std::vector<Vec>& wu) {
+    const Vec yo = f.ee.cwiseProduct(y) / (f.c * t);
+    const Vec zo = f.ei.cwiseProduct(z) / (f.c * t);
+    yu = yo.head(ma);
+    zu = Vec::Zero(mg);
+    for (size_t k = 0; k < f.eq_from_g.size(); ++k) zu[f.eq_from_g[k]] += yo[ma + k];
+    for (int k = 0; k < mo; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
+    wu.assign(num_cones, Vec());
+    for (int k = 0; k < num_cones; ++k) wu[k] = zo.segment(f.soc_start[k], f.soc_dim[k]);
+  };
+  auto farkas = [&](Vec& yu, Vec& zu, std::vector<Vec>& wu) {
+    user_duals(1.0, yu, zu, wu);
+    double scale = std::max(InfNorm(yu), InfNorm(zu));
+    for (const Vec& w : wu) scale = std::max(scale, InfNorm(w));
+    if (scale > 0.0) {
+      yu /= scale;
+      zu /= scale;
+      for (Vec& w : wu) w /= scale;
+    }
+    return CheckFarkas(problem, yu, zu, wu);
+  };
   auto finish_user = [&](QpStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
@@ -859,21 +1075,16 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
         status == QpStatus::kPrimalInfeasible || status == QpStatus::kDualInfeasible;
     const double t = certificate ? 1.0 : tau;
     const Vec xo = f.dx.cwiseProduct(x) / t;
-    const Vec yo = f.ee.cwiseProduct(y) / (f.c * t);
-    const Vec zo = f.ei.cwiseProduct(z) / (f.c * t);
-    Vec yu = yo.head(ma);
-    Vec zu = Vec::Zero(mg);
-    for (size_t k = 0; k < f.eq_from_g.size(); ++k) zu[f.eq_from_g[k]] += yo[ma + k];
-    for (int k = 0; k < mo; ++k) zu[f.in_row[k]] += f.in_sign[k] * zo[k];
-    std::vector<Vec> wu(num_cones);
-    for (int k = 0; k < num_cones; ++k) wu[k] = zo.segment(f.soc_start[k], f.soc_dim[k]);
+    Vec yu, zu;
+    std::vector<Vec> wu;
+    user_duals(t, yu, zu, wu);
     if (status == QpStatus::kPrimalInfeasible) {
-      double scale = std::max(InfNorm(yu), InfNorm(zu));
-      for (const Vec& w : wu) scale = std::max(scale, InfNorm(w));
-      result.infeasibility_y = yu / scale;
-      result.infeasibility_z = zu / scale;
-      for (Vec& w : wu) w /= scale;
+      const FarkasCheck check = farkas(yu, zu, wu);
+      result.infeasibility_y = yu;
+      result.infeasibility_z = zu;
       result.infeasibility_cone = wu;
+      result.infeasibility_radius = check.radius;
+      result.infeasibility_radius_l1 = check.radius_l1;
     } else if (status == QpStatus::kDualInfeasible) {
       result.unbounded_direction = xo / std::max(InfNorm(xo), 1e-300);
     }
@@ -1017,12 +1228,43 @@ QpResult SolveQp(const QpProblem& problem, const QpOptions& options,
         result.duality_gap = gap;
         return result;
       }
+      // Cutoff: a cheap estimate of the proven bound first (the dual value less the 1-norm of
+      // the dual residual, in the user's terms, times x_bound), then ProvenLowerBound().
+      if (std::isfinite(problem.x_bound) && options.cutoff < kInf && tau > 0.0) {
+        const double estimate =
+            dobj - r_x.cwiseQuotient(f.dx).lpNorm<1>() / (f.c * tau) * problem.x_bound;
+        if (estimate >= options.cutoff) {
+          Vec yu, zu;
+          std::vector<Vec> wu;
+          user_duals(tau, yu, zu, wu);
+          const Vec xu = f.dx.cwiseProduct(x) / tau;
+          const double lb = ProvenLowerBound(problem, xu, yu, zu, wu, problem.x_bound);
+          if (lb >= options.cutoff) {
+            finish_user(QpStatus::kCutoff, "the optimum is proven above the cutoff");
+            result.dual_objective = lb;
+            result.duality_gap = gap;
+            return result;
+          }
+        }
+      }
       // Infeasibility certificates (scale-free ratios on the unnormalized iterate).
       if (kappa > tau) {
         if (bz < 0) {
-          const double res = InfNorm((Aty + Gtz).cwiseQuotient(f.dx));
-          if (res <= options.infeasibility_tolerance * (-bz)) {
-            return finish_user(QpStatus::kPrimalInfeasible, "Farkas certificate found");
+          // (Aty + Gtz) ./ dx and bz are the certificate's r and beta times the cost scale c: a
+          // cheap test first, then the check on the user's data (CheckFarkas), which decides.
+          const Vec rt = (Aty + Gtz).cwiseQuotient(f.dx);
+          const bool bounded = std::isfinite(problem.x_bound);
+          const bool candidate =
+              bounded ? problem.x_bound * rt.lpNorm<1>() <= -bz
+                      : InfNorm(rt) <= options.infeasibility_tolerance * (-bz);
+          if (candidate) {
+            Vec yu, zu;
+            std::vector<Vec> wu;
+            const FarkasCheck check = farkas(yu, zu, wu);
+            const bool proven =
+                bounded ? check.radius >= problem.x_bound
+                        : check.radius_l1 >= 0.5 / options.infeasibility_tolerance;
+            if (proven) return finish_user(QpStatus::kPrimalInfeasible, "Farkas certificate found");
           }
         }
         if (qx < 0) {
