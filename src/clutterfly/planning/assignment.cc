@@ -1,18 +1,23 @@
 #include "clutterfly/planning/assignment.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <tuple>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 
+#include "clutterfly/geometry/lp.h"
 #include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
@@ -219,9 +224,12 @@ class Formulation {
     d_ = s.degree;
     Q_ = trajectory::DerivativeCostMatrix(d_, s.cost_derivative);
     L_ = trajectory::DerivativeCostFactor(d_, s.cost_derivative);
-    for (const geometry::HPolytope& R : p.regions) {
-      const Eigen::AlignedBox3d box = R.BoundingBox();
-      extent_.push_back(box.sizes());
+    // The extents bound the junction copies only (six LPs a region: computed where used).
+    if (o.junction_flows) {
+      for (const geometry::HPolytope& R : p.regions) {
+        const Eigen::AlignedBox3d box = R.BoundingBox();
+        extent_.push_back(box.sizes());
+      }
     }
     pair_index_.resize(N_);
     for (int j = 0; j < N_; ++j) {
@@ -641,7 +649,7 @@ class Formulation {
   int d_{0};
   Eigen::MatrixXd Q_;
   Eigen::MatrixXd L_;  // L'L = Q
-  std::vector<Eigen::Vector3d> extent_;  // bounding-box sizes of the regions (metres)
+  std::vector<Eigen::Vector3d> extent_;  // bounding-box sizes of the regions (metres; junction flows)
   int num_pairs_{0};
   std::vector<std::vector<int>> pair_index_;
   std::vector<int> pair_piece_;
@@ -824,6 +832,325 @@ Eigen::VectorXd WarmStartFrom(const NodeProgram& np,
   return x;
 }
 
+/** The breakpoint constraints of pieces a..a+w-1 of `s` as a chain of w pieces of its own: the
+constraints at breakpoints a..a+w, shifted; one at a window end that is not the chain's first or
+last breakpoint is dropped (the window program would read it as a chain end at rest), which
+only relaxes the window. */
+planning::ChainSpec WindowSpec(const planning::ChainSpec& s, int a, int w) {
+  planning::ChainSpec ws = s;
+  ws.num_pieces = w;
+  ws.constraints.clear();
+  if (!s.durations.empty()) ws.durations.assign(s.durations.begin() + a, s.durations.begin() + a + w);
+  for (planning::BreakpointConstraint c : s.constraints) {
+    if (c.breakpoint < a || c.breakpoint > a + w) continue;
+    const bool chain_end = c.breakpoint == 0 || c.breakpoint == s.num_pieces;
+    const int local = c.breakpoint - a;
+    if ((local == 0 || local == w) && !chain_end) continue;
+    c.breakpoint = local;
+    ws.constraints.push_back(std::move(c));
+  }
+  return ws;
+}
+
+/** Whether window a (pieces a..a+w-1) carries a breakpoint constraint (then its programs depend
+on where it is, not only on its regions). */
+bool WindowConstrained(const planning::ChainSpec& s, int a, int w) {
+  for (const planning::BreakpointConstraint& c : s.constraints) {
+    if (c.breakpoint >= a && c.breakpoint <= a + w) return true;
+  }
+  return false;
+}
+
+/** Whether a chain at rest at one point fits the window: the point inside every region of
+`tuple` with `margin`, and equal to every position the spec pins, whose velocities and
+accelerations are zero or free. The point is checked exactly. */
+bool RestingChainFits(const std::vector<geometry::HPolytope>& regions, const std::vector<int>& tuple,
+                      const planning::ChainSpec& spec, double margin) {
+  std::vector<int> distinct = tuple;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  int rows = 0;
+  for (int r : distinct) rows += regions[r].num_faces();
+  Eigen::MatrixXd A(rows, 3);
+  Eigen::VectorXd b(rows);
+  int at = 0;
+  for (int r : distinct) {
+    const int f = regions[r].num_faces();
+    A.middleRows(at, f) = regions[r].A();
+    b.segment(at, f) = regions[r].b().array() - margin;
+    at += f;
+  }
+  std::optional<Eigen::Vector3d> pinned;
+  for (const planning::BreakpointConstraint& c : spec.constraints) {
+    if ((c.velocity && !c.velocity->isZero(0.0)) || (c.acceleration && !c.acceleration->isZero(0.0))) {
+      return false;
+    }
+    if (pinned && *pinned != c.position) return false;
+    pinned = c.position;
+  }
+  Eigen::VectorXd x(3);
+  if (pinned) {
+    x = *pinned;
+  } else {
+    if (!(geometry::MinimumMaxViolation(A, b, 1.0, &x) < 0.0)) return false;
+  }
+  return rows == 0 || (A * x - b).maxCoeff() <= 0.0;
+}
+
+/** The distinct programs a windowed pass of width w over `cand` could solve, without solving any:
+the tuples of regions of every window (consecutive regions adjacent), those of windows without
+constraints counted once; stops counting above `cap`. */
+int CountWindowTuples(const AssignmentProblem& problem, int w, int cap) {
+  const int N = problem.spec.num_pieces;
+  if (w < 2 || N < w) return 0;
+  std::set<std::pair<int, std::vector<int>>> seen;
+  std::vector<int> t;
+  for (int a = 0; a + w <= N && static_cast<int>(seen.size()) <= cap; ++a) {
+    const int where = WindowConstrained(problem.spec, a, w) ? a : -1;
+    std::function<void(int)> extend = [&](int k) {
+      if (static_cast<int>(seen.size()) > cap) return;
+      if (k == w) {
+        seen.emplace(where, t);
+        return;
+      }
+      for (int r : problem.candidates[a + k]) {
+        if (k > 0 && !problem.graph.Adjacent(t[k - 1], r)) continue;
+        t.push_back(r);
+        extend(k + 1);
+        t.pop_back();
+      }
+    };
+    extend(0);
+  }
+  return static_cast<int>(seen.size());
+}
+
+/** What PruneByWindows found. */
+struct WindowPruning {
+  /** False: skipped (too few pieces, or the tuple budget ran out); candidates unchanged. */
+  bool applied{false};
+  /** No chain of regions has all its windows feasible: the problem is infeasible. */
+  bool infeasible{false};
+  std::vector<std::vector<int>> candidates;
+  int qps{0};
+  int infeasible_qps{0};
+  long qp_iterations{0};
+  int resting{0};
+  int w{0};
+  /** tuples[a]: the tuples of window a on a chain of feasible windows, with a lower bound on
+  the cost of pieces a..a+w-1 over every chain through them (the window program's optimum). */
+  std::vector<std::vector<std::pair<std::vector<int>, double>>> tuples;
+};
+
+/** Windowed consistency: a chain of regions r_0..r_{N-1} can carry a solution only if every
+window of w consecutive pieces, with its regions fixed and the breakpoint constraints that fall
+inside it, has a solution (each is the full problem with constraints dropped). Windows are
+walked from the start: the tuples of window a+1 are the one-region extensions of the feasible
+tuples of window a (consecutive regions adjacent, within the candidates); each new tuple is one
+small fixed-assignment QP, shared by every window position without constraints. No feasible
+tuple at some window proves the problem infeasible; otherwise a backward pass keeps the tuples
+on a chain of feasible windows, and the candidates shrink to the regions they use. Only a QP
+reported primal infeasible removes a tuple (a failed solve keeps it). Stops without effect when
+more than `budget` tuples would be solved. */
+WindowPruning PruneByWindows(const AssignmentProblem& problem, const AssignmentOptions& options,
+                             int w, int budget) {
+  WindowPruning out;
+  out.candidates = problem.candidates;
+  const int N = problem.spec.num_pieces;
+  if (w < 2 || N < w) return out;
+  AssignmentOptions so = options;
+  so.junction_flows = false;
+  so.perspective_cost = false;
+  const int threads = std::max(1, options.num_threads);
+  // One sub-problem per thread (the programs are built from it).
+  std::vector<AssignmentProblem> subs(threads);
+  for (AssignmentProblem& sub : subs) {
+    sub.regions = problem.regions;
+    sub.graph = problem.graph;
+  }
+  // (window or -1, tuple) -> a lower bound on the window's cost, +infinity if infeasible.
+  std::map<std::pair<int, std::vector<int>>, double> cache;
+  auto key_of = [&](int a, const std::vector<int>& tuple) {
+    return std::make_pair(WindowConstrained(problem.spec, a, w) ? a : -1, tuple);
+  };
+  auto solve_one = [&](AssignmentProblem& sub, int a, const std::vector<int>& tuple,
+                       SolveCounts* counts) {
+    sub.spec = WindowSpec(problem.spec, a, w);
+    sub.candidates.assign(w, {});
+    for (int k = 0; k < w; ++k) sub.candidates[k] = {tuple[k]};
+    Formulation form(sub, so);
+    const NodeProgram np = form.Build(sub.candidates);
+    const QpResult r = SolveRobustly(np.qp, so.qp, optimization::QpWarmStart{}, counts);
+    if (r.status == QpStatus::kPrimalInfeasible) return kInf;
+    if (r.status == QpStatus::kOptimal || r.status == QpStatus::kOptimalInaccurate) {
+      return std::max(0.0, std::min(r.objective, r.dual_objective));
+    }
+    return 0.0;  // a failed solve proves nothing
+  };
+  // The bounds of the tuples of window a, in order: cached, at rest (a chain at rest at one
+  // point of every region of the tuple, and of every position the window pins, costs 0, the
+  // least there is), or solved, on up to `threads` threads (each result lands in its own slot,
+  // so the outcome does not depend on the thread count).
+  auto solve = [&](int a, const std::vector<std::vector<int>>& batch) {
+    std::vector<double> bound(batch.size(), 0.0);
+    std::vector<size_t> todo;
+    const planning::ChainSpec spec = WindowSpec(problem.spec, a, w);
+    for (size_t i = 0; i < batch.size(); ++i) {
+      const auto it = cache.find(key_of(a, batch[i]));
+      if (it != cache.end()) {
+        bound[i] = it->second;
+      } else if (RestingChainFits(problem.regions, batch[i], spec, options.margin)) {
+        ++out.resting;
+        cache.emplace(key_of(a, batch[i]), 0.0);
+      } else {
+        todo.push_back(i);
+      }
+    }
+    std::vector<SolveCounts> counts(todo.size());
+    std::atomic<size_t> next{0};
+    auto work = [&](int t) {
+      for (size_t k = next++; k < todo.size(); k = next++) {
+        bound[todo[k]] = solve_one(subs[t], a, batch[todo[k]], &counts[k]);
+      }
+    };
+    if (threads > 1 && todo.size() > 1) {
+      std::vector<std::thread> pool;
+      for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+      work(0);
+      for (std::thread& th : pool) th.join();
+    } else {
+      work(0);
+    }
+    for (size_t k = 0; k < todo.size(); ++k) {
+      const size_t i = todo[k];
+      out.qp_iterations += counts[k].qp_iterations;
+      ++out.qps;
+      if (bound[i] == kInf) ++out.infeasible_qps;
+      cache.emplace(key_of(a, batch[i]), bound[i]);
+    }
+    return bound;
+  };
+  const RegionGraph& g = problem.graph;
+  const auto& cand = problem.candidates;
+  // tuples[a]: the feasible tuples of window a whose prefix windows are all feasible.
+  std::vector<std::vector<std::pair<std::vector<int>, double>>> tuples(N - w + 1);
+  int solved = 0;
+  {
+    std::vector<int> t;
+    std::vector<std::vector<int>> all;
+    std::function<void(int)> extend = [&](int k) {
+      if (k == w) {
+        all.push_back(t);
+        return;
+      }
+      for (int r : cand[k]) {
+        if (k > 0 && !g.Adjacent(t[k - 1], r)) continue;
+        t.push_back(r);
+        extend(k + 1);
+        t.pop_back();
+      }
+    };
+    extend(0);
+    if (static_cast<int>(all.size()) > budget) return out;
+    solved += static_cast<int>(all.size());
+    const std::vector<double> c = solve(0, all);
+    for (size_t i = 0; i < all.size(); ++i) {
+      if (c[i] < kInf) tuples[0].emplace_back(all[i], c[i]);
+    }
+  }
+  for (int a = 1; a <= N - w; ++a) {
+    std::set<std::vector<int>> next;
+    for (const auto& [t, c] : tuples[a - 1]) {
+      std::vector<int> u(t.begin() + 1, t.end());
+      u.push_back(0);
+      for (int r : cand[a + w - 1]) {
+        if (!g.Adjacent(t.back(), r)) continue;
+        u.back() = r;
+        next.insert(u);
+      }
+    }
+    solved += static_cast<int>(next.size());
+    if (solved > budget) return out;
+    const std::vector<std::vector<int>> batch(next.begin(), next.end());
+    const std::vector<double> c = solve(a, batch);
+    for (size_t i = 0; i < batch.size(); ++i) {
+      if (c[i] < kInf) tuples[a].emplace_back(batch[i], c[i]);
+    }
+    if (tuples[a].empty()) break;
+  }
+  out.applied = true;
+  if (tuples[0].empty() || tuples[N - w].empty()) {
+    out.infeasible = true;
+    for (auto& c : out.candidates) c.clear();
+    return out;
+  }
+  // Backward: keep the tuples that some kept tuple of the next window extends.
+  for (int a = N - w - 1; a >= 0; --a) {
+    std::set<std::vector<int>> prefixes;
+    for (const auto& [u, c] : tuples[a + 1]) prefixes.emplace(u.begin(), u.end() - 1);
+    std::vector<std::pair<std::vector<int>, double>> keep;
+    for (const auto& tc : tuples[a]) {
+      if (prefixes.count(std::vector<int>(tc.first.begin() + 1, tc.first.end()))) keep.push_back(tc);
+    }
+    tuples[a] = std::move(keep);
+  }
+  std::vector<std::set<int>> used(N);
+  for (int a = 0; a <= N - w; ++a) {
+    for (const auto& [t, c] : tuples[a]) {
+      for (int k = 0; k < w; ++k) used[a + k].insert(t[k]);
+    }
+  }
+  for (int j = 0; j < N; ++j) out.candidates[j].assign(used[j].begin(), used[j].end());
+  out.w = w;
+  out.tuples = std::move(tuples);
+  return out;
+}
+
+/** A lower bound on the cost of every chain within `cand` whose windows are all feasible: the
+cost is a sum over pieces, so for disjoint windows at a = o, o + w, ... it is at least the sum of
+their tuples' window optima, minimized over the chains of kept tuples (consecutive windows'
+tuples adjacent at their ends); the best offset o. +infinity when no chain remains; 0 without
+windows. */
+double WindowBound(const WindowPruning& wp, const std::vector<std::vector<int>>& cand,
+                   const RegionGraph& g) {
+  if (wp.tuples.empty()) return 0.0;
+  const int w = wp.w;
+  const int N = static_cast<int>(cand.size());
+  auto inside = [&](const std::vector<int>& t, int a) {
+    for (int k = 0; k < w; ++k) {
+      if (!std::binary_search(cand[a + k].begin(), cand[a + k].end(), t[k])) return false;
+    }
+    return true;
+  };
+  double best = 0.0;
+  for (int o = 0; o < w && o + w <= N; ++o) {
+    std::vector<double> prev;
+    const std::vector<std::pair<std::vector<int>, double>>* prev_tuples = nullptr;
+    for (int a = o; a + w <= N; a += w) {
+      const auto& tu = wp.tuples[a];
+      std::vector<double> cur(tu.size(), kInf);
+      for (size_t i = 0; i < tu.size(); ++i) {
+        if (!inside(tu[i].first, a)) continue;
+        double base = prev_tuples ? kInf : 0.0;
+        if (prev_tuples) {
+          for (size_t k = 0; k < prev_tuples->size(); ++k) {
+            if (prev[k] < base && g.Adjacent((*prev_tuples)[k].first.back(), tu[i].first.front())) {
+              base = prev[k];
+            }
+          }
+        }
+        if (base < kInf) cur[i] = base + tu[i].second;
+      }
+      prev = std::move(cur);
+      prev_tuples = &tu;
+    }
+    double m = kInf;
+    for (double v : prev) m = std::min(m, v);
+    best = std::max(best, m);
+  }
+  return best;
+}
+
 }  // namespace
 
 FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
@@ -866,10 +1193,11 @@ FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
   return out;
 }
 
-AssignmentResult SolveAssignment(const AssignmentProblem& problem,
-                                 const AssignmentOptions& options) {
-  Validate(problem, "SolveAssignment");
-  ValidateOptions(options, "SolveAssignment");
+namespace {
+
+/** The branch-and-bound of SolveAssignment over the given candidates. */
+AssignmentResult Search(const AssignmentProblem& problem, const AssignmentOptions& options,
+                        const WindowPruning* windows) {
   const auto t0 = std::chrono::steady_clock::now();
   Formulation form(problem, options);
   const int N = form.N();
@@ -878,11 +1206,23 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
   std::mutex counts_mutex;
   optimization::BranchAndBoundProblem bnb;
   bnb.num_binaries = form.num_pairs();
-  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent, const optimization::RelaxationContext&) {
+  bnb.relax = [&](const BinaryFixings& fix, const Relaxation* parent,
+                  const optimization::RelaxationContext& context) {
     Relaxation rel;
     std::vector<std::vector<int>> cand = form.Propagate(fix);
     if (cand.empty()) {
       rel.status = Relaxation::Status::kInfeasible;
+      return rel;
+    }
+    // The windows' bound needs no QP: a node it prunes or proves infeasible is not solved.
+    const double window_bound = windows ? WindowBound(*windows, cand, problem.graph) : 0.0;
+    if (window_bound == kInf) {
+      rel.status = Relaxation::Status::kInfeasible;
+      return rel;
+    }
+    if (window_bound >= context.cutoff) {
+      rel.status = Relaxation::Status::kSolved;
+      rel.bound = window_bound;
       return rel;
     }
     const NodeProgram np = form.Build(std::move(cand));
@@ -909,7 +1249,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       return rel;
     }
     rel.status = Relaxation::Status::kSolved;
-    rel.bound = std::min(r.objective, r.dual_objective);
+    rel.bound = std::max(std::min(r.objective, r.dual_objective), window_bound);
     rel.binaries = form.Weights(np, r.x);
     auto payload = std::make_shared<NodePayload>();
     payload->cand = np.cand;
@@ -1122,6 +1462,89 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     // The gap of what is returned: the chain's own cost (a relaxation's incumbent was priced at
     // its aggregate, feasible only up to the QP's tolerances) against the proven bound.
     out.gap = std::max(0.0, out.cost - out.lower_bound) / std::max(std::abs(out.cost), 1e-12);
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace
+
+AssignmentResult SolveAssignment(const AssignmentProblem& problem,
+                                 const AssignmentOptions& options) {
+  Validate(problem, "SolveAssignment");
+  ValidateOptions(options, "SolveAssignment");
+  const auto t0 = std::chrono::steady_clock::now();
+  // The pass pays where node programs are large and the search long; a short chain, or one
+  // whose shortest windows already have more tuples than the budget, goes straight to the search.
+  if (options.window_pieces < 2 || problem.spec.num_pieces < options.window_min_pieces ||
+      CountWindowTuples(problem, std::min(3, options.window_pieces),
+                        options.window_budget_per_piece * problem.spec.num_pieces) >
+          options.window_budget_per_piece * problem.spec.num_pieces) {
+    return Search(problem, options, nullptr);
+  }
+  // Short windows first: each pass starts from the candidates the previous one left, so the
+  // longer windows enumerate far fewer tuples.
+  WindowPruning wp;
+  wp.candidates = problem.candidates;
+  {
+    int qps = 0, infeasible_qps = 0, resting = 0;
+    long iterations = 0;
+    std::vector<int> widths;
+    for (int w = 3; w < options.window_pieces; w += 2) widths.push_back(w);
+    widths.push_back(options.window_pieces);
+    const int budget = options.window_budget_per_piece * problem.spec.num_pieces;
+    AssignmentProblem staged;
+    staged.spec = problem.spec;
+    staged.regions = problem.regions;
+    staged.graph = problem.graph;
+    for (int w : widths) {
+      staged.candidates = wp.candidates;
+      WindowPruning next = PruneByWindows(staged, options, w, budget);
+      qps += next.qps;
+      infeasible_qps += next.infeasible_qps;
+      resting += next.resting;
+      iterations += next.qp_iterations;
+      if (!next.applied) break;
+      const bool removed = next.candidates != staged.candidates;
+      wp = std::move(next);
+      if (wp.infeasible) break;
+      wp.candidates = PruneCandidates(problem.graph, wp.candidates);
+      // Longer windows cost more tuples each; they are tried only where shorter ones found
+      // infeasible windows to build on.
+      if (!removed) break;
+    }
+    wp.qps = qps;
+    wp.infeasible_qps = infeasible_qps;
+    wp.resting = resting;
+    wp.qp_iterations = iterations;
+  }
+  const double window_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  AssignmentResult out;
+  if (wp.infeasible) {
+    out.status = BranchAndBoundResult::Status::kInfeasible;
+  } else {
+    AssignmentProblem pruned;
+    const AssignmentProblem* p = &problem;
+    if (wp.applied && wp.candidates != problem.candidates) {
+      pruned.spec = problem.spec;
+      pruned.regions = problem.regions;
+      pruned.graph = problem.graph;
+      pruned.candidates = PruneCandidates(problem.graph, wp.candidates);
+      p = &pruned;
+    }
+    AssignmentOptions inner = options;
+    inner.time_limit = std::max(1e-3, options.time_limit - window_seconds);
+    out = Search(*p, inner, wp.applied ? &wp : nullptr);
+    if (wp.applied) out.window_bound = WindowBound(wp, p->candidates, problem.graph);
+  }
+  out.window_seconds = window_seconds;
+  out.window_qps = wp.qps;
+  out.window_resting = wp.resting;
+  out.window_infeasible_qps = wp.infeasible_qps;
+  out.qp_iterations += wp.qp_iterations;
+  for (size_t j = 0; j < problem.candidates.size(); ++j) {
+    out.window_removed += static_cast<int>(problem.candidates[j].size() - wp.candidates[j].size());
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -87,6 +87,19 @@ struct AssignmentOptions {
   PlannerOptions::tight_warm_start: a warm-started interior point takes more iterations on these
   QPs than a cold one. */
   bool warm_start{false};
+  /** Windowed consistency before the search (0 or 1: off; else the longest window w): every
+  window of w consecutive pieces, with its regions fixed, must have a solution of its own (a small
+  fixed-assignment QP per tuple of regions); regions on no chain of feasible windows leave the
+  candidates, no such chain at all proves the problem infeasible without a search, and the
+  windows' optima bound every node from below. Passes of width 3, 5, ... up to w, each starting
+  from what the previous one left, the next only if one removed a candidate. Off by default;
+  PlanTrajectory turns it on where a chain has at most one piece per leg to spare. */
+  int window_pieces{0};
+  /** Chains of fewer pieces skip the pass (their searches are short and their nodes cheap). */
+  int window_min_pieces{10};
+  /** The pass is skipped when its width-3 windows have more than this many tuples per piece,
+  and a pass of any width stops (without effect) when it would solve more. */
+  int window_budget_per_piece{30};
   /** Settings of every relaxation QP; node QPs use these tolerances. */
   optimization::QpOptions qp{};
   std::function<void(const optimization::BranchAndBoundProgress&)> progress;
@@ -130,6 +143,16 @@ struct AssignmentResult {
   (if that failed too) also a stronger static regularization; each counts. */
   int careful_retries{0};
   double seconds{0.0};
+  /** The windowed pass (AssignmentOptions::window_pieces): tuple QPs solved, of them
+  infeasible, and (piece, region) candidates it removed. */
+  int window_qps{0};
+  int window_infeasible_qps{0};
+  int window_removed{0};
+  /** The windows' lower bound over all chains (0 without the pass). */
+  double window_bound{0.0};
+  /** Tuples whose window fits a chain at rest (no QP), and the pass's wall time. */
+  int window_resting{0};
+  double window_seconds{0.0};
 };
 
 /** Branch-and-bound over the tight formulation: best-first, branching as options.branching says

@@ -122,6 +122,99 @@ INSTANTIATE_TEST_SUITE_P(Rules, BranchingTest,
                                       : std::string("MostAmbiguous");
                          });
 
+TEST(AssignmentTest, WindowedPassKeepsTheOptimumAndProvesOnlyWhatBruteForceFinds) {
+  // The windowed consistency pass (forced on these short chains) against enumeration of every
+  // chain: the same status, the same optimum (a region wrongly removed would raise it), the
+  // windows' bound below the optimum, with 0 and 1 extra pieces.
+  std::mt19937 rng(11);
+  int compared = 0;
+  for (int trial = 0; trial < 16; ++trial) {
+    const testing::BoxWorld w = testing::RandomMaze(rng, 2 + trial % 3, 3, 0.75);
+    const AssignmentProblem p = FromWorld(w, trial % 2, 5);
+    if (p.spec.num_pieces < 3) continue;
+    std::vector<int> chain;
+    int count = 0;
+    const double brute = BruteForce(p, &chain, &count);
+    for (int width : {3, 5}) {
+      AssignmentOptions o;
+      o.relative_gap = 1e-7;
+      o.window_pieces = width;
+      o.window_min_pieces = 1;
+      o.window_budget_per_piece = 1000;
+      const AssignmentResult r = SolveAssignment(p, o);
+      SCOPED_TRACE("trial " + std::to_string(trial) + ", width " + std::to_string(width) + ", " +
+                   std::to_string(p.spec.num_pieces) + " pieces, " + std::to_string(count) +
+                   " chains");
+      EXPECT_GT(r.window_qps + r.window_resting, 0);
+      if (!std::isfinite(brute)) {
+        EXPECT_EQ(r.status, BranchAndBoundResult::Status::kInfeasible);
+        continue;
+      }
+      ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal)
+          << "cost " << r.cost << " brute " << brute << " lb " << r.lower_bound;
+      EXPECT_NEAR(r.cost, brute, 1e-6 * brute);
+      EXPECT_GE(r.lower_bound, brute * (1 - 1e-6));
+      EXPECT_LE(r.lower_bound, r.cost * (1 + 1e-9));
+      EXPECT_LE(r.window_bound, brute * (1 + 1e-7));
+      EXPECT_LE(r.root_bound, brute * (1 + 1e-7));
+      // Two threads solve the tuples at once, each into its own slot: the same pass and search.
+      o.num_threads = 2;
+      const AssignmentResult two = SolveAssignment(p, o);
+      EXPECT_EQ(two.assignment, r.assignment);
+      EXPECT_EQ(two.nodes, r.nodes);
+      EXPECT_EQ(two.cost, r.cost);
+      EXPECT_EQ(two.window_removed, r.window_removed);
+      EXPECT_EQ(two.qp_iterations, r.qp_iterations);
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 8);
+}
+
+TEST(AssignmentTest, WindowedPassProvesTooFewPiecesOnAZigzagWithoutASearch) {
+  // A zigzag of thin corridors: with too few pieces a rest-to-rest quintic cannot turn its
+  // corners inside them. Against enumeration of every chain, for 0 to 3 extra pieces: the same
+  // status and optimum; at least one count is proven infeasible by the windows alone (no node).
+  std::vector<Eigen::AlignedBox3d> boxes;
+  constexpr double kLength = 2.2, kWidth = 0.2;
+  for (int k = 0; k < 3; ++k) {
+    const double x = (k + 1) / 2 * (kLength - kWidth), y = k / 2 * (kLength - kWidth);
+    if (k % 2 == 0) {
+      boxes.emplace_back(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(x + kLength, y + kWidth, 0.2));
+    } else {
+      boxes.emplace_back(Eigen::Vector3d(x, y, 0), Eigen::Vector3d(x + kWidth, y + kLength, 0.2));
+    }
+  }
+  const Eigen::Vector3d goal = boxes.back().max() - Eigen::Vector3d(0.05, kWidth / 2, 0.1);
+  const testing::BoxWorld w =
+      testing::MakeBoxWorld(boxes, Eigen::Vector3d(0.05, kWidth / 2, 0.1), goal);
+  int proven = 0, feasible = 0;
+  for (int extra = 0; extra <= 3; ++extra) {
+    const AssignmentProblem p = FromWorld(w, extra, 5);
+    std::vector<int> chain;
+    int count = 0;
+    const double brute = BruteForce(p, &chain, &count);
+    AssignmentOptions o;
+    o.relative_gap = 1e-7;
+    o.window_pieces = 5;
+    o.window_min_pieces = 1;
+    o.window_budget_per_piece = 1000;
+    const AssignmentResult r = SolveAssignment(p, o);
+    SCOPED_TRACE(std::to_string(extra) + " extra pieces, " + std::to_string(count) + " chains");
+    if (!std::isfinite(brute)) {
+      EXPECT_EQ(r.status, BranchAndBoundResult::Status::kInfeasible);
+      proven += r.nodes == 0;
+      continue;
+    }
+    ++feasible;
+    ASSERT_EQ(r.status, BranchAndBoundResult::Status::kOptimal);
+    EXPECT_NEAR(r.cost, brute, 1e-6 * brute);
+    EXPECT_LE(r.window_bound, brute * (1 + 1e-7));
+  }
+  EXPECT_GE(proven, 1);
+  EXPECT_GE(feasible, 1);
+}
+
 TEST(AssignmentTest, SolutionIsContainedContinuousAndMeetsBoundaryConditions) {
   std::mt19937 rng(8);
   const testing::BoxWorld w = testing::RandomMaze(rng, 3, 3, 0.7);
