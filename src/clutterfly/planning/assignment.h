@@ -93,7 +93,8 @@ struct AssignmentOptions {
   candidates, no such chain at all proves the problem infeasible without a search, and the
   windows' optima bound every node from below. Passes of width 3, 5, ... up to w, each starting
   from what the previous one left, the next only if one removed a candidate. Off by default;
-  PlanTrajectory turns it on where a chain has at most one piece per leg to spare. */
+  PlanTrajectory turns it on (widths 3 and 5) where a chain has at most one piece per leg to
+  spare, and with width 3 where it has at most two. */
   int window_pieces{0};
   /** Chains of fewer pieces skip the pass (their searches are short and their nodes cheap). */
   int window_min_pieces{10};

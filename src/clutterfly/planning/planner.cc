@@ -149,12 +149,18 @@ PlanResult PlanWithLayout(const PlanningProblem& problem, const PlannerOptions& 
     ao.num_threads = options.threads;
     // Windowed consistency before the search where the chain has at most one piece per leg to
     // spare (the planner's first count): there a count with no assignment is common on long
-    // routes (dense forests, mazes) and the windows prove it for a fraction of a search; with
-    // more slack their tuples multiply and the pass costs more than it saves (docs/planning.md).
+    // routes (dense forests, mazes) and the windows prove it for a fraction of a search. With two
+    // to spare (the first retry) only windows of 3, which still remove candidates cheaply; with
+    // more slack the tuples multiply and the pass costs more than it saves (docs/planning.md).
     {
       int spare = layout.num_pieces;
       for (int m : layout.leg_min_pieces) spare -= m;
-      if (spare <= static_cast<int>(layout.leg_min_pieces.size())) ao.window_pieces = 5;
+      const int legs = static_cast<int>(layout.leg_min_pieces.size());
+      if (spare <= legs) {
+        ao.window_pieces = 5;
+      } else if (spare <= 2 * legs) {
+        ao.window_pieces = 3;
+      }
     }
     if (options.progress) {
       ao.progress = [&](const optimization::BranchAndBoundProgress& p) {
