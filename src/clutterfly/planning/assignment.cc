@@ -925,6 +925,32 @@ int CountWindowTuples(const AssignmentProblem& problem, int w, int cap) {
   return static_cast<int>(seen.size());
 }
 
+/** Whether a chain moving at constant velocity along one straight line fits a window without
+breakpoint constraints: p(t) = p0 + v t on t in [0, w], piece k (t in [k, k+1]) inside region
+tuple[k] with `margin`. A line piece lies in a convex region when its two ends do, and its cost is
+0, the least there is; one LP in (p0, v), the segment checked exactly. */
+bool LinearChainFits(const std::vector<geometry::HPolytope>& regions, const std::vector<int>& tuple,
+                     double margin) {
+  int rows = 0;
+  for (int r : tuple) rows += 2 * regions[r].num_faces();
+  Eigen::MatrixXd A(rows, 6);
+  Eigen::VectorXd b(rows);
+  int at = 0;
+  for (size_t k = 0; k < tuple.size(); ++k) {
+    const geometry::HPolytope& R = regions[tuple[k]];
+    for (const double t : {static_cast<double>(k), static_cast<double>(k + 1)}) {
+      const int f = R.num_faces();
+      A.block(at, 0, f, 3) = R.A();
+      A.block(at, 3, f, 3) = t * R.A();
+      b.segment(at, f) = R.b().array() - margin;
+      at += f;
+    }
+  }
+  Eigen::VectorXd z(6);
+  if (!(geometry::MinimumMaxViolation(A, b, 1.0, &z) < 0.0)) return false;
+  return (A * z - b).maxCoeff() <= 0.0;
+}
+
 /** What PruneByWindows found. */
 struct WindowPruning {
   /** False: skipped (too few pieces, or the tuple budget ran out); candidates unchanged. */
@@ -987,10 +1013,11 @@ WindowPruning PruneByWindows(const AssignmentProblem& problem, const AssignmentO
     }
     return 0.0;  // a failed solve proves nothing
   };
-  // The bounds of the tuples of window a, in order: cached, at rest (a chain at rest at one
-  // point of every region of the tuple, and of every position the window pins, costs 0, the
-  // least there is), or solved, on up to `threads` threads (each result lands in its own slot,
-  // so the outcome does not depend on the thread count).
+  // The bounds of the tuples of window a, in order: cached, of cost 0 without a QP (a chain at
+  // rest at one point of every region of the tuple and of every position the window pins, or,
+  // without constraints, a chain moving along one line: 0 is the least cost there is), or solved,
+  // on up to `threads` threads (each result lands in its own slot, so the outcome does not depend
+  // on the thread count).
   auto solve = [&](int a, const std::vector<std::vector<int>>& batch) {
     std::vector<double> bound(batch.size(), 0.0);
     std::vector<size_t> todo;
@@ -999,7 +1026,9 @@ WindowPruning PruneByWindows(const AssignmentProblem& problem, const AssignmentO
       const auto it = cache.find(key_of(a, batch[i]));
       if (it != cache.end()) {
         bound[i] = it->second;
-      } else if (RestingChainFits(problem.regions, batch[i], spec, options.margin)) {
+      } else if (RestingChainFits(problem.regions, batch[i], spec, options.margin) ||
+                 (spec.constraints.empty() &&
+                  LinearChainFits(problem.regions, batch[i], options.margin))) {
         ++out.resting;
         cache.emplace(key_of(a, batch[i]), 0.0);
       } else {

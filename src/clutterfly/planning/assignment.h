@@ -151,7 +151,8 @@ struct AssignmentResult {
   int window_removed{0};
   /** The windows' lower bound over all chains (0 without the pass). */
   double window_bound{0.0};
-  /** Tuples whose window fits a chain at rest (no QP), and the pass's wall time. */
+  /** Tuples whose window fits a chain at rest or moving along one line (cost 0, no QP), and
+  the pass's wall time. */
   int window_resting{0};
   double window_seconds{0.0};
 };
