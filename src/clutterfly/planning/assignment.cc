@@ -977,9 +977,9 @@ small fixed-assignment QP, shared by every window position without constraints. 
 tuple at some window proves the problem infeasible; otherwise a backward pass keeps the tuples
 on a chain of feasible windows, and the candidates shrink to the regions they use. Only a QP
 reported primal infeasible removes a tuple (a failed solve keeps it). Stops without effect when
-more than `budget` tuples would be solved. */
+more than `budget` tuples would be solved, or past `deadline` (checked between windows). */
 WindowPruning PruneByWindows(const AssignmentProblem& problem, const AssignmentOptions& options,
-                             int w, int budget) {
+                             int w, int budget, std::chrono::steady_clock::time_point deadline) {
   WindowPruning out;
   out.candidates = problem.candidates;
   const int N = problem.spec.num_pieces;
@@ -1099,7 +1099,7 @@ WindowPruning PruneByWindows(const AssignmentProblem& problem, const AssignmentO
       }
     }
     solved += static_cast<int>(next.size());
-    if (solved > budget) return out;
+    if (solved > budget || std::chrono::steady_clock::now() > deadline) return out;
     const std::vector<std::vector<int>> batch(next.begin(), next.end());
     const std::vector<double> c = solve(a, batch);
     for (size_t i = 0; i < batch.size(); ++i) {
@@ -1522,13 +1522,17 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     for (int w = 3; w < options.window_pieces; w += 2) widths.push_back(w);
     widths.push_back(options.window_pieces);
     const int budget = options.window_budget_per_piece * problem.spec.num_pieces;
+    // The pass stops (without effect) once the search's whole time limit has passed.
+    const auto deadline =
+        t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                 std::chrono::duration<double>(options.time_limit));
     AssignmentProblem staged;
     staged.spec = problem.spec;
     staged.regions = problem.regions;
     staged.graph = problem.graph;
     for (int w : widths) {
       staged.candidates = wp.candidates;
-      WindowPruning next = PruneByWindows(staged, options, w, budget);
+      WindowPruning next = PruneByWindows(staged, options, w, budget, deadline);
       qps += next.qps;
       infeasible_qps += next.infeasible_qps;
       resting += next.resting;
