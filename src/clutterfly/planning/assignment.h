@@ -165,7 +165,10 @@ the intersection graph, solved as a fixed-assignment QP; options.rounding). A no
 aggregate pieces each lie in one of their candidate regions (consecutive ones adjacent) is a
 solution at its relaxation's cost and is not branched; every incumbent taken from a relaxation
 is solved again on its own chain before it is returned. lower_bound is the least relaxation
-bound over the nodes left open or pruned.
+bound over the nodes left open or pruned. With options.window_pieces >= 2 (and a chain long enough
+and within the budget) the windowed consistency pass runs first: it may prove the problem
+infeasible without a node (status kInfeasible, nodes 0), removes only candidates that no solution
+uses, and raises each node's bound to the windows' bound where that is higher.
 @throws std::invalid_argument on inconsistent sizes (candidates vs num_pieces, region indices,
 graph size) or invalid options. */
 [[nodiscard]] AssignmentResult SolveAssignment(const AssignmentProblem& problem,
