@@ -87,6 +87,20 @@ struct AssignmentOptions {
   PlannerOptions::tight_warm_start: a warm-started interior point takes more iterations on these
   QPs than a cold one. */
   bool warm_start{false};
+  /** Windowed consistency before the search (0 or 1: off; else the longest window w): every
+  window of w consecutive pieces, with its regions fixed, must have a solution of its own (a small
+  fixed-assignment QP per tuple of regions); regions on no chain of feasible windows leave the
+  candidates, no such chain at all proves the problem infeasible without a search, and the
+  windows' optima bound every node from below. Passes of width 3, 5, ... up to w, each starting
+  from what the previous one left, the next only if one removed a candidate. Off by default;
+  PlanTrajectory turns it on (widths 3 and 5) where a chain has at most one piece per leg to
+  spare, and with width 3 where it has at most two. */
+  int window_pieces{0};
+  /** Chains of fewer pieces skip the pass (their searches are short and their nodes cheap). */
+  int window_min_pieces{10};
+  /** The pass is skipped when its width-3 windows have more than this many tuples per piece,
+  and a pass of any width stops (without effect) when it would solve more. */
+  int window_budget_per_piece{30};
   /** Settings of every relaxation QP; node QPs use these tolerances. */
   optimization::QpOptions qp{};
   std::function<void(const optimization::BranchAndBoundProgress&)> progress;
@@ -130,6 +144,17 @@ struct AssignmentResult {
   (if that failed too) also a stronger static regularization; each counts. */
   int careful_retries{0};
   double seconds{0.0};
+  /** The windowed pass (AssignmentOptions::window_pieces): tuple QPs solved, of them
+  infeasible, and (piece, region) candidates it removed. */
+  int window_qps{0};
+  int window_infeasible_qps{0};
+  int window_removed{0};
+  /** The windows' lower bound over all chains (0 without the pass). */
+  double window_bound{0.0};
+  /** Tuples whose window fits a chain at rest or moving along one line (cost 0, no QP), and
+  the pass's wall time. */
+  int window_resting{0};
+  double window_seconds{0.0};
 };
 
 /** Branch-and-bound over the tight formulation: best-first, branching as options.branching says
@@ -140,7 +165,10 @@ the intersection graph, solved as a fixed-assignment QP; options.rounding). A no
 aggregate pieces each lie in one of their candidate regions (consecutive ones adjacent) is a
 solution at its relaxation's cost and is not branched; every incumbent taken from a relaxation
 is solved again on its own chain before it is returned. lower_bound is the least relaxation
-bound over the nodes left open or pruned.
+bound over the nodes left open or pruned. With options.window_pieces >= 2 (and a chain long enough
+and within the budget) the windowed consistency pass runs first: it may prove the problem
+infeasible without a node (status kInfeasible, nodes 0), removes only candidates that no solution
+uses, and raises each node's bound to the windows' bound where that is higher.
 @throws std::invalid_argument on inconsistent sizes (candidates vs num_pieces, region indices,
 graph size) or invalid options. */
 [[nodiscard]] AssignmentResult SolveAssignment(const AssignmentProblem& problem,
