@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -432,6 +433,22 @@ void CheckColladaCounts(const char* data, std::size_t size, const std::string& s
       }
       if (sum > limit) too_many(tag, "<vcount> (the sum of its values)", sum);
       if (!primitive.empty()) vcount_sum = sum;
+      at = end;
+    } else if ((name == "p" || name == "h") && !self_closing) {
+      // Index lists (<p>, and <h> of polygons with holes): unsigned decimal integers between XML
+      // white space. assimp's number reader does not stop at other bytes (found by fuzz_mesh:
+      // four bytes 0xf5 0xff 0xff 0xff in a <p> made it allocate past 11 GB), so anything else
+      // is refused here.
+      const std::size_t end = std::min(text.find('<', at), text.size());
+      for (std::size_t k = at; k < end; ++k) {
+        const unsigned char c = static_cast<unsigned char>(text[k]);
+        if (!std::isdigit(c) && c != ' ' && c != '\t' && c != '\n' && c != '\r') {
+          char hex[8];
+          std::snprintf(hex, sizeof(hex), "0x%02x", c);
+          fail(tag, "<" + std::string(name) + "> holds a byte that is not a digit or white space (" +
+                        hex + "); expected unsigned integers (indices)");
+        }
+      }
       at = end;
     }
   }

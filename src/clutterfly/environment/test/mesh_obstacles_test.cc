@@ -208,7 +208,7 @@ TEST(MeshBadInput, ClearErrorsNamingTheFile) {
 
 // A tetrahedron in COLLADA, its float_array count and the rest given by the caller.
 std::string TetraDae(const std::string& array_count, const std::string& triangles = "count=\"4\"",
-                     const std::string& extra = "") {
+                     const std::string& extra = "", const std::string& indices = "0 2 1 0 1 3 0 3 2 1 2 3") {
   return "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
          "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
          "<!-- <float_array count=\"99999999999\"> in a comment is not read -->\n"
@@ -220,7 +220,7 @@ std::string TetraDae(const std::string& array_count, const std::string& triangle
          "</accessor></technique_common></source>\n"
          "<vertices id=\"v\"><input semantic=\"POSITION\" source=\"#p\"/></vertices>\n"
          "<triangles " + triangles + "><input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/>"
-         "<p>0 2 1 0 1 3 0 3 2 1 2 3</p></triangles>\n"
+         "<p>" + indices + "</p></triangles>\n"
          "</mesh></geometry></library_geometries>\n" + extra +
          "<library_visual_scenes><visual_scene id=\"s\"><node id=\"n\" name=\"n\">"
          "<instance_geometry url=\"#g\"/></node></visual_scene></library_visual_scenes>\n"
@@ -254,6 +254,11 @@ TEST(MeshBadInput, ColladaDeclaredCountsAreBoundedByTheFileSize) {
                 "</controller></library_controllers>\n"),
        "<vcount> (the sum of its values) declares 4000000000"},
       {TetraDae("&#52;000000000"), "is not a count (plain decimal digits)"},
+      // Bytes in an index list that assimp's number reader runs past (fuzz_mesh: 11 GB).
+      {TetraDae("12", "count=\"4\"", "", "0 2 1 0 1 3 0 3\xf5\xff\xff\xff2 1 2 3"),
+       "<p> holds a byte that is not a digit or white space (0xf5)"},
+      {TetraDae("12", "count=\"4\"", "", "0 2 1 0 1 3 0 3 -2 1 2 3"),
+       "<p> holds a byte that is not a digit or white space (0x2d)"},
   };
   for (const auto& [text, message] : bad) {
     EXPECT_THAT([&] { (void)ReadMeshFile(Write(dir, "bad.dae", text), 1.0); },
