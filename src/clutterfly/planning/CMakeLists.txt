@@ -10,6 +10,7 @@ clutterfly_add_module(planning
     interval_sos.cc
     polish.cc
     time_allocation.cc
+    dense_cone_qp.cc
     paper_misocp.cc
     region_graph.cc
     assignment.cc
@@ -27,6 +28,7 @@ clutterfly_add_test(planning_test
     test/dynamic_limits_test.cc
     test/interval_sos_test.cc
     test/chain_basis_test.cc
+    test/dense_cone_qp_test.cc
   DEPS clutterfly::planning)
 
 clutterfly_add_test(planner_pipeline_test
