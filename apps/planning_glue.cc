@@ -58,6 +58,12 @@ void AddPlanFlags(CLI::App* command, PlanFlags* flags) {
   command->add_flag("--time-allocation-split", flags->time_allocation_split,
                     "With --time-allocation: split every piece in two first (the same path, each half "
                     "in its piece's region): twice the pieces, often shorter durations, a larger program");
+  command->add_option("--time-allocation-degree", flags->time_allocation_degree_elevation,
+                      "With --time-allocation: raise every piece's degree by this much first (0 to 4; "
+                      "the continuity kept, so each piece gets free control points): shorter "
+                      "durations, a larger program")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 4));
   command->add_option("--time-weight", flags->time_weight,
                       "With --time-allocation: weight of the snap cost against the total time")
       ->capture_default_str();

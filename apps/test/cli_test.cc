@@ -759,5 +759,30 @@ TEST(CliTest, TimeAllocationSplitDoublesThePiecesAndIsFasterOnWalls) {
   EXPECT_EQ(static_cast<int>(rec.piece_regions.size()), rec.trajectory.num_pieces());
 }
 
+TEST(CliTest, TimeAllocationDegreeRaisesTheDegreeAndIsProvenOnForest) {
+  // --time-allocation-degree 2: degree-7 pieces, certified, proven within the speed limit, the
+  // file read back with its degree; shorter than the quintic allocation on forest (measured
+  // 1.64 s against 1.77 s); a degree out of 0..4 is exit 2 naming the flag.
+  TempDir dir;
+  const CliRun quintic = RunCli("plan forest --time-allocation --json --quiet");
+  ASSERT_EQ(quintic.exit_code, 0) << quintic.err;
+  const CliRun raised = RunCli("plan forest --time-allocation --time-allocation-degree 2 --json --quiet --out " +
+                               dir.File("d.json"));
+  ASSERT_EQ(raised.exit_code, 0) << raised.err;
+  const auto q = nlohmann::json::parse(quintic.out);
+  const auto r = nlohmann::json::parse(raised.out);
+  EXPECT_EQ(q["degree"].get<int>(), 5);
+  EXPECT_EQ(r["degree"].get<int>(), 7);
+  EXPECT_EQ(r["certificate"]["status"], "certified");
+  EXPECT_TRUE(r["planner"]["time_allocation"].get<bool>());
+  EXPECT_LE(r["limits"]["proven_max_speed_m_s"].get<double>(), 1.0);
+  EXPECT_LT(r["duration_s"].get<double>(), q["duration_s"].get<double>());
+  const io::TrajectoryRecord rec = io::ReadTrajectoryJson(dir.File("d.json"));
+  EXPECT_EQ(rec.trajectory.degree(), 7);
+  const CliRun bad = RunCli("plan forest --time-allocation --time-allocation-degree 5 --quiet");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, ::testing::HasSubstr("--time-allocation-degree"));
+}
+
 }  // namespace
 }  // namespace clutterfly::cli

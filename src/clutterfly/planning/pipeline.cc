@@ -290,6 +290,11 @@ PipelineOptions PipelineOptionsOf(const PlanSettings& s) {
     }
     ta.time_weight = s.time_weight;
     ta.split_pieces = s.time_allocation_split;
+    if (s.time_allocation_degree_elevation < 0 || s.time_allocation_degree_elevation > 4) {
+      throw PlanSettingsError("time_allocation_degree_elevation",
+                              "expected 0 to 4, got " + std::to_string(s.time_allocation_degree_elevation));
+    }
+    ta.degree_elevation = s.time_allocation_degree_elevation;
     // Common-scale trials after the least-snap descent (time_allocation.h; never a longer total).
     ta.trial_chains = TrialChains::kLeastSnapThenCommonScale;
     ta.limits = DynamicLimitsOf(s);

@@ -150,6 +150,10 @@ struct PlanSettings {
   /** Split every polished piece in two before the allocation (TimeAllocationOptions::
   split_pieces): twice the pieces, often shorter durations, a larger program. */
   bool time_allocation_split{false};
+  /** Raise the pieces' degree by this much (in [0, 4]) before the allocation, the continuity
+  kept (TimeAllocationOptions::degree_elevation): free control points in every piece, shorter
+  durations, a larger program. */
+  int time_allocation_degree_elevation{0};
 };
 
 /** A PlanSettings member out of range: field() is the member's name ("time_limit"), detail()

@@ -10,6 +10,7 @@
 #include "clutterfly/optimization/qp.h"
 #include "clutterfly/planning/chain_basis.h"
 #include "clutterfly/planning/chain_program.h"
+#include "clutterfly/planning/dense_cone_qp.h"
 #include "clutterfly/trajectory/bernstein.h"
 
 namespace clutterfly::planning {
@@ -144,6 +145,10 @@ void ValidateTimeAllocation(const ChainSpec& spec, const TimeAllocationOptions& 
   if (options.max_convex_solves < 1) {
     throw std::invalid_argument(who + ": options.max_convex_solves must be >= 1, got " +
                                 std::to_string(options.max_convex_solves));
+  }
+  if (options.degree_elevation < 0 || options.degree_elevation > 4) {
+    throw std::invalid_argument(who + ": options.degree_elevation must be in [0, 4], got " +
+                                std::to_string(options.degree_elevation));
   }
   if (options.limit_subdivisions < 0 || options.limit_subdivisions > 4) {
     throw std::invalid_argument(who + ": options.limit_subdivisions must be in [0, 4], got " +
@@ -401,13 +406,15 @@ class BernsteinChainProgram {
   };
 
   BernsteinChainProgram(const ChainSpec& unit, const std::vector<geometry::HPolytope>& regions,
-                        double margin, double limit_margin, int subdivisions, double hint_slack, bool physical_cost)
+                        double margin, double limit_margin, int subdivisions, double hint_slack, bool physical_cost,
+                        bool dense)
       : spec_(unit),
         regions_(regions),
         margin_(margin),
         keep_(1.0 - limit_margin),
         hint_slack_(hint_slack),
-        physical_cost_(physical_cost) {
+        physical_cost_(physical_cost),
+        dense_(dense) {
     const int d = spec_.degree;
     for (int order = 1; order <= 3; ++order) {
       // Stacked de Casteljau maps of the derivative's control points onto its sub-intervals.
@@ -701,10 +708,19 @@ class BernsteinChainProgram {
       // stopped it short of the optimum on walls; 30 to 60 gave the same answers).
       qo.max_iterations = scale != nullptr ? 40 : 20;
     }
-    optimization::QpResult r = optimization::SolveQp(qp, qo);
     auto failed = [](QpStatus s) {
       return s != QpStatus::kOptimal && s != QpStatus::kOptimalInaccurate && s != QpStatus::kPrimalInfeasible;
     };
+    optimization::QpResult r;
+    if (dense_) {
+      // The dense interior point on the free variables (dense_cone_qp.h): these programs have
+      // 15 to 50 of them and hundreds of rows, where the sparse KKT solver factorizes a matrix
+      // of the rows' order at every iteration.
+      DenseConeQpOptions dq;
+      dq.max_iterations = qo.max_iterations;
+      r = SolveDenseConeQp(qp, dq);
+    }
+    if (!dense_ || (robust && failed(r.status))) r = optimization::SolveQp(qp, qo);
     if (robust && failed(r.status)) {
       // As the assignment's SolveRobustly: shorter steps and more refinement.
       optimization::QpOptions careful;
@@ -818,6 +834,7 @@ class BernsteinChainProgram {
   double keep_;
   double hint_slack_;
   bool physical_cost_;
+  bool dense_;
   /** Control points of the first, second and third derivatives (of the sub-intervals) of a piece on
   s in [0, 1], as maps of its Bernstein control points. */
   Eigen::MatrixXd derivative_[3];
@@ -847,7 +864,8 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   const double w = options.time_weight;
   const DynamicLimits& lim = options.limits;
   const BernsteinChainProgram program(unit, regions, options.polish.margin, options.polish.limit_margin,
-                                      options.limit_subdivisions, kHintSlack, options.time_weight > 0.0);
+                                      options.limit_subdivisions, kHintSlack, options.time_weight > 0.0,
+                                      options.dense_solver);
   TimeAllocationResult result;
   // Each trial starts from the best chain so far (the caller's hint at first).
   std::vector<Eigen::MatrixXd> hint = options.polish.hint;
@@ -1155,6 +1173,21 @@ TimeAllocationResult AllocateTime(const ChainSpec& spec, const std::vector<geome
     r.piece_of.clear();
     for (int j = 0; j < spec.num_pieces; ++j) r.piece_of.insert(r.piece_of.end(), {j, j});
     return r;
+  }
+  if (options.degree_elevation > 0) {
+    // Every piece of degree d + e, the continuity and the cost kept: the hint elevated exactly.
+    ChainSpec high = spec;
+    high.degree = spec.degree + options.degree_elevation;
+    high.durations.clear();
+    TimeAllocationOptions o = options;
+    o.degree_elevation = 0;
+    o.polish.hint.clear();
+    if (static_cast<int>(options.polish.hint.size()) == spec.num_pieces) {
+      for (const Eigen::MatrixXd& h : options.polish.hint) {
+        o.polish.hint.push_back(trajectory::ElevateBernstein(h, high.degree));
+      }
+    }
+    return AllocateTime(high, regions, o);
   }
   if (options.method == TimeAllocationMethod::kSosCompassSearch) {
     return AllocateTimeBySosSearch(spec, regions, options);

@@ -8,7 +8,8 @@ waypoints' positions kept. J is not convex in T jointly with the chain, but for 
 chain is a convex program; the search over T runs over a sequence of them. Two methods:
 
 kBernsteinDescent (the default). Each trial is one second-order cone program solved by the
-project's interior point (optimization/qp.h), the "Bernstein chain program": every Bernstein
+dense interior point of dense_cone_qp.h (or optimization/qp.h's sparse one,
+TimeAllocationOptions::dense_solver), the "Bernstein chain program": every Bernstein
 control point of every piece inside its region (linear; by the convex hull property the whole
 piece is inside for all t), and the limits on the control points of the velocity and the
 acceleration in physical time (of each piece, or of its 2^limit_subdivisions halves by de
@@ -69,6 +70,8 @@ both are proven again on the result by the planner's certificate and ProveDynami
  (the caller's PolishOptions::hint at first, if any), the faces a round's control points come
  within 1 cm of join the next; every round is a relaxation, so an infeasible round rejects the
  trial and the last round is checked against every face.
+With degree_elevation e the chain is searched at degree d + e with the spec's continuity kept
+(the hint elevated exactly): each piece then has free control points of its own.
 The result is the program's chain at the final T (no SOS program). If no chain of unit pieces
 has its control points in the regions (Bernstein containment is stricter than SOS containment),
 the method falls back to kSosCompassSearch.
@@ -160,12 +163,24 @@ struct TimeAllocationOptions {
   double min_step{0.02};
   /** Seconds (> 0): no allocation with a longer total duration is tried; a problem whose limits
   need more is reported infeasible. */
-  double max_total_duration{1000.0};  /** Split every piece in two at s = 1/2 before the search (de Casteljau: the same path, each
+  double max_total_duration{1000.0};
+  /** Split every piece in two at s = 1/2 before the search (de Casteljau: the same path, each
   half in its piece's region, the hint split the same way): twice the pieces and the durations,
   room for a piece to accelerate and brake within the limits (one piece per region is what kept
   walls slower than GCOPTER, bench/results/limits.md). The result then has 2 N pieces and
   TimeAllocationResult::piece_of maps them to the spec's. */
   bool split_pieces{false};
+  /** Raise every piece's degree by this much before the search (in [0, 4]; 0 by default):
+  the spec's continuity and cost derivative are kept, so a degree-5 C^4 chain becomes a
+  degree-7 C^4 chain with two free control points a piece (the hint elevated exactly, the same
+  path). Room for the chain to shape each piece for speed where the quintic's one free
+  coefficient a piece ties neighbouring durations together (docs/planning.md). The result's
+  control_points then have degree spec.degree + degree_elevation. */
+  int degree_elevation{0};
+  /** kBernsteinDescent: solve each trial by the dense interior point of dense_cone_qp.h (the
+  default; a first solve it fails is retried by optimization/qp.h's solver); false: every trial
+  by optimization/qp.h's sparse homogeneous solver, as before. */
+  bool dense_solver{true};
 };
 
 struct TimeAllocationResult {

@@ -551,5 +551,112 @@ TEST(BernsteinTimeAllocationTest, CommonScaleTrialsAreProvenCertifiedAndNoSlower
                  std::to_string(r.convex_solves) + " " + std::to_string(s.convex_solves));
 }
 
+/** Largest relative jump of the derivatives of orders 0..max_order across the breakpoints of
+`traj`, each order relative to its own largest value at the breakpoints (evaluated, not read off
+the control points). */
+double ContinuityJump(const trajectory::PiecewisePolynomial& traj, int max_order) {
+  double worst = 0.0;
+  for (int order = 0; order <= max_order; ++order) {
+    double scale = 1e-12;
+    double jump = 0.0;
+    for (int j = 0; j + 1 < traj.num_pieces(); ++j) {
+      const Eigen::Vector3d left = traj.EvaluatePiece(j, 1.0, order).head<3>();
+      const Eigen::Vector3d right = traj.EvaluatePiece(j + 1, 0.0, order).head<3>();
+      scale = std::max({scale, left.norm(), right.norm()});
+      jump = std::max(jump, (left - right).norm());
+    }
+    worst = std::max(worst, jump / scale);
+  }
+  return worst;
+}
+
+TEST(BernsteinTimeAllocationTest, ElevatedDegreeKeepsContinuityWaypointsAndTheLimits) {
+  // degree_elevation 2: the corridor's C^4 quintic chain allocated as a C^4 chain of degree 7
+  // (the pipeline's trials). Checked apart from the program: C^4 at every breakpoint by
+  // evaluation, the waypoints at their breakpoints, certified, proven, sampled at 2000 points a
+  // piece within every limit, above the corridor's lower bound of 3 s.
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = 1.0;
+  o.limits.max_acceleration = 3.0;
+  o.limits.min_thrust = 6.0;
+  o.limits.max_thrust = 12.0;
+  o.limits.max_tilt = 0.4;
+  o.trial_chains = TrialChains::kLeastSnapThenCommonScale;
+  const TimeAllocationResult quintic = AllocateTime(c.spec, PieceRegions(c), o);
+  o.degree_elevation = 2;
+  const TimeAllocationResult r = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(quintic.status, SolveStatus::kFeasible) << quintic.message;
+  ASSERT_EQ(r.status, SolveStatus::kFeasible) << r.message;
+  ASSERT_EQ(r.control_points.size(), 6u);
+  for (const Eigen::MatrixXd& P : r.control_points) EXPECT_EQ(P.rows(), 8);
+  const trajectory::PiecewisePolynomial traj(r.durations, r.control_points);
+  EXPECT_LT(ContinuityJump(traj, 4), 1e-6);
+  // The elevated chain is not C^5: a check that could not fail would prove nothing.
+  EXPECT_GT(ContinuityJump(traj, 5), 1e-6);
+  const double t2 = r.durations[0] + r.durations[1];
+  const double t4 = t2 + r.durations[2] + r.durations[3];
+  EXPECT_LT((traj.Evaluate(t2).head<3>() - Eigen::Vector3d(1, 0, 0)).norm(), 1e-6);
+  EXPECT_LT((traj.Evaluate(t4).head<3>() - Eigen::Vector3d(1, 1, 0)).norm(), 1e-6);
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  EXPECT_TRUE(CertifyTrajectory(traj, c.piece_regions, c.regions, {}, bounds).certified);
+  EXPECT_TRUE(ProveDynamicLimits(traj, o.limits).within);
+  double speed = 0.0, acceleration = 0.0, thrust_high = 0.0, thrust_low = kInfinity, tilt = 0.0;
+  for (int j = 0; j < traj.num_pieces(); ++j) {
+    for (int k = 0; k <= 2000; ++k) {
+      const double t = static_cast<double>(k) / 2000;
+      speed = std::max(speed, traj.EvaluatePiece(j, t, 1).head<3>().norm());
+      const Eigen::Vector3d acc = traj.EvaluatePiece(j, t, 2).head<3>();
+      const Eigen::Vector3d f = acc + Eigen::Vector3d(0, 0, kGravity);
+      acceleration = std::max(acceleration, acc.norm());
+      thrust_high = std::max(thrust_high, f.norm());
+      thrust_low = std::min(thrust_low, f.norm());
+      tilt = std::max(tilt, std::atan2(f.head<2>().norm(), f.z()));
+    }
+  }
+  EXPECT_LE(speed, o.limits.max_speed * (1 + 1e-9));
+  EXPECT_LE(acceleration, o.limits.max_acceleration * (1 + 1e-9));
+  EXPECT_LE(thrust_high, o.limits.max_thrust * (1 + 1e-9));
+  EXPECT_GE(thrust_low, o.limits.min_thrust * (1 - 1e-9));
+  EXPECT_LE(tilt, o.limits.max_tilt + 1e-9);
+  EXPECT_GT(Total(r.durations), 3.0);
+  RecordProperty("durations_quintic_degree7",
+                 std::to_string(Total(quintic.durations)) + " " + std::to_string(Total(r.durations)));
+  o.degree_elevation = 5;
+  EXPECT_THAT([&] { (void)AllocateTime(c.spec, PieceRegions(c), o); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("degree_elevation")));
+}
+
+TEST(BernsteinTimeAllocationTest, DenseAndSparseTrialSolversAgree) {
+  // Every trial by the dense interior point (the default) against every trial by the sparse
+  // homogeneous solver of optimization/qp.h (the second method; the solvers themselves are
+  // compared on random programs in dense_cone_qp_test): both allocations proven and certified,
+  // and the dense one no longer than the sparse one by more than 2 % (measured: 4.11 s against
+  // 4.36 s, the sparse solver's 20-iteration cap rejecting trials the dense one settles).
+  const Corridor c = MakeCorridor();
+  TimeAllocationOptions o;
+  o.time_weight = 0.0;
+  o.limits.max_speed = 1.0;
+  o.limits.min_thrust = 6.0;
+  o.limits.max_thrust = 14.0;
+  o.trial_chains = TrialChains::kLeastSnapThenCommonScale;
+  const TimeAllocationResult dense = AllocateTime(c.spec, PieceRegions(c), o);
+  o.dense_solver = false;
+  const TimeAllocationResult sparse = AllocateTime(c.spec, PieceRegions(c), o);
+  ASSERT_EQ(dense.status, SolveStatus::kFeasible) << dense.message;
+  ASSERT_EQ(sparse.status, SolveStatus::kFeasible) << sparse.message;
+  const Eigen::AlignedBox3d bounds(Eigen::Vector3d::Constant(-1), Eigen::Vector3d::Constant(3));
+  for (const TimeAllocationResult* a : {&dense, &sparse}) {
+    const trajectory::PiecewisePolynomial traj(a->durations, a->control_points);
+    EXPECT_TRUE(ProveDynamicLimits(traj, o.limits).within);
+    EXPECT_TRUE(CertifyTrajectory(traj, c.piece_regions, c.regions, {}, bounds).certified);
+    EXPECT_GT(Total(a->durations), 3.0);
+  }
+  EXPECT_LE(Total(dense.durations), 1.02 * Total(sparse.durations));
+  RecordProperty("durations_dense_sparse",
+                 std::to_string(Total(dense.durations)) + " " + std::to_string(Total(sparse.durations)));
+}
+
 }  // namespace
 }  // namespace clutterfly::planning
