@@ -207,7 +207,7 @@ optimization::QpResult SolveDenseConeQp(const optimization::QpProblem& problem, 
     if (c.C.cols() != n) size_error("a cone's C columns", c.C.cols(), n);
     if (c.C.rows() != c.d.size() || c.C.rows() < 1) size_error("a cone's d entries", c.d.size(), c.C.rows());
   }
-  if (options.max_iterations < 1 || !(options.tolerance > 0.0) || !(options.gap_tolerance > 0.0) || !(options.step_fraction > 0.0) ||
+  if (options.max_iterations < 1 || !(options.tolerance > 0.0) || !(options.gap_tolerance > 0.0) || !(options.inaccurate_tolerance > 0.0) || !(options.step_fraction > 0.0) ||
       !(options.step_fraction < 1.0)) {
     throw std::invalid_argument("SolveDenseConeQp: options out of range");
   }
@@ -365,6 +365,18 @@ optimization::QpResult SolveDenseConeQp(const optimization::QpProblem& problem, 
   }
   const double h_scale = std::max(1.0, InfNorm(h));
   const double q_scale = std::max(1.0, InfNorm(qt));
+  // Stopped short (the iteration limit, or numerics near the end): kOptimalInaccurate when the
+  // iterate meets the reduced tolerance, else `status`.
+  auto stop = [&](QpStatus status, int iterations) {
+    const VectorXd rx = Pt * y + qt + Gt.transpose() * z;
+    const VectorXd rz = Gt * y + s - h;
+    const double pobj = 0.5 * y.dot(Pt * y) + qt.dot(y);
+    const double tol = options.inaccurate_tolerance;
+    const bool close = y.allFinite() && K.MinEigen(s) >= -options.tolerance * h_scale && K.MinEigen(z) >= 0.0 &&
+                       InfNorm(rz) <= tol * h_scale && InfNorm(rx) <= tol * q_scale &&
+                       s.dot(z) <= tol * std::max(1.0, std::abs(pobj));
+    return finish(y, close ? QpStatus::kOptimalInaccurate : status, iterations);
+  };
   Scaling W;
   MatrixXd S(rows, nf);
   for (int it = 0; it < options.max_iterations; ++it) {
@@ -376,9 +388,9 @@ optimization::QpResult SolveDenseConeQp(const optimization::QpProblem& problem, 
         gap <= options.gap_tolerance * std::max(1.0, std::abs(pobj))) {
       return finish(y, QpStatus::kOptimal, it);
     }
-    if (!W.Compute(K, s, z)) return finish(y, QpStatus::kNumericalError, it);
+    if (!W.Compute(K, s, z)) return stop(QpStatus::kNumericalError, it);
     W.ApplyInverseRows(K, Gt, &S);
-    if (!factor(S)) return finish(y, QpStatus::kNumericalError, it);
+    if (!factor(S)) return stop(QpStatus::kNumericalError, it);
     const double mu = gap / K.degree();
     // The Newton system for a complementarity right-hand side rc (lambda o (W dz + W^-1 ds) = rc):
     // with t = lambda \ rc, dz = W^-2 (G dy + rz + W t), M dy = -rx - G' W^-2 (rz + W t),
@@ -405,7 +417,7 @@ optimization::QpResult SolveDenseConeQp(const optimization::QpProblem& problem, 
     direction(rc, &dy, &ds, &dz);
     const double alpha =
         std::min(1.0, options.step_fraction * std::min(K.MaxStep(s, ds), K.MaxStep(z, dz)));
-    if (!(alpha > 1e-12) || !dy.allFinite()) return finish(y, QpStatus::kNumericalError, it);
+    if (!(alpha > 1e-12) || !dy.allFinite()) return stop(QpStatus::kNumericalError, it);
     y += alpha * dy;
     s += alpha * ds;
     z += alpha * dz;
@@ -414,7 +426,7 @@ optimization::QpResult SolveDenseConeQp(const optimization::QpProblem& problem, 
       return finish(y, QpStatus::kNumericalError, it + 1);
     }
   }
-  return finish(y, QpStatus::kMaxIterations, options.max_iterations);
+  return stop(QpStatus::kMaxIterations, options.max_iterations);
 }
 
 }  // namespace clutterfly::planning

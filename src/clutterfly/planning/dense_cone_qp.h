@@ -19,8 +19,9 @@ The sparse homogeneous solver of optimization/qp.h factorizes a KKT matrix of or
 every iteration; here the matrix has the order of the free variables (about 15 to 50), so an
 iteration is one product of the scaled rows with themselves. Unlike that solver it has no
 certificate of infeasibility: an infeasible or badly posed problem runs to max_iterations (or
-stalls) and is reported kMaxIterations or kNumericalError, never optimal. The time allocation
-treats both as an infeasible trial, as it did the sparse solver's unsettled trials, and checks
+stalls) and is reported kMaxIterations or kNumericalError, never optimal (kOptimalInaccurate
+only within inaccurate_tolerance of feasibility and optimality). The time allocation treats
+both as an infeasible trial, as it did the sparse solver's unsettled trials, and checks
 every accepted chain's control points again in floating point; the plan is then certified and
 its limits proven as always (planner.cc), so nothing here is trusted for the guarantee.
 
@@ -38,13 +39,17 @@ struct DenseConeQpOptions {
   defaults are 1e-7 and 1e-6). */
   double tolerance{1e-8};
   double gap_tolerance{1e-7};
+  /** Stopped by max_iterations or by numerics, an iterate within this (residuals and gap, as
+  above) is returned kOptimalInaccurate, as optimization::QpOptions::inaccurate_tolerance. */
+  double inaccurate_tolerance{1e-5};
   /** Fraction of the step to the cone's boundary taken, in (0, 1). */
   double step_fraction{0.99};
 };
 
 /** Solves `problem` (its fields as optimization::SolveQp expects them; validated only as far as
-the sizes). Returns QpResult with status kOptimal (x, objective, iterations), kMaxIterations or
-kNumericalError (x the last iterate, not to be used), or kPrimalInfeasible only where the
+the sizes). Returns QpResult with status kOptimal (x, objective, iterations),
+kOptimalInaccurate (stopped short within DenseConeQpOptions::inaccurate_tolerance), kMaxIterations
+or kNumericalError (x the last iterate, not to be used), or kPrimalInfeasible only where the
 equalities leave no freedom and their solution breaks an inequality; y, z, cone_duals and the
 infeasibility fields are left empty.
 @throws std::invalid_argument when the sizes disagree (the message names the field). */

@@ -146,6 +146,10 @@ void ValidateTimeAllocation(const ChainSpec& spec, const TimeAllocationOptions& 
     throw std::invalid_argument(who + ": options.max_convex_solves must be >= 1, got " +
                                 std::to_string(options.max_convex_solves));
   }
+  if (options.dense_solver_max_variables < 0) {
+    throw std::invalid_argument(who + ": options.dense_solver_max_variables must be >= 0, got " +
+                                std::to_string(options.dense_solver_max_variables));
+  }
   if (options.degree_elevation < 0 || options.degree_elevation > 4) {
     throw std::invalid_argument(who + ": options.degree_elevation must be in [0, 4], got " +
                                 std::to_string(options.degree_elevation));
@@ -407,14 +411,14 @@ class BernsteinChainProgram {
 
   BernsteinChainProgram(const ChainSpec& unit, const std::vector<geometry::HPolytope>& regions,
                         double margin, double limit_margin, int subdivisions, double hint_slack, bool physical_cost,
-                        bool dense)
+                        int dense_max_free)
       : spec_(unit),
         regions_(regions),
         margin_(margin),
         keep_(1.0 - limit_margin),
         hint_slack_(hint_slack),
         physical_cost_(physical_cost),
-        dense_(dense) {
+        dense_max_free_(dense_max_free) {
     const int d = spec_.degree;
     for (int order = 1; order <= 3; ++order) {
       // Stacked de Casteljau maps of the derivative's control points onto its sub-intervals.
@@ -712,15 +716,16 @@ class BernsteinChainProgram {
       return s != QpStatus::kOptimal && s != QpStatus::kOptimalInaccurate && s != QpStatus::kPrimalInfeasible;
     };
     optimization::QpResult r;
-    if (dense_) {
-      // The dense interior point on the free variables (dense_cone_qp.h): these programs have
-      // 15 to 50 of them and hundreds of rows, where the sparse KKT solver factorizes a matrix
-      // of the rows' order at every iteration.
+    const bool dense = n - static_cast<int>(b.size()) <= dense_max_free_;
+    if (dense) {
+      // The dense interior point on the free variables (dense_cone_qp.h): a short chain has 15
+      // to 50 of them and hundreds of rows, where the sparse KKT solver factorizes a matrix of
+      // the rows' order at every iteration.
       DenseConeQpOptions dq;
       dq.max_iterations = qo.max_iterations;
       r = SolveDenseConeQp(qp, dq);
     }
-    if (!dense_ || (robust && failed(r.status))) r = optimization::SolveQp(qp, qo);
+    if (!dense || (robust && failed(r.status))) r = optimization::SolveQp(qp, qo);
     if (robust && failed(r.status)) {
       // As the assignment's SolveRobustly: shorter steps and more refinement.
       optimization::QpOptions careful;
@@ -834,7 +839,7 @@ class BernsteinChainProgram {
   double keep_;
   double hint_slack_;
   bool physical_cost_;
-  bool dense_;
+  int dense_max_free_;
   /** Control points of the first, second and third derivatives (of the sub-intervals) of a piece on
   s in [0, 1], as maps of its Bernstein control points. */
   Eigen::MatrixXd derivative_[3];
@@ -865,7 +870,7 @@ TimeAllocationResult AllocateTimeByBernsteinDescent(const ChainSpec& spec,
   const DynamicLimits& lim = options.limits;
   const BernsteinChainProgram program(unit, regions, options.polish.margin, options.polish.limit_margin,
                                       options.limit_subdivisions, kHintSlack, options.time_weight > 0.0,
-                                      options.dense_solver);
+                                      options.dense_solver_max_variables);
   TimeAllocationResult result;
   // Each trial starts from the best chain so far (the caller's hint at first).
   std::vector<Eigen::MatrixXd> hint = options.polish.hint;

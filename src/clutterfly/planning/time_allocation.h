@@ -8,8 +8,9 @@ waypoints' positions kept. J is not convex in T jointly with the chain, but for 
 chain is a convex program; the search over T runs over a sequence of them. Two methods:
 
 kBernsteinDescent (the default). Each trial is one second-order cone program solved by the
-dense interior point of dense_cone_qp.h (or optimization/qp.h's sparse one,
-TimeAllocationOptions::dense_solver), the "Bernstein chain program": every Bernstein
+dense interior point of dense_cone_qp.h when it is small (optimization/qp.h's sparse one
+otherwise, TimeAllocationOptions::dense_solver_max_variables), the "Bernstein chain program":
+every Bernstein
 control point of every piece inside its region (linear; by the convex hull property the whole
 piece is inside for all t), and the limits on the control points of the velocity and the
 acceleration in physical time (of each piece, or of its 2^limit_subdivisions halves by de
@@ -177,10 +178,14 @@ struct TimeAllocationOptions {
   coefficient a piece ties neighbouring durations together (docs/planning.md). The result's
   control_points then have degree spec.degree + degree_elevation. */
   int degree_elevation{0};
-  /** kBernsteinDescent: solve each trial by the dense interior point of dense_cone_qp.h (the
-  default; a first solve it fails is retried by optimization/qp.h's solver); false: every trial
-  by optimization/qp.h's sparse homogeneous solver, as before. */
-  bool dense_solver{true};
+  /** kBernsteinDescent: a trial with at most this many free variables (the chain's coefficients
+  less its breakpoint equalities) is solved by the dense interior point of dense_cone_qp.h (a
+  first solve it fails is retried by optimization/qp.h's solver), a larger one by
+  optimization/qp.h's sparse homogeneous solver, as before (>= 0; 0: the sparse one always). The dense solver's
+  iteration costs rows x free variables^2, the sparse one's grows about linearly with the
+  chain: they crossed between 51 (a 6-piece degree-7 chain, dense faster) and 81 (the 1000-pole
+  forest's 28 pieces, sparse 2.4 times faster; bench/results/limits.md). */
+  int dense_solver_max_variables{60};
 };
 
 struct TimeAllocationResult {

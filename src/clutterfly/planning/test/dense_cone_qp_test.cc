@@ -148,7 +148,8 @@ TEST(DenseConeQpTest, AnInfeasibleProblemIsNeverOptimal) {
   p.G = Sparse(Eigen::MatrixXd::Ones(2, 1));
   p.l = Eigen::Vector2d(1.0, -std::numeric_limits<double>::infinity());
   p.u = Eigen::Vector2d(std::numeric_limits<double>::infinity(), 0.0);
-  EXPECT_NE(SolveDenseConeQp(p).status, QpStatus::kOptimal);
+  const QpStatus sp = SolveDenseConeQp(p).status;
+  EXPECT_TRUE(sp != QpStatus::kOptimal && sp != QpStatus::kOptimalInaccurate) << optimization::ToString(sp);
   QpProblem q = p;
   q.G = optimization::SparseMatrix(0, 1);
   q.l = q.u = Eigen::VectorXd(0);
@@ -158,7 +159,8 @@ TEST(DenseConeQpTest, AnInfeasibleProblemIsNeverOptimal) {
   c.C = Sparse(C);
   c.d = Eigen::Vector2d(-1.0, 0.0);
   q.cones.push_back(c);
-  EXPECT_NE(SolveDenseConeQp(q).status, QpStatus::kOptimal);
+  const QpStatus sq = SolveDenseConeQp(q).status;
+  EXPECT_TRUE(sq != QpStatus::kOptimal && sq != QpStatus::kOptimalInaccurate) << optimization::ToString(sq);
 }
 
 TEST(DenseConeQpTest, EqualitiesThatFixThePointAreCheckedAgainstTheInequalities) {

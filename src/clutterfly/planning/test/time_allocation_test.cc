@@ -642,7 +642,7 @@ TEST(BernsteinTimeAllocationTest, DenseAndSparseTrialSolversAgree) {
   o.limits.max_thrust = 14.0;
   o.trial_chains = TrialChains::kLeastSnapThenCommonScale;
   const TimeAllocationResult dense = AllocateTime(c.spec, PieceRegions(c), o);
-  o.dense_solver = false;
+  o.dense_solver_max_variables = 0;
   const TimeAllocationResult sparse = AllocateTime(c.spec, PieceRegions(c), o);
   ASSERT_EQ(dense.status, SolveStatus::kFeasible) << dense.message;
   ASSERT_EQ(sparse.status, SolveStatus::kFeasible) << sparse.message;
