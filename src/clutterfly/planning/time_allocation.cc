@@ -1208,7 +1208,32 @@ ChainSpec ChainSpecOfTrajectory(const trajectory::PiecewisePolynomial& trajector
   ChainSpec spec;
   spec.num_pieces = trajectory.num_pieces();
   spec.degree = trajectory.degree();
+  // The continuity the trajectory has: the planner's chains are C^(d-1), a chain allocated with
+  // a raised degree keeps the quintic's C^4.
+  // A jump counts beyond 1e-6 of the larger of the derivative's size and L / T^order (L the
+  // largest coordinate of a control point, T the shortest piece): the rounding of a derivative
+  // that is zero on both sides grows as T^-order.
   spec.continuity_order = spec.degree - 1;
+  double extent = 0.0;
+  double shortest = kInf;
+  for (int k = 0; k < spec.num_pieces; ++k) {
+    extent = std::max(extent, trajectory.control_points(k).leftCols(3).cwiseAbs().maxCoeff());
+    shortest = std::min(shortest, trajectory.durations()[static_cast<size_t>(k)]);
+  }
+  for (int order = 1; order <= spec.degree - 1; ++order) {
+    double scale = 0.0;
+    double jump = 0.0;
+    for (int k = 1; k < spec.num_pieces; ++k) {
+      const Eigen::Vector3d left = trajectory.EvaluatePiece(k - 1, 1.0, order).head<3>();
+      const Eigen::Vector3d right = trajectory.EvaluatePiece(k, 0.0, order).head<3>();
+      scale = std::max({scale, left.norm(), right.norm()});
+      jump = std::max(jump, (left - right).norm());
+    }
+    if (jump > 1e-6 * std::max(scale, std::max(extent, 1e-3) / std::pow(shortest, order))) {
+      spec.continuity_order = order - 1;
+      break;
+    }
+  }
   spec.cost_derivative = std::min(spec.degree, 4);
   auto breakpoint = [&](int k) -> Eigen::Vector3d {
     return k < spec.num_pieces ? Eigen::Vector3d(trajectory.control_points(k).row(0).head<3>().transpose())

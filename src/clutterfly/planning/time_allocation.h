@@ -236,7 +236,10 @@ a spec.cost_derivative < 1, or an option out of its documented range (the messag
                                                 const TimeAllocationOptions& options = {});
 
 /** The chain of a planned trajectory, for re-timing it with its assignment fixed: the degree of
-`trajectory`, continuity C^(d-1) and the cost derivative min(d, 4) (the planner's chain), at rest
+`trajectory`, the continuity it has (the largest c <= d - 1 with the derivatives of orders 1..c
+equal across every breakpoint to 1e-6 of their size, or of L / T^order, L the largest coordinate
+and T the shortest piece: C^(d-1) for the planner's chains, C^4 for one allocated with
+degree_elevation) and the cost derivative min(d, 4), at rest
 at its first and last points, and each of `waypoints`, in order, at the first breakpoint after
 the previous one's where the trajectory passes within `tolerance` metres of it (the planner puts
 every waypoint at a breakpoint). Durations empty.

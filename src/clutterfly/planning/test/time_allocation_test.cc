@@ -12,6 +12,7 @@
 #include "clutterfly/planning/certificate.h"
 #include "clutterfly/planning/dynamic_limits.h"
 #include "clutterfly/planning/polish.h"
+#include "clutterfly/trajectory/bernstein.h"
 #include "oracles.h"
 
 namespace clutterfly::planning {
@@ -621,6 +622,17 @@ TEST(BernsteinTimeAllocationTest, ElevatedDegreeKeepsContinuityWaypointsAndTheLi
   EXPECT_GE(thrust_low, o.limits.min_thrust * (1 - 1e-9));
   EXPECT_LE(tilt, o.limits.max_tilt + 1e-9);
   EXPECT_GT(Total(r.durations), 3.0);
+  // Re-timing reads the continuity the chain has (C^4), not C^(d-1); a degree-7 chain that is
+  // C^6 (a quintic split by de Casteljau, elevated) reads as C^6.
+  EXPECT_EQ(ChainSpecOfTrajectory(traj, {}).continuity_order, 4);
+  EXPECT_EQ(ChainSpecOfTrajectory(trajectory::PiecewisePolynomial(quintic.durations, quintic.control_points), {})
+                .continuity_order,
+            4);
+  const trajectory::BernsteinSplit halves = trajectory::SplitBernstein(quintic.control_points[0], 0.5);
+  const trajectory::PiecewisePolynomial smooth(
+      {0.5 * quintic.durations[0], 0.5 * quintic.durations[0]},
+      {trajectory::ElevateBernstein(halves.left, 7), trajectory::ElevateBernstein(halves.right, 7)});
+  EXPECT_EQ(ChainSpecOfTrajectory(smooth, {}).continuity_order, 6);
   RecordProperty("durations_quintic_degree7",
                  std::to_string(Total(quintic.durations)) + " " + std::to_string(Total(r.durations)));
   o.degree_elevation = 5;
