@@ -8,7 +8,9 @@ waypoints' positions kept. J is not convex in T jointly with the chain, but for 
 chain is a convex program; the search over T runs over a sequence of them. Two methods:
 
 kBernsteinDescent (the default). Each trial is one second-order cone program solved by the
-project's interior point (optimization/qp.h), the "Bernstein chain program": every Bernstein
+dense interior point of dense_cone_qp.h when it is small (optimization/qp.h's sparse one
+otherwise, TimeAllocationOptions::dense_solver_max_variables), the "Bernstein chain program":
+every Bernstein
 control point of every piece inside its region (linear; by the convex hull property the whole
 piece is inside for all t), and the limits on the control points of the velocity and the
 acceleration in physical time (of each piece, or of its 2^limit_subdivisions halves by de
@@ -69,6 +71,8 @@ both are proven again on the result by the planner's certificate and ProveDynami
  (the caller's PolishOptions::hint at first, if any), the faces a round's control points come
  within 1 cm of join the next; every round is a relaxation, so an infeasible round rejects the
  trial and the last round is checked against every face.
+With degree_elevation e the chain is searched at degree d + e with the spec's continuity kept
+(the hint elevated exactly): each piece then has free control points of its own.
 The result is the program's chain at the final T (no SOS program). If no chain of unit pieces
 has its control points in the regions (Bernstein containment is stricter than SOS containment),
 the method falls back to kSosCompassSearch.
@@ -160,12 +164,28 @@ struct TimeAllocationOptions {
   double min_step{0.02};
   /** Seconds (> 0): no allocation with a longer total duration is tried; a problem whose limits
   need more is reported infeasible. */
-  double max_total_duration{1000.0};  /** Split every piece in two at s = 1/2 before the search (de Casteljau: the same path, each
+  double max_total_duration{1000.0};
+  /** Split every piece in two at s = 1/2 before the search (de Casteljau: the same path, each
   half in its piece's region, the hint split the same way): twice the pieces and the durations,
   room for a piece to accelerate and brake within the limits (one piece per region is what kept
   walls slower than GCOPTER, bench/results/limits.md). The result then has 2 N pieces and
   TimeAllocationResult::piece_of maps them to the spec's. */
   bool split_pieces{false};
+  /** Raise every piece's degree by this much before the search (in [0, 4]; 0 by default):
+  the spec's continuity and cost derivative are kept, so a degree-5 C^4 chain becomes a
+  degree-7 C^4 chain with two free control points a piece (the hint elevated exactly, the same
+  path). Room for the chain to shape each piece for speed where the quintic's one free
+  coefficient a piece ties neighbouring durations together (docs/planning.md). The result's
+  control_points then have degree spec.degree + degree_elevation. */
+  int degree_elevation{0};
+  /** kBernsteinDescent: a trial with at most this many free variables (the chain's coefficients
+  less its breakpoint equalities) is solved by the dense interior point of dense_cone_qp.h (a
+  first solve it fails is retried by optimization/qp.h's solver), a larger one by
+  optimization/qp.h's sparse homogeneous solver, as before (>= 0; 0: the sparse one always). The dense solver's
+  iteration costs rows x free variables^2, the sparse one's grows about linearly with the
+  chain: they crossed between 51 (a 6-piece degree-7 chain, dense faster) and 81 (the 1000-pole
+  forest's 28 pieces, sparse 2.4 times faster; bench/results/limits.md). */
+  int dense_solver_max_variables{60};
 };
 
 struct TimeAllocationResult {
@@ -216,7 +236,10 @@ a spec.cost_derivative < 1, or an option out of its documented range (the messag
                                                 const TimeAllocationOptions& options = {});
 
 /** The chain of a planned trajectory, for re-timing it with its assignment fixed: the degree of
-`trajectory`, continuity C^(d-1) and the cost derivative min(d, 4) (the planner's chain), at rest
+`trajectory`, the continuity it has (the largest c <= d - 1 with the derivatives of orders 1..c
+equal across every breakpoint to 1e-6 of their size, or of L / T^order, L the largest coordinate
+and T the shortest piece: C^(d-1) for the planner's chains, C^4 for one allocated with
+degree_elevation) and the cost derivative min(d, 4), at rest
 at its first and last points, and each of `waypoints`, in order, at the first breakpoint after
 the previous one's where the trajectory passes within `tolerance` metres of it (the planner puts
 every waypoint at a breakpoint). Durations empty.
