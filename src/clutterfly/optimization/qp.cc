@@ -202,6 +202,20 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   warm(w.z, p.G.rows(), "z");
 }
 
+/** acc += sign M'v, with the magnitudes |M_ik v_i| summed into mag and the terms counted (the
+rounding-error bounds of CheckFarkas() and ProvenLowerBound()). */
+void AddTransposedProduct(const SparseMatrix& M, const Vec& v, double sign, Vec* acc, Vec* mag,
+                          std::vector<int>* terms) {
+  for (int k = 0; k < M.outerSize(); ++k) {
+    for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
+      const double t = it.value() * v[it.row()];
+      (*acc)[k] += sign * t;
+      (*mag)[k] += std::abs(t);
+      ++(*terms)[k];
+    }
+  }
+}
+
 /** What a Farkas certificate (y, z, w) proves about the problem, from the problem's own data:
 r = A'y + G'z - sum C_k'w_k and beta = b'y + sum_i (z_i > 0 ? u_i : l_i) z_i + sum d_k'w_k,
 each computed in floating point with the bound gamma_K * (the same sum of absolute values) on
@@ -229,14 +243,7 @@ FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
   Vec r = Vec::Zero(n), mag = Vec::Zero(n);
   std::vector<int> terms(n, 0);
   auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
-    for (int k = 0; k < M.outerSize(); ++k) {
-      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
-        const double t = it.value() * v[it.row()];
-        r[k] += sign * t;
-        mag[k] += std::abs(t);
-        ++terms[k];
-      }
-    }
+    AddTransposedProduct(M, v, sign, &r, &mag, &terms);
   };
   double beta = 0.0, beta_mag = 0.0;
   long beta_terms = 0;
@@ -304,14 +311,7 @@ double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Ve
     ++d_terms;
   };
   auto add = [&](const SparseMatrix& M, const Vec& v, double sign) {
-    for (int k = 0; k < M.outerSize(); ++k) {
-      for (SparseMatrix::InnerIterator it(M, k); it; ++it) {
-        const double t = it.value() * v[it.row()];
-        g[k] += sign * t;
-        mag[k] += std::abs(t);
-        ++terms[k];
-      }
-    }
+    AddTransposedProduct(M, v, sign, &g, &mag, &terms);
   };
   // P x (P symmetric): column k of P against x gives (P x)_k; its terms also make x'Px.
   for (int k = 0; k < p.P.outerSize(); ++k) {
