@@ -47,7 +47,9 @@ def test_structure(traj):
     assert traj.durations.sum() == pytest.approx(traj.duration, abs=TOL)
     np.testing.assert_allclose(traj.breaks[-1], traj.duration, atol=TOL)
     assert traj.control_points[0].shape == (traj.degree + 1, traj.dim)
-    assert traj.peak_speed == pytest.approx(1.0, abs=1e-9)  # the default retime: 1 m/s
+    # The default retime: the fastest uniform timing within 1 m/s, found by bisection on the scale
+    # to 1e-6 of it (FastestUniformRetime), so the peak is within 1e-6 below the limit, never above.
+    assert 1.0 - 1e-6 <= traj.peak_speed <= 1.0 + 1e-9
     assert traj.continuity_error(2) < 1e-9
     assert "pieces of degree" in repr(traj)
     # The monomial form evaluates to the same values.
