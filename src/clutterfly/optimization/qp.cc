@@ -202,6 +202,18 @@ void Validate(const QpProblem& p, const QpOptions& o, const QpWarmStart& w) {
   warm(w.z, p.G.rows(), "z");
 }
 
+/** Rounding-error bounds of the certificates below (Higham's gamma_k, doubled to cover
+computing the magnitudes themselves; kTiny covers underflow per term). */
+constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
+constexpr double kTiny = std::numeric_limits<double>::denorm_min();
+double Gamma(double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); }
+
+/** w in the second-order cone with room for the rounding of its norm. */
+bool InConeWithRoom(const Vec& w) {
+  return w[0] - w.tail(w.size() - 1).norm() >
+         Gamma(static_cast<double>(w.size()) + 2) * std::abs(w[0]) + kTiny;
+}
+
 /** acc += sign M'v, with the magnitudes |M_ik v_i| summed into mag and the terms counted (the
 rounding-error bounds of CheckFarkas() and ProvenLowerBound()). */
 void AddTransposedProduct(const SparseMatrix& M, const Vec& v, double sign, Vec* acc, Vec* mag,
@@ -235,9 +247,6 @@ struct FarkasCheck {
 
 FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
                         const std::vector<Vec>& w) {
-  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
-  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
-  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
   const int n = p.num_variables();
   FarkasCheck out;
   Vec r = Vec::Zero(n), mag = Vec::Zero(n);
@@ -256,11 +265,7 @@ FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
   if (p.G.rows() > 0) add(p.G, z, 1.0);
   for (size_t k = 0; k < p.cones.size(); ++k) {
     const Vec& wk = w[k];
-    // In Q with room for the rounding of the norm.
-    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
-          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
-      return out;
-    }
+    if (!InConeWithRoom(wk)) return out;
     add(p.cones[k].C, wk, -1.0);
     for (int i = 0; i < wk.size(); ++i) add_beta(p.cones[k].d[i] * wk[i]);
   }
@@ -272,18 +277,18 @@ FarkasCheck CheckFarkas(const QpProblem& p, const Vec& y, const Vec& z,
     add_beta(bound * z[i]);
   }
   const double e_beta =
-      gamma(static_cast<double>(beta_terms) + 1) * beta_mag + (beta_terms + 1.0) * kTiny;
+      Gamma(static_cast<double>(beta_terms) + 1) * beta_mag + (beta_terms + 1.0) * kTiny;
   const double margin = -(beta + e_beta);
   if (!(margin > 0.0)) return out;
   double r1 = 0.0, rinf = 0.0;
   for (int i = 0; i < n; ++i) {
-    const double e = gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+    const double e = Gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
     r1 += std::abs(r[i]) + e;
     rinf = std::max(rinf, std::abs(r[i]) + e);
   }
   // The sum r1 (2n terms, all nonnegative) and the divisions, rounded against the claim.
-  r1 *= 1.0 + gamma(2.0 * n + 2);
-  const double down = 1.0 - gamma(4);
+  r1 *= 1.0 + Gamma(2.0 * n + 2);
+  const double down = 1.0 - Gamma(4);
   out.radius = r1 > 0.0 ? margin / r1 * down : std::numeric_limits<double>::infinity();
   out.radius_l1 = rinf > 0.0 ? margin / rinf * down : std::numeric_limits<double>::infinity();
   return out;
@@ -297,9 +302,6 @@ D - ||g||_1 bound. Computed with rounding-error bounds as CheckFarkas() does (ea
 gamma_K times its magnitudes), rounded down. -infinity if z selects an infinite bound. */
 double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Vec& z,
                         const std::vector<Vec>& w, double bound) {
-  constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
-  constexpr double kTiny = std::numeric_limits<double>::denorm_min();
-  auto gamma = [&](double k) { return 2.0 * k * kUnit / (1.0 - k * kUnit); };
   const int n = p.num_variables();
   Vec g = p.q, mag = p.q.cwiseAbs();
   std::vector<int> terms(n, 1);
@@ -327,10 +329,7 @@ double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Ve
   if (p.G.rows() > 0) add(p.G, z, 1.0);
   for (size_t k = 0; k < p.cones.size(); ++k) {
     const Vec& wk = w[k];
-    if (!(wk[0] - wk.tail(wk.size() - 1).norm() >
-          gamma(static_cast<double>(wk.size()) + 2) * std::abs(wk[0]) + kTiny)) {
-      return -kInf;
-    }
+    if (!InConeWithRoom(wk)) return -kInf;
     add(p.cones[k].C, wk, -1.0);
     for (int i = 0; i < wk.size(); ++i) add_d(-p.cones[k].d[i] * wk[i]);
   }
@@ -341,17 +340,17 @@ double ProvenLowerBound(const QpProblem& p, const Vec& x, const Vec& y, const Ve
     if (!std::isfinite(b)) return -kInf;
     add_d(-b * z[i]);
   }
-  // x'Px's terms are products of three factors: one more rounding each (gamma(d_terms + 2)).
-  const double e_d = gamma(static_cast<double>(d_terms) + 2) * d_mag + (d_terms + 1.0) * kTiny;
+  // x'Px's terms are products of three factors: one more rounding each (Gamma(d_terms + 2)).
+  const double e_d = Gamma(static_cast<double>(d_terms) + 2) * d_mag + (d_terms + 1.0) * kTiny;
   double g1 = 0.0;
   for (int i = 0; i < n; ++i) {
-    g1 += std::abs(g[i]) + gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
+    g1 += std::abs(g[i]) + Gamma(terms[i] + 1.0) * mag[i] + (terms[i] + 1.0) * kTiny;
   }
-  g1 *= 1.0 + gamma(2.0 * n + 2);
-  const double penalty = g1 * bound * (1.0 + gamma(2));
+  g1 *= 1.0 + Gamma(2.0 * n + 2);
+  const double penalty = g1 * bound * (1.0 + Gamma(2));
   const double lb = d - e_d - penalty;
   // The two subtractions, rounded down (each within u of its magnitude).
-  return lb - gamma(4) * (std::abs(d) + e_d + penalty);
+  return lb - Gamma(4) * (std::abs(d) + e_d + penalty);
 }
 
 /** The problem in the solver's internal form, scaled:
