@@ -221,17 +221,18 @@ struct NodePayload {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-/** Per region of p: max(1, the largest |coordinate| of its bounding box) for the regions of
-p.candidates, NaN for the others (the node QPs' x_bound, qp.h: every variable of a node program
-without junction flows or epigraph variables is a control point in a weight times a candidate
-region, or a weight in [0, 1]). */
-std::vector<double> RegionCoordinateBounds(const AssignmentProblem& p) {
-  std::vector<double> out(p.regions.size(), kNaN);
-  for (const std::vector<int>& c : p.candidates) {
+/** Per region: max(1, the largest |coordinate| of its bounding box) for the regions named in
+`used` (six LPs each), NaN for the others (the node QPs' x_bound, qp.h: every variable of a node
+program without junction flows or epigraph variables is a control point in a weight times a
+candidate region, or a weight in [0, 1]). */
+std::vector<double> RegionCoordinateBounds(const std::vector<geometry::HPolytope>& regions,
+                                           const std::vector<std::vector<int>>& used) {
+  std::vector<double> out(regions.size(), kNaN);
+  for (const std::vector<int>& c : used) {
     for (int r : c) {
       double& b = out[static_cast<size_t>(r)];
       if (!std::isnan(b)) continue;
-      const Eigen::AlignedBox3d box = p.regions[static_cast<size_t>(r)].BoundingBox();
+      const Eigen::AlignedBox3d box = regions[static_cast<size_t>(r)].BoundingBox();
       b = std::max({1.0, box.min().cwiseAbs().maxCoeff(), box.max().cwiseAbs().maxCoeff()});
     }
   }
@@ -240,6 +241,8 @@ std::vector<double> RegionCoordinateBounds(const AssignmentProblem& p) {
 
 class Formulation {
  public:
+  Formulation(const Formulation&) = delete;  // region_bounds_ may point into the object
+  Formulation& operator=(const Formulation&) = delete;
   /** `region_bounds` (optional, RegionCoordinateBounds()): per region, a bound on the
   coordinates of its points, NaN where unknown; without it the regions of p.candidates are
   bounded here (six LPs a region). */
@@ -250,7 +253,7 @@ class Formulation {
       if (region_bounds != nullptr) {
         region_bounds_ = region_bounds;
       } else {
-        own_bounds_ = RegionCoordinateBounds(p);
+        own_bounds_ = RegionCoordinateBounds(p.regions, p.candidates);
         region_bounds_ = &own_bounds_;
       }
     }
@@ -1263,9 +1266,11 @@ FixedAssignmentResult SolveFixedAssignment(const AssignmentProblem& problem,
       return out;
     }
   }
-  Formulation form(problem, options);
   std::vector<std::vector<int>> cand(N);
   for (int j = 0; j < N; ++j) cand[j] = {assignment[j]};
+  // The coordinate bounds of the assigned regions only (this is the rounding heuristic's call).
+  const std::vector<double> bounds = RegionCoordinateBounds(problem.regions, cand);
+  Formulation form(problem, options, &bounds);
   const NodeProgram np = form.Build(cand);
   SolveCounts stats;
   const QpResult r = SolveRobustly(np.qp, options.qp, optimization::QpWarmStart{}, &stats);
@@ -1282,9 +1287,9 @@ namespace {
 
 /** The branch-and-bound of SolveAssignment over the given candidates. */
 AssignmentResult Search(const AssignmentProblem& problem, const AssignmentOptions& options,
-                        const WindowPruning* windows) {
+                        const WindowPruning* windows, const std::vector<double>* region_bounds) {
   const auto t0 = std::chrono::steady_clock::now();
-  Formulation form(problem, options);
+  Formulation form(problem, options, region_bounds);
   const int N = form.N();
   AssignmentResult out;
 
@@ -1571,12 +1576,15 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
       CountWindowTuples(problem, std::min(3, options.window_pieces),
                         options.window_budget_per_piece * problem.spec.num_pieces) >
           options.window_budget_per_piece * problem.spec.num_pieces) {
-    return Search(problem, options, nullptr);
+    return Search(problem, options, nullptr, nullptr);
   }
   // Short windows first: each pass starts from the candidates the previous one left, so the
   // longer windows enumerate far fewer tuples.
   WindowPruning wp;
   wp.candidates = problem.candidates;
+  // The candidate regions' coordinate bounds (the programs' x_bound), once for the windows and
+  // the search (its candidates are a subset).
+  const std::vector<double> region_bounds = RegionCoordinateBounds(problem.regions, problem.candidates);
   {
     int qps = 0, infeasible_qps = 0, resting = 0;
     long iterations = 0;
@@ -1588,8 +1596,6 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     const auto deadline =
         t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                  std::chrono::duration<double>(options.time_limit));
-    // The regions' coordinate bounds (the window programs' x_bound), once for all windows.
-    const std::vector<double> region_bounds = RegionCoordinateBounds(problem);
     AssignmentProblem staged;
     staged.spec = problem.spec;
     staged.regions = problem.regions;
@@ -1632,7 +1638,7 @@ AssignmentResult SolveAssignment(const AssignmentProblem& problem,
     }
     AssignmentOptions inner = options;
     inner.time_limit = std::max(1e-3, options.time_limit - window_seconds);
-    out = Search(*p, inner, wp.applied ? &wp : nullptr);
+    out = Search(*p, inner, wp.applied ? &wp : nullptr, &region_bounds);
     if (wp.applied) out.window_bound = WindowBound(wp, p->candidates, problem.graph);
   }
   out.window_seconds = window_seconds;
